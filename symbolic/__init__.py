@@ -1,0 +1,1 @@
+"""The symbolic bridge: observations to PDDL, planning, grounding and replanning."""

@@ -1,0 +1,90 @@
+"""Atomic writes and image reading.
+
+A write goes to a temporary file in the destination folder, which is then renamed
+over the target, so a crash never leaves half a file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from vsl.errors import VslError
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2) + "\n")
+
+
+def encode_png(image: np.ndarray) -> bytes:
+    """PNG bytes of an RGB (H, W, 3) uint8, a grey (H, W) uint8 or a (H, W) uint16 image."""
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise VslError("could not encode an image as PNG")
+    return buf.tobytes()
+
+
+def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
+    """Write an RGB or grey or 16-bit image as PNG, atomically."""
+    atomic_write_bytes(path, encode_png(image))
+
+
+def read_rgb(path: str | os.PathLike) -> np.ndarray:
+    """Read a colour image as RGB uint8; a missing or unreadable file is a :class:`VslError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise VslError(f"{path}: image file is missing")
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise VslError(f"{path}: not a readable image (corrupt or unsupported format)")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def read_depth_mm(path: str | os.PathLike) -> np.ndarray:
+    """Read a 16-bit depth PNG in millimetres and return depth in metres (float32, 0 = unknown)."""
+    path = Path(path)
+    if not path.is_file():
+        raise VslError(f"{path}: depth file is missing")
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise VslError(f"{path}: not a readable depth image (corrupt or unsupported format)")
+    if img.dtype != np.uint16 or img.ndim != 2:
+        raise VslError(f"{path}: depth must be a single-channel 16-bit PNG in millimetres")
+    return img.astype(np.float32) / 1000.0
+
+
+def depth_to_mm_png(depth_m: np.ndarray) -> np.ndarray:
+    """Depth in metres to uint16 millimetres (0 where unknown or out of range)."""
+    mm = np.round(np.nan_to_num(depth_m, nan=0.0) * 1000.0)
+    mm[(mm < 0) | (mm > 65535)] = 0
+    return mm.astype(np.uint16)

@@ -1,0 +1,70 @@
+"""What the robot can do with a world: look at it and act on it.
+
+The simulator implements this protocol in ``sim``; a real robot would too. Learning
+and reproduction use nothing else, so they never see simulator state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from vsl.geometry import PickPlace
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of the camera, in pixels."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def to_dict(self) -> dict:
+        return {"fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy,
+                "width": self.width, "height": self.height}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Intrinsics":
+        return cls(float(d["fx"]), float(d["fy"]), float(d["cx"]), float(d["cy"]),
+                   int(d["width"]), int(d["height"]))
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One camera frame: RGB (H, W, 3) uint8 and, where the sensor has it, depth in metres."""
+
+    rgb: np.ndarray
+    depth: np.ndarray | None = None
+    intrinsics: Intrinsics | None = None
+
+
+@dataclass(frozen=True)
+class ExecutionReport:
+    """What the arm reports after a pick-and-place: success and, if not, why."""
+
+    ok: bool
+    reason: str = ""
+    grasp_force: float = 0.0
+    duration_s: float = 0.0
+    details: dict = field(default_factory=dict)
+
+
+class World(Protocol):
+    """A tabletop the robot sees through one camera and acts on with one arm."""
+
+    def observe(self) -> Snapshot:
+        """Capture the current camera image (and depth, if any)."""
+        ...
+
+    def execute(self, command: PickPlace) -> ExecutionReport:
+        """Pick at ``command.pick`` and place at ``command.place``; report failure, never raise for it."""
+        ...
