@@ -1,0 +1,1 @@
+"""Built-in task files (package data)."""

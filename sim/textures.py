@@ -1,0 +1,110 @@
+"""Procedural textures drawn with OpenCV at run time (no downloaded assets).
+
+A :class:`Look` says what a surface looks like; :func:`render_look` draws it as an RGB
+image. Looks are deterministic: the same look gives the same pixels.
+Patterns:
+
+- ``solid``: one colour (lines, table).
+- ``blobs``: random ellipses and polylines seeded by ``seed`` on ``color`` (rich SIFT features).
+- ``stripes``: diagonal stripes with random dots.
+- ``checker``: a checkerboard with a seeded scatter of marks.
+- ``letter``: a large glyph (``text``) on ``color`` with a frame.
+- ``label``: a word (``text``) with a seeded doodle, as printed labels and bins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+PATTERNS = ("solid", "blobs", "stripes", "checker", "letter", "label")
+
+
+@dataclass(frozen=True)
+class Look:
+    pattern: str = "solid"
+    color: tuple[int, int, int] = (200, 200, 200)
+    seed: int = 0
+    text: str = ""
+    side_color: tuple[int, int, int] | None = None
+
+    @property
+    def edge_color(self) -> tuple[int, int, int]:
+        if self.side_color is not None:
+            return self.side_color
+        return tuple(int(c * 0.6) for c in self.color)  # type: ignore[return-value]
+
+
+def _contrast(color: tuple[int, int, int]) -> tuple[int, int, int]:
+    lum = 0.299 * color[0] + 0.587 * color[1] + 0.114 * color[2]
+    return (20, 20, 20) if lum > 110 else (245, 245, 245)
+
+
+def _random_color(rng: np.random.Generator) -> tuple[int, int, int]:
+    return tuple(int(v) for v in rng.integers(0, 256, 3))  # type: ignore[return-value]
+
+
+def _doodle(img: np.ndarray, rng: np.random.Generator, n: int, margin: int, scale: float) -> None:
+    h, w = img.shape[:2]
+    for _ in range(n):
+        kind = rng.integers(0, 3)
+        c = _random_color(rng)
+        x, y = int(rng.integers(margin, w - margin)), int(rng.integers(margin, h - margin))
+        if kind == 0:
+            axes = (int(rng.integers(3, 1 + max(4, int(w * 0.12 * scale)))),
+                    int(rng.integers(3, 1 + max(4, int(h * 0.12 * scale)))))
+            cv2.ellipse(img, (x, y), axes, float(rng.uniform(0, 180)), 0, 360, c, -1, cv2.LINE_AA)
+        elif kind == 1:
+            pts = np.stack([rng.integers(margin, w - margin, 4), rng.integers(margin, h - margin, 4)], 1)
+            cv2.polylines(img, [pts.astype(np.int32)], False, c, max(2, int(w * 0.012)), cv2.LINE_AA)
+        else:
+            s = int(max(4, w * 0.1 * scale))
+            cv2.rectangle(img, (x - s // 2, y - s // 2), (x + s // 2, y + s // 2), c, -1)
+
+
+def render_look(look: Look, width: int, height: int) -> np.ndarray:
+    """Draw ``look`` as an RGB uint8 image of ``height`` x ``width`` pixels."""
+    if look.pattern not in PATTERNS:
+        raise ValueError(f"unknown pattern {look.pattern!r}; expected one of {', '.join(PATTERNS)}")
+    rng = np.random.default_rng(look.seed)
+    img = np.empty((height, width, 3), np.uint8)
+    img[:] = look.color
+    ink = _contrast(look.color)
+    m = max(2, int(min(width, height) * 0.06))
+    if look.pattern == "solid":
+        return img
+    if look.pattern == "blobs":
+        _doodle(img, rng, 22, m, 1.0)
+    elif look.pattern == "stripes":
+        step = max(6, width // 8)
+        for k in range(-height, width + height, step):
+            cv2.line(img, (k, 0), (k + height, height), ink, max(2, step // 3), cv2.LINE_AA)
+        _doodle(img, rng, 10, m, 0.6)
+    elif look.pattern == "checker":
+        n = 4
+        for i in range(n):
+            for j in range(n):
+                if (i + j) % 2:
+                    cv2.rectangle(img, (i * width // n, j * height // n),
+                                  ((i + 1) * width // n, (j + 1) * height // n), ink, -1)
+        _doodle(img, rng, 12, m, 0.6)
+    elif look.pattern in ("letter", "label"):
+        text = look.text or "?"
+        if look.pattern == "label":
+            _doodle(img, rng, 10, m, 0.5)
+        font = cv2.FONT_HERSHEY_DUPLEX
+        thick = max(2, int(min(width, height) / (12 if look.pattern == "letter" else 25)))
+        (tw, th), _ = cv2.getTextSize(text, font, 1.0, thick)
+        target = 0.62 if look.pattern == "letter" else 0.45
+        scale = min(width * 0.8 / tw, height * target / th)
+        thick = max(2, int(thick * scale / 2.5))
+        (tw, th), base = cv2.getTextSize(text, font, scale, thick)
+        org = ((width - tw) // 2, (height + th) // 2)
+        cv2.putText(img, text, org, font, scale, ink, thick, cv2.LINE_AA)
+        if look.pattern == "letter":
+            # an asymmetric corner mark so that the glyph's orientation is unambiguous
+            cv2.circle(img, (m * 2, m * 2), m, ink, -1, cv2.LINE_AA)
+    cv2.rectangle(img, (0, 0), (width - 1, height - 1), look.edge_color, max(2, m // 2))
+    return img

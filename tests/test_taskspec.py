@@ -1,0 +1,83 @@
+"""Task files: the catalogue loads, malformed files are reported with file, key and reason."""
+
+import math
+
+import pytest
+
+from sim.taskspec import Placement, Sample, catalogue, load_task, load_task_file, parse_task
+from vsl.errors import TaskFileError
+
+MINIMAL = """
+name = "t"
+description = "d"
+[[landmarks]]
+name = "pad"
+shape = { box = [0.1, 0.1, 0.004] }
+look = { pattern = "blobs", color = "#aabbcc" }
+pose = [0, 0, 0]
+[[objects]]
+name = "a"
+shape = { box = [0.05, 0.04, 0.02] }
+look = { pattern = "letter", text = "A" }
+[demonstration]
+operations = [ { object = "a", on = "pad" } ]
+[[success]]
+relation = "on"
+object = "a"
+support = "pad"
+"""
+
+
+def test_catalogue_lists_hanoi_with_description():
+    cat = catalogue()
+    assert "tower-of-hanoi" in cat
+    assert "disk" in cat["tower-of-hanoi"]
+
+
+def test_hanoi_is_fully_defined():
+    t = load_task("tower-of-hanoi")
+    assert [o.name for o in t.objects] == ["large", "medium", "small"]
+    sizes = [o.shape.extent[0] for o in t.objects]
+    assert sizes[0] > sizes[1] > sizes[2]
+    assert len(t.demo_operations) == 7
+    assert all(isinstance(op, Placement) for op in t.demo_operations)
+    assert t.demo_operations[0] == Placement("small", on="base2")
+    assert isinstance(t.repro_start[0], Sample)
+    assert {s.reference for s in t.success} == {"base2", "large", "medium"}
+
+
+def test_minimal_parses_with_defaults():
+    t = parse_task(MINIMAL, "t.toml")
+    assert t.objects[0].mass == pytest.approx(0.1)
+    assert t.objects[0].symmetry == pytest.approx(2 * math.pi)
+    assert t.scoring.xy_tol > 0
+
+
+@pytest.mark.parametrize("old,new,expect", [
+    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { box = [0.05, 0.04] }', "objects[0].shape.box: expected 3 positive numbers"),
+    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { box = [0.05, -0.04, 0.02] }', "objects[0].shape.box"),
+    ('look = { pattern = "letter", text = "A" }', 'look = { pattern = "zebra" }', "objects[0].look.pattern: unknown pattern 'zebra'"),
+    ('color = "#aabbcc"', 'color = "blue"', "landmarks[0].look.color: expected a colour"),
+    ('{ object = "a", on = "pad" }', '{ object = "b", on = "pad" }', "demonstration.operations[0].object: unknown body 'b'"),
+    ('{ object = "a", on = "pad" }', '{ object = "a" }', "demonstration.operations[0]: a placement needs exactly one of"),
+    ('relation = "on"', 'relation = "under"', "success[0].relation: unknown relation 'under'"),
+    ('name = "pad"', 'name = "a"', "duplicate body name 'a'"),
+    ('pose = [0, 0, 0]', 'pose = [0, 0]', "landmarks[0].pose: expected 3 numbers"),
+    ('description = "d"', 'description = "d"\ncolour = 3', "colour: unknown key"),
+    ('description = "d"', '', "description: missing"),
+])
+def test_malformed_file_names_file_key_and_reason(old, new, expect):
+    assert old in MINIMAL
+    with pytest.raises(TaskFileError) as e:
+        parse_task(MINIMAL.replace(old, new, 1), "bad.toml")
+    assert str(e.value).startswith("bad.toml: ")
+    assert expect in str(e.value)
+
+
+def test_invalid_toml_and_missing_file(tmp_path):
+    with pytest.raises(TaskFileError, match="not valid TOML"):
+        parse_task("name = ", "broken.toml")
+    with pytest.raises(TaskFileError, match="cannot read task file"):
+        load_task_file(tmp_path / "nope.toml")
+    with pytest.raises(TaskFileError, match="unknown task 'nope'.*tower-of-hanoi"):
+        load_task("nope")
