@@ -92,3 +92,18 @@ def render(spec: CameraSpec, client: int) -> Snapshot:
     depth = (f * n / (f - (f - n) * z)).astype(np.float32)
     depth[z >= 1.0] = 0.0
     return Snapshot(rgb=rgb, depth=depth, intrinsics=spec.intrinsics())
+
+
+def project(spec: CameraSpec, points: np.ndarray) -> np.ndarray:
+    """Ground-truth pixel coordinates (u, v) of table-frame 3-D ``points`` (N, 3), for scoring and tests."""
+    eye = spec.eye
+    fwd = np.asarray(spec.target, float) - eye
+    fwd /= np.linalg.norm(fwd)
+    up = spec.up
+    right = np.cross(fwd, up)
+    right /= np.linalg.norm(right)
+    down = np.cross(fwd, right)
+    rel = np.asarray(points, float) - eye
+    xc, yc, zc = rel @ right, rel @ down, rel @ fwd
+    k = spec.intrinsics()
+    return np.stack([k.fx * xc / zc + k.cx, k.fy * yc / zc + k.cy], axis=1)

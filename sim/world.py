@@ -1,0 +1,62 @@
+"""A task's simulated world: the scene, the arm, and the :class:`vsl.world.World` protocol."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from sim.camera import CameraSpec
+from sim.scene import Scene
+from sim.taskspec import TaskSpec
+from vsl.geometry import PickPlace
+from vsl.world import ExecutionReport, Snapshot
+
+
+@dataclass
+class SimWorld:
+    """Owns one PyBullet client; close it (or use ``with``) when done."""
+
+    client: int
+    scene: Scene
+    task: TaskSpec
+    robot: object | None = None
+
+    @classmethod
+    def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
+        client = p.connect(p.DIRECT)
+        scene = Scene.for_task(client, task, camera)
+        robot = None
+        if with_robot:
+            from sim.robot import Panda
+            robot = Panda(client)
+        return cls(client, scene, task, robot)
+
+    def lay_out_demonstration(self, rng: np.random.Generator) -> None:
+        self.scene.lay_out(self.task.demo_start, rng)
+
+    def lay_out_reproduction(self, rng: np.random.Generator) -> None:
+        self.scene.lay_out(self.task.repro_start, rng)
+
+    # -- vsl.world.World ------------------------------------------------------------
+    def observe(self) -> Snapshot:
+        return self.scene.observe()
+
+    def execute(self, command: PickPlace) -> ExecutionReport:
+        if self.robot is None:
+            return ExecutionReport(False, "this world has no arm")
+        report = self.robot.execute(command)  # type: ignore[attr-defined]
+        self.scene.settle()
+        return report
+
+    def close(self) -> None:
+        self.scene.close()
+        if p.isConnected(self.client):
+            p.disconnect(self.client)
+
+    def __enter__(self) -> "SimWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,22 @@
+import numpy as np
+import pytest
+
+from sim.taskspec import load_task
+
+
+@pytest.fixture(scope="session")
+def hanoi_task():
+    return load_task("tower-of-hanoi")
+
+
+@pytest.fixture(scope="session")
+def hanoi_demo(tmp_path_factory, hanoi_task):
+    """One recorded Hanoi demonstration (folder), shared by the tests that only read it."""
+    from sim.tutor import record_demonstration
+    from sim.world import SimWorld
+    from vsl.demonstration import save_demonstration
+
+    with SimWorld.create(hanoi_task, with_robot=False) as world:
+        world.lay_out_demonstration(np.random.default_rng(0))
+        demo = record_demonstration(world.scene, hanoi_task)
+    return save_demonstration(tmp_path_factory.mktemp("demos") / "hanoi", demo)

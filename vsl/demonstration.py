@@ -1,0 +1,177 @@
+"""A demonstration on disk: a folder of PNG images and one ``demo.json``.
+
+Layout::
+
+    demo/
+      demo.json
+      op01_pre.png   op01_pre_depth.png   op01_post.png   op01_post_depth.png
+      ...
+
+``demo.json``::
+
+    {"format": "vsl-demonstration/1",
+     "calibration": {"image_points": [[u, v], ...], "table_points": [[x, y], ...],
+                     "intrinsics": {"fx": ..., "fy": ..., "cx": ..., "cy": ..., "width": W, "height": H}},
+     "depth_unit": "mm",
+     "operations": [{"pre": "op01_pre.png", "post": "op01_post.png",
+                     "pre_depth": "op01_pre_depth.png", "post_depth": "op01_post_depth.png"}, ...],
+     "source": {...}}
+
+Images are RGB PNGs; depth (optional) is a 16-bit PNG in millimetres, 0 = unknown.
+Table points are metres on the table plane. ``intrinsics``, depth and ``source`` are
+optional, so a folder of photographs from a real camera with hand-clicked point pairs
+loads the same way. The whole folder is written into a temporary sibling folder and
+renamed into place, so a crash never leaves half a demonstration.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vsl.calibration import Calibration
+from vsl.errors import CalibrationError, DemonstrationError
+from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, read_rgb, write_png
+from vsl.world import Snapshot
+
+FORMAT = "vsl-demonstration/1"
+MANIFEST = "demo.json"
+
+
+@dataclass(frozen=True)
+class Operation:
+    """The pre-action and post-action images of one demonstrated operation."""
+
+    pre: Snapshot
+    post: Snapshot
+    pre_file: str = ""
+    post_file: str = ""
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    calibration: Calibration
+    operations: tuple[Operation, ...]
+    source: dict = field(default_factory=dict)
+    root: Path | None = None
+
+    def __len__(self) -> int:
+        return len(self.operations)
+
+
+def _op_names(i: int) -> dict[str, str]:
+    stem = f"op{i + 1:02d}"
+    return {"pre": f"{stem}_pre.png", "post": f"{stem}_post.png",
+            "pre_depth": f"{stem}_pre_depth.png", "post_depth": f"{stem}_post_depth.png"}
+
+
+def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
+    """Write ``demo`` to ``folder`` atomically; an existing demonstration there is replaced.
+
+    A non-empty ``folder`` that is not a demonstration is left alone and reported.
+    """
+    folder = Path(folder)
+    if folder.exists():
+        if not folder.is_dir():
+            raise DemonstrationError(f"{folder}: exists and is not a folder")
+        if any(folder.iterdir()) and not (folder / MANIFEST).is_file():
+            raise DemonstrationError(f"{folder}: exists, is not empty and holds no {MANIFEST}; not overwriting it")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    try:
+        ops = []
+        for i, op in enumerate(demo.operations):
+            names = _op_names(i)
+            entry = {"pre": names["pre"], "post": names["post"]}
+            write_png(tmp / names["pre"], op.pre.rgb)
+            write_png(tmp / names["post"], op.post.rgb)
+            for key, snap in (("pre_depth", op.pre), ("post_depth", op.post)):
+                if snap.depth is not None:
+                    write_png(tmp / names[key], depth_to_mm_png(snap.depth))
+                    entry[key] = names[key]
+            ops.append(entry)
+        manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
+                    "operations": ops, "source": demo.source}
+        atomic_write_json(tmp / MANIFEST, manifest)
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=folder.parent))
+            os.replace(folder, old / "d")
+            os.replace(tmp, folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return folder
+
+
+def _image_name(entry: dict, key: str, where: str, folder: Path, required: bool) -> Path | None:
+    if key not in entry:
+        if required:
+            raise DemonstrationError(f"{folder / MANIFEST}: {where}: missing {key!r}")
+        return None
+    name = entry[key]
+    if not isinstance(name, str) or not name or os.path.isabs(name) or ".." in Path(name).parts:
+        raise DemonstrationError(f"{folder / MANIFEST}: {where}.{key}: expected a file name inside the folder, got {name!r}")
+    return folder / name
+
+
+def load_demonstration(folder: str | os.PathLike) -> Demonstration:
+    """Read and validate a demonstration folder; every problem names the file or key."""
+    folder = Path(folder)
+    manifest = folder / MANIFEST
+    if not folder.is_dir():
+        raise DemonstrationError(f"{folder}: no such demonstration folder")
+    if not manifest.is_file():
+        raise DemonstrationError(f"{manifest}: missing (not a demonstration folder)")
+    try:
+        data = json.loads(manifest.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DemonstrationError(f"{manifest}: not valid JSON: {e}") from None
+    if not isinstance(data, dict):
+        raise DemonstrationError(f"{manifest}: expected a JSON object at the top level")
+    fmt = data.get("format")
+    if fmt != FORMAT:
+        raise DemonstrationError(f"{manifest}: format is {fmt!r}, this version reads {FORMAT!r}")
+    if "calibration" not in data:
+        raise DemonstrationError(f"{manifest}: missing 'calibration'")
+    try:
+        calibration = Calibration.from_dict(data["calibration"], source=f"{manifest}: calibration")
+    except CalibrationError as e:
+        raise DemonstrationError(str(e)) from None
+    unit = data.get("depth_unit", "mm")
+    if unit != "mm":
+        raise DemonstrationError(f"{manifest}: depth_unit: only 'mm' is supported, got {unit!r}")
+    entries = data.get("operations")
+    if not isinstance(entries, list) or not entries:
+        raise DemonstrationError(f"{manifest}: operations: expected a non-empty list")
+    ops = []
+    for i, entry in enumerate(entries):
+        where = f"operations[{i}]"
+        if not isinstance(entry, dict):
+            raise DemonstrationError(f"{manifest}: {where}: expected an object with 'pre' and 'post'")
+        snaps = []
+        for key in ("pre", "post"):
+            rgb_path = _image_name(entry, key, where, folder, True)
+            depth_path = _image_name(entry, f"{key}_depth", where, folder, False)
+            rgb = read_rgb(rgb_path)
+            depth = None
+            if depth_path is not None:
+                depth = read_depth_mm(depth_path)
+                if depth.shape != rgb.shape[:2]:
+                    raise DemonstrationError(f"{depth_path}: depth is {depth.shape[1]}x{depth.shape[0]}, "
+                                             f"image is {rgb.shape[1]}x{rgb.shape[0]}")
+                depth[depth == 0] = np.nan
+            snaps.append(Snapshot(rgb, depth, calibration.intrinsics))
+        if snaps[0].rgb.shape != snaps[1].rgb.shape:
+            raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
+        ops.append(Operation(snaps[0], snaps[1], entry["pre"], entry["post"]))
+    source = data.get("source", {})
+    return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder)
