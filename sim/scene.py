@@ -51,6 +51,7 @@ class Scene:
         self.camera = camera or CameraSpec()
         self.fiducials = fiducials or default_layout()
         self.bodies: dict[str, Body] = {}
+        self.task: TaskSpec | None = None
         self._scratch = Path(tempfile.mkdtemp(prefix="vsl-scene-"))
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setTimeStep(1.0 / 240.0, physicsClientId=client)
@@ -116,11 +117,21 @@ class Scene:
                  fiducials: FiducialLayout | None = None) -> "Scene":
         """A scene with the task's landmarks and objects, objects parked off the workspace."""
         scene = cls(client, camera, fiducials)
+        scene.task = task
         for lm in task.landmarks:
             scene.add_landmark(lm)
-        for k, obj in enumerate(task.objects):
-            scene.add_object(obj, Pose(-0.6 + 0.12 * k, 0.48, obj.shape.height / 2, 0.0))
+        for obj in task.objects:
+            scene.add_object(obj)
+        scene.reset_layout()
         return scene
+
+    def reset_layout(self) -> None:
+        """Landmarks back to the task file's poses, every object parked off the table."""
+        for lm in self.task.landmarks:
+            x, y, yaw = lm.pose
+            self.set_pose(lm.name, Pose(x, y, self.bodies[lm.name].shape.height / 2, yaw))
+        for k, obj in enumerate(self.task.objects):
+            self.set_pose(obj.name, Pose(-0.6 + 0.12 * (k % 10), 0.44 + 0.07 * (k // 10), obj.shape.height / 2, 0.0))
 
     # -- ground truth (placing and scoring only) ------------------------------------
     def pose(self, name: str) -> Pose:
@@ -180,31 +191,50 @@ class Scene:
         if settle:
             self.settle()
 
-    def sample(self, step: Sample, rng: np.random.Generator, attempts: int = 2000) -> None:
+    def footprint(self, name: str, pose: Pose | None = None) -> np.ndarray:
+        """The body's footprint polygon on the table (ground truth), at ``pose`` or where it is."""
+        pose = pose or self.pose(name)
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        poly = self.bodies[name].shape.polygon
+        return poly @ np.array([[c, s], [-s, c]]) + np.array([pose.x, pose.y])
+
+    def sample(self, step: Sample, rng: np.random.Generator, attempts: int = 400, restarts: int = 50) -> None:
         """Lay out ``step.names`` at random, non-overlapping poses inside ``step.region``."""
-        others = [n for n, b in self.bodies.items() if b.kind != "fiducial" and n not in step.names]
-        placed = [(self.pose(n), self.bodies[n].shape.footprint_radius) for n in others
-                  if self._in_workspace(self.pose(n))]
+        others = [n for n, b in self.bodies.items() if b.kind != "fiducial" and n not in step.names
+                  and self._in_workspace(self.pose(n))]
+        fixed = [self.footprint(n) for n in others]
         x0, y0, x1, y1 = step.region
-        for name in step.names:
-            body = self.bodies[name]
-            r = body.shape.footprint_radius
-            for _ in range(attempts):
-                cand = Pose(float(rng.uniform(x0 + r, x1 - r)), float(rng.uniform(y0 + r, y1 - r)),
-                            body.shape.height / 2 + 0.0005, float(rng.uniform(*step.yaw)))
-                if all(cand.distance_xy(q) >= r + rq + step.gap for q, rq in placed):
+        for _ in range(restarts):
+            placed = list(fixed)
+            poses = []
+            for name in step.names:
+                body = self.bodies[name]
+                for _ in range(attempts):
+                    cand = Pose(float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)),
+                                body.shape.height / 2 + 0.0005, float(rng.uniform(*step.yaw)))
+                    poly = self.footprint(name, cand)
+                    if poly[:, 0].min() < x0 or poly[:, 0].max() > x1 or poly[:, 1].min() < y0 or poly[:, 1].max() > y1:
+                        continue
+                    if all(_separated(poly, q, step.gap) for q in placed):
+                        break
+                else:
                     break
-            else:
-                raise VslError(f"could not lay out {name!r} without overlap in region {step.region}")
-            self.set_pose(name, cand)
-            placed.append((cand, r))
-        self.settle()
+                placed.append(poly)
+                poses.append((name, cand))
+            if len(poses) == len(step.names):
+                for name, cand in poses:
+                    self.set_pose(name, cand)
+                self.settle()
+                return
+        raise VslError(f"could not lay out {', '.join(step.names)} without overlap in region {step.region}")
 
     @staticmethod
     def _in_workspace(pose: Pose) -> bool:
         return abs(pose.x) < 0.45 and abs(pose.y) < 0.40
 
     def lay_out(self, steps, rng: np.random.Generator) -> None:
+        """Reset the layout, then apply the placements and samples ``steps`` in order."""
+        self.reset_layout()
         for step in steps:
             if isinstance(step, Sample):
                 self.sample(step, rng)
@@ -223,3 +253,15 @@ class Scene:
 
     def close(self) -> None:
         shutil.rmtree(self._scratch, ignore_errors=True)
+
+
+def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+    """Whether convex polygons ``a`` and ``b`` are at least ``gap`` apart along some edge normal."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([edges[:, 1], -edges[:, 0]], 1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True) + 1e-12
+        pa, pb = a @ normals.T, b @ normals.T
+        if np.any((pa.min(0) - pb.max(0) >= gap) | (pb.min(0) - pa.max(0) >= gap)):
+            return True
+    return False

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
@@ -22,6 +22,7 @@ class SimWorld:
     scene: Scene
     task: TaskSpec
     robot: object | None = None
+    truth_log: list = field(default_factory=list)  # per executed command: ground truth, for scoring only
 
     @classmethod
     def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
@@ -46,8 +47,16 @@ class SimWorld:
     def execute(self, command: PickPlace) -> ExecutionReport:
         if self.robot is None:
             return ExecutionReport(False, "this world has no arm")
+        from sim.scoring import moved_object, snapshot_poses, support_of
+
+        before = snapshot_poses(self.scene)
         report = self.robot.execute(command)  # type: ignore[attr-defined]
         self.scene.settle()
+        after = snapshot_poses(self.scene)
+        name, dist = moved_object(before, after)
+        self.truth_log.append({"moved": name, "distance": dist,
+                               "support": support_of(self.scene, name) if name else None,
+                               "pose": after[name] if name else None})
         return report
 
     def close(self) -> None:

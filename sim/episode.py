@@ -1,0 +1,122 @@
+"""One episode on the simulated bench: the tutor demonstrates, the robot learns from the
+images, the world is laid out anew, the robot reproduces, ground truth scores it.
+
+This is the experiment bench that the command line, the tests and the benchmarks
+drive. Learning and reproduction get only images, the calibration the robot computes
+from the fiducials, and the arm; the ground truth used for scoring stays here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from sim.camera import CameraSpec
+from sim.scoring import check_placement, pose_dict, score_task
+from sim.taskspec import TaskSpec
+from sim.tutor import record_demonstration
+from sim.world import SimWorld
+from vsl.calibrators import FiducialCalibrator
+from vsl.demonstration import Demonstration
+from vsl.learning import LearnParams, LearnedTask, learn
+from vsl.matching import MatchParams
+from vsl.reproduction import ReproductionResult, reproduce_direct
+
+Progress = Callable[[int, int, str], None]
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    mode: str = "direct"
+    seed: int = 0
+    camera: CameraSpec = field(default_factory=CameraSpec)
+    reproduction_camera: CameraSpec | None = None  # None: the same camera
+    match: MatchParams = field(default_factory=MatchParams)
+    learn: LearnParams = field(default_factory=LearnParams)
+    classify: bool = False
+
+
+def demonstrate(task: TaskSpec, config: EpisodeConfig) -> Demonstration:
+    rng = np.random.default_rng([config.seed, 1])
+    with SimWorld.create(task, config.camera, with_robot=False) as world:
+        world.lay_out_demonstration(rng)
+        demo = record_demonstration(world.scene, task)
+    return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": world.scene.fiducials.to_dict()})
+
+
+class _ScoredWorld:
+    """The world as the robot sees it, with each executed step judged on ground truth right after it."""
+
+    def __init__(self, world: SimWorld, task: TaskSpec):
+        self.world, self.task = world, task
+        self.step_checks: list[list] = []
+
+    def observe(self):
+        return self.world.observe()
+
+    def execute(self, command):
+        report = self.world.execute(command)
+        scene = self.world.scene
+        self.step_checks.append([check_placement(scene, op, self.task.scoring) for op in self.task.demo_operations])
+        return report
+
+
+def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
+              progress: Progress | None = None) -> dict:
+    if config.mode != "direct":
+        raise ValueError(f"unknown mode {config.mode!r}")
+    rng = np.random.default_rng([config.seed, 2])
+    camera = config.reproduction_camera or config.camera
+    with SimWorld.create(task, camera, with_robot=True) as world:
+        world.lay_out_reproduction(rng)
+        scored = _ScoredWorld(world, task)
+        calibrator = FiducialCalibrator(world.scene.fiducials)
+        result: ReproductionResult = reproduce_direct(scored, learned, calibrator, config.match,
+                                                      classify=config.classify, progress=progress)
+        steps = []
+        executed = 0
+        for step in result.steps:
+            entry = step.to_dict()
+            op = task.demo_operations[step.operation - 1]
+            entry["expected"] = {"object": op.object, "relation": "on" if op.on else "near" if op.near else "at",
+                                 "reference": op.on or op.near or "table"}
+            if step.report is not None:
+                truth = world.truth_log[executed]
+                check = scored.step_checks[executed][step.operation - 1]
+                executed += 1
+                entry["truth"] = {"moved": truth["moved"], "support": truth["support"],
+                                  "pose": pose_dict(truth["pose"]) if truth["pose"] else None,
+                                  "position_error_mm": 1000 * check.xy_error,
+                                  "yaw_error_deg": math.degrees(check.yaw_error),
+                                  "z_error_mm": 1000 * check.z_error}
+                entry["succeeded"] = bool(step.ok and truth["moved"] == op.object and check.holds)
+                if not entry["succeeded"] and not entry["reason"]:
+                    entry["reason"] = check.why or f"moved {truth['moved']} instead of {op.object}"
+            else:
+                entry["succeeded"] = False
+            steps.append(entry)
+        score = score_task(world.scene, task)
+        return {"reproduction": result.to_dict(), "steps": steps, "score": score.to_dict(),
+                "success": score.success}
+
+
+def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> dict:
+    t0 = time.perf_counter()
+    demo = demonstrate(task, config)
+    t1 = time.perf_counter()
+    learned = learn(demo, config.learn)
+    t2 = time.perf_counter()
+    out = reproduce(task, learned, config, progress)
+    t3 = time.perf_counter()
+    return {"task": task.name, "mode": config.mode, "seed": config.seed, "success": out["success"],
+            "operations": out["steps"], "score": out["score"],
+            "timings": {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2,
+                        "wall_s": t3 - t0},
+            "learned": learned.to_dict()}
+
+
+__all__ = ["EpisodeConfig", "demonstrate", "reproduce", "run_episode"]

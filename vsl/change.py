@@ -1,0 +1,83 @@
+"""What changed between a pre-action and a post-action view: image subtraction and thresholding.
+
+Section 4.4.2: the two rectified images are subtracted, the difference is thresholded
+and cleaned, and its connected regions are the places where the tutor picked and
+placed. With depth, a region where the surface got lower is a pick (the object left)
+and one where it got higher is a place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from vsl.view import TopView, require_same_canvas
+
+
+@dataclass(frozen=True)
+class ChangeParams:
+    colour_threshold: int = 40  # grey levels, largest channel difference
+    height_threshold: float = 0.004  # metres
+    min_area: float = 3e-4  # m^2, smaller regions are noise
+    blur_sigma: float = 1.0  # canvas pixels
+    merge_distance: float = 0.006  # regions closer than this are one region (m)
+
+
+@dataclass(frozen=True, eq=False)
+class Region:
+    """One connected changed region on the canvas."""
+
+    mask: np.ndarray  # (h, w) bool
+    area: float  # m^2
+    centroid: np.ndarray  # plane (x, y), metres
+    height_change: float  # mean post - pre height over the region (m), 0 without depth
+
+    @property
+    def bbox(self) -> tuple[int, int, int, int]:
+        rows, cols = np.nonzero(self.mask)
+        return int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1
+
+
+@dataclass(frozen=True, eq=False)
+class Change:
+    mask: np.ndarray  # thresholded difference after cleaning
+    difference: np.ndarray  # grey-level difference image (uint8), for pictures
+    regions: tuple[Region, ...]  # largest first
+
+
+def detect_changes(pre: TopView, post: TopView, params: ChangeParams | None = None) -> Change:
+    """Subtract ``post`` from ``pre`` and return the cleaned mask and its regions."""
+    params = params or ChangeParams()
+    require_same_canvas(pre, post)
+    res = pre.canvas.resolution
+    a = cv2.GaussianBlur(pre.rgb, (0, 0), params.blur_sigma).astype(np.int16)
+    b = cv2.GaussianBlur(post.rgb, (0, 0), params.blur_sigma).astype(np.int16)
+    diff = np.abs(a - b).max(axis=2).astype(np.uint8)
+    mask = diff > params.colour_threshold
+    dh = None
+    if pre.height is not None and post.height is not None:
+        dh = post.height - pre.height
+        with np.errstate(invalid="ignore"):
+            mask |= np.abs(dh) > params.height_threshold
+    mask &= pre.valid & post.valid
+    m8 = mask.astype(np.uint8)
+    m8 = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    k = max(3, int(round(params.merge_distance / res)) | 1)
+    m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(m8, connectivity=8)
+    regions = []
+    for i in range(1, n):
+        area = stats[i, cv2.CC_STAT_AREA] * res * res
+        if area < params.min_area:
+            continue
+        rmask = labels == i
+        change = 0.0
+        if dh is not None:
+            vals = dh[rmask]
+            vals = vals[np.isfinite(vals)]
+            change = float(vals.mean()) if len(vals) else 0.0
+        regions.append(Region(rmask, float(area), pre.to_table(cents[i]), change))
+    regions.sort(key=lambda r: -r.area)
+    return Change(m8.astype(bool), diff, tuple(regions))

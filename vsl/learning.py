@@ -1,0 +1,315 @@
+"""Part I of Algorithm 4.7: learn each demonstrated operation from its two images alone.
+
+For every operation the pre- and post-action images are rectified (:class:`TopView`),
+subtracted (:func:`~vsl.change.detect_changes`) and the changed regions split into
+the pick region (the surface got lower, or the object's features left it) and the
+place region. In each, the object's top face gives its pose: centre and long-axis
+angle from the minimum-area rectangle of the face, height from depth, corrected for
+parallax. The rotation between pick and place comes from matching the object's own
+features (eqs. 4.1–4.5). The operation keeps a pre-pick observation (the object, in a
+frame the size of the biggest object) and a pre-place observation (the place's
+context before the object arrived, in a frame 2.5 times that), the observations
+``O_pre`` and ``O_post`` that reproduction looks for in a new world.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from vsl.change import Change, ChangeParams, Region, detect_changes
+from vsl.demonstration import Demonstration
+from vsl.errors import VslError
+from vsl.geometry import Pose, wrap_angle
+from vsl.homography import apply, decompose
+from vsl.matching import fit_similarity, putative_matches
+from vsl.view import Features, TopView, table_canvas
+
+
+class LearningError(VslError):
+    """An operation cannot be learned (nothing moved, several objects moved, ...)."""
+
+    def __init__(self, message: str, operation: int | None = None):
+        super().__init__(message)
+        self.operation = operation
+
+
+@dataclass(frozen=True)
+class LearnParams:
+    resolution: float = 0.001
+    change: ChangeParams = field(default_factory=ChangeParams)
+    place_frame_factor: float = 2.5  # pre-place frame = factor x biggest object (paper: 2-3)
+    default_thickness: float = 0.02  # used when there is no depth
+    top_band: float = 0.005  # the top face: within this of the region's highest point (m)
+    min_region_ratio: float = 0.25  # a third region this large relative to the second means two objects moved
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The perceived top face of an object: centre, long-axis angle, size, height of its top."""
+
+    centre: np.ndarray  # true (x, y), metres
+    yaw: float  # long-axis angle, radians in (-pi/2, pi/2]
+    size: tuple[float, float]  # length (long side), width (m)
+    top: float  # height of the top face above the table (m)
+    polygon: np.ndarray  # (4, 2) corners, true table metres
+
+    def to_dict(self) -> dict:
+        return {"x": float(self.centre[0]), "y": float(self.centre[1]), "theta_deg": math.degrees(self.yaw),
+                "length": self.size[0], "width": self.size[1], "top": self.top}
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """A learned observation: a frame of a demonstration view around an anchor point."""
+
+    operation: int
+    kind: str  # "pre" (pre-pick: the object) or "post" (pre-place: the place's context)
+    view: TopView
+    anchor: np.ndarray  # true (x, y) of the pick or place point
+    frame: float  # side of the captured frame (m)
+    min_frame: float  # the smallest feasible frame (m), where matching starts
+    core: Features  # features inside the smallest frame (the object, or the place's context)
+    exclude: np.ndarray | None = None  # canvas pixels that do not belong to the observation
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedOperation:
+    index: int  # 1-based
+    pick: Footprint
+    place: Footprint
+    rotation: float  # yaw change from pick to place (radians)
+    thickness: float  # object height (m)
+    pre_observation: Observation
+    post_observation: Observation
+    change: Change
+    pick_region: Region
+    place_region: Region
+    object_matches: tuple[np.ndarray, np.ndarray]  # matched (pre, post) feature positions
+    seconds: float
+
+    @property
+    def name(self) -> str:
+        return f"operation {self.index}"
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedTask:
+    operations: tuple[LearnedOperation, ...]
+    biggest_object: float  # side of the biggest object's bounding square (m)
+    views: tuple[TopView, ...]  # the demonstration views, first pre then each post
+    seconds: float
+
+    def to_dict(self) -> dict:
+        ops = []
+        for op in self.operations:
+            ops.append({
+                "operation": op.index,
+                "pick": {**op.pick.to_dict(), "grasp_z": op.pick.top - op.thickness / 2},
+                "place": {**op.place.to_dict(), "release_z": op.place.top - op.thickness / 2},
+                "rotation_deg": math.degrees(op.rotation),
+                "thickness": op.thickness,
+                "object_feature_matches": int(len(op.object_matches[0])),
+                "pre_frame": op.pre_observation.frame,
+                "post_frame": op.post_observation.frame,
+                "seconds": op.seconds,
+            })
+        return {"format": "vsl-learned/1", "biggest_object": self.biggest_object, "operations": ops,
+                "seconds": self.seconds}
+
+
+# ------------------------------------------------------------------------- geometry
+
+def _rect_yaw(rect) -> tuple[float, tuple[float, float]]:
+    (_, _), (w, h), ang = rect
+    if w >= h:
+        yaw, size = math.radians(ang), (w, h)
+    else:
+        yaw, size = math.radians(ang + 90.0), (h, w)
+    yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2  # long axis, modulo 180 degrees
+    return yaw, size
+
+
+def top_face(view: TopView, region_mask: np.ndarray, band: float) -> tuple[np.ndarray, float]:
+    """The part of a region that is the top face of what stands there, and its height."""
+    if view.height is None:
+        return region_mask, 0.0
+    h = view.height[region_mask]
+    h = h[np.isfinite(h)]
+    if len(h) < 10:
+        return region_mask, 0.0
+    top = float(np.percentile(h, 97))
+    with np.errstate(invalid="ignore"):
+        face = region_mask & (view.height >= top - band)
+    face8 = cv2.morphologyEx(face.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(face8, connectivity=8)
+    if n <= 1:
+        return region_mask, top
+    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    face = labels == biggest
+    return face, float(np.median(view.height[face][np.isfinite(view.height[face])]))
+
+
+def footprint(view: TopView, region_mask: np.ndarray, band: float) -> Footprint:
+    face, top = top_face(view, region_mask, band)
+    contours, _ = cv2.findContours(face.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
+    # pixel edges, not centres: the contour runs through boundary pixel centres
+    true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
+    rect = cv2.minAreaRect((true * 1000.0).astype(np.float32))
+    yaw, (length, width) = _rect_yaw(rect)
+    res_mm = view.canvas.resolution * 1000.0
+    corners = cv2.boxPoints(rect) / 1000.0
+    centre = np.array(rect[0], float) / 1000.0
+    return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
+
+
+def _dilate(mask: np.ndarray, px: int) -> np.ndarray:
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * px + 1, 2 * px + 1))
+    return cv2.dilate(mask.astype(np.uint8), k) > 0
+
+
+def _features_in(view: TopView, mask: np.ndarray) -> Features:
+    f = view.features()
+    if len(f) == 0:
+        return f
+    pix = np.round(view.to_pixels(view.plane_xy(f.xy, f.height))).astype(int)
+    h, w = mask.shape
+    ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
+    keep = np.zeros(len(f), bool)
+    keep[ok] = mask[pix[ok, 1], pix[ok, 0]]
+    return f.subset(keep)
+
+
+def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
+                      ) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
+    a = _features_in(pre, _dilate(pick_mask, 2))
+    b = _features_in(post, _dilate(place_mask, 2))
+    ia, ib = putative_matches(a, b, k=2)
+    if len(ia) < 3:
+        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
+    t, inl = fit_similarity(a.xy[ia], b.xy[ib], 0.004)
+    if t is None:
+        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
+    return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
+
+
+# ------------------------------------------------------------------------- learning
+
+def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: LearnParams,
+                   ) -> tuple[Region, Region]:
+    regions = change.regions
+    name = f"operation {i}"
+    if not regions:
+        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)", i)
+    if len(regions) >= 3 and regions[2].area >= params.min_region_ratio * regions[1].area:
+        raise LearningError(f"{name}: more than one object moved ({len(regions)} changed regions); "
+                            "demonstrate one object per operation", i)
+    if len(regions) == 1:
+        return regions[0], regions[0]
+    r1, r2 = regions[0], regions[1]
+    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > 0.004:
+        if r1.height_change < 0 < r2.height_change:
+            return r1, r2
+        if r2.height_change < 0 < r1.height_change:
+            return r2, r1
+        raise LearningError(f"{name}: more than one object moved (both changed regions got "
+                            f"{'lower' if r1.height_change < 0 else 'higher'})", i)
+    # without depth: the object's features moved from the pick region to the place region
+    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask)
+    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask)
+    return (r1, r2) if n12 >= n21 else (r2, r1)
+
+
+def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> dict:
+    """Learn one operation; returns the parts (observations are made once all sizes are known)."""
+    t0 = time.perf_counter()
+    change = detect_changes(pre, post, params.change)
+    pick_region, place_region = _split_regions(i, pre, post, change, params)
+    pick = footprint(pre, pick_region.mask, params.top_band)
+    place = footprint(post, place_region.mask, params.top_band)
+    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask)
+    if t is not None and n_inl >= 4:
+        # the features say how the object turned; the place footprint's axis (known modulo its
+        # symmetry) is the more precise angle, so take the axis closest to the features' answer
+        predicted = pick.yaw + decompose(t).theta
+        period = math.pi / 2 if place.size[0] < 1.15 * place.size[1] else math.pi
+        place_yaw = place.yaw + period * round((predicted - place.yaw) / period)
+        rotation = place_yaw - pick.yaw
+    else:
+        rotation = wrap_angle(place.yaw - pick.yaw)
+        place_yaw = place.yaw
+    place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
+    if pre.height is not None and post.height is not None:
+        below = post.height_at(pick.centre)
+        thickness = max(0.005, pick.top - below)
+    else:
+        thickness = params.default_thickness
+    return {"index": i, "pick": pick, "place": place, "rotation": wrap_angle(rotation), "thickness": thickness,
+            "change": change, "pick_region": pick_region, "place_region": place_region, "pairs": pairs,
+            "seconds": time.perf_counter() - t0}
+
+
+def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
+               limit: float) -> tuple[float, Features]:
+    feats = view.features()
+    if exclude is not None:
+        feats = feats.subset(~_features_mask(view, feats, exclude))
+    while True:
+        core = feats.within(anchor, side / 2)
+        if len(core) >= need or side >= limit:
+            return side, core
+        side *= 1.25
+
+
+def _features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarray:
+    pix = np.round(view.to_pixels(view.plane_xy(feats.xy, feats.height))).astype(int)
+    h, w = mask.shape
+    ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
+    out = np.zeros(len(feats), bool)
+    out[ok] = mask[pix[ok, 1], pix[ok, 0]]
+    return out
+
+
+def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask:
+    """Learn every operation of ``demo`` from its images; see the module docstring."""
+    params = params or LearnParams()
+    t0 = time.perf_counter()
+    canvas = table_canvas(demo.calibration, params.resolution)
+    views = [TopView.from_snapshot(demo.operations[0].pre, demo.calibration, canvas)]
+    for k, op in enumerate(demo.operations):
+        if k > 0 and op.pre is not demo.operations[k - 1].post and not np.array_equal(op.pre.rgb, demo.operations[k - 1].post.rgb):
+            views.append(TopView.from_snapshot(op.pre, demo.calibration, canvas))
+        views.append(TopView.from_snapshot(op.post, demo.calibration, canvas))
+    # pair each operation with its pre and post views (consecutive operations share a view)
+    pairs = []
+    vi = 0
+    for k, op in enumerate(demo.operations):
+        pre = views[vi]
+        post = views[vi + 1]
+        pairs.append((pre, post))
+        vi += 1
+        if k + 1 < len(demo.operations) and not np.array_equal(demo.operations[k + 1].pre.rgb, op.post.rgb):
+            vi += 1
+    parts = [learn_operation(k + 1, pre, post, params) for k, (pre, post) in enumerate(pairs)]
+    biggest = max(max(p["pick"].size) for p in parts)
+    world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
+    ops = []
+    for p, (pre, post) in zip(parts, pairs):
+        t1 = time.perf_counter()
+        moved = _dilate(p["pick_region"].mask, 3)
+        obj_side = max(p["pick"].size) * 1.15
+        obj_core = _features_in(pre, _dilate(p["pick_region"].mask, 2))
+        pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, biggest, obj_side, obj_core,
+                              exclude=None)
+        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, 8, world_side)
+        post_obs = Observation(p["index"], "post", pre, p["place"].centre, params.place_frame_factor * biggest,
+                               side, ctx, exclude=moved)
+        ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,
+                                    post_obs, p["change"], p["pick_region"], p["place_region"], p["pairs"],
+                                    p["seconds"] + time.perf_counter() - t1))
+    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0)

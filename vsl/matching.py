@@ -1,0 +1,350 @@
+"""Finding a learned observation in a world view: ``findBestMatch`` of Algorithm 4.7.
+
+Two matchers sit behind one small interface, :class:`Matcher`:
+
+- :class:`SiftRansacMatcher` (the default, section 4.4.2): SIFT descriptors of the
+  observation are matched to the world's, and RANSAC fits the transform ``T_sift``
+  between their table positions. Repeated look-alike objects (three identical roofs)
+  give several *instances*: RANSAC is run again on what the previous instance did not
+  explain.
+- :class:`TemplateMatcher` (window search): the observation's image patch is slid
+  over the world at a set of rotations and scored by normalised cross-correlation,
+  for objects with too few features.
+
+:func:`find_best_match` takes the candidates of the smallest feasible frame and, with
+the *adaptive frame* of the roof-placement experiment, grows the frame (1.5x a step,
+up to the whole world) and compares the observation's wider context with the world's
+around each candidate until a single candidate is left. The rotation angle of the
+winner comes from the decomposition of eqs. 4.1–4.5 (:mod:`vsl.homography`).
+All positions are table metres (see :mod:`vsl.view`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from vsl.errors import VslError
+from vsl.homography import apply, decompose
+from vsl.view import Features, TopView
+
+
+class NotFoundError(VslError):
+    """An observation has no match in the world."""
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One place in the world where an observation matches."""
+
+    transform: np.ndarray  # 3x3, demonstration table (x, y) -> world table (x, y)
+    inliers: int
+    score: float
+    method: str
+    pairs: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # matched (demo, world) positions
+
+    @property
+    def theta(self) -> float:
+        return decompose(self.transform).theta
+
+
+@dataclass(frozen=True, eq=False)
+class Match:
+    """The best match of an observation: where its anchor is in the world and by how much it turned."""
+
+    candidate: Candidate
+    point: np.ndarray  # world (x, y) of the observation's anchor
+    theta: float  # rotation of the world relative to the observation (radians)
+    frame: float  # the frame side (m) at which the match was decided
+    candidates: tuple[Candidate, ...] = ()
+    frame_scores: tuple[tuple[float, tuple[float, ...]], ...] = ()  # per frame size: candidate scores
+
+    @property
+    def inliers(self) -> int:
+        return self.candidate.inliers
+
+
+@dataclass(frozen=True, eq=False)
+class ObservationLike(Protocol):
+    """What matching needs of an observation (see :class:`vsl.learning.Observation`)."""
+
+    view: TopView
+    anchor: np.ndarray
+    min_frame: float
+    core: Features
+    exclude: np.ndarray | None
+
+
+class Matcher(Protocol):
+    name: str
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int) -> list[Candidate]:
+        ...
+
+
+# ----------------------------------------------------------------------------------- SIFT
+
+def putative_matches(a: Features, b: Features, k: int = 4, max_distance: float = 320.0,
+                     spread: float = 1.3) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (ia, ib) of descriptor matches from ``a`` to ``b``.
+
+    Lowe's ratio test would reject every match of an object that has an identical
+    twin in the world, so each feature of ``a`` keeps its ``k`` nearest neighbours in
+    ``b`` that are within ``spread`` times the nearest distance (and ``max_distance``).
+    """
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    k = min(k, len(b))
+    bf = cv2.BFMatcher(cv2.NORM_L2)
+    knn = bf.knnMatch(a.descriptors, b.descriptors, k=k)
+    ia, ib = [], []
+    for row in knn:
+        if not row:
+            continue
+        best = row[0].distance
+        if best > max_distance:
+            continue
+        for m in row:
+            if m.distance <= spread * best + 1e-6 and m.distance <= max_distance:
+                ia.append(m.queryIdx)
+                ib.append(m.trainIdx)
+    return np.asarray(ia, int), np.asarray(ib, int)
+
+
+def fit_similarity(src: np.ndarray, dst: np.ndarray, threshold: float, model: str = "similarity",
+                   ) -> tuple[np.ndarray | None, np.ndarray]:
+    """RANSAC fit of ``dst ~ T src`` (metres); returns (3x3 T or None, inlier mask)."""
+    if len(src) < 3:
+        return None, np.zeros(len(src), bool)
+    s, d = (src * 1000.0).astype(np.float32), (dst * 1000.0).astype(np.float32)
+    thr = threshold * 1000.0
+    if model == "homography" and len(src) >= 4:
+        h, inl = cv2.findHomography(s, d, cv2.RANSAC, thr, maxIters=2000, confidence=0.995)
+        if h is None:
+            return None, np.zeros(len(src), bool)
+        t = h
+    else:
+        a, inl = cv2.estimateAffinePartial2D(s, d, method=cv2.RANSAC, ransacReprojThreshold=thr,
+                                             maxIters=2000, confidence=0.995, refineIters=10)
+        if a is None:
+            return None, np.zeros(len(src), bool)
+        t = np.vstack([a, [0, 0, 1]])
+    scale = np.diag([1e-3, 1e-3, 1.0])
+    t = scale @ t @ np.linalg.inv(scale)
+    return t, inl.ravel().astype(bool)
+
+
+@dataclass
+class SiftRansacMatcher:
+    """SIFT + RANSAC (section 4.4.2), several instances for look-alike objects."""
+
+    name: str = "sift"
+    threshold: float = 0.004  # RANSAC reprojection threshold, metres
+    min_inliers: int = 6
+    max_scale_change: float = 0.2
+    model: str = "similarity"  # or "homography", the paper's 8-dof T_sift
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+        core = observation.core
+        wf = world.features()
+        ia, ib = putative_matches(core, wf)
+        out: list[Candidate] = []
+        alive = np.ones(len(ia), bool)
+        radius = max(observation.min_frame, 0.02)
+        while len(out) < max_candidates and alive.sum() >= self.min_inliers:
+            src, dst = core.xy[ia[alive]], wf.xy[ib[alive]]
+            t, inl = fit_similarity(src, dst, self.threshold, self.model)
+            if t is None or inl.sum() < self.min_inliers:
+                break
+            d = decompose(t)
+            idx = np.flatnonzero(alive)
+            ok_scale = np.all(np.abs(np.abs(d.scales) - 1.0) <= self.max_scale_change) and not d.is_reflection
+            # count each demonstration feature once
+            n_unique = len(np.unique(ia[idx[inl]]))
+            if ok_scale and n_unique >= self.min_inliers:
+                out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl])))
+            # remove everything this instance explains (and the inliers themselves)
+            centre = apply(t, observation.anchor)
+            near = np.linalg.norm(wf.xy[ib] - centre, axis=1) < radius
+            alive &= ~near
+            alive[idx[inl]] = False
+        out.sort(key=lambda c: -c.score)
+        return out
+
+
+# ------------------------------------------------------------------------------ template
+
+@dataclass
+class TemplateMatcher:
+    """Window search: rotated templates of the observation scored by normalised cross-correlation."""
+
+    name: str = "template"
+    angle_step_deg: float = 10.0
+    min_score: float = 0.6
+    downsample: int = 2
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+        demo = observation.view
+        half = observation.min_frame / 2
+        patch, pmask = _patch(demo, observation.anchor, half, observation.exclude)
+        if patch is None:
+            return []
+        f = self.downsample
+        wimg = cv2.resize(world.gray, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        tpl0 = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        msk0 = cv2.resize(pmask.astype(np.uint8) * 255, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
+        res = demo.canvas.resolution * f
+        found: list[tuple[float, float, float, float]] = []  # score, col, row, theta
+        for ang in np.arange(-180.0, 180.0, self.angle_step_deg):
+            rot = cv2.getRotationMatrix2D(((tpl0.shape[1] - 1) / 2, (tpl0.shape[0] - 1) / 2), ang, 1.0)
+            tpl = cv2.warpAffine(tpl0, rot, tpl0.shape[::-1], flags=cv2.INTER_LINEAR)
+            msk = cv2.warpAffine(msk0, rot, msk0.shape[::-1], flags=cv2.INTER_NEAREST)
+            if msk.sum() < 255 * 20 or tpl.shape[0] >= wimg.shape[0] or tpl.shape[1] >= wimg.shape[1]:
+                continue
+            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCORR_NORMED, mask=msk)
+            r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
+            for _ in range(max_candidates):
+                _, mx, _, loc = cv2.minMaxLoc(r)
+                if mx < self.min_score:
+                    break
+                found.append((float(mx), loc[0] + (tpl.shape[1] - 1) / 2, loc[1] + (tpl.shape[0] - 1) / 2,
+                              math.radians(ang)))
+                rad = max(2, int(0.5 * min(tpl.shape)))
+                cv2.circle(r, loc, rad, 0.0, -1)
+        found.sort(key=lambda x: -x[0])
+        out: list[Candidate] = []
+        for score, col, row, ang in found:
+            # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
+            theta = ang
+            centre = world.to_table(np.array([col * f, row * f]))
+            if any(np.linalg.norm(apply(c.transform, observation.anchor) - centre) < half for c in out):
+                continue
+            c, s = math.cos(theta), math.sin(theta)
+            a = observation.anchor
+            t = np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
+                          [0, 0, 1.0]])
+            out.append(Candidate(t, 0, score, self.name))
+            if len(out) >= max_candidates:
+                break
+        del res
+        return out
+
+
+def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
+           ) -> tuple[np.ndarray | None, np.ndarray]:
+    c0, r0 = view.to_pixels(centre - np.array([half, -half]))
+    c1, r1 = view.to_pixels(centre + np.array([half, -half]))
+    c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
+    c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
+    if c1 - c0 < 4 or r1 - r0 < 4:
+        return None, np.zeros((0, 0), bool)
+    patch = view.gray[r0:r1, c0:c1]
+    mask = view.valid[r0:r1, c0:c1].copy()
+    if exclude is not None:
+        mask &= ~exclude[r0:r1, c0:c1]
+    return patch, mask
+
+
+# ------------------------------------------------------------------------- context score
+
+def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float) -> float:
+    """Normalised cross-correlation of the observation's frame of side ``side`` with the world
+    seen through ``candidate`` (the world warped into the demonstration's frame)."""
+    demo = observation.view
+    half = side / 2
+    res = demo.canvas.resolution
+    n = max(8, int(round(side / res)))
+    a = observation.anchor
+    # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
+    frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
+    demo_to_canvas = demo.canvas.affine()
+    world_to_canvas = world.canvas.affine()
+    m_demo = demo_to_canvas @ frame_to_demo
+    m_world = world_to_canvas @ candidate.transform @ frame_to_demo
+    dpatch = cv2.warpPerspective(demo.gray, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    wpatch = cv2.warpPerspective(world.gray, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    valid = cv2.warpPerspective(demo.valid.astype(np.uint8), m_demo, (n, n),
+                                flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+    valid &= cv2.warpPerspective(world.valid.astype(np.uint8), m_world, (n, n),
+                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+    if observation.exclude is not None:
+        ex = cv2.warpPerspective(observation.exclude.astype(np.uint8), m_demo, (n, n),
+                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+        valid &= ~ex
+    if valid.sum() < 16:
+        return 0.0
+    x = dpatch[valid].astype(np.float32)
+    y = wpatch[valid].astype(np.float32)
+    x -= x.mean()
+    y -= y.mean()
+    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
+    if den < 1e-6:
+        return 1.0 if float(np.abs(x - y).mean()) < 8 else 0.0
+    return float((x * y).sum() / den)
+
+
+# ---------------------------------------------------------------------------- best match
+
+MATCHERS: dict[str, type] = {"sift": SiftRansacMatcher, "template": TemplateMatcher}
+
+
+def get_matcher(name: str) -> Matcher:
+    try:
+        return MATCHERS[name]()
+    except KeyError:
+        raise VslError(f"unknown matcher {name!r} (known: {', '.join(sorted(MATCHERS))}, auto)") from None
+
+
+@dataclass(frozen=True)
+class MatchParams:
+    matcher: str = "auto"  # "sift", "template" or "auto" (template when the observation has few features)
+    adaptive: bool = True
+    growth: float = 1.5
+    keep_margin: float = 0.08  # candidates within this NCC of the best survive a frame step
+    min_features: int = 8
+    max_candidates: int = 6
+
+
+def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
+                    what: str = "observation") -> Match:
+    """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
+
+    Without the adaptive frame the candidate with the most support in the smallest
+    frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
+    ``what`` when nothing matches.
+    """
+    params = params or MatchParams()
+    name = params.matcher
+    if name == "auto":
+        name = "sift" if len(observation.core) >= params.min_features else "template"
+    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
+    if not cands and name == "sift" and params.matcher == "auto":
+        cands = get_matcher("template").candidates(observation, world, params.max_candidates)
+    if not cands:
+        raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)")
+    side = observation.min_frame
+    history: list[tuple[float, tuple[float, ...]]] = []
+    alive = list(cands)
+    if params.adaptive and len(alive) > 1:
+        world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
+        scores = [context_score(observation, world, c, side) for c in alive]
+        history.append((side, tuple(scores)))
+        while len(alive) > 1:
+            best = max(scores)
+            keep = [i for i, s in enumerate(scores) if s >= best - params.keep_margin]
+            alive = [alive[i] for i in keep]
+            scores = [scores[i] for i in keep]
+            if len(alive) == 1 or side >= world_side:
+                break
+            side = min(side * params.growth, world_side)
+            scores = [context_score(observation, world, c, side) for c in alive]
+            history.append((side, tuple(scores)))
+        winner = alive[int(np.argmax(scores))]
+    else:
+        winner = alive[0]
+    point = apply(winner.transform, observation.anchor)
+    return Match(winner, point, winner.theta, side, tuple(cands), tuple(history))

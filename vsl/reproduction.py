@@ -1,0 +1,185 @@
+"""Part II of Algorithm 4.7: reproduce learned operations in a new world by direct replay.
+
+For each learned operation, in the demonstrated order (or, in classification mode,
+the operation whose pre-pick observation matches the world best), the robot looks at
+the world, finds the best match of the pre-pick observation (where the object is and
+by how much it is turned, ``theta_pick``) and of the pre-place observation (where it
+goes, ``theta_place``), turns them into a :class:`~vsl.geometry.PickPlace` command and
+has the world execute it. Grounding one operation is :func:`ground`; it needs nothing
+but a view of the world, so the symbolic planner uses it too.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+
+from vsl.calibration import Calibration, Canvas
+from vsl.errors import VslError
+from vsl.geometry import PickPlace, Pose, wrap_angle
+from vsl.learning import LearnedOperation, LearnedTask
+from vsl.matching import Match, MatchParams, NotFoundError, find_best_match
+from vsl.view import TopView
+from vsl.world import ExecutionReport, Snapshot, World
+
+Calibrator = Callable[[Snapshot], Calibration]
+Progress = Callable[[int, int, str], None]
+
+
+@dataclass(frozen=True)
+class GraspParams:
+    place_clearance: float = 0.002  # release the object this far above its support (m)
+    max_grasp_depth: float = 0.015  # grasp at most this far below the object's top (m)
+
+
+@dataclass(frozen=True, eq=False)
+class GroundedAction:
+    """One learned operation grounded in a world view: where the object is, where it goes."""
+
+    operation: int
+    object_pose: Pose  # the object now: x, y, top height, long-axis yaw
+    target_pose: Pose  # the object after the place: x, y, top height, yaw
+    command: PickPlace
+    pick_match: Match
+    place_match: Match
+    perception_s: float
+
+    def to_dict(self) -> dict:
+        return {"operation": self.operation, "pick": self.object_pose.to_dict(), "place": self.target_pose.to_dict(),
+                "theta_pick_deg": math.degrees(self.pick_match.theta),
+                "theta_place_deg": math.degrees(self.place_match.theta),
+                "pick_inliers": self.pick_match.inliers, "place_inliers": self.place_match.inliers,
+                "pick_frame": self.pick_match.frame, "place_frame": self.place_match.frame,
+                "pick_candidates": len(self.pick_match.candidates),
+                "place_candidates": len(self.place_match.candidates),
+                "perception_s": self.perception_s}
+
+
+def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None,
+           grasp: GraspParams | None = None, pick_match: Match | None = None) -> GroundedAction:
+    """Find operation ``op``'s object and place in ``view`` and build the arm command."""
+    t0 = time.perf_counter()
+    grasp = grasp or GraspParams()
+    if pick_match is None:
+        pick_match = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick")
+    place_match = find_best_match(view, op.post_observation, match, what=f"{op.name}: the place")
+    obj_yaw = wrap_angle(op.pick.yaw + pick_match.theta)
+    target_yaw = wrap_angle(op.place.yaw + place_match.theta)
+    top = view.height_at(pick_match.point) if view.height is not None else op.pick.top
+    support = view.height_at(place_match.point) if view.height is not None else op.place.top - op.thickness
+    grip = min(op.thickness / 2, grasp.max_grasp_depth)
+    # fingers close across the object's width: perpendicular to its long axis
+    gripper_pick = obj_yaw + math.pi / 2
+    turn = wrap_angle(target_yaw - obj_yaw)
+    command = PickPlace(
+        Pose(float(pick_match.point[0]), float(pick_match.point[1]), top - grip, gripper_pick),
+        Pose(float(place_match.point[0]), float(place_match.point[1]),
+             support + op.thickness - grip + grasp.place_clearance, gripper_pick + turn))
+    return GroundedAction(op.index, Pose(float(pick_match.point[0]), float(pick_match.point[1]), top, obj_yaw),
+                          Pose(float(place_match.point[0]), float(place_match.point[1]), support + op.thickness,
+                               target_yaw),
+                          command, pick_match, place_match, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    operation: int
+    ok: bool
+    reason: str
+    grounded: GroundedAction | None
+    report: ExecutionReport | None
+    perception_s: float
+    execution_s: float
+
+    def to_dict(self) -> dict:
+        d = {"operation": self.operation, "ok": self.ok, "reason": self.reason}
+        if self.grounded is not None:
+            d.update(self.grounded.to_dict())
+            d["matching_s"] = d.pop("perception_s")
+        d.update(perception_s=self.perception_s, execution_s=self.execution_s)
+        if self.report is not None:
+            d["arm"] = {"ok": self.report.ok, "reason": self.report.reason,
+                        "grasp_force": self.report.grasp_force, "sim_time_s": self.report.duration_s}
+        return d
+
+
+@dataclass(frozen=True)
+class ReproductionResult:
+    mode: str
+    steps: tuple[StepResult, ...]
+    seconds: float
+
+    @property
+    def completed(self) -> bool:
+        return all(s.ok for s in self.steps)
+
+    def to_dict(self) -> dict:
+        return {"mode": self.mode, "completed": self.completed, "seconds": self.seconds,
+                "steps": [s.to_dict() for s in self.steps]}
+
+
+def look(world: World, calibrator: Calibrator, canvas: Canvas) -> TopView:
+    snap = world.observe()
+    return TopView.from_snapshot(snap, calibrator(snap), canvas)
+
+
+def reproduce_direct(world: World, learned: LearnedTask, calibrator: Calibrator,
+                     match: MatchParams | None = None, grasp: GraspParams | None = None,
+                     classify: bool = False, stop_on_failure: bool = True,
+                     progress: Progress | None = None) -> ReproductionResult:
+    """Replay the learned policy in ``world`` (Algorithm 4.7, lines 13–17).
+
+    With ``classify`` the robot does not follow the demonstrated order: at each turn it
+    searches the pre-pick observations not used yet for the best match in the world
+    (section 4.5.2, animals versus machines).
+    """
+    t0 = time.perf_counter()
+    canvas = learned.views[0].canvas
+    pending = list(learned.operations)
+    steps: list[StepResult] = []
+    total = len(pending)
+    while pending:
+        snap = world.observe()
+        view_t = time.perf_counter()  # perception: from the new image to poses and angles
+        view = TopView.from_snapshot(snap, calibrator(snap), canvas)
+        view.features()
+        if classify:
+            op, pick_m = _classify(view, pending, match)
+        else:
+            op, pick_m = pending[0], None
+        pending.remove(op)
+        try:
+            g = ground(op, view, match, grasp, pick_match=pick_m)
+        except NotFoundError as e:
+            steps.append(StepResult(op.index, False, str(e), None, None, time.perf_counter() - view_t, 0.0))
+            if stop_on_failure:
+                break
+            continue
+        perception = time.perf_counter() - view_t
+        e0 = time.perf_counter()
+        report = world.execute(g.command)
+        steps.append(StepResult(op.index, report.ok, report.reason, g, report, perception, time.perf_counter() - e0))
+        if progress is not None:
+            progress(len(steps), total, f"operation {op.index}")
+        if not report.ok and stop_on_failure:
+            break
+    return ReproductionResult("direct", tuple(steps), time.perf_counter() - t0)
+
+
+def _classify(view: TopView, pending: Iterable[LearnedOperation], match: MatchParams | None,
+              ) -> tuple[LearnedOperation, Match | None]:
+    best: tuple[float, LearnedOperation, Match | None] | None = None
+    for op in pending:
+        try:
+            m = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick")
+        except NotFoundError:
+            continue
+        if best is None or m.candidate.score > best[0]:
+            best = (m.candidate.score, op, m)
+    if best is None:
+        raise VslError("no learned object is in view")
+    return best[1], best[2]

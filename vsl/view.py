@@ -1,0 +1,195 @@
+"""The world seen from above: a camera frame rectified onto the table, with heights and features.
+
+A :class:`TopView` is what learning and matching work on. It holds the rectified RGB
+image on a :class:`~vsl.calibration.Canvas`, the height above the table of what is
+seen at each canvas pixel (when the camera gives depth), and the image's local
+features with their *true* table positions: a feature seen on the top of a 5 cm
+stack is moved from where its ray meets the table to where it really is
+(:func:`~vsl.calibration.correct_parallax`). Every position that leaves this module is
+in table metres, so nothing downstream depends on where the camera stood.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from vsl.calibration import Calibration, CameraPose, Canvas, height_map, rectify
+from vsl.errors import VslError
+from vsl.world import Snapshot
+
+DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel
+
+
+@dataclass(frozen=True)
+class Features:
+    """Local features φ: true table positions (N, 2) in metres, descriptors (N, D) float32."""
+
+    xy: np.ndarray
+    descriptors: np.ndarray
+    size: np.ndarray  # keypoint diameter in metres
+    height: np.ndarray  # height above the table of each feature (m)
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+    def subset(self, keep: np.ndarray) -> "Features":
+        return Features(self.xy[keep], self.descriptors[keep], self.size[keep], self.height[keep])
+
+    def within(self, centre: np.ndarray, half: float) -> "Features":
+        """The features inside the square of half-side ``half`` around ``centre`` (a frame)."""
+        d = np.abs(self.xy - np.asarray(centre)[None, :])
+        return self.subset(np.all(d <= half, axis=1))
+
+    @staticmethod
+    def concatenate(parts: list["Features"]) -> "Features":
+        if not parts:
+            return Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0))
+        return Features(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("xy", "descriptors", "size", "height")))
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {"xy": self.xy, "descriptors": self.descriptors, "size": self.size, "height": self.height}
+
+
+def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0) -> Canvas:
+    """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``."""
+    lo = calibration.table_points.min(0) - margin
+    hi = calibration.table_points.max(0) + margin
+    return Canvas(float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]), resolution)
+
+
+@dataclass(frozen=True, eq=False)
+class TopView:
+    """One camera frame rectified onto ``canvas``; see the module docstring."""
+
+    rgb: np.ndarray
+    height: np.ndarray | None
+    canvas: Canvas
+    camera: CameraPose | None
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_snapshot(cls, snapshot: Snapshot, calibration: Calibration, canvas: Canvas) -> "TopView":
+        rgb = rectify(snapshot.rgb, calibration, canvas)
+        height = camera = None
+        if snapshot.depth is not None and calibration.intrinsics is not None:
+            height = rectify(height_map(snapshot.depth, calibration), calibration, canvas,
+                             interpolation=cv2.INTER_NEAREST, border_value=np.nan)
+            camera = calibration.camera_pose()
+        elif calibration.intrinsics is not None:
+            camera = calibration.camera_pose()
+        return cls(rgb, height, canvas, camera)
+
+    # -- coordinates ----------------------------------------------------------------
+    def to_pixels(self, xy: np.ndarray) -> np.ndarray:
+        return self.canvas.table_to_canvas(xy)
+
+    def to_table(self, pixels: np.ndarray) -> np.ndarray:
+        return self.canvas.canvas_to_table(pixels)
+
+    def heights_at_pixels(self, pixels: np.ndarray, radius: int = 1) -> np.ndarray:
+        """Median height around canvas pixels (N, 2); 0 where unknown or without depth."""
+        pixels = np.atleast_2d(pixels)
+        if self.height is None:
+            return np.zeros(len(pixels))
+        h, w = self.height.shape
+        cols = np.clip(np.round(pixels[:, 0]).astype(int), radius, w - 1 - radius)
+        rows = np.clip(np.round(pixels[:, 1]).astype(int), radius, h - 1 - radius)
+        offs = np.arange(-radius, radius + 1)
+        stack = self.height[rows[:, None, None] + offs[None, :, None], cols[:, None, None] + offs[None, None, :]]
+        out = np.nanmedian(stack.reshape(len(pixels), -1), axis=1) if np.isfinite(stack).any() else np.zeros(len(pixels))
+        return np.nan_to_num(out, nan=0.0)
+
+    def true_xy(self, plane_xy: np.ndarray, heights: np.ndarray) -> np.ndarray:
+        """Where points seen at ``plane_xy`` really are, given their heights."""
+        if self.camera is None:
+            return np.asarray(plane_xy, float)
+        return _parallax(np.asarray(plane_xy, float), np.asarray(heights, float), self.camera)
+
+    def plane_xy(self, true_xy: np.ndarray, heights: np.ndarray) -> np.ndarray:
+        """Where points at ``true_xy`` and ``heights`` are seen on the table plane (inverse of :meth:`true_xy`)."""
+        if self.camera is None:
+            return np.asarray(true_xy, float)
+        n, hc = self.camera.nadir, self.camera.height
+        h = np.asarray(heights, float)
+        if np.ndim(true_xy) == 2 and h.ndim == 1:
+            h = h[:, None]
+        return n + (np.asarray(true_xy, float) - n) * hc / (hc - h)
+
+    def height_at(self, true_xy: np.ndarray, iterations: int = 3) -> float:
+        """Height of the surface at a true table position (0 without depth)."""
+        if self.height is None:
+            return 0.0
+        h = 0.0
+        for _ in range(iterations):
+            pix = self.to_pixels(self.plane_xy(np.asarray(true_xy, float), np.array(h)))
+            h = float(self.heights_at_pixels(pix[None, :], radius=2)[0])
+        return h
+
+    # -- appearance -------------------------------------------------------------------
+    @property
+    def gray(self) -> np.ndarray:
+        if "gray" not in self._cache:
+            self._cache["gray"] = cv2.cvtColor(self.rgb, cv2.COLOR_RGB2GRAY)
+        return self._cache["gray"]
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Canvas pixels that the camera actually saw."""
+        if "valid" not in self._cache:
+            self._cache["valid"] = self.rgb.any(axis=2)
+        return self._cache["valid"]
+
+    def features(self, extractor: "FeatureExtractor | None" = None) -> Features:
+        """Local features of the whole view (computed once per view and extractor)."""
+        extractor = extractor or SiftExtractor()
+        key = ("features", extractor.name)
+        if key not in self._cache:
+            self._cache[key] = extractor.extract(self)
+        return self._cache[key]
+
+
+def _parallax(p: np.ndarray, h: np.ndarray, camera: CameraPose) -> np.ndarray:
+    n, hc = camera.nadir, camera.height
+    h = np.minimum(h, 0.9 * hc)
+    if p.ndim == 2 and h.ndim == 1:
+        h = h[:, None]
+    return n + (p - n) * (hc - h) / hc
+
+
+class FeatureExtractor:
+    """Computes local features φ of a :class:`TopView`; subclasses name themselves."""
+
+    name = "base"
+
+    def extract(self, view: TopView, mask: np.ndarray | None = None) -> Features:  # pragma: no cover
+        raise NotImplementedError
+
+
+class SiftExtractor(FeatureExtractor):
+    """SIFT (Lowe 2004) on the rectified grey image; positions corrected for height."""
+
+    name = "sift"
+
+    def __init__(self, contrast_threshold: float = 0.03, edge_threshold: float = 10.0):
+        self.contrast_threshold = contrast_threshold
+        self.edge_threshold = edge_threshold
+
+    def extract(self, view: TopView, mask: np.ndarray | None = None) -> Features:
+        sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold, edgeThreshold=self.edge_threshold)
+        m = None if mask is None else mask.astype(np.uint8) * 255
+        kps, desc = sift.detectAndCompute(view.gray, m)
+        if not kps:
+            return Features.concatenate([])
+        pix = np.array([k.pt for k in kps], float)
+        heights = view.heights_at_pixels(pix)
+        xy = view.true_xy(view.to_table(pix), heights)
+        size = np.array([k.size for k in kps]) * view.canvas.resolution
+        return Features(xy, desc.astype(np.float32), size, heights)
+
+
+def require_same_canvas(a: TopView, b: TopView) -> None:
+    if a.canvas != b.canvas or a.rgb.shape != b.rgb.shape:
+        raise VslError("the two views are on different canvases")
