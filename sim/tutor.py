@@ -19,16 +19,27 @@ from vsl.fiducials import calibrate
 Progress = Callable[[int, int], None]
 
 
-def record_demonstration(scene: Scene, task: TaskSpec, progress: Progress | None = None) -> Demonstration:
-    """Run the tutor's operations in ``scene`` (already laid out at the demonstration start)."""
+def record_demonstration(scene: Scene, task: TaskSpec, progress: Progress | None = None,
+                         truth: list | None = None) -> Demonstration:
+    """Run the tutor's operations in ``scene`` (already laid out at the demonstration start).
+
+    ``truth``, if given, receives the ground-truth poses of each moved object before and
+    after its operation, for tests and scoring; it is never part of the demonstration.
+    """
     first = scene.observe()
     calibration = calibrate(first.rgb, scene.fiducials, first.intrinsics)
     ops = []
     pre = first
     n = len(task.demo_operations)
     for i, placement in enumerate(task.demo_operations):
+        before = scene.pose(placement.object)
         scene.apply(placement)
         post = scene.observe()
+        if truth is not None:
+            truth.append({"object": placement.object, "pre": before, "post": scene.pose(placement.object),
+                          "pre_top": before.z + scene.bodies[placement.object].shape.height / 2,
+                          "post_top": scene.top_z(placement.object),
+                          "symmetry": scene.bodies[placement.object].symmetry})
         ops.append(Operation(pre, post))
         pre = post
         if progress is not None:

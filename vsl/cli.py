@@ -70,6 +70,73 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_json(path: Path, data: dict) -> None:
+    from vsl.io import atomic_write_json
+
+    atomic_write_json(path, data)
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    from vsl.demonstration import load_demonstration
+    from vsl.io import write_png
+    from vsl.learning import LearningError, learn
+
+    demo = load_demonstration(args.demo)
+    out = args.json or (args.demo / "learned.json")
+    pictures = out.parent / f"{out.stem}_overlays"
+    try:
+        learned = learn(demo)
+    except LearningError as e:
+        if e.pre is not None and e.change is not None:
+            from vsl.overlay import failure_overlay
+
+            picture = pictures / f"op{e.operation:02d}_failure.png"
+            write_png(picture, failure_overlay(e.pre, e.post, e.change, str(e)))
+            raise LearningError(f"{e} (see {picture})", e.operation) from None
+        raise
+    from vsl.overlay import operation_overlay
+
+    for op in learned.operations:
+        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op))
+    data = learned.to_dict()
+    data["demonstration"] = str(args.demo)
+    _write_json(out, data)
+    for op in data["operations"]:
+        pk, pl = op["pick"], op["place"]
+        print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
+              f"{pk['theta_deg']:.1f} deg -> place ({1000 * pl['x']:.1f}, {1000 * pl['y']:.1f}) mm "
+              f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches")
+    per_op = [op.seconds for op in learned.operations]
+    print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from sim.episode import EpisodeConfig, run_episode
+    from sim.taskspec import load_task
+    from vsl.matching import MatchParams
+
+    task = load_task(args.task)
+    config = EpisodeConfig(mode=args.mode, seed=args.seed,
+                           match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
+                           classify=args.classify)
+    result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n))
+    ops = result["operations"]
+    for op in ops:
+        truth = op.get("truth", {})
+        err = truth.get("position_error_mm")
+        print(f"  operation {op['operation']}: {'ok  ' if op['succeeded'] else 'FAIL'} "
+              f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
+              + (f", {err:.1f} mm off" if err is not None else "") + (f" ({op['reason']})" if op["reason"] else ""))
+    t = result["timings"]
+    print(f"{task.name} {args.mode} seed {args.seed}: {'SUCCESS' if result['success'] else 'FAILURE'} "
+          f"({sum(o['succeeded'] for o in ops)}/{len(task.demo_operations)} operations; "
+          f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
+    if args.json:
+        _write_json(args.json, result)
+    return 0 if result["success"] else 2
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
                                      "task from one watched demonstration and reproduce it.")
@@ -84,6 +151,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=_resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("learn", help="learn a demonstration folder (simulated or real photographs)")
+    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=Path, help="where to write what was learned (default DEMO/learned.json)")
+    p.set_defaults(func=cmd_learn)
+
+    p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
+    p.add_argument("task", help="built-in task name or path to a task file")
+    p.add_argument("--mode", choices=["direct"], default="direct", help="reproduction mode")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--json", type=Path, help="write the episode result here")
+    p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
+    p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
+    p.add_argument("--classify", action="store_true",
+                   help="classification mode: pick the best-matching learned operation at each turn")
+    p.set_defaults(func=cmd_run)
     return parser
 
 

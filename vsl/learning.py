@@ -33,9 +33,11 @@ from vsl.view import Features, TopView, table_canvas
 class LearningError(VslError):
     """An operation cannot be learned (nothing moved, several objects moved, ...)."""
 
-    def __init__(self, message: str, operation: int | None = None):
+    def __init__(self, message: str, operation: int | None = None, pre: TopView | None = None,
+                 post: TopView | None = None, change: Change | None = None):
         super().__init__(message)
         self.operation = operation
+        self.pre, self.post, self.change = pre, post, change  # what shows why, for a picture
 
 
 @dataclass(frozen=True)
@@ -205,10 +207,11 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
     regions = change.regions
     name = f"operation {i}"
     if not regions:
-        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)", i)
+        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)",
+                            i, pre, post, change)
     if len(regions) >= 3 and regions[2].area >= params.min_region_ratio * regions[1].area:
         raise LearningError(f"{name}: more than one object moved ({len(regions)} changed regions); "
-                            "demonstrate one object per operation", i)
+                            "demonstrate one object per operation", i, pre, post, change)
     if len(regions) == 1:
         return regions[0], regions[0]
     r1, r2 = regions[0], regions[1]
@@ -218,7 +221,7 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
         if r2.height_change < 0 < r1.height_change:
             return r2, r1
         raise LearningError(f"{name}: more than one object moved (both changed regions got "
-                            f"{'lower' if r1.height_change < 0 else 'higher'})", i)
+                            f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
     # without depth: the object's features moved from the pick region to the place region
     _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask)
     _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask)
