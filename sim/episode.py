@@ -61,7 +61,9 @@ class _ScoredWorld:
     def execute(self, command):
         report = self.world.execute(command)
         scene = self.world.scene
-        self.step_checks.append([check_placement(scene, op, self.task.scoring) for op in self.task.demo_operations])
+        moved = self.world.truth_log[-1]["moved"]
+        self.step_checks.append([check_placement(scene, op, self.task.scoring, self.task, moved)
+                                 for op in self.task.demo_operations])
         return report
 
 
@@ -93,7 +95,7 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
                                   "position_error_mm": 1000 * check.xy_error,
                                   "yaw_error_deg": math.degrees(check.yaw_error),
                                   "z_error_mm": 1000 * check.z_error}
-                entry["succeeded"] = bool(step.ok and truth["moved"] == op.object and check.holds)
+                entry["succeeded"] = bool(step.ok and truth["moved"] in task.group_of(op.object) and check.holds)
                 if not entry["succeeded"] and not entry["reason"]:
                     entry["reason"] = check.why or f"moved {truth['moved']} instead of {op.object}"
             else:

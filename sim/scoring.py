@@ -82,10 +82,25 @@ def placement_relation(placement: Placement) -> SuccessRelation | None:
     return None
 
 
-def check_placement(scene: Scene, placement: Placement, scoring: Scoring) -> RelationCheck:
+def check_placement(scene: Scene, placement: Placement, scoring: Scoring, task: TaskSpec | None = None,
+                    moved: str | None = None) -> RelationCheck:
+    """Whether a demonstrated placement was reproduced; with ``task``, look-alikes count (the
+    ``moved`` object in place of the demonstrated one, any look-alike reference)."""
     rel = placement_relation(placement)
     if rel is not None:
-        return check_relation(scene, rel, scoring)
+        if task is None:
+            return check_relation(scene, rel, scoring)
+        objects = [moved] if moved in task.group_of(rel.object) else [rel.object]
+        best = None
+        for obj in objects:
+            for ref in task.group_of(rel.reference):
+                if ref == obj:
+                    continue
+                c = check_relation(scene, SuccessRelation(rel.relation, obj, ref, rel.offset), scoring)
+                if c.holds:
+                    return c
+                best = best or c
+        return best
     x, y, yaw = placement.at  # type: ignore[misc]
     half = scene.bodies[placement.object].shape.height / 2
     return check_pose(scene, placement.object, Pose(x, y, half, yaw), scoring, "at", "table")
@@ -100,9 +115,32 @@ class TaskScore:
         return {"success": self.success, "relations": [c.to_dict() for c in self.checks]}
 
 
+def _assignments(task: TaskSpec):
+    """Every renaming of the look-alike groups (the identity first)."""
+    from itertools import permutations, product
+
+    groups = [g for g in task.interchangeable]
+    for perms in product(*(permutations(g) for g in groups)):
+        mapping = {}
+        for g, perm in zip(groups, perms):
+            mapping.update(dict(zip(g, perm)))
+        yield mapping
+
+
 def score_task(scene: Scene, task: TaskSpec) -> TaskScore:
-    checks = tuple(check_relation(scene, r, task.scoring) for r in task.success)
-    return TaskScore(all(c.holds for c in checks), checks)
+    """Whether the success relations hold, up to swapping look-alike bodies."""
+    best: TaskScore | None = None
+    for mapping in _assignments(task):
+        rels = [SuccessRelation(r.relation, mapping.get(r.object, r.object), mapping.get(r.reference, r.reference),
+                                r.offset) for r in task.success]
+        checks = tuple(check_relation(scene, r, task.scoring) for r in rels)
+        score = TaskScore(all(c.holds for c in checks), checks)
+        if score.success:
+            return score
+        if best is None:
+            best = score
+    assert best is not None
+    return best
 
 
 def support_of(scene: Scene, name: str) -> str:

@@ -38,6 +38,8 @@ File layout (all lengths in metres, angles in degrees)::
     object = "small"
     support = "medium"
 
+    interchangeable = [["roof1", "roof2"]]   # look-alikes: success up to swapping them
+
 A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``),
 ``{object, near, offset}`` (a pose in the frame of ``near``, resting on the table) or
 ``{object, at = [x, y, yaw]}`` (an absolute table pose).
@@ -147,6 +149,13 @@ class TaskSpec:
     success: tuple[SuccessRelation, ...]
     scoring: Scoring
     source: str
+    interchangeable: tuple[tuple[str, ...], ...] = ()  # groups of look-alike bodies, any of which will do
+
+    def group_of(self, name: str) -> tuple[str, ...]:
+        for g in self.interchangeable:
+            if name in g:
+                return g
+        return (name,)
 
     def body_names(self) -> list[str]:
         return [b.name for b in self.landmarks] + [o.name for o in self.objects]
@@ -324,7 +333,7 @@ def parse_task(text: str, source: str) -> TaskSpec:
         raise TaskFileError(f"{source}: not valid TOML: {e}") from None
     r = _Reader(source, data)
     r.unknown_keys({"name", "description", "capabilities", "landmarks", "objects",
-                    "demonstration", "reproduction", "success", "scoring"})
+                    "demonstration", "reproduction", "success", "scoring", "interchangeable"})
     name = r.get("name", str)
     caps = r.get("capabilities", list, [])
     for c in caps:
@@ -393,8 +402,18 @@ def parse_task(text: str, source: str) -> TaskSpec:
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
     scoring = Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
                       sc.get("z_tol", float, 0.006))
+    groups = []
+    for k, g in enumerate(r.get("interchangeable", list, [])):
+        if not isinstance(g, list) or len(g) < 2 or not all(isinstance(n, str) for n in g):
+            raise r.fail("expected a list of at least two body names", f"interchangeable[{k}]")
+        for n in g:
+            if n not in names:
+                raise r.fail(f"unknown body {n!r}", f"interchangeable[{k}]")
+            if any(n in other for other in groups):
+                raise r.fail(f"{n!r} is in two groups", f"interchangeable[{k}]")
+        groups.append(tuple(g))
     return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
-                    demo_start, tuple(ops), repro_start, tuple(success), scoring, source)
+                    demo_start, tuple(ops), repro_start, tuple(success), scoring, source, tuple(groups))
 
 
 def load_task_file(path: str | Path) -> TaskSpec:

@@ -64,6 +64,25 @@ def _doodle(img: np.ndarray, rng: np.random.Generator, n: int, margin: int, scal
             cv2.rectangle(img, (x - s // 2, y - s // 2), (x + s // 2, y + s // 2), c, -1)
 
 
+def _marks(img: np.ndarray, rng: np.random.Generator, n: int) -> None:
+    """Filled shapes a few millimetres across in strongly contrasting tones (blob-like features)."""
+    h, w = img.shape[:2]
+    s = min(w, h)
+    for _ in range(n):
+        tone = int(rng.choice([25, 70, 235]))
+        c = tuple(int(v) for v in np.clip(np.array([tone] * 3) + rng.integers(-20, 21, 3), 0, 255))
+        x, y = int(rng.uniform(0.08, 0.92) * w), int(rng.uniform(0.08, 0.92) * h)
+        r = int(rng.uniform(0.035, 0.08) * s)
+        kind = rng.integers(0, 3)
+        if kind == 0:
+            cv2.circle(img, (x, y), r, c, -1, cv2.LINE_AA)
+        elif kind == 1:
+            cv2.rectangle(img, (x - r, y - r // 2), (x + r, y + r // 2), c, -1)
+        else:
+            pts = np.array([[x, y - r], [x + r, y + r], [x - r, y + r]], np.int32)
+            cv2.fillPoly(img, [pts], c, cv2.LINE_AA)
+
+
 def render_look(look: Look, width: int, height: int) -> np.ndarray:
     """Draw ``look`` as an RGB uint8 image of ``height`` x ``width`` pixels."""
     if look.pattern not in PATTERNS:
@@ -94,6 +113,10 @@ def render_look(look: Look, width: int, height: int) -> np.ndarray:
         text = look.text or "?"
         if look.pattern == "label":
             _doodle(img, rng, 10, m, 0.5)
+        else:
+            # bold marks of its own around the glyph give each cube features of its own
+            rng = np.random.default_rng([look.seed, *text.encode()])
+            _marks(img, rng, 14)
         font = cv2.FONT_HERSHEY_DUPLEX
         thick = max(2, int(min(width, height) / (12 if look.pattern == "letter" else 25)))
         (tw, th), _ = cv2.getTextSize(text, font, 1.0, thick)
@@ -104,7 +127,6 @@ def render_look(look: Look, width: int, height: int) -> np.ndarray:
         org = ((width - tw) // 2, (height + th) // 2)
         cv2.putText(img, text, org, font, scale, ink, thick, cv2.LINE_AA)
         if look.pattern == "letter":
-            # an asymmetric corner mark so that the glyph's orientation is unambiguous
-            cv2.circle(img, (m * 2, m * 2), m, ink, -1, cv2.LINE_AA)
+            return img  # no frame: every mark on a lettered cube is its own
     cv2.rectangle(img, (0, 0), (width - 1, height - 1), look.edge_color, max(2, m // 2))
     return img

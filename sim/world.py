@@ -30,8 +30,9 @@ class SimWorld:
         scene = Scene.for_task(client, task, camera)
         robot = None
         if with_robot:
-            from sim.robot import Panda
-            robot = Panda(client)
+            from sim.robot import ArmConfig, Panda
+            # objects with a unique look must not come out turned by half a turn
+            robot = Panda(client, config=ArmConfig(half_turn_symmetric=False))
         return cls(client, scene, task, robot)
 
     def lay_out_demonstration(self, rng: np.random.Generator) -> None:

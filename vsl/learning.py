@@ -26,7 +26,7 @@ from vsl.demonstration import Demonstration
 from vsl.errors import VslError
 from vsl.geometry import Pose, wrap_angle
 from vsl.homography import apply, decompose
-from vsl.matching import fit_similarity, putative_matches
+from vsl.matching import one_point_consensus, putative_matches
 from vsl.view import Features, TopView, table_canvas
 
 
@@ -73,6 +73,7 @@ class Observation:
     kind: str  # "pre" (pre-pick: the object) or "post" (pre-place: the place's context)
     view: TopView
     anchor: np.ndarray  # true (x, y) of the pick or place point
+    height: float  # height of the observed surface at the anchor (object top, or the place's support)
     frame: float  # side of the captured frame (m)
     min_frame: float  # the smallest feasible frame (m), where matching starts
     core: Features  # features inside the smallest frame (the object, or the place's context)
@@ -194,7 +195,7 @@ def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_
     ia, ib = putative_matches(a, b, k=2)
     if len(ia) < 3:
         return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    t, inl = fit_similarity(a.xy[ia], b.xy[ib], 0.004)
+    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], 0.004, math.radians(15))
     if t is None:
         return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
     return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
@@ -302,16 +303,25 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     biggest = max(max(p["pick"].size) for p in parts)
     world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
     ops = []
-    for p, (pre, post) in zip(parts, pairs):
+    # Objects that the tutor moves later are not part of any place's context: at
+    # operation i each of them still lies in the pick region of its next operation j >= i.
+    later = np.zeros(parts[-1]["pick_region"].mask.shape, bool)
+    movers = []
+    for p in reversed(parts):
+        later = later | p["pick_region"].mask
+        movers.append(later)
+    movers.reverse()
+    for p, (pre, post), moving in zip(parts, pairs, movers):
         t1 = time.perf_counter()
-        moved = _dilate(p["pick_region"].mask, 3)
+        moved = _dilate(moving, 4)
         obj_side = max(p["pick"].size) * 1.15
         obj_core = _features_in(pre, _dilate(p["pick_region"].mask, 2))
-        pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, biggest, obj_side, obj_core,
-                              exclude=None)
+        pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, p["pick"].top, biggest, obj_side,
+                              obj_core, exclude=None)
         side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, 8, world_side)
-        post_obs = Observation(p["index"], "post", pre, p["place"].centre, params.place_frame_factor * biggest,
-                               side, ctx, exclude=moved)
+        support = p["place"].top - p["thickness"]
+        post_obs = Observation(p["index"], "post", pre, p["place"].centre, support,
+                               params.place_frame_factor * biggest, side, ctx, exclude=moved)
         ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,
                                     post_obs, p["change"], p["pick_region"], p["place_region"], p["pairs"],
                                     p["seconds"] + time.perf_counter() - t1))

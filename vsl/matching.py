@@ -74,6 +74,7 @@ class ObservationLike(Protocol):
 
     view: TopView
     anchor: np.ndarray
+    height: float
     min_frame: float
     core: Features
     exclude: np.ndarray | None
@@ -138,15 +139,73 @@ def fit_similarity(src: np.ndarray, dst: np.ndarray, threshold: float, model: st
     return t, inl.ravel().astype(bool)
 
 
+def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray, dst_angle: np.ndarray,
+                        threshold: float, angle_threshold: float) -> tuple[np.ndarray | None, np.ndarray]:
+    """Rigid transform ``dst ~ R src + t`` with the most consistent matches.
+
+    A SIFT keypoint carries an orientation, so a single match proposes a whole rigid
+    transform of the table plane (rotation from the two orientations, translation from
+    the two positions; both views are in metres, so the scale is 1). Every match is
+    tried as a hypothesis (an exhaustive RANSAC over one-point samples) and scored by
+    the matches that agree in position (``threshold``, m) and orientation
+    (``angle_threshold``, rad); the best one is refined by least squares on its inliers.
+    Returns (3x3 transform or None, inlier mask).
+    """
+    n = len(src)
+    if n == 0:
+        return None, np.zeros(0, bool)
+    theta = np.angle(np.exp(1j * (dst_angle - src_angle)))  # (n,) hypothesis rotations
+    c, s = np.cos(theta), np.sin(theta)
+    tx = dst[:, 0] - (c * src[:, 0] - s * src[:, 1])
+    ty = dst[:, 1] - (s * src[:, 0] + c * src[:, 1])
+    # predicted positions of every match under every hypothesis: (hyp, match)
+    px = c[:, None] * src[None, :, 0] - s[:, None] * src[None, :, 1] + tx[:, None]
+    py = s[:, None] * src[None, :, 0] + c[:, None] * src[None, :, 1] + ty[:, None]
+    err = np.hypot(px - dst[None, :, 0], py - dst[None, :, 1])
+    dang = np.abs(np.angle(np.exp(1j * (theta[None, :] - theta[:, None]))))
+    agree = (err < threshold) & (dang < angle_threshold)
+    counts = agree.sum(1)
+    best = int(np.argmax(counts))
+    inl = agree[best]
+    t = _rigid_fit(src[inl], dst[inl])
+    # one more pass with the refined transform
+    pred = apply(t, src)
+    inl = (np.linalg.norm(pred - dst, axis=1) < threshold) & \
+        (np.abs(np.angle(np.exp(1j * (theta - math.atan2(t[1, 0], t[0, 0]))))) < angle_threshold)
+    if inl.sum() >= 2:
+        t = _rigid_fit(src[inl], dst[inl])
+    return t, inl
+
+
+def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Least-squares rotation and translation (no scale) taking ``src`` to ``dst`` (Kabsch in 2-D)."""
+    if len(src) == 1:
+        return np.array([[1.0, 0, dst[0, 0] - src[0, 0]], [0, 1.0, dst[0, 1] - src[0, 1]], [0, 0, 1.0]])
+    ms, md = src.mean(0), dst.mean(0)
+    a, b = src - ms, dst - md
+    h = a.T @ b
+    ang = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    c, s = math.cos(ang), math.sin(ang)
+    r = np.array([[c, -s], [s, c]])
+    t = md - r @ ms
+    return np.array([[c, -s, t[0]], [s, c, t[1]], [0, 0, 1.0]])
+
+
 @dataclass
 class SiftRansacMatcher:
-    """SIFT + RANSAC (section 4.4.2), several instances for look-alike objects."""
+    """SIFT + RANSAC (section 4.4.2), several instances for look-alike objects.
+
+    Positions are table metres on both sides, so the transform is rigid; each match's
+    keypoint orientations make one-point hypotheses possible (:func:`one_point_consensus`).
+    With ``model="homography"`` the paper's 8-dof ``T_sift`` is then fitted by RANSAC on
+    the consensus set and decomposed as in eqs. 4.1–4.5.
+    """
 
     name: str = "sift"
-    threshold: float = 0.004  # RANSAC reprojection threshold, metres
+    threshold: float = 0.004  # position agreement, metres
+    angle_threshold: float = math.radians(15.0)  # keypoint orientation agreement
     min_inliers: int = 6
-    max_scale_change: float = 0.2
-    model: str = "similarity"  # or "homography", the paper's 8-dof T_sift
+    model: str = "rigid"  # or "homography"
 
     def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
         core = observation.core
@@ -156,18 +215,19 @@ class SiftRansacMatcher:
         alive = np.ones(len(ia), bool)
         radius = max(observation.min_frame, 0.02)
         while len(out) < max_candidates and alive.sum() >= self.min_inliers:
-            src, dst = core.xy[ia[alive]], wf.xy[ib[alive]]
-            t, inl = fit_similarity(src, dst, self.threshold, self.model)
-            if t is None or inl.sum() < self.min_inliers:
-                break
-            d = decompose(t)
             idx = np.flatnonzero(alive)
-            ok_scale = np.all(np.abs(np.abs(d.scales) - 1.0) <= self.max_scale_change) and not d.is_reflection
-            # count each demonstration feature once
-            n_unique = len(np.unique(ia[idx[inl]]))
-            if ok_scale and n_unique >= self.min_inliers:
-                out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl])))
-            # remove everything this instance explains (and the inliers themselves)
+            src, dst = core.xy[ia[idx]], wf.xy[ib[idx]]
+            t, inl = one_point_consensus(src, core.angle[ia[idx]], dst, wf.angle[ib[idx]],
+                                         self.threshold, self.angle_threshold)
+            n_unique = 0 if t is None else len(np.unique(ia[idx[inl]]))
+            if t is None or n_unique < self.min_inliers:
+                break
+            if self.model == "homography" and inl.sum() >= 8:
+                h, _ = fit_similarity(src[inl], dst[inl], self.threshold, "homography")
+                if h is not None:
+                    t = h
+            out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl])))
+            # remove everything this instance explains
             centre = apply(t, observation.anchor)
             near = np.linalg.norm(wf.xy[ib] - centre, axis=1) < radius
             alive &= ~near
@@ -251,20 +311,32 @@ def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray |
 
 # ------------------------------------------------------------------------- context score
 
+def _seen_at(view: TopView, height: float) -> np.ndarray:
+    """3x3 map true table (x, y) at ``height`` -> where the view sees it on the table plane."""
+    if view.camera is None or height == 0.0:
+        return np.eye(3)
+    n, hc = view.camera.nadir, view.camera.height
+    k = hc / (hc - min(height, 0.9 * hc))
+    return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
+
+
 def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float) -> float:
     """Normalised cross-correlation of the observation's frame of side ``side`` with the world
-    seen through ``candidate`` (the world warped into the demonstration's frame)."""
+    seen through ``candidate`` (the world warped into the demonstration's frame).
+
+    Both images are compared at the height of the observed surface (the object's top, or
+    the support at the place), so that parallax does not shift one against the other.
+    """
     demo = observation.view
     half = side / 2
     res = demo.canvas.resolution
     n = max(8, int(round(side / res)))
     a = observation.anchor
+    world_height = world.height_at(apply(candidate.transform, a)) if world.height is not None else 0.0
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
-    demo_to_canvas = demo.canvas.affine()
-    world_to_canvas = world.canvas.affine()
-    m_demo = demo_to_canvas @ frame_to_demo
-    m_world = world_to_canvas @ candidate.transform @ frame_to_demo
+    m_demo = demo.canvas.affine() @ _seen_at(demo, observation.height) @ frame_to_demo
+    m_world = world.canvas.affine() @ _seen_at(world, world_height) @ candidate.transform @ frame_to_demo
     dpatch = cv2.warpPerspective(demo.gray, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     wpatch = cv2.warpPerspective(world.gray, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     valid = cv2.warpPerspective(demo.valid.astype(np.uint8), m_demo, (n, n),
@@ -305,6 +377,7 @@ class MatchParams:
     adaptive: bool = True
     growth: float = 1.5
     keep_margin: float = 0.08  # candidates within this NCC of the best survive a frame step
+    lookalike_ratio: float = 0.6  # candidates with fewer features than this share of the best are not look-alikes
     min_features: int = 8
     max_candidates: int = 6
 
@@ -328,7 +401,8 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)")
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
-    alive = list(cands)
+    top = max(c.score for c in cands)
+    alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
         world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
         scores = [context_score(observation, world, c, side) for c in alive]

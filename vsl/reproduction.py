@@ -54,9 +54,14 @@ class GroundedAction:
                 "theta_place_deg": math.degrees(self.place_match.theta),
                 "pick_inliers": self.pick_match.inliers, "place_inliers": self.place_match.inliers,
                 "pick_frame": self.pick_match.frame, "place_frame": self.place_match.frame,
-                "pick_candidates": len(self.pick_match.candidates),
-                "place_candidates": len(self.place_match.candidates),
+                "pick_candidates": _candidates(self.pick_match),
+                "place_candidates": _candidates(self.place_match),
                 "perception_s": self.perception_s}
+
+
+def _candidates(m: Match) -> list[dict]:
+    return [{"method": c.method, "inliers": c.inliers, "score": c.score, "chosen": c is m.candidate}
+            for c in m.candidates]
 
 
 def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None,

@@ -31,12 +31,13 @@ class Features:
     descriptors: np.ndarray
     size: np.ndarray  # keypoint diameter in metres
     height: np.ndarray  # height above the table of each feature (m)
+    angle: np.ndarray  # keypoint orientation in the table frame (radians, counter-clockwise)
 
     def __len__(self) -> int:
         return len(self.xy)
 
     def subset(self, keep: np.ndarray) -> "Features":
-        return Features(self.xy[keep], self.descriptors[keep], self.size[keep], self.height[keep])
+        return Features(self.xy[keep], self.descriptors[keep], self.size[keep], self.height[keep], self.angle[keep])
 
     def within(self, centre: np.ndarray, half: float) -> "Features":
         """The features inside the square of half-side ``half`` around ``centre`` (a frame)."""
@@ -46,11 +47,9 @@ class Features:
     @staticmethod
     def concatenate(parts: list["Features"]) -> "Features":
         if not parts:
-            return Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0))
-        return Features(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("xy", "descriptors", "size", "height")))
-
-    def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"xy": self.xy, "descriptors": self.descriptors, "size": self.size, "height": self.height}
+            return Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0), np.zeros(0))
+        return Features(*(np.concatenate([getattr(p, f) for p in parts])
+                          for f in ("xy", "descriptors", "size", "height", "angle")))
 
 
 def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0) -> Canvas:
@@ -187,7 +186,9 @@ class SiftExtractor(FeatureExtractor):
         heights = view.heights_at_pixels(pix)
         xy = view.true_xy(view.to_table(pix), heights)
         size = np.array([k.size for k in kps]) * view.canvas.resolution
-        return Features(xy, desc.astype(np.float32), size, heights)
+        # OpenCV measures keypoint angles in the image (rows down); the canvas has +y up
+        angle = -np.radians(np.array([k.angle for k in kps]))
+        return Features(xy, desc.astype(np.float32), size, heights, angle)
 
 
 def require_same_canvas(a: TopView, b: TopView) -> None:
