@@ -16,7 +16,9 @@ def run(*args, cwd=None):
 def test_tasks_lists_the_catalogue(capsys):
     assert main(["tasks"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("tower-of-hanoi")
+    names = [line.split()[0] for line in out.strip().splitlines()]
+    assert {"tower-of-hanoi", "alphabet-ordering", "roof-placement"} <= set(names)
+    assert names == sorted(names)
     assert all(len(line.split("  ", 1)) == 2 for line in out.strip().splitlines())
 
 

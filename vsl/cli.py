@@ -94,10 +94,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
             write_png(picture, failure_overlay(e.pre, e.post, e.change, str(e)))
             raise LearningError(f"{e} (see {picture})", e.operation) from None
         raise
-    from vsl.overlay import operation_overlay
+    from vsl.overlay import operation_overlay, post_view
 
     for op in learned.operations:
-        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op))
+        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
     _write_json(out, data)

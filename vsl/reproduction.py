@@ -34,6 +34,42 @@ Progress = Callable[[int, int, str], None]
 class GraspParams:
     place_clearance: float = 0.002  # release the object this far above its support (m)
     max_grasp_depth: float = 0.015  # grasp at most this far below the object's top (m)
+    finger_reach: float = 0.035  # how far beyond the object's side the open fingers come down (m)
+
+
+def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_width: float,
+                    reach: float) -> float:
+    """Highest surface (m) under the two open fingers when the hand closes along ``closing_yaw``."""
+    if view.height is None:
+        return 0.0
+    d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
+    n = np.array([-d[1], d[0]])
+    worst = 0.0
+    for side in (-1.0, 1.0):
+        for r in np.linspace(half_width + 0.006, half_width + reach, 4):
+            for k in (-0.008, 0.0, 0.008):
+                worst = max(worst, view.height_at(centre + side * r * d + k * n, iterations=2))
+    return worst
+
+
+def choose_grasp_axis(view: TopView, op: LearnedOperation, obj_xy: np.ndarray, obj_yaw: float,
+                      place_xy: np.ndarray, turn: float, grasp: GraspParams) -> float:
+    """The gripper yaw at the pick: across the object's width, or for a square-ish object the
+    one of its two axes with the more room for the fingers at the pick and at the place
+    (section 4.4.4: the object's bounding box decides the more convenient axis)."""
+    length, width = op.pick.size
+    options = [obj_yaw + math.pi / 2]
+    if length < 1.15 * width:
+        options.append(obj_yaw)
+    if len(options) == 1 or view.height is None:
+        return options[0]
+
+    def blocked(yaw: float) -> float:
+        half = (length if abs(wrap_angle(yaw - obj_yaw)) < math.pi / 4 else width) / 2
+        return max(finger_obstacle(view, obj_xy, yaw, half, grasp.finger_reach),
+                   finger_obstacle(view, place_xy, yaw + turn, half, grasp.finger_reach))
+
+    return min(options, key=blocked)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,9 +113,8 @@ def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None
     top = view.height_at(pick_match.point) if view.height is not None else op.pick.top
     support = view.height_at(place_match.point) if view.height is not None else op.place.top - op.thickness
     grip = min(op.thickness / 2, grasp.max_grasp_depth)
-    # fingers close across the object's width: perpendicular to its long axis
-    gripper_pick = obj_yaw + math.pi / 2
     turn = wrap_angle(target_yaw - obj_yaw)
+    gripper_pick = choose_grasp_axis(view, op, pick_match.point, obj_yaw, place_match.point, turn, grasp)
     command = PickPlace(
         Pose(float(pick_match.point[0]), float(pick_match.point[1]), top - grip, gripper_pick),
         Pose(float(place_match.point[0]), float(place_match.point[1]),
