@@ -177,7 +177,10 @@ def _dilate(mask: np.ndarray, px: int) -> np.ndarray:
 
 
 def _features_in(view: TopView, mask: np.ndarray) -> Features:
-    f = view.features()
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return Features.concatenate([])
+    f = view.features_in_pixels(int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
     if len(f) == 0:
         return f
     pix = np.round(view.to_pixels(view.plane_xy(f.xy, f.height))).astype(int)
@@ -259,12 +262,17 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
 
 
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
-               limit: float) -> tuple[float, Features]:
-    feats = view.features()
-    if exclude is not None:
-        feats = feats.subset(~_features_mask(view, feats, exclude))
+               limit: float, height: float = 0.0) -> tuple[float, Features]:
+    """The smallest frame around ``anchor`` (growing by 1.25) holding ``need`` features, and those."""
     while True:
-        core = feats.within(anchor, side / 2)
+        half = side / 2
+        seen = view.plane_xy(np.array([[anchor[0] - half, anchor[1] + half], [anchor[0] + half, anchor[1] - half]]),
+                             np.array([height, height]))
+        (c0, r0), (c1, r1) = view.to_pixels(seen)
+        feats = view.features_in_pixels(int(c0) - 8, int(r0) - 8, int(c1) + 9, int(r1) + 9)
+        if exclude is not None and len(feats):
+            feats = feats.subset(~_features_mask(view, feats, exclude))
+        core = feats.within(anchor, half)
         if len(core) >= need or side >= limit:
             return side, core
         side *= 1.25
@@ -318,8 +326,8 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         obj_core = _features_in(pre, _dilate(p["pick_region"].mask, 2))
         pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, p["pick"].top, biggest, obj_side,
                               obj_core, exclude=None)
-        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, 8, world_side)
         support = p["place"].top - p["thickness"]
+        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, 8, world_side, support)
         post_obs = Observation(p["index"], "post", pre, p["place"].centre, support,
                                params.place_frame_factor * biggest, side, ctx, exclude=moved)
         ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,

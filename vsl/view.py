@@ -149,6 +149,29 @@ class TopView:
             self._cache[key] = extractor.extract(self)
         return self._cache[key]
 
+    def features_in_pixels(self, c0: int, r0: int, c1: int, r1: int, margin: int = 24,
+                           extractor: "FeatureExtractor | None" = None) -> Features:
+        """Features of the canvas rectangle [c0, c1) x [r0, r1), computed on that part only.
+
+        The whole view's features are used if they are already known; otherwise the
+        rectangle plus ``margin`` is cut out, so that learning pays for the few regions
+        it looks at rather than for the whole table.
+        """
+        extractor = extractor or SiftExtractor()
+        h, w = self.gray.shape
+        c0, r0, c1, r1 = max(0, c0), max(0, r0), min(w, c1), min(h, r1)
+        if ("features", extractor.name) in self._cache:
+            f = self._cache[("features", extractor.name)]
+        else:
+            a0, b0 = max(0, c0 - margin), max(0, r0 - margin)
+            a1, b1 = min(w, c1 + margin), min(h, r1 + margin)
+            f = extractor.extract(self, offset=(a0, b0), crop=(a0, b0, a1, b1))
+        if len(f) == 0:
+            return f
+        pix = self.to_pixels(self.plane_xy(f.xy, f.height))
+        keep = (pix[:, 0] >= c0) & (pix[:, 0] < c1) & (pix[:, 1] >= r0) & (pix[:, 1] < r1)
+        return f.subset(keep)
+
 
 def _parallax(p: np.ndarray, h: np.ndarray, camera: CameraPose) -> np.ndarray:
     n, hc = camera.nadir, camera.height
@@ -163,7 +186,8 @@ class FeatureExtractor:
 
     name = "base"
 
-    def extract(self, view: TopView, mask: np.ndarray | None = None) -> Features:  # pragma: no cover
+    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
+                crop: tuple[int, int, int, int] | None = None) -> Features:  # pragma: no cover
         raise NotImplementedError
 
 
@@ -176,13 +200,20 @@ class SiftExtractor(FeatureExtractor):
         self.contrast_threshold = contrast_threshold
         self.edge_threshold = edge_threshold
 
-    def extract(self, view: TopView, mask: np.ndarray | None = None) -> Features:
+    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
+                crop: tuple[int, int, int, int] | None = None) -> Features:
+        """SIFT of the view, or of the canvas rectangle ``crop`` = (c0, r0, c1, r1) only."""
         sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold, edgeThreshold=self.edge_threshold)
+        gray = view.gray
+        if crop is not None:
+            c0, r0, c1, r1 = crop
+            gray = gray[r0:r1, c0:c1]
+            offset = (c0, r0)
         m = None if mask is None else mask.astype(np.uint8) * 255
-        kps, desc = sift.detectAndCompute(view.gray, m)
+        kps, desc = sift.detectAndCompute(gray, m)
         if not kps:
             return Features.concatenate([])
-        pix = np.array([k.pt for k in kps], float)
+        pix = np.array([k.pt for k in kps], float) + np.asarray(offset, float)
         heights = view.heights_at_pixels(pix)
         xy = view.true_xy(view.to_table(pix), heights)
         size = np.array([k.size for k in kps]) * view.canvas.resolution
