@@ -137,6 +137,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if result["success"] else 2
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    import sim.bench as bench
+
+    t0 = time.perf_counter()
+    if args.what == "perception":
+        result = bench.perception(seeds=args.seeds)
+    else:
+        result = bench.arm(trials=args.trials, seed=args.seed)
+    print(f"bench {args.what}: {time.perf_counter() - t0:.0f} s of wall time")
+    if args.json:
+        _write_json(args.json, result)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
                                      "task from one watched demonstration and reproduce it.")
@@ -167,6 +181,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--classify", action="store_true",
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("bench", help="rerunnable benchmarks: the arm, or perception speed")
+    p.add_argument("what", choices=["arm", "perception"])
+    p.add_argument("--trials", type=int, default=50, help="arm: pick-and-place trials (default 50)")
+    p.add_argument("--seeds", type=int, default=5, help="perception: seeds per task and world size (default 5)")
+    p.add_argument("--seed", type=int, default=0, help="arm: random seed (default 0)")
+    p.add_argument("--json", type=Path, help="write the measurements here")
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

@@ -265,7 +265,7 @@ class TemplateMatcher:
             msk = cv2.warpAffine(msk0, rot, msk0.shape[::-1], flags=cv2.INTER_NEAREST)
             if msk.sum() < 255 * 20 or tpl.shape[0] >= wimg.shape[0] or tpl.shape[1] >= wimg.shape[1]:
                 continue
-            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCORR_NORMED, mask=msk)
+            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCOEFF_NORMED, mask=msk)
             r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
             for _ in range(max_candidates):
                 _, mx, _, loc = cv2.minMaxLoc(r)

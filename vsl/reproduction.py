@@ -44,12 +44,10 @@ def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_
         return 0.0
     d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
     n = np.array([-d[1], d[0]])
-    worst = 0.0
-    for side in (-1.0, 1.0):
-        for r in np.linspace(half_width + 0.006, half_width + reach, 4):
-            for k in (-0.008, 0.0, 0.008):
-                worst = max(worst, view.height_at(centre + side * r * d + k * n, iterations=2))
-    return worst
+    r = np.linspace(half_width + 0.006, half_width + reach, 4)
+    k = np.array([-0.008, 0.0, 0.008])
+    pts = [np.asarray(centre) + side * ri * d + ki * n for side in (-1.0, 1.0) for ri in r for ki in k]
+    return float(view.heights_at(np.array(pts), iterations=2).max())
 
 
 def choose_grasp_axis(view: TopView, op: LearnedOperation, obj_xy: np.ndarray, obj_yaw: float,

@@ -11,6 +11,7 @@ in table metres, so nothing downstream depends on where the camera stood.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import cv2
@@ -98,7 +99,12 @@ class TopView:
         rows = np.clip(np.round(pixels[:, 1]).astype(int), radius, h - 1 - radius)
         offs = np.arange(-radius, radius + 1)
         stack = self.height[rows[:, None, None] + offs[None, :, None], cols[:, None, None] + offs[None, None, :]]
-        out = np.nanmedian(stack.reshape(len(pixels), -1), axis=1) if np.isfinite(stack).any() else np.zeros(len(pixels))
+        stack = stack.reshape(len(pixels), -1)
+        if not np.isfinite(stack).any():
+            return np.zeros(len(pixels))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows give NaN, then 0
+            out = np.nanmedian(stack, axis=1)
         return np.nan_to_num(out, nan=0.0)
 
     def true_xy(self, plane_xy: np.ndarray, heights: np.ndarray) -> np.ndarray:
@@ -117,15 +123,23 @@ class TopView:
             h = h[:, None]
         return n + (np.asarray(true_xy, float) - n) * hc / (hc - h)
 
-    def height_at(self, true_xy: np.ndarray, iterations: int = 3) -> float:
-        """Height of the surface at a true table position (0 without depth)."""
+    def heights_at(self, true_xy: np.ndarray, iterations: int = 3) -> np.ndarray:
+        """Heights of the surface at true table positions (N, 2) (zeros without depth).
+
+        What is seen at canvas position p lies at a height h that shifts it from its true
+        position; a few fixed-point steps find the height consistent with both.
+        """
+        pts = np.atleast_2d(np.asarray(true_xy, float))
+        h = np.zeros(len(pts))
         if self.height is None:
-            return 0.0
-        h = 0.0
+            return h
         for _ in range(iterations):
-            pix = self.to_pixels(self.plane_xy(np.asarray(true_xy, float), np.array(h)))
-            h = float(self.heights_at_pixels(pix[None, :], radius=2)[0])
+            h = self.heights_at_pixels(self.to_pixels(self.plane_xy(pts, h)), radius=2)
         return h
+
+    def height_at(self, true_xy: np.ndarray, iterations: int = 3) -> float:
+        """Height of the surface at one true table position (0 without depth)."""
+        return float(self.heights_at(np.asarray(true_xy, float)[None, :], iterations)[0])
 
     # -- appearance -------------------------------------------------------------------
     @property
