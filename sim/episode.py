@@ -25,6 +25,7 @@ from vsl.demonstration import Demonstration
 from vsl.learning import LearnParams, LearnedTask, learn
 from vsl.matching import MatchParams
 from vsl.reproduction import ReproductionResult, reproduce_direct
+from vsl.view import TopView
 
 Progress = Callable[[int, int, str], None]
 
@@ -68,7 +69,9 @@ class _ScoredWorld:
 
 
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
-              progress: Progress | None = None) -> dict:
+              progress: Progress | None = None, keep: dict | None = None) -> dict:
+    """Lay the world out anew and reproduce; ``keep`` receives the :class:`ReproductionResult`
+    (with what the robot saw at each step) under ``"result"``."""
     if config.mode != "direct":
         raise ValueError(f"unknown mode {config.mode!r}")
     rng = np.random.default_rng([config.seed, 2])
@@ -79,6 +82,10 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
         calibrator = FiducialCalibrator(world.scene.fiducials)
         result: ReproductionResult = reproduce_direct(scored, learned, calibrator, config.match,
                                                       classify=config.classify, progress=progress)
+        if keep is not None:
+            keep["result"] = result
+            final = world.observe()
+            keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
         steps = []
         executed = 0
         for step in result.steps:
@@ -106,13 +113,18 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
                 "success": score.success}
 
 
-def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> dict:
+def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None,
+                keep: dict | None = None) -> dict:
+    """Demonstrate, learn, reproduce and score; ``keep`` receives the demonstration, what was
+    learned and the reproduction result, for pictures."""
     t0 = time.perf_counter()
     demo = demonstrate(task, config)
     t1 = time.perf_counter()
     learned = learn(demo, config.learn)
     t2 = time.perf_counter()
-    out = reproduce(task, learned, config, progress)
+    if keep is not None:
+        keep.update(demo=demo, learned=learned)
+    out = reproduce(task, learned, config, progress, keep)
     t3 = time.perf_counter()
     return {"task": task.name, "mode": config.mode, "seed": config.seed, "success": out["success"],
             "operations": out["steps"], "score": out["score"],

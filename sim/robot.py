@@ -1,44 +1,64 @@
 """The Franka Panda of the simulated tabletop: trajectories, inverse kinematics, grasping.
 
 :class:`Panda` carries out :class:`vsl.geometry.PickPlace` commands the way section
-4.4 of the VSL chapter describes: a trajectory from :mod:`vsl.trajectory` (rest ->
-above pick -> above place -> rest), followed with inverse kinematics and joint
-position control, and a force-threshold grasp (section 4.4.4): open the fingers
-above the object, descend vertically, close until both fingers push with more than a
-threshold force, lift, carry, descend, open, lift, go home. The object is held by
-friction only; nothing is teleported and no constraint stands in for the grasp.
+4.4 of the VSL chapter describes: a Cartesian trajectory from :mod:`vsl.trajectory`
+(rest -> above pick -> above place -> rest), turned into joint targets by inverse
+kinematics at every control step and driven with joint position control, and a
+force-threshold grasp (section 4.4.4): open the fingers above the object, descend
+vertically, close until both fingers push harder than a threshold, lift, carry,
+descend, open, lift, go home. The object is held by friction only; nothing is
+teleported, joint states are never reset during execution and no constraint stands
+in for the grasp (the only constraint is the hand's own finger coupling).
 
 Conventions
 -----------
 * Positions are in the table frame (metres, table top at ``z = 0``).
 * ``Pose.z`` of a pick or place is the height of the grasp point: the centre of the
-  finger pads, i.e. PyBullet's ``panda_grasptarget`` link, which sits
+  finger pads, i.e. PyBullet's ``panda_grasptarget`` link (link 11), which sits
   :data:`FINGERTIP_BELOW_GRASP_POINT` above the fingertips. For a box resting on a
-  support, use the middle of the box's height.
+  support, use the middle of the box's height. The arm never takes the fingertips
+  lower than :attr:`ArmConfig.min_table_clearance` above the table; if it has to
+  grasp higher than asked, it releases correspondingly higher.
 * **Gripper yaw.** The hand always points straight down. Its yaw ``psi`` is the
-  direction along which the fingers close: they close along the table direction
-  ``(cos psi, sin psi)``. So ``psi = 0`` closes the fingers along the table's **x**
-  axis and ``psi = pi/2`` along its y axis. To grasp a box across its local y axis
-  (object yaw ``phi``, local x axis at ``phi``), use ``psi = phi + pi/2``;
-  :func:`gripper_yaw_for_box` picks the narrower side for you. A parallel gripper is
-  unchanged by a half-turn, so ``psi`` only matters modulo ``pi``: the arm chooses
-  the representatives of the pick and place yaws that keep the wrist in range and
-  turn it least. The held object therefore turns by ``place.yaw - pick.yaw`` modulo
-  ``pi`` — exact for boxes and anything else with a half-turn symmetry.
-* The rest pose has the hand above the robot's base, outside the camera's view of
-  the workspace: grasp point at about ``(0, -0.32, 0.40)`` with yaw 0 (fingers
-  closing along x, so the hand's long side runs along x and stays clear of
-  ``y > -0.28``).
+  direction along which the fingers close (the hand's local y axis): they close
+  along the table direction ``(cos psi, sin psi)``. So ``psi = 0`` closes the
+  fingers along the table's **x** axis and ``psi = pi/2`` along its y axis. To
+  grasp a box across its local y axis (object yaw ``phi``, local x axis pointing at
+  ``phi``), use ``psi = phi + pi/2``; :func:`gripper_yaw_for_box` picks the narrower
+  side for you. To turn the object to yaw ``phi'``, place with
+  ``psi' = psi + (phi' - phi)``.
+* A parallel gripper is unchanged by a half-turn, so ``psi`` only matters modulo
+  ``pi``: the arm chooses the representatives of the pick and place yaws that its
+  wrist reaches comfortably and that turn it least. The held object therefore turns
+  by ``place.yaw - pick.yaw`` modulo ``pi``, which is exact for boxes and anything
+  else with a half-turn symmetry (set ``ArmConfig.half_turn_symmetric = False`` to
+  keep the turn exact modulo ``2 pi``).
+* Rest: the hand hangs above the robot's base, outside the camera's view of the
+  workspace, grasp point at :attr:`ArmConfig.rest_position` = ``(0, -0.32, 0.45)``
+  with yaw 0. The fingers close along x there, so the hand's long side runs along x
+  and the whole hand stays behind ``y = -0.28``; it is below ``z = 0.6``.
+
+Inverse kinematics
+------------------
+The arm's chain is read from the URDF and solved in numpy (damped least squares
+with the redundant degree of freedom steered in the exact null space towards a
+posture, joint limits enforced). PyBullet's ``calculateInverseKinematics`` was not
+good enough here: with null-space rest poses its solutions are off by millimetres,
+without them the redundant joints drift into odd configurations, and it can only
+start from the simulated joint state. Each command is planned completely before the
+arm moves (key configurations for both hover poses, then every control step of
+every motion), so an unreachable command is reported without moving.
 
 What the scene must provide
 ---------------------------
-A static table whose top is the plane ``z = 0`` (the fingertips are kept
-:attr:`ArmConfig.min_table_clearance` above it), gravity ``-9.81`` along z and the
-default 1/240 s time step (other steps work; durations are in seconds). Objects
-should have masses of about 0.05-0.2 kg and a lateral friction of about 1.0 (the
-arm sets the finger pads to :attr:`ArmConfig.finger_friction`, 1.8 by default; Bullet
-combines the two by multiplication) and a small spinning friction (~0.002 or more).
-Objects must be narrower than the fully open hand (0.08 m) across the grasp axis.
+A static table whose top is the plane ``z = 0``, gravity ``-9.81`` along z and
+PyBullet's default 1/240 s time step (other steps work; durations are in seconds).
+Objects should weigh about 0.05-0.2 kg and have a lateral friction of about 1.0 (the
+arm sets its finger pads to :attr:`ArmConfig.finger_friction`, 1.8; Bullet multiplies
+the two) and a small spinning friction (0.002 or more). Objects must be narrower
+than the open hand (0.08 m) across the grasp axis and at least
+:attr:`ArmConfig.min_grasp_opening` wide. The pads are 18 mm tall, so objects
+shorter than about 15 mm are held by less pad.
 """
 
 from __future__ import annotations
@@ -46,29 +66,38 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 import pybullet as p
 import pybullet_data
 
+from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, angle_difference
 from vsl.trajectory import Segment, TrajectoryParams, cubic_time_scaling, pick_and_place_trajectory
 from vsl.world import ExecutionReport
 
-#: Joint indices of the seven arm joints, the two finger joints and the grasp-point link.
+#: Joint indices of the seven arm joints and the two finger joints; link indices of
+#: the hand and of the grasp point (``panda_grasptarget``).
 ARM_JOINTS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6)
 FINGER_JOINTS: tuple[int, int] = (9, 10)
 HAND_LINK: int = 8
 GRASP_LINK: int = 11
-#: Height of the grasp point (``panda_grasptarget``) above the fingertips, metres.
+#: Height of the grasp point above the fingertips (m).
 FINGERTIP_BELOW_GRASP_POINT: float = 0.00725
-#: Fully open finger travel per finger (joint limit), metres.
+#: Travel of each finger (joint limit), m; the open hand is twice this wide.
 FINGER_TRAVEL: float = 0.04
 
-_LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671, 0.0, 0.0)
-_UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671, 0.04, 0.04)
+#: Hand orientation at yaw 0: local z down, local y (closing direction) along table x.
+_HAND_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def hand_rotation(yaw: float) -> np.ndarray:
+    """Rotation matrix of the hand pointing down with closing direction ``(cos yaw, sin yaw)``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ _HAND_DOWN
 
 
 def gripper_yaw_for_box(object_yaw: float, size_x: float, size_y: float) -> float:
@@ -80,51 +109,264 @@ def gripper_yaw_for_box(object_yaw: float, size_x: float, size_y: float) -> floa
     return object_yaw + math.pi / 2 if size_y <= size_x else object_yaw
 
 
+# -- kinematics ---------------------------------------------------------------------------
+def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def _transform(rotation: np.ndarray, translation) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, :3] = rotation
+    t[:3, 3] = translation
+    return t
+
+
+@dataclass(frozen=True)
+class IkSolution:
+    """Joint angles and how far their grasp point is from the target (m, rad)."""
+
+    q: np.ndarray
+    position_error: float
+    rotation_error: float
+
+
+class PandaKinematics:
+    """Forward and inverse kinematics of the arm's chain, read from the URDF.
+
+    Every revolute joint of the Panda turns about its local z axis; the chain runs
+    from ``panda_link0`` through the seven arm joints to ``panda_grasptarget``.
+    """
+
+    def __init__(self, urdf: str, base: Pose, base_link: str = "panda_link0",
+                 tip_link: str = "panda_grasptarget"):
+        root = ET.parse(urdf).getroot()
+        by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
+        chain = []
+        link = tip_link
+        while link != base_link:
+            if link not in by_child:
+                raise VslError(f"{urdf}: no joint chain from {base_link!r} to {tip_link!r}")
+            joint = by_child[link]
+            chain.append(joint)
+            link = joint.find("parent").get("link")
+        chain.reverse()
+        pending = _transform(_rpy_matrix(0.0, 0.0, base.yaw), [base.x, base.y, base.z])
+        origins, lower, upper = [], [], []
+        for joint in chain:
+            o = joint.find("origin")
+            xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+            rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+            local = _transform(_rpy_matrix(*rpy), xyz)
+            if joint.get("type") == "fixed":
+                pending = pending @ local
+                continue
+            axis = [float(v) for v in joint.find("axis").get("xyz").split()]
+            if joint.get("type") != "revolute" or not np.allclose(axis, [0.0, 0.0, 1.0]):
+                raise VslError(f"{urdf}: joint {joint.get('name')!r} is not a revolute joint about z")
+            limit = joint.find("limit")
+            origins.append(pending @ local)
+            pending = np.eye(4)
+            lower.append(float(limit.get("lower")))
+            upper.append(float(limit.get("upper")))
+        self._origins = origins
+        self._tip = pending
+        self.lower = np.array(lower)
+        self.upper = np.array(upper)
+        self.dof = len(origins)
+
+    def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.eye(4)
+        axes = np.empty((self.dof, 3))
+        points = np.empty((self.dof, 3))
+        for i, origin in enumerate(self._origins):
+            t = t @ origin
+            axes[i] = t[:3, 2]
+            points[i] = t[:3, 3]
+            c, s = math.cos(q[i]), math.sin(q[i])
+            x, y = t[:3, 0].copy(), t[:3, 1].copy()
+            t[:3, 0] = c * x + s * y
+            t[:3, 1] = -s * x + c * y
+        return t @ self._tip, axes, points
+
+    def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3,) and rotation matrix (3, 3) of the grasp point at joints ``q``."""
+        t, _, _ = self._chain(np.asarray(q, dtype=float))
+        return t[:3, 3].copy(), t[:3, :3].copy()
+
+    def pose(self, q) -> Pose:
+        """Grasp-point pose at ``q``; yaw is the closing direction (hand y axis)."""
+        pos, rot = self.fk(q)
+        return Pose(float(pos[0]), float(pos[1]), float(pos[2]), math.atan2(rot[1, 1], rot[0, 1]))
+
+    @staticmethod
+    def _rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Half the sum of ``current[:, i] x target[:, i]``: the small rotation taking current to target."""
+        m = target @ current.T
+        return 0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])
+
+    def solve_many(self, position: np.ndarray, rotation: np.ndarray, seeds: np.ndarray, iterations: int = 30,
+                   damping: float = 0.03, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Damped least squares from many seeds at once, shape (S, dof).
+
+        Returns the solutions and their position and rotation errors, each (S,).
+        The damping is lowered over the iterations for a precise finish.
+        """
+        q = np.array(seeds, dtype=float)
+        lo, hi = self.lower + margin, self.upper - margin
+        for it in range(iterations):
+            lam = damping if it < iterations - 6 else damping * 0.1
+            t, axes, points = self._chain_many(q)
+            tip = t[:, :3, 3]
+            e = np.empty((len(q), 6))
+            e[:, :3] = position - tip
+            e[:, 3:] = self._rotation_error_many(t[:, :3, :3], rotation)
+            arm = tip[:, None, :] - points
+            jac = np.empty((len(q), 6, self.dof))
+            jac[:, :3] = np.cross(axes, arm).transpose(0, 2, 1)
+            jac[:, 3:] = axes.transpose(0, 2, 1)
+            a = jac @ jac.transpose(0, 2, 1) + (lam * lam) * np.eye(6)
+            dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(a, e[:, :, None]))[:, :, 0]
+            q = np.clip(q + dq, lo, hi)
+        t, _, _ = self._chain_many(q)
+        pos_err = np.linalg.norm(position - t[:, :3, 3], axis=1)
+        rot_err = np.linalg.norm(self._rotation_error_many(t[:, :3, :3], rotation), axis=1)
+        return q, pos_err, rot_err
+
+    def _chain_many(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = len(q)
+        t = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+        axes = np.empty((n, self.dof, 3))
+        points = np.empty((n, self.dof, 3))
+        c, s = np.cos(q), np.sin(q)
+        for i, origin in enumerate(self._origins):
+            t = t @ origin
+            axes[:, i] = t[:, :3, 2]
+            points[:, i] = t[:, :3, 3]
+            x, y = t[:, :3, 0].copy(), t[:, :3, 1].copy()
+            t[:, :3, 0] = c[:, i, None] * x + s[:, i, None] * y
+            t[:, :3, 1] = -s[:, i, None] * x + c[:, i, None] * y
+        return t @ self._tip, axes, points
+
+    @staticmethod
+    def _rotation_error_many(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+        m = target @ current.transpose(0, 2, 1)
+        return 0.5 * np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], axis=1)
+
+    def solve(self, position: np.ndarray, rotation: np.ndarray, q0, iterations: int = 2,
+              damping: float = 0.01, posture: np.ndarray | None = None, posture_gain: float = 0.5,
+              margin: float = 0.05) -> IkSolution:
+        """Damped least squares from ``q0``; ``posture`` steers the null space.
+
+        The posture pull is projected into the null space of the task Jacobian, so it
+        does not bias the grasp point; joints are kept ``margin`` inside their limits
+        and pushed away from them when closer than 0.3 rad.
+        """
+        q = np.array(q0, dtype=float)
+        lo, hi = self.lower + margin, self.upper - margin
+        damp = damping * damping * np.eye(6)
+        e = np.empty(6)
+        jac = np.empty((6, self.dof))
+        for _ in range(iterations):
+            t, axes, points = self._chain(q)
+            tip = t[:3, 3]
+            e[:3] = position - tip
+            e[3:] = self._rotation_error(t[:3, :3], rotation)
+            arm = tip - points
+            jac[0] = axes[:, 1] * arm[:, 2] - axes[:, 2] * arm[:, 1]
+            jac[1] = axes[:, 2] * arm[:, 0] - axes[:, 0] * arm[:, 2]
+            jac[2] = axes[:, 0] * arm[:, 1] - axes[:, 1] * arm[:, 0]
+            jac[3:] = axes.T
+            pinv = jac.T @ np.linalg.inv(jac @ jac.T + damp)
+            dq = pinv @ e
+            if posture is not None:
+                pull = posture - q
+                pull += np.where(q < lo + 0.3, lo + 0.3 - q, 0.0) + np.where(q > hi - 0.3, hi - 0.3 - q, 0.0)
+                # Exact projector onto the null space of the task Jacobian (from its SVD), so
+                # the posture pull cannot leak into the grasp point's motion.
+                _, sv, vt = np.linalg.svd(jac)
+                rows = vt[: int(np.sum(sv > 1e-6 * sv[0]))]
+                dq += posture_gain * (pull - rows.T @ (rows @ pull))
+            q = np.clip(q + dq, lo, hi)
+        t, _, _ = self._chain(q)
+        return IkSolution(q, float(np.linalg.norm(position - t[:3, 3])),
+                          float(np.linalg.norm(self._rotation_error(t[:3, :3], rotation))))
+
+
+# -- configuration ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ArmConfig:
     """Tunables of the arm. Forces in N (N m for revolute joints), speeds in m/s, times in s."""
 
     # Grasp (section 4.4.4).
-    grasp_force_threshold: float = 12.0    # both fingers must push harder than this
-    grip_force: float = 25.0               # motor force limit of each finger while closing/holding
+    grasp_force_threshold: float = 12.0    # both finger motors must push harder than this
+    grip_force: float = 25.0               # force limit of each finger motor while closing and holding
     finger_close_speed: float = 0.06       # per finger
     finger_open_speed: float = 0.15        # per finger
-    min_grasp_opening: float = 0.006       # gap below which the fingers count as closed on nothing
+    min_grasp_opening: float = 0.006       # a gap below this means the fingers closed on nothing
     release_time: float = 0.25
     finger_friction: float = 1.8           # lateral friction of the finger pads
     finger_spinning_friction: float = 0.05
-    finger_coupling_force: float = 100.0   # strength of the finger gear coupling
-    # Arm.
+    finger_coupling_force: float = 100.0   # strength of the gear coupling the two fingers
+    # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
     position_gain: float = 0.25
     velocity_gain: float = 1.0
-    rest_joints: tuple[float, ...] = (0.0, -1.6151, 0.0, -2.8314, 0.0, 1.2163, math.pi / 4)
     # Motion.
+    rest_position: tuple[float, float, float] = (0.0, -0.32, 0.45)
     hover_height: float = 0.08             # approach height above pick and place
     vertical_speed: float = 0.15           # peak speed of the vertical descents and lifts
     min_table_clearance: float = 0.002     # fingertips never go lower above z = 0
-    settle_tolerance: float = 0.0015       # m; stop settling once this close
-    settle_time: float = 0.3               # at most this long per key point
-    reach_tolerance: float = 0.006         # m; farther than this at a key point is an IK failure
-    yaw_tolerance: float = math.radians(3.0)
-    # Gripper yaw window (rad) the wrist can follow anywhere in the workspace.
-    yaw_min: float = -1.45
-    yaw_max: float = 2.95
-    half_turn_symmetric: bool = True       # yaw only matters modulo pi (parallel gripper)
-    ik_iterations: int = 20
-    posture_pull: float = 0.05             # share of the way to the rest joints the IK null space aims
-    # Identification of the table (never counted as the grasped object).
     table_z: float = 0.0
+    settle_tolerance: float = 0.001        # stop settling at a key point once this close (m)
+    settle_time: float = 0.3               # settle at most this long at a key point
+    reach_tolerance: float = 0.005         # farther than this from a key point is a failure (m)
+    yaw_tolerance: float = math.radians(2.0)
+    half_turn_symmetric: bool = True       # a yaw only matters modulo pi (parallel gripper)
+    # Inverse kinematics.
+    ik_iterations_per_step: int = 1
+    ik_stride: int = 2                     # solve every this many control steps, interpolate between
+    ik_damping: float = 0.01
+    plan_tolerance: float = 0.001          # largest accepted IK error along a planned path (m)
+    yaw_turn_weight: float = 0.3           # cost per radian of wrist turning when choosing yaws
 
 
 @dataclass
-class _Motion:
-    """Result of one tracked motion."""
+class _Plan:
+    """Joint targets of one motion, one row per control step, and the poses they reach."""
 
-    completed: bool
-    error: float
-    yaw_error: float
-    stopped_at: Pose | None = None
+    name: str
+    start: np.ndarray
+    q: np.ndarray
+    end: Pose
+
+
+@dataclass
+class _Choice:
+    pick: Pose
+    place: Pose
+    pick_lift: _Plan
+    place_lift: _Plan
+    cost: float
+
+
+class _Abort(Exception):
+    """Internal: carry a failure reason out of the execution sequence."""
+
+    def __init__(self, reason: str, force: float = 0.0):
+        super().__init__(reason)
+        self.reason = reason
+        self.force = force
+
+
+@dataclass
+class _Run:
+    details: dict = field(default_factory=dict)
+    force: float = 0.0
 
 
 class Panda:
@@ -141,38 +383,40 @@ class Panda:
         self.base = base
         self.config = config if config is not None else ArmConfig()
         urdf = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
-        self.body = p.loadURDF(urdf, [base.x, base.y, base.z],
-                               p.getQuaternionFromEuler([0.0, 0.0, base.yaw]),
+        self.kinematics = PandaKinematics(urdf, base)
+        self.body = p.loadURDF(urdf, [base.x, base.y, base.z], p.getQuaternionFromEuler([0.0, 0.0, base.yaw]),
                                useFixedBase=True, physicsClientId=client)
-        # The real hand couples its fingers mechanically; a gear constraint does the same here,
-        # so the fingers move symmetrically and centre what they grasp.
-        self._gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
-                                        jointType=p.JOINT_GEAR, jointAxis=[1, 0, 0],
-                                        parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0],
-                                        physicsClientId=client)
-        p.changeConstraint(self._gear, gearRatio=-1, erp=0.1, maxForce=self.config.finger_coupling_force,
+        # The real hand couples its fingers mechanically; a gear constraint does the same
+        # here, so the fingers move symmetrically and centre what they grasp.
+        gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
+                                  jointType=p.JOINT_GEAR, jointAxis=[1, 0, 0],
+                                  parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0],
+                                  physicsClientId=client)
+        p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=self.config.finger_coupling_force,
                            physicsClientId=client)
         for link in FINGER_JOINTS:
             p.changeDynamics(self.body, link, lateralFriction=self.config.finger_friction,
-                             spinningFriction=self.config.finger_spinning_friction,
-                             physicsClientId=client)
+                             spinningFriction=self.config.finger_spinning_friction, physicsClientId=client)
         self._dt = float(p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"])
-        self._null_rest = list(self.config.rest_joints) + [FINGER_TRAVEL, FINGER_TRAVEL]
-        self._ranges = [u - l for l, u in zip(_LOWER, _UPPER)]
-        self._last_targets: list[float] = list(self.config.rest_joints)
+        rest = Pose(*self.config.rest_position, 0.0)
+        q_rest = self._key_configuration(rest)
+        if q_rest is None:
+            raise VslError(f"Panda: the rest position {self.config.rest_position} is out of reach")
+        self.rest_joints: tuple[float, ...] = tuple(float(v) for v in q_rest)
+        self._rest_pose = self.kinematics.pose(q_rest)
+        self._q_cmd = np.array(self.rest_joints)
+        self._sim_time = 0.0
         self.reset_to_rest()
-        self._rest_pose = self.hand_pose()
 
-    # -- state --------------------------------------------------------------------
+    # -- state ------------------------------------------------------------------------
     def reset_to_rest(self) -> None:
         """Put the arm at its rest configuration with the fingers open (resets joint states)."""
-        c = self.client
-        for j, q in zip(ARM_JOINTS, self.config.rest_joints):
-            p.resetJointState(self.body, j, q, 0.0, physicsClientId=c)
+        for j, q in zip(ARM_JOINTS, self.rest_joints):
+            p.resetJointState(self.body, j, q, 0.0, physicsClientId=self.client)
         for j in FINGER_JOINTS:
-            p.resetJointState(self.body, j, FINGER_TRAVEL, 0.0, physicsClientId=c)
-        self._last_targets = list(self.config.rest_joints)
-        self._command_arm(list(self.config.rest_joints), [0.0] * len(ARM_JOINTS))
+            p.resetJointState(self.body, j, FINGER_TRAVEL, 0.0, physicsClientId=self.client)
+        self._q_cmd = np.array(self.rest_joints)
+        self._command_arm(self._q_cmd, np.zeros(len(ARM_JOINTS)))
         self._open_fingers()
 
     @property
@@ -181,13 +425,16 @@ class Panda:
         return self._rest_pose
 
     def hand_pose(self) -> Pose:
-        """Current pose of the grasp point; yaw is the closing direction (see module doc)."""
+        """Current pose of the grasp point (link 11); yaw is the closing direction."""
         state = p.getLinkState(self.body, GRASP_LINK, computeForwardKinematics=True, physicsClientId=self.client)
-        pos, orn = state[4], state[5]
-        m = p.getMatrixFromQuaternion(orn)
+        pos, m = state[4], p.getMatrixFromQuaternion(state[5])
         # Column 1 of the rotation matrix is the hand's y axis, the closing direction.
-        yaw = math.atan2(m[4], m[1])
-        return Pose(float(pos[0]), float(pos[1]), float(pos[2]), float(yaw))
+        return Pose(float(pos[0]), float(pos[1]), float(pos[2]), math.atan2(m[4], m[1]))
+
+    def joint_positions(self) -> tuple[float, ...]:
+        """Current angles of the seven arm joints."""
+        states = p.getJointStates(self.body, list(ARM_JOINTS), physicsClientId=self.client)
+        return tuple(float(s[0]) for s in states)
 
     def finger_opening(self) -> float:
         """Gap between the finger pads in metres (0.08 fully open)."""
@@ -200,211 +447,356 @@ class Panda:
         return abs(float(states[0][3])), abs(float(states[1][3]))
 
     def step(self, n: int = 1) -> None:
-        """Advance the simulation ``n`` steps."""
+        """Advance the simulation ``n`` steps (the motors keep their last commands)."""
         for _ in range(n):
-            p.stepSimulation(physicsClientId=self.client)
-
-    # -- execution -----------------------------------------------------------------
-    def execute(self, command: PickPlace, params: TrajectoryParams | None = None) -> ExecutionReport:
-        """Pick at ``command.pick`` and place at ``command.place``; report failure, never raise for it."""
-        start_wall = time.perf_counter()
-        start_sim = self._sim_time = 0.0
-        report = self._execute(command, params if params is not None else TrajectoryParams())
-        wall = time.perf_counter() - start_wall
-        details = dict(report.details)
-        details["wall_time_s"] = wall
-        return ExecutionReport(report.ok, report.reason, report.grasp_force, self._sim_time - start_sim, details)
-
-    def _execute(self, command: PickPlace, params: TrajectoryParams) -> ExecutionReport:
-        cfg = self.config
-        yaws = self.choose_yaws(command.pick.yaw, command.place.yaw)
-        if yaws is None:
-            return ExecutionReport(False, f"IK did not reach: yaws {command.pick.yaw:.3f}, {command.place.yaw:.3f} "
-                                          f"outside the wrist range")
-        pick_yaw, place_yaw = yaws
-        lowest = cfg.table_z + FINGERTIP_BELOW_GRASP_POINT + cfg.min_table_clearance
-        pick = Pose(command.pick.x, command.pick.y, max(command.pick.z, lowest), pick_yaw)
-        place = Pose(command.place.x, command.place.y, max(command.place.z, lowest), place_yaw)
-        traj = pick_and_place_trajectory(self.rest_pose, pick, place, params, approach_height=cfg.hover_height)
-        details: dict = {"pick_yaw": pick_yaw, "place_yaw": place_yaw}
-
-        # Rest -> above the pick, opening the fingers on the way.
-        self._open_fingers()
-        m = self._follow_segment(traj.to_pick)
-        if not m.completed:
-            return self._abort(f"IK did not reach the pick approach ({m.error * 1000:.1f} mm, "
-                               f"{math.degrees(m.yaw_error):.1f} deg)", details)
-        # Descend vertically, stopping if the fingers touch anything.
-        m = self._vertical(traj.pick_hover, pick.z, guard=self._fingers_touch)
-        z_grasp = m.stopped_at.z if m.stopped_at is not None else pick.z
-        if m.stopped_at is None and not m.completed:
-            return self._abort(f"IK did not reach the pick point ({m.error * 1000:.1f} mm)", details)
-        details["grasp_height_offset"] = z_grasp - pick.z
-        # Close until both fingers push harder than the threshold.
-        ok, force, reason = self._close_fingers()
-        details["grasp_opening"] = self.finger_opening()
-        if not ok:
-            return self._abort(reason, details, lift_from=traj.pick_hover.with_z(z_grasp))
-        held = self._held_body()
-        details["held_body"] = held
-        # Lift, carry, descend.
-        hover_pick = traj.pick_hover
-        m = self._vertical(hover_pick.with_z(z_grasp), hover_pick.z)
-        if not self._still_holding(held):
-            return self._abort("object slipped while lifting", details, force)
-        m = self._follow_segment(traj.to_place)
-        if not m.completed:
-            return self._abort(f"IK did not reach the place approach ({m.error * 1000:.1f} mm, "
-                               f"{math.degrees(m.yaw_error):.1f} deg)", details, force)
-        if not self._still_holding(held):
-            return self._abort("object slipped while carrying", details, force)
-        z_release = place.z + (z_grasp - pick.z)
-        m = self._vertical(traj.place_hover, z_release, guard=lambda: self._touches_other(held))
-        if m.stopped_at is None and not m.completed:
-            return self._abort(f"IK did not reach the place point ({m.error * 1000:.1f} mm)", details, force)
-        release = m.stopped_at if m.stopped_at is not None else traj.place_hover.with_z(z_release)
-        details["release_height_offset"] = release.z - place.z
-        # Release and go home.
-        self._open_fingers()
-        self._hold(release, cfg.release_time)
-        self._vertical(release, traj.place_hover.z)
-        m = self._follow_segment(traj.to_rest)
-        self._settle_joints(list(cfg.rest_joints))
-        if not m.completed:
-            return ExecutionReport(False, f"IK did not reach the rest pose ({m.error * 1000:.1f} mm)", force,
-                                   details=details)
-        return ExecutionReport(True, "", force, details=details)
-
-    def choose_yaws(self, pick_yaw: float, place_yaw: float) -> tuple[float, float] | None:
-        """Representatives of the pick and place yaws inside the wrist's window.
-
-        Adds multiples of pi (half-turns of the symmetric gripper) so that the whole
-        rotation 0 -> pick -> place -> 0 stays within ``[yaw_min, yaw_max]`` with the
-        least turning. Without ``half_turn_symmetric`` the turn between pick and
-        place is kept modulo 2 pi. Returns None if no choice fits.
-        """
-        cfg = self.config
-        best: tuple[float, tuple[float, float]] | None = None
-        for k in range(-3, 4):
-            a = pick_yaw + k * math.pi
-            for j in range(-4, 5):
-                if not cfg.half_turn_symmetric and (j - k) % 2:
-                    continue
-                b = place_yaw + j * math.pi
-                lo, hi = min(0.0, a, b), max(0.0, a, b)
-                if lo < cfg.yaw_min or hi > cfg.yaw_max:
-                    continue
-                cost = abs(a) + abs(b - a) + abs(b)
-                if best is None or cost < best[0] - 1e-9:
-                    best = (cost, (a, b))
-        return None if best is None else best[1]
-
-    # -- motion primitives ------------------------------------------------------------
-    def _orientation(self, yaw: float) -> list[float]:
-        # Hand z down, hand y (closing direction) along (cos yaw, sin yaw).
-        return list(p.getQuaternionFromEuler([math.pi, 0.0, yaw + math.pi / 2]))
-
-    def _arm_positions(self) -> list[float]:
-        states = p.getJointStates(self.body, list(ARM_JOINTS), physicsClientId=self.client)
-        return [float(s[0]) for s in states]
-
-    def _posture(self) -> list[float]:
-        """Null-space rest poses for the IK: the current joints nudged towards the rest joints.
-
-        Pulling fully towards fixed rest poses biases PyBullet's solution by millimetres;
-        pulling not at all lets the redundant joint drift. A small nudge does neither.
-        """
-        a = self.config.posture_pull
-        q = [c + a * (r - c) for c, r in zip(self._arm_positions(), self.config.rest_joints)]
-        return q + [FINGER_TRAVEL, FINGER_TRAVEL]
-
-    def _ik(self, pose: Pose) -> list[float]:
-        q = p.calculateInverseKinematics(
-            self.body, GRASP_LINK, [pose.x, pose.y, pose.z], self._orientation(pose.yaw),
-            lowerLimits=list(_LOWER), upperLimits=list(_UPPER), jointRanges=self._ranges,
-            restPoses=self._posture(), maxNumIterations=self.config.ik_iterations,
-            residualThreshold=1e-6, physicsClientId=self.client)
-        return [float(v) for v in q[: len(ARM_JOINTS)]]
-
-    def _command_arm(self, targets: list[float], velocities: list[float]) -> None:
-        cfg = self.config
-        p.setJointMotorControlArray(
-            self.body, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=targets,
-            targetVelocities=velocities, forces=list(cfg.arm_max_forces),
-            positionGains=[cfg.position_gain] * len(ARM_JOINTS),
-            velocityGains=[cfg.velocity_gain] * len(ARM_JOINTS), physicsClientId=self.client)
-
-    def _track_step(self, pose: Pose) -> None:
-        targets = self._ik(pose)
-        velocities = [(a - b) / self._dt for a, b in zip(targets, self._last_targets)]
-        self._last_targets = targets
-        self._command_arm(targets, velocities)
-        p.stepSimulation(physicsClientId=self.client)
-        self._sim_time += self._dt
-
-    def _errors(self, target: Pose) -> tuple[float, float]:
-        h = self.hand_pose()
-        err = math.dist((h.x, h.y, h.z), (target.x, target.y, target.z))
-        yaw_err = abs(angle_difference(h.yaw, target.yaw, math.pi))
-        return err, yaw_err
-
-    def _follow(self, pose_at: Callable[[float], Pose], duration: float,
-                guard: Callable[[], bool] | None = None) -> _Motion:
-        n = max(1, int(math.ceil(duration / self._dt)))
-        for k in range(1, n + 1):
-            target = pose_at(min(k * self._dt, duration))
-            self._track_step(target)
-            if guard is not None and guard():
-                here = self.hand_pose()
-                stop = Pose(target.x, target.y, here.z, target.yaw)
-                self._hold(stop, self.config.settle_time / 2)
-                err, yaw_err = self._errors(stop)
-                return _Motion(False, err, yaw_err, stopped_at=stop)
-        return self._settle(pose_at(duration))
-
-    def _settle(self, target: Pose) -> _Motion:
-        cfg = self.config
-        n = max(1, int(math.ceil(cfg.settle_time / self._dt)))
-        err, yaw_err = self._errors(target)
-        for _ in range(n):
-            if err < cfg.settle_tolerance and yaw_err < cfg.yaw_tolerance / 3:
-                break
-            self._track_step(target)
-            err, yaw_err = self._errors(target)
-        ok = err <= cfg.reach_tolerance and yaw_err <= cfg.yaw_tolerance
-        return _Motion(ok, err, yaw_err)
-
-    def _hold(self, target: Pose, duration: float) -> None:
-        for _ in range(max(1, int(math.ceil(duration / self._dt)))):
-            self._track_step(target)
-
-    def _follow_segment(self, seg: Segment) -> _Motion:
-        def pose_at(t: float) -> Pose:
-            return seg.at(t).pose()
-        return self._follow(pose_at, seg.duration)
-
-    def _vertical(self, start: Pose, z_end: float, guard: Callable[[], bool] | None = None) -> _Motion:
-        dz = z_end - start.z
-        duration = max(0.15, 1.5 * abs(dz) / self.config.vertical_speed)
-
-        def pose_at(t: float) -> Pose:
-            return start.with_z(start.z + dz * float(cubic_time_scaling(t, duration)))
-        return self._follow(pose_at, duration, guard)
-
-    def _settle_joints(self, targets: list[float]) -> None:
-        """Drive the arm to ``targets`` in joint space (short final move to the exact rest)."""
-        start = self._arm_positions()
-        spread = max(abs(a - b) for a, b in zip(start, targets))
-        n = max(1, int(math.ceil(max(0.2, 1.5 * spread / 1.0) / self._dt)))
-        for k in range(1, n + 1):
-            s = float(cubic_time_scaling(k / n, 1.0))
-            q = [a + (b - a) * s for a, b in zip(start, targets)]
-            self._last_targets = q
-            self._command_arm(q, [0.0] * len(ARM_JOINTS))
             p.stepSimulation(physicsClientId=self.client)
             self._sim_time += self._dt
 
-    # -- fingers ---------------------------------------------------------------------
+    # -- execution ----------------------------------------------------------------------
+    def execute(self, command: PickPlace, params: TrajectoryParams | None = None) -> ExecutionReport:
+        """Pick at ``command.pick`` and place at ``command.place``; report failure, never raise for it.
+
+        ``duration_s`` of the report is simulated time; ``details["wall_time_s"]`` the
+        wall time spent.
+        """
+        wall0 = time.perf_counter()
+        sim0 = self._sim_time
+        run = _Run()
+        try:
+            self._pick_and_place(command, params if params is not None else TrajectoryParams(), run)
+            ok, reason = True, ""
+        except _Abort as failure:
+            ok, reason = False, failure.reason
+            run.force = failure.force
+            self._retreat()
+        run.details["wall_time_s"] = time.perf_counter() - wall0
+        return ExecutionReport(ok, reason, run.force, self._sim_time - sim0, run.details)
+
+    def _pick_and_place(self, command: PickPlace, params: TrajectoryParams, run: _Run) -> None:
+        cfg = self.config
+        lowest = cfg.table_z + FINGERTIP_BELOW_GRASP_POINT + cfg.min_table_clearance
+        pick = command.pick.with_z(max(command.pick.z, lowest))
+        place = command.place.with_z(max(command.place.z, lowest))
+        choice = self._choose_yaws(pick, place)
+        if choice is None:
+            raise _Abort(f"IK did not reach: no joint configuration above the pick "
+                         f"({pick.x:.3f}, {pick.y:.3f}) or the place ({place.x:.3f}, {place.y:.3f})")
+        pick, place = choice.pick, choice.place
+        run.details.update(pick_yaw=pick.yaw, place_yaw=place.yaw)
+        traj = pick_and_place_trajectory(self.rest_pose, pick, place, params, approach_height=cfg.hover_height)
+
+        # Plan everything first: an unreachable command must not move the arm.
+        lift = choice.pick_lift
+        lift.name = "lift from the pick"
+        rise = choice.place_lift
+        rise.name = "lift from the place"
+        descend = self._reversed(lift, "descent to the pick", pick)
+        lower = self._reversed(rise, "descent to the place", place)
+        to_pick = self._plan_segment(traj.to_pick, self._q_cmd, descend.start)
+        to_place = self._plan_segment(traj.to_place, lift.q[-1], lower.start)
+        to_rest = self._plan_segment(traj.to_rest, rise.q[-1], np.array(self.rest_joints))
+
+        # Rest -> above the pick, opening the fingers on the way.
+        self._open_fingers()
+        self._run(to_pick)
+        # Descend, stopping early if the fingers touch anything.
+        stop = self._run(descend, guard=self._fingers_touch)
+        grasp = descend.end
+        if stop is not None:
+            grasp = self.kinematics.pose(self._q_cmd)
+            lift = self._plan_vertical("lift from the pick", grasp, traj.pick_hover.z, self._q_cmd)
+        run.details["grasp_height_offset"] = grasp.z - pick.z
+        # Close until both fingers push harder than the threshold.
+        run.force = self._close_fingers()
+        held = self._held_body()
+        run.details.update(grasp_opening=self.finger_opening(), grasp_force=run.force)
+        # Lift, carry, descend to the place (as high above it as the grasp was above the pick).
+        self._run(lift)
+        if not self._still_holding(held):
+            raise _Abort("object slipped while lifting", run.force)
+        if not np.allclose(self._q_cmd, to_place.start, atol=1e-9):
+            to_place = self._plan_segment(traj.to_place, self._q_cmd, lower.start)
+        self._run(to_place)
+        if not self._still_holding(held):
+            raise _Abort("object slipped while carrying", run.force)
+        if abs(grasp.z - pick.z) > 1e-9:
+            lower = self._plan_vertical("descent to the place", traj.place_hover,
+                                        place.z + (grasp.z - pick.z), self._q_cmd)
+        stop = self._run(lower, guard=lambda: self._touches_other(held))
+        release = lower.end
+        if stop is not None:
+            release = self.kinematics.pose(self._q_cmd)
+            rise = self._plan_vertical("lift from the place", release, traj.place_hover.z, self._q_cmd)
+        run.details["release_height_offset"] = release.z - place.z
+        if not self._still_holding(held):
+            raise _Abort("object slipped before the release", run.force)
+        # Release, lift, go home.
+        self._open_fingers()
+        self._hold(self.config.release_time)
+        self._run(rise)
+        if not np.allclose(self._q_cmd, to_rest.start, atol=1e-9):
+            to_rest = self._plan_segment(traj.to_rest, self._q_cmd, np.array(self.rest_joints))
+        self._run(to_rest)
+
+    # -- choosing yaws and key configurations -----------------------------------------------
+    def _seeds(self, pose: Pose) -> list[np.ndarray]:
+        dx, dy = pose.x - self.base.x, pose.y - self.base.y
+        c, s = math.cos(self.base.yaw), math.sin(self.base.yaw)
+        q1 = math.atan2(-s * dx + c * dy, c * dx + s * dy)
+        seeds = []
+
+        def add(q2: float, q3: float, q4: float, q5: float, q6: float, flip: float = 0.0) -> None:
+            a1 = q1 - 0.9 * q3
+            a7 = math.remainder(self.base.yaw + a1 - math.pi / 4 - pose.yaw + flip, 2 * math.pi)
+            seeds.append(np.array([a1, q2, q3, q4, q5, q6, a7]))
+
+        # Elbow up over the table, with the elbow swung to either side.
+        for q3, q5 in ((0.0, 0.0), (-0.9, -0.9), (0.9, 0.9), (-0.6, 0.6), (0.6, -0.6)):
+            for q2, q4, q6 in ((0.3, -2.2, 2.5), (0.6, -2.7, 3.2), (-0.3, -2.6, 2.0)):
+                add(q2, q3, q4, q5, q6)
+        # Close to the base: folded arm with the wrist turned over.
+        for q3, q5, q6 in ((0.3, 1.8, 3.25), (1.0, 2.5, 3.55), (1.3, 2.3, 3.6)):
+            for sign in (1.0, -1.0):
+                for flip in (0.0, math.pi):
+                    add(0.3, sign * q3, -2.72, sign * q5, q6, flip)
+        return seeds
+
+    def _configuration_cost(self, q: np.ndarray, prefer: np.ndarray | None) -> float:
+        kin = self.kinematics
+        margin = np.minimum(q - kin.lower, kin.upper - q)
+        cost = 20.0 * float(np.sum(np.maximum(0.0, 0.4 - margin) ** 2))
+        cost += 0.1 * float(q[2] ** 2 + q[4] ** 2)
+        if prefer is not None:
+            cost += 0.02 * float(np.sum((q - prefer) ** 2))
+        return cost
+
+    def _key_configurations(self, pose: Pose, prefer: np.ndarray | None = None,
+                            count: int = 3) -> list[np.ndarray]:
+        """Up to ``count`` distinct joint configurations reaching ``pose``, best first (multi-start IK)."""
+        position = np.array([pose.x, pose.y, pose.z])
+        q, pos_err, rot_err = self.kinematics.solve_many(position, hand_rotation(pose.yaw),
+                                                         np.array(self._seeds(pose)))
+        good = [q[i] for i in range(len(q)) if pos_err[i] < 1e-5 and rot_err[i] < 1e-5]
+        good.sort(key=lambda v: self._configuration_cost(v, prefer))
+        out: list[np.ndarray] = []
+        for v in good:
+            if all(np.max(np.abs(v - w)) > 0.1 for w in out):
+                out.append(v)
+            if len(out) == count:
+                break
+        return out
+
+    def _key_configuration(self, pose: Pose, prefer: np.ndarray | None = None) -> np.ndarray | None:
+        """The most comfortable joint configuration reaching ``pose``, or None."""
+        found = self._key_configurations(pose, prefer, count=1)
+        return found[0] if found else None
+
+    def _choose_yaws(self, pick: Pose, place: Pose) -> _Choice | None:
+        """Representatives of the pick and place yaws (modulo pi) with their joint plans.
+
+        For each representative, a comfortable configuration at the grasp (or release)
+        point is searched and the vertical lift to the hover pose planned from it (the
+        descent is the same path backwards). Among the reachable combinations, the one
+        with the least configuration cost plus ``yaw_turn_weight`` times the wrist's
+        total turning 0 -> pick -> place -> 0 wins.
+        """
+        cfg = self.config
+        hover = cfg.hover_height
+        rest = np.array(self.rest_joints)
+
+        def candidates(low: Pose, prefer: np.ndarray) -> list[tuple[float, float, _Plan]]:
+            out = []
+            for k in range(-2, 3):
+                a = low.yaw + k * math.pi
+                if abs(a) > math.pi + 0.5:
+                    continue
+                at = Pose(low.x, low.y, low.z, a)
+                lift = self._vertical_plan_between(at, low.z + hover, prefer)
+                if lift is not None:
+                    out.append((a, self._configuration_cost(lift.q[-1], prefer), lift))
+            return out
+
+        picks = candidates(pick, rest)
+        if not picks:
+            return None
+        places = candidates(place, picks[0][2].q[-1])
+        best: _Choice | None = None
+        for a, cost_a, lift_a in picks:
+            for b, cost_b, lift_b in places:
+                if not cfg.half_turn_symmetric and round((b - place.yaw - a + pick.yaw) / math.pi) % 2:
+                    continue
+                cost = cost_a + cost_b + cfg.yaw_turn_weight * (abs(a) + abs(b - a) + abs(b))
+                if best is None or cost < best.cost:
+                    best = _Choice(Pose(pick.x, pick.y, pick.z, a), Pose(place.x, place.y, place.z, b),
+                                   lift_a, lift_b, cost)
+        return best
+
+    def _vertical_plan_between(self, low: Pose, z_up: float, prefer: np.ndarray | None) -> _Plan | None:
+        """A plan lifting the hand from ``low`` to ``z_up`` between comfortable configurations.
+
+        Tries lifting from the best configurations at ``low`` and, failing that,
+        descending from the best ones at the top (the lift is then that path backwards).
+        """
+        up = low.with_z(z_up)
+        lows = self._key_configurations(low, prefer)
+        ups = self._key_configurations(up, prefer if not lows else lows[0])
+        for q in lows:
+            goal = min(ups, key=lambda v: float(np.sum((v - q) ** 2))) if ups else None
+            try:
+                return self._plan_vertical("lift", low, z_up, q, goal)
+            except _Abort:
+                pass
+            try:
+                return self._plan_vertical("lift", low, z_up, q, None)
+            except _Abort:
+                pass
+        for q in ups:
+            try:
+                down = self._plan_vertical("descent", up, low.z, q, None)
+            except _Abort:
+                continue
+            return self._reversed(down, "lift", up)
+        return None
+
+    @staticmethod
+    def _reversed(plan: _Plan, name: str, end: Pose) -> _Plan:
+        """The same joint path backwards (for the vertical moves, symmetric in time)."""
+        rows = np.vstack([plan.q[-2::-1], plan.start[None, :]])
+        return _Plan(name, plan.q[-1].copy(), rows, end)
+
+    # -- planning -----------------------------------------------------------------------------
+    def _plan(self, name: str, pose_at: Callable[[float], Pose], duration: float, q_start: np.ndarray,
+              q_end: np.ndarray | None) -> _Plan:
+        """Joint targets for every control step of ``pose_at`` over ``duration``.
+
+        The null space is steered from ``q_start`` towards ``q_end`` (or held at
+        ``q_start``) along the cubic time scaling. Raises :class:`_Abort` if the IK
+        cannot follow the path within ``plan_tolerance``.
+        """
+        cfg = self.config
+        kin = self.kinematics
+        n = max(1, int(math.ceil(duration / self._dt)))
+        stride = max(1, cfg.ik_stride)
+        goal = q_start if q_end is None else q_end
+        q = np.array(q_start, dtype=float)
+        knots = sorted(set(range(stride, n, stride)) | {n})
+        solved = np.empty((len(knots) + 1, kin.dof))
+        solved[0] = q
+        worst = 0.0
+        worst_yaw = 0.0
+        for i, k in enumerate(knots, start=1):
+            t = min(k * self._dt, duration)
+            target = pose_at(t)
+            s = float(cubic_time_scaling(t, duration))
+            posture = q_start + (goal - q_start) * s
+            iterations = cfg.ik_iterations_per_step if k < n else 8
+            sol = kin.solve(np.array([target.x, target.y, target.z]), hand_rotation(target.yaw), q,
+                            iterations=iterations, damping=cfg.ik_damping, posture=posture)
+            q = sol.q
+            solved[i] = q
+            worst = max(worst, sol.position_error)
+            worst_yaw = max(worst_yaw, sol.rotation_error)
+        # Joint targets for every control step, linear between the solved knots.
+        steps = np.arange(1, n + 1)
+        rows = np.empty((n, kin.dof))
+        for j in range(kin.dof):
+            rows[:, j] = np.interp(steps, [0] + knots, solved[:, j])
+        end = pose_at(duration)
+        if worst > cfg.plan_tolerance or worst_yaw > math.radians(1.0):
+            raise _Abort(f"IK did not reach the {name} (up to {worst * 1000:.1f} mm, "
+                         f"{math.degrees(worst_yaw):.1f} deg off the path ending at "
+                         f"({end.x:.3f}, {end.y:.3f}, {end.z:.3f}))")
+        return _Plan(name, np.array(q_start, dtype=float), rows, end)
+
+    def _plan_segment(self, seg: Segment, q_start: np.ndarray, q_end: np.ndarray | None) -> _Plan:
+        label = {"to_pick": "pick approach", "to_place": "place approach", "to_rest": "rest pose"}.get(seg.name,
+                                                                                                     seg.name)
+
+        def pose_at(t: float) -> Pose:
+            return seg.at(t).pose()
+        return self._plan(label, pose_at, seg.duration, q_start, q_end)
+
+    def _plan_vertical(self, name: str, start: Pose, z_end: float, q_start: np.ndarray,
+                       q_end: np.ndarray | None = None) -> _Plan:
+        dz = z_end - start.z
+        duration = max(0.2, 1.5 * abs(dz) / self.config.vertical_speed)
+
+        def pose_at(t: float) -> Pose:
+            return start.with_z(start.z + dz * float(cubic_time_scaling(t, duration)))
+        return self._plan(name, pose_at, duration, q_start, q_end)
+
+    # -- driving -------------------------------------------------------------------------------
+    def _command_arm(self, targets: np.ndarray, velocities: np.ndarray) -> None:
+        cfg = self.config
+        p.setJointMotorControlArray(
+            self.body, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=[float(v) for v in targets],
+            targetVelocities=[float(v) for v in velocities], forces=list(cfg.arm_max_forces),
+            positionGains=[cfg.position_gain] * len(ARM_JOINTS),
+            velocityGains=[cfg.velocity_gain] * len(ARM_JOINTS), physicsClientId=self.client)
+
+    def _drive(self, q: np.ndarray) -> None:
+        velocities = (q - self._q_cmd) / self._dt
+        self._q_cmd = np.array(q, dtype=float)
+        self._command_arm(self._q_cmd, velocities)
+        self.step()
+
+    def _hold(self, duration: float) -> None:
+        for _ in range(max(1, int(math.ceil(duration / self._dt)))):
+            self._drive(self._q_cmd)
+
+    def _run(self, plan: _Plan, guard: Callable[[], bool] | None = None) -> int | None:
+        """Drive through ``plan``; return the step at which ``guard`` fired, or None.
+
+        After the last step (or the guard), hold until the hand is within
+        ``settle_tolerance`` of the commanded pose; farther than ``reach_tolerance``
+        after ``settle_time`` aborts.
+        """
+        fired = None
+        for k, q in enumerate(plan.q):
+            self._drive(q)
+            if guard is not None and guard():
+                fired = k
+                break
+        target = plan.end if fired is None else self.kinematics.pose(self._q_cmd)
+        cfg = self.config
+        err, yaw_err = self._errors(target)
+        for _ in range(max(1, int(math.ceil(cfg.settle_time / self._dt)))):
+            if err < cfg.settle_tolerance and yaw_err < cfg.yaw_tolerance / 2:
+                break
+            self._drive(self._q_cmd)
+            err, yaw_err = self._errors(target)
+        if err > cfg.reach_tolerance or yaw_err > cfg.yaw_tolerance:
+            raise _Abort(f"IK did not reach the {plan.name}: the hand is {err * 1000:.1f} mm and "
+                         f"{math.degrees(yaw_err):.1f} deg away")
+        return fired
+
+    def _errors(self, target: Pose) -> tuple[float, float]:
+        h = self.hand_pose()
+        return (math.dist((h.x, h.y, h.z), (target.x, target.y, target.z)),
+                abs(angle_difference(h.yaw, target.yaw, math.pi)))
+
+    def _retreat(self) -> None:
+        """After a failure: open, back off upwards and return to rest (never raises)."""
+        self._open_fingers()
+        self._hold(self.config.release_time)
+        here = self.kinematics.pose(self._q_cmd)
+        try:
+            up = self._plan_vertical("retreat", here, max(here.z, here.z + self.config.hover_height), self._q_cmd)
+            self._run(up)
+            seg = pick_and_place_trajectory(self.rest_pose, up.end, up.end).to_rest
+            self._run(self._plan_segment(seg, self._q_cmd, np.array(self.rest_joints)))
+        except _Abort:
+            pass
+        # Whatever happened, finish with a joint-space move to the exact rest configuration.
+        start = self._q_cmd.copy()
+        goal = np.array(self.rest_joints)
+        spread = float(np.max(np.abs(goal - start)))
+        n = max(1, int(math.ceil(max(0.2, 1.5 * spread) / self._dt)))
+        for k in range(1, n + 1):
+            self._drive(start + (goal - start) * float(cubic_time_scaling(k, n)))
+        self._hold(0.1)
+
+    # -- fingers --------------------------------------------------------------------------------
     def _open_fingers(self) -> None:
         cfg = self.config
         for j in FINGER_JOINTS:
@@ -418,74 +810,56 @@ class Panda:
             p.setJointMotorControl2(self.body, j, p.VELOCITY_CONTROL, targetVelocity=-cfg.finger_close_speed,
                                     force=cfg.grip_force, physicsClientId=self.client)
 
-    def _close_fingers(self) -> tuple[bool, float, str]:
-        """Close until both finger forces pass the threshold; (ok, force, reason)."""
+    def _close_fingers(self) -> float:
+        """Close until both finger motors push harder than the threshold; return that force.
+
+        The motors keep squeezing with ``grip_force`` afterwards (the hold). Raises
+        :class:`_Abort` with a "no grasp" reason if the fingers close on nothing.
+        """
         cfg = self.config
-        hold = self.hand_pose()
         self._squeeze()
         n = int(math.ceil((FINGER_TRAVEL / cfg.finger_close_speed + 0.3) / self._dt))
         for _ in range(n):
-            self._track_step(hold)
-            opening = self.finger_opening()
-            if opening < cfg.min_grasp_opening:
-                return False, 0.0, "no grasp: fingers closed without contact"
-            f1, f2 = self.finger_forces()
-            if min(f1, f2) >= cfg.grasp_force_threshold:
-                # Let the squeeze settle, then check the fingers really hold something.
-                self._hold(hold, 0.05)
+            self._drive(self._q_cmd)
+            if self.finger_opening() < cfg.min_grasp_opening:
+                raise _Abort("no grasp: fingers closed without contact")
+            if min(self.finger_forces()) >= cfg.grasp_force_threshold:
+                self._hold(0.05)
                 if self.finger_opening() < cfg.min_grasp_opening:
-                    return False, 0.0, "no grasp: fingers closed without contact"
+                    raise _Abort("no grasp: fingers closed without contact")
                 if self._held_body() is None:
-                    return False, 0.0, "no grasp: no object between the fingers"
-                return True, float(min(self.finger_forces())), ""
+                    raise _Abort("no grasp: the fingers push but hold nothing between them")
+                return float(min(self.finger_forces()))
         if self.finger_opening() < cfg.min_grasp_opening or self._held_body() is None:
-            return False, 0.0, "no grasp: fingers closed without contact"
-        return False, 0.0, "no grasp: finger force stayed below the threshold"
+            raise _Abort("no grasp: fingers closed without contact")
+        raise _Abort("no grasp: the finger force stayed below the threshold")
 
-    # -- touch ----------------------------------------------------------------------
-    def _finger_contacts(self, link: int) -> dict[int, float]:
-        """Normal force per other body touching finger ``link``."""
+    # -- touch ----------------------------------------------------------------------------------
+    def _link_contacts(self, link: int) -> dict[int, float]:
+        """Total normal force per other body touching ``link``."""
         out: dict[int, float] = {}
         for cp in p.getContactPoints(bodyA=self.body, linkIndexA=link, physicsClientId=self.client):
-            other = cp[2]
-            if other != self.body:
-                out[other] = out.get(other, 0.0) + float(cp[9])
+            if cp[2] != self.body:
+                out[cp[2]] = out.get(cp[2], 0.0) + float(cp[9])
         return out
 
     def _fingers_touch(self) -> bool:
-        return any(self._finger_contacts(link) for link in FINGER_JOINTS + (HAND_LINK,))
+        return any(self._link_contacts(link) for link in FINGER_JOINTS + (HAND_LINK,))
 
     def _held_body(self) -> int | None:
-        left, right = (self._finger_contacts(link) for link in FINGER_JOINTS)
+        left, right = (self._link_contacts(link) for link in FINGER_JOINTS)
         common = [b for b in left if b in right and left[b] > 0.5 and right[b] > 0.5]
-        if not common:
-            return None
-        return max(common, key=lambda b: left[b] + right[b])
+        return max(common, key=lambda b: left[b] + right[b]) if common else None
 
     def _still_holding(self, held: int | None) -> bool:
         if held is None or self.finger_opening() < self.config.min_grasp_opening:
             return False
-        left, right = (self._finger_contacts(link) for link in FINGER_JOINTS)
+        left, right = (self._link_contacts(link) for link in FINGER_JOINTS)
         return left.get(held, 0.0) > 0.5 and right.get(held, 0.0) > 0.5
 
     def _touches_other(self, held: int | None) -> bool:
+        """Whether the held body rests on or bumps into anything but the hand."""
         if held is None:
             return self._fingers_touch()
-        for cp in p.getContactPoints(bodyA=held, physicsClientId=self.client):
-            if cp[2] != self.body and cp[9] > 0.05:
-                return True
-        return False
-
-    def _abort(self, reason: str, details: dict, force: float = 0.0, lift_from: Pose | None = None) -> ExecutionReport:
-        """Open, back off upwards, return to rest; report ``reason``."""
-        self._open_fingers()
-        here = lift_from if lift_from is not None else self.hand_pose()
-        self._hold(here, self.config.release_time)
-        up = max(here.z + self.config.hover_height, here.z)
-        self._vertical(here, up)
-        back = pick_and_place_trajectory(self.rest_pose, here, here).to_rest
-        self._follow_segment(
-            Segment(back.name, here.with_z(up), back.end, back.duration, back.lift_height, back.curvature,
-                    back.accel_fraction, (), back.xy_slopes))
-        self._settle_joints(list(self.config.rest_joints))
-        return ExecutionReport(False, reason, force, details=details)
+        return any(cp[2] != self.body and cp[9] > 0.05
+                   for cp in p.getContactPoints(bodyA=held, physicsClientId=self.client))

@@ -120,7 +120,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = EpisodeConfig(mode=args.mode, seed=args.seed,
                            match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
                            classify=args.classify)
-    result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n))
+    keep: dict = {}
+    result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n),
+                         keep=keep)
+    if args.pictures:
+        _run_pictures(args.pictures, keep)
     ops = result["operations"]
     for op in ops:
         truth = op.get("truth", {})
@@ -135,6 +139,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(args.json, result)
     return 0 if result["success"] else 2
+
+
+def _run_pictures(folder: Path, keep: dict) -> None:
+    """Per step: the pick and place matches in what the robot saw, or why nothing matched."""
+    from vsl.io import write_png
+    from vsl.overlay import match_overlay, not_found_overlay, strip
+
+    learned = keep["learned"]
+    by_index = {op.index: op for op in learned.operations}
+    for k, step in enumerate(keep["result"].steps, 1):
+        op = by_index[step.operation]
+        if step.grounded is not None and step.view is not None:
+            g = step.grounded
+            write_png(folder / f"step{k:02d}_pick.png", match_overlay(op.pre_observation, step.view, g.pick_match,
+                                                                      f"step {k}: pick of operation {op.index}"))
+            write_png(folder / f"step{k:02d}_place.png", match_overlay(op.post_observation, step.view, g.place_match,
+                                                                       f"step {k}: place of operation {op.index}"))
+        elif step.view is not None and step.missing is not None:
+            write_png(folder / f"step{k:02d}_not_found.png", not_found_overlay(step.missing, step.view, step.reason))
+    first = keep["result"].steps[0].view if keep["result"].steps else None
+    if first is not None:
+        views = [learned.views[0].rgb, learned.views[-1].rgb, first.rgb, keep["final_view"].rgb]
+        write_png(folder / "before_after.png", strip(views,
+                                                     height=360, captions=["demonstration: start", "demonstration: end",
+                                                                           "reproduction: start", "reproduction: end"]))
+    print(f"pictures in {folder}/")
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -176,6 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=["direct"], default="direct", help="reproduction mode")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--json", type=Path, help="write the episode result here")
+    p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")
     p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
     p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
     p.add_argument("--classify", action="store_true",

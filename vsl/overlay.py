@@ -658,3 +658,11 @@ __all__ = [
     "draw_region_outline", "draw_match_lines", "put_text", "text_width", "wrap_text", "caption_bar",
     "font_px", "line_width", "PICK_COLOUR", "PLACE_COLOUR",
 ]
+
+
+def not_found_overlay(observation: ObservationLike, world: TopView, message: str) -> np.ndarray:
+    """What the robot looked for (the observation's frame) beside the world it could not find it in."""
+    side = max(observation.frame, observation.min_frame)
+    patch, _, _ = _observation_patch(observation, side, world.rgb.shape[0] // 2)
+    return strip([patch, world.rgb], height=world.rgb.shape[0],
+                 captions=[f"looked for ({1000 * side:.0f} mm frame)", message])

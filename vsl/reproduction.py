@@ -132,6 +132,8 @@ class StepResult:
     report: ExecutionReport | None
     perception_s: float
     execution_s: float
+    view: TopView | None = field(default=None, repr=False, compare=False)  # what the robot saw, for pictures
+    missing: object | None = field(default=None, repr=False, compare=False)  # the observation not found
 
     def to_dict(self) -> dict:
         d = {"operation": self.operation, "ok": self.ok, "reason": self.reason}
@@ -193,14 +195,17 @@ def reproduce_direct(world: World, learned: LearnedTask, calibrator: Calibrator,
         try:
             g = ground(op, view, match, grasp, pick_match=pick_m)
         except NotFoundError as e:
-            steps.append(StepResult(op.index, False, str(e), None, None, time.perf_counter() - view_t, 0.0))
+            missing = op.post_observation if "the place" in str(e) else op.pre_observation
+            steps.append(StepResult(op.index, False, str(e), None, None, time.perf_counter() - view_t, 0.0,
+                                    view, missing))
             if stop_on_failure:
                 break
             continue
         perception = time.perf_counter() - view_t
         e0 = time.perf_counter()
         report = world.execute(g.command)
-        steps.append(StepResult(op.index, report.ok, report.reason, g, report, perception, time.perf_counter() - e0))
+        steps.append(StepResult(op.index, report.ok, report.reason, g, report, perception,
+                                time.perf_counter() - e0, view))
         if progress is not None:
             progress(len(steps), total, f"operation {op.index}")
         if not report.ok and stop_on_failure:
