@@ -19,6 +19,7 @@ from sim.camera import CameraSpec
 from sim.scoring import check_placement, pose_dict, score_task
 from sim.taskspec import TaskSpec
 from sim.tutor import record_demonstration
+from sim.variants import get_variant
 from sim.world import SimWorld
 from vsl.calibrators import FiducialCalibrator
 from vsl.demonstration import Demonstration
@@ -39,6 +40,7 @@ class EpisodeConfig:
     match: MatchParams = field(default_factory=MatchParams)
     learn: LearnParams = field(default_factory=LearnParams)
     classify: bool = False
+    variant: str = "standard"
 
 
 def demonstrate(task: TaskSpec, config: EpisodeConfig) -> Demonstration:
@@ -75,8 +77,10 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
     if config.mode != "direct":
         raise ValueError(f"unknown mode {config.mode!r}")
     rng = np.random.default_rng([config.seed, 2])
-    camera = config.reproduction_camera or config.camera
+    variant = get_variant(config.variant)
+    camera = variant.camera(config.reproduction_camera or config.camera)
     with SimWorld.create(task, camera, with_robot=True) as world:
+        world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
         world.lay_out_reproduction(rng)
         scored = _ScoredWorld(world, task)
         calibrator = FiducialCalibrator(world.scene.fiducials)
@@ -126,7 +130,8 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
         keep.update(demo=demo, learned=learned)
     out = reproduce(task, learned, config, progress, keep)
     t3 = time.perf_counter()
-    return {"task": task.name, "mode": config.mode, "seed": config.seed, "success": out["success"],
+    return {"task": task.name, "mode": config.mode, "seed": config.seed, "variant": config.variant,
+            "success": out["success"],
             "operations": out["steps"], "score": out["score"],
             "timings": {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2,
                         "wall_s": t3 - t0},

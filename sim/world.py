@@ -23,6 +23,8 @@ class SimWorld:
     task: TaskSpec
     robot: object | None = None
     truth_log: list = field(default_factory=list)  # per executed command: ground truth, for scoring only
+    noise_sigma: float = 0.0  # grey levels of sensor noise added to every image
+    rng: np.random.Generator | None = None  # draws the sensor noise
 
     @classmethod
     def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
@@ -43,7 +45,12 @@ class SimWorld:
 
     # -- vsl.world.World ------------------------------------------------------------
     def observe(self) -> Snapshot:
-        return self.scene.observe()
+        snap = self.scene.observe()
+        if self.noise_sigma > 0:
+            rng = self.rng if self.rng is not None else np.random.default_rng(0)
+            noisy = snap.rgb.astype(np.float32) + rng.normal(0.0, self.noise_sigma, snap.rgb.shape)
+            snap = Snapshot(np.clip(noisy, 0, 255).astype(np.uint8), snap.depth, snap.intrinsics)
+        return snap
 
     def execute(self, command: PickPlace) -> ExecutionReport:
         if self.robot is None:

@@ -119,7 +119,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     task = load_task(args.task)
     config = EpisodeConfig(mode=args.mode, seed=args.seed,
                            match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
-                           classify=args.classify)
+                           classify=args.classify, variant=args.variant)
     keep: dict = {}
     result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n),
                          keep=keep)
@@ -133,7 +133,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
               + (f", {err:.1f} mm off" if err is not None else "") + (f" ({op['reason']})" if op["reason"] else ""))
     t = result["timings"]
-    print(f"{task.name} {args.mode} seed {args.seed}: {'SUCCESS' if result['success'] else 'FAILURE'} "
+    print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
           f"({sum(o['succeeded'] for o in ops)}/{len(task.demo_operations)} operations; "
           f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
     if args.json:
@@ -209,6 +209,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")
     p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
     p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
+    p.add_argument("--variant", default="standard",
+                   help="perturbation of the reproduction: standard, camera-moved, lighting, noise")
     p.add_argument("--classify", action="store_true",
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)
