@@ -76,7 +76,8 @@ import pybullet_data
 
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, angle_difference
-from vsl.trajectory import Segment, TrajectoryParams, cubic_time_scaling, pick_and_place_trajectory
+from vsl.trajectory import (PickPlaceTrajectory, Segment, TrajectoryParams, cubic_time_scaling,
+                            pick_and_place_trajectory)
 from vsl.world import ExecutionReport
 
 #: Joint indices of the seven arm joints and the two finger joints; link indices of
@@ -259,12 +260,13 @@ class PandaKinematics:
 
     def solve(self, position: np.ndarray, rotation: np.ndarray, q0, iterations: int = 2,
               damping: float = 0.01, posture: np.ndarray | None = None, posture_gain: float = 0.5,
-              margin: float = 0.05) -> IkSolution:
+              margin: float = 0.05, max_posture_step: float = 0.02) -> IkSolution:
         """Damped least squares from ``q0``; ``posture`` steers the null space.
 
         The posture pull is projected into the null space of the task Jacobian, so it
-        does not bias the grasp point; joints are kept ``margin`` inside their limits
-        and pushed away from them when closer than 0.3 rad.
+        does not bias the grasp point, and limited to ``max_posture_step`` rad per
+        iteration; joints are kept ``margin`` inside their limits and pushed away from
+        them when closer than 0.3 rad.
         """
         q = np.array(q0, dtype=float)
         lo, hi = self.lower + margin, self.upper - margin
@@ -290,7 +292,11 @@ class PandaKinematics:
                 # the posture pull cannot leak into the grasp point's motion.
                 _, sv, vt = np.linalg.svd(jac)
                 rows = vt[: int(np.sum(sv > 1e-6 * sv[0]))]
-                dq += posture_gain * (pull - rows.T @ (rows @ pull))
+                step = posture_gain * (pull - rows.T @ (rows @ pull))
+                size = float(np.max(np.abs(step)))
+                if size > max_posture_step:
+                    step *= max_posture_step / size
+                dq += step
             q = np.clip(q + dq, lo, hi)
         t, _, _ = self._chain(q)
         return IkSolution(q, float(np.linalg.norm(position - t[:3, 3])),
@@ -333,6 +339,7 @@ class ArmConfig:
     ik_damping: float = 0.01
     plan_tolerance: float = 0.001          # largest accepted IK error along a planned path (m)
     yaw_turn_weight: float = 0.3           # cost per radian of wrist turning when choosing yaws
+    max_plan_attempts: int = 12            # yaw/configuration combinations tried before giving up
 
 
 @dataclass
@@ -347,10 +354,16 @@ class _Plan:
 
 @dataclass
 class _Choice:
-    pick: Pose
-    place: Pose
-    pick_lift: _Plan
-    place_lift: _Plan
+    """A fully planned command: trajectory with the chosen yaws and every motion's joint plan."""
+
+    traj: PickPlaceTrajectory
+    lift: _Plan
+    descend: _Plan
+    to_pick: _Plan
+    to_place: _Plan
+    rise: _Plan
+    lower: _Plan
+    to_rest: _Plan
     cost: float
 
 
@@ -361,6 +374,7 @@ class _Abort(Exception):
         super().__init__(reason)
         self.reason = reason
         self.force = force
+        self.moved = True
 
 
 @dataclass
@@ -468,7 +482,8 @@ class Panda:
         except _Abort as failure:
             ok, reason = False, failure.reason
             run.force = failure.force
-            self._retreat()
+            if failure.moved:
+                self._retreat()
         run.details["wall_time_s"] = time.perf_counter() - wall0
         return ExecutionReport(ok, reason, run.force, self._sim_time - sim0, run.details)
 
@@ -477,24 +492,17 @@ class Panda:
         lowest = cfg.table_z + FINGERTIP_BELOW_GRASP_POINT + cfg.min_table_clearance
         pick = command.pick.with_z(max(command.pick.z, lowest))
         place = command.place.with_z(max(command.place.z, lowest))
-        choice = self._choose_yaws(pick, place)
-        if choice is None:
-            raise _Abort(f"IK did not reach: no joint configuration above the pick "
-                         f"({pick.x:.3f}, {pick.y:.3f}) or the place ({place.x:.3f}, {place.y:.3f})")
-        pick, place = choice.pick, choice.place
-        run.details.update(pick_yaw=pick.yaw, place_yaw=place.yaw)
-        traj = pick_and_place_trajectory(self.rest_pose, pick, place, params, approach_height=cfg.hover_height)
-
         # Plan everything first: an unreachable command must not move the arm.
-        lift = choice.pick_lift
-        lift.name = "lift from the pick"
-        rise = choice.place_lift
-        rise.name = "lift from the place"
-        descend = self._reversed(lift, "descent to the pick", pick)
-        lower = self._reversed(rise, "descent to the place", place)
-        to_pick = self._plan_segment(traj.to_pick, self._q_cmd, descend.start)
-        to_place = self._plan_segment(traj.to_place, lift.q[-1], lower.start)
-        to_rest = self._plan_segment(traj.to_rest, rise.q[-1], np.array(self.rest_joints))
+        try:
+            choice = self._plan_command(pick, place, params)
+        except _Abort as failure:
+            failure.moved = False
+            raise
+        traj = choice.traj
+        pick, place = traj.pick, traj.place
+        run.details.update(pick_yaw=pick.yaw, place_yaw=place.yaw)
+        lift, descend, to_pick = choice.lift, choice.descend, choice.to_pick
+        to_place, rise, lower, to_rest = choice.to_place, choice.rise, choice.lower, choice.to_rest
 
         # Rest -> above the pick, opening the fingers on the way.
         self._open_fingers()
@@ -504,7 +512,7 @@ class Panda:
         grasp = descend.end
         if stop is not None:
             grasp = self.kinematics.pose(self._q_cmd)
-            lift = self._plan_vertical("lift from the pick", grasp, traj.pick_hover.z, self._q_cmd)
+            lift = self._retrace(descend, stop, "lift from the pick", traj.pick_hover)
         run.details["grasp_height_offset"] = grasp.z - pick.z
         # Close until both fingers push harder than the threshold.
         run.force = self._close_fingers()
@@ -519,14 +527,14 @@ class Panda:
         self._run(to_place)
         if not self._still_holding(held):
             raise _Abort("object slipped while carrying", run.force)
-        if abs(grasp.z - pick.z) > 1e-9:
-            lower = self._plan_vertical("descent to the place", traj.place_hover,
-                                        place.z + (grasp.z - pick.z), self._q_cmd)
+        if grasp.z - pick.z > 1e-6:
+            lower = self._shortened(lower, place.z + (grasp.z - pick.z))
         stop = self._run(lower, guard=lambda: self._touches_other(held))
         release = lower.end
-        if stop is not None:
+        if stop is not None or grasp.z - pick.z > 1e-6:
             release = self.kinematics.pose(self._q_cmd)
-            rise = self._plan_vertical("lift from the place", release, traj.place_hover.z, self._q_cmd)
+            rise = self._retrace(lower, len(lower.q) - 1 if stop is None else stop, "lift from the place",
+                                 traj.place_hover)
         run.details["release_height_offset"] = release.z - place.z
         if not self._still_holding(held):
             raise _Abort("object slipped before the release", run.force)
@@ -591,17 +599,19 @@ class Panda:
         found = self._key_configurations(pose, prefer, count=1)
         return found[0] if found else None
 
-    def _choose_yaws(self, pick: Pose, place: Pose) -> _Choice | None:
-        """Representatives of the pick and place yaws (modulo pi) with their joint plans.
+    def _plan_command(self, pick: Pose, place: Pose, params: TrajectoryParams) -> _Choice:
+        """Choose yaw representatives and joint configurations, and plan every motion.
 
-        For each representative, a comfortable configuration at the grasp (or release)
-        point is searched and the vertical lift to the hover pose planned from it (the
-        descent is the same path backwards). Among the reachable combinations, the one
-        with the least configuration cost plus ``yaw_turn_weight`` times the wrist's
-        total turning 0 -> pick -> place -> 0 wins.
+        A parallel gripper's yaw only matters modulo pi, and the arm's redundancy
+        allows several configurations at each point. For every representative of the
+        pick and place yaws, the vertical lifts from a few comfortable configurations
+        at the grasp (release) point to the hover pose are planned; the combinations
+        are then tried cheapest first -- configuration costs plus ``yaw_turn_weight``
+        times the wrist's total turning 0 -> pick -> place -> 0 -- until the three
+        transfers (rest -> pick, pick -> place, place -> rest) plan too. Raises
+        :class:`_Abort` when nothing works.
         """
         cfg = self.config
-        hover = cfg.hover_height
         rest = np.array(self.rest_joints)
 
         def candidates(low: Pose, prefer: np.ndarray) -> list[tuple[float, float, _Plan]]:
@@ -611,52 +621,105 @@ class Panda:
                 if abs(a) > math.pi + 0.5:
                     continue
                 at = Pose(low.x, low.y, low.z, a)
-                lift = self._vertical_plan_between(at, low.z + hover, prefer)
-                if lift is not None:
+                for lift in self._vertical_plans(at, low.z + cfg.hover_height, prefer):
                     out.append((a, self._configuration_cost(lift.q[-1], prefer), lift))
             return out
 
         picks = candidates(pick, rest)
         if not picks:
-            return None
-        places = candidates(place, picks[0][2].q[-1])
-        best: _Choice | None = None
-        for a, cost_a, lift_a in picks:
-            for b, cost_b, lift_b in places:
+            raise _Abort(f"IK did not reach the pick ({pick.x:.3f}, {pick.y:.3f}, {pick.z:.3f}) "
+                         f"with the hand pointing down")
+        places = candidates(place, min(picks, key=lambda c: c[1])[2].q[-1])
+        if not places:
+            raise _Abort(f"IK did not reach the place ({place.x:.3f}, {place.y:.3f}, {place.z:.3f}) "
+                         f"with the hand pointing down")
+        combos = []
+        for i, (a, cost_a, _) in enumerate(picks):
+            for j, (b, cost_b, _) in enumerate(places):
                 if not cfg.half_turn_symmetric and round((b - place.yaw - a + pick.yaw) / math.pi) % 2:
                     continue
-                cost = cost_a + cost_b + cfg.yaw_turn_weight * (abs(a) + abs(b - a) + abs(b))
-                if best is None or cost < best.cost:
-                    best = _Choice(Pose(pick.x, pick.y, pick.z, a), Pose(place.x, place.y, place.z, b),
-                                   lift_a, lift_b, cost)
-        return best
+                combos.append((cost_a + cost_b + cfg.yaw_turn_weight * (abs(a) + abs(b - a) + abs(b)), i, j))
+        combos.sort()
+        to_pick: dict[int, _Plan | None] = {}
+        to_rest: dict[int, _Plan | None] = {}
+        failure = "no yaw representative fits the wrist"
+        for cost, i, j in combos[: cfg.max_plan_attempts]:
+            a, _, lift = picks[i]
+            b, _, rise = places[j]
+            traj = pick_and_place_trajectory(self.rest_pose, Pose(pick.x, pick.y, pick.z, a),
+                                             Pose(place.x, place.y, place.z, b), params,
+                                             approach_height=cfg.hover_height)
+            descend = self._reversed(lift, "descent to the pick", traj.pick)
+            lower = self._reversed(rise, "descent to the place", traj.place)
+            try:
+                if i not in to_pick:
+                    to_pick[i] = None
+                    to_pick[i] = self._plan_segment(traj.to_pick, self._q_cmd, descend.start)
+                if j not in to_rest:
+                    to_rest[j] = None
+                    to_rest[j] = self._plan_segment(traj.to_rest, rise.q[-1], rest)
+                if to_pick[i] is None or to_rest[j] is None:
+                    continue
+                to_place = self._plan_segment(traj.to_place, lift.q[-1], lower.start)
+            except _Abort as failed:
+                failure = failed.reason
+                continue
+            lift = _Plan("lift from the pick", lift.start, lift.q, lift.end)
+            rise = _Plan("lift from the place", rise.start, rise.q, rise.end)
+            return _Choice(traj, lift, descend, to_pick[i], to_place, rise, lower, to_rest[j], cost)
+        raise _Abort(failure)
 
-    def _vertical_plan_between(self, low: Pose, z_up: float, prefer: np.ndarray | None) -> _Plan | None:
-        """A plan lifting the hand from ``low`` to ``z_up`` between comfortable configurations.
+    def _vertical_plans(self, low: Pose, z_up: float, prefer: np.ndarray | None) -> list[_Plan]:
+        """Plans lifting the hand from ``low`` to ``z_up``, one per comfortable configuration at ``low``.
 
-        Tries lifting from the best configurations at ``low`` and, failing that,
-        descending from the best ones at the top (the lift is then that path backwards).
+        Each lift is steered towards the nearest comfortable configuration at the top;
+        if no configuration at ``low`` lifts cleanly, descents from the top ones are
+        tried instead (the lift is then that path backwards).
         """
         up = low.with_z(z_up)
         lows = self._key_configurations(low, prefer)
         ups = self._key_configurations(up, prefer if not lows else lows[0])
+        plans: list[_Plan] = []
         for q in lows:
             goal = min(ups, key=lambda v: float(np.sum((v - q) ** 2))) if ups else None
-            try:
-                return self._plan_vertical("lift", low, z_up, q, goal)
-            except _Abort:
-                pass
-            try:
-                return self._plan_vertical("lift", low, z_up, q, None)
-            except _Abort:
-                pass
+            for target in (goal, None):
+                try:
+                    plans.append(self._plan_vertical("lift", low, z_up, q, target))
+                    break
+                except _Abort:
+                    continue
+        if plans:
+            return plans
         for q in ups:
             try:
-                down = self._plan_vertical("descent", up, low.z, q, None)
+                plans.append(self._reversed(self._plan_vertical("descent", up, low.z, q, None), "lift", up))
             except _Abort:
                 continue
-            return self._reversed(down, "lift", up)
-        return None
+        return plans
+
+    def _resampled(self, name: str, path: np.ndarray, end: Pose) -> _Plan:
+        """A joint path (first row = where the arm is) re-timed with the cubic time scaling."""
+        kin = self.kinematics
+        ends = [kin.pose(path[0]), kin.pose(path[-1])]
+        dz = abs(ends[1].z - ends[0].z)
+        duration = max(0.2, 1.5 * dz / self.config.vertical_speed)
+        n = max(1, int(math.ceil(duration / self._dt)))
+        u = cubic_time_scaling(np.arange(1, n + 1) * self._dt, duration) * (len(path) - 1)
+        idx = np.arange(len(path))
+        rows = np.stack([np.interp(u, idx, path[:, j]) for j in range(kin.dof)], axis=1)
+        return _Plan(name, path[0].copy(), rows, end)
+
+    def _retrace(self, plan: _Plan, stop: int, name: str, end: Pose) -> _Plan:
+        """Back along the first ``stop + 1`` steps of ``plan`` to its start."""
+        path = np.vstack([plan.q[stop::-1], plan.start[None, :]])
+        return self._resampled(name, path, end)
+
+    def _shortened(self, plan: _Plan, z_end: float) -> _Plan:
+        """The part of the vertical ``plan`` above ``z_end``, re-timed to stop there."""
+        zs = np.array([self.kinematics.fk(q)[0][2] for q in plan.q])
+        last = int(np.argmax(zs <= z_end)) if np.any(zs <= z_end) else len(zs) - 1
+        path = np.vstack([plan.start[None, :], plan.q[: last + 1]])
+        return self._resampled(plan.name, path, plan.end.with_z(float(zs[last])))
 
     @staticmethod
     def _reversed(plan: _Plan, name: str, end: Pose) -> _Plan:
