@@ -321,6 +321,7 @@ class ArmConfig:
     # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
     position_gain: float = 0.25
+    max_joint_speed: float = 1.5           # rad/s; planned motions are slowed down to respect it
     velocity_gain: float = 1.0
     # Motion.
     rest_position: tuple[float, float, float] = (0.0, -0.32, 0.45)
@@ -640,34 +641,48 @@ class Panda:
                     continue
                 combos.append((cost_a + cost_b + cfg.yaw_turn_weight * (abs(a) + abs(b - a) + abs(b)), i, j))
         combos.sort()
-        to_pick: dict[int, _Plan | None] = {}
-        to_rest: dict[int, _Plan | None] = {}
+        to_pick: dict[int, tuple[_Plan, _Plan] | None] = {}
         failure = "no yaw representative fits the wrist"
         for cost, i, j in combos[: cfg.max_plan_attempts]:
-            a, _, lift = picks[i]
-            b, _, rise = places[j]
+            a, _, lift_i = picks[i]
+            b, _, rise_j = places[j]
             traj = pick_and_place_trajectory(self.rest_pose, Pose(pick.x, pick.y, pick.z, a),
                                              Pose(place.x, place.y, place.z, b), params,
                                              approach_height=cfg.hover_height)
-            descend = self._reversed(lift, "descent to the pick", traj.pick)
-            lower = self._reversed(rise, "descent to the place", traj.place)
             try:
                 if i not in to_pick:
                     to_pick[i] = None
-                    to_pick[i] = self._plan_segment(traj.to_pick, self._q_cmd, descend.start)
-                if j not in to_rest:
-                    to_rest[j] = None
-                    to_rest[j] = self._plan_segment(traj.to_rest, rise.q[-1], rest)
-                if to_pick[i] is None or to_rest[j] is None:
+                    to_pick[i] = self._approach(traj.to_pick, self._q_cmd, lift_i, traj.pick, "pick")
+                if to_pick[i] is None:
                     continue
-                to_place = self._plan_segment(traj.to_place, lift.q[-1], lower.start)
+                approach, descend = to_pick[i]
+                transfer, lower = self._approach(traj.to_place, descend.start, rise_j, traj.place, "place")
+                lift = self._reversed(descend, "lift from the pick", traj.pick_hover)
+                rise = self._reversed(lower, "lift from the place", traj.place_hover)
+                home = self._plan_segment(traj.to_rest, rise.q[-1], rest, settle=True)
             except _Abort as failed:
                 failure = failed.reason
                 continue
-            lift = _Plan("lift from the pick", lift.start, lift.q, lift.end)
-            rise = _Plan("lift from the place", rise.start, rise.q, rise.end)
-            return _Choice(traj, lift, descend, to_pick[i], to_place, rise, lower, to_rest[j], cost)
+            return _Choice(traj, lift, descend, approach, transfer, rise, lower, home, cost)
         raise _Abort(failure)
+
+    def _approach(self, seg: Segment, q_start: np.ndarray, lift: _Plan, low: Pose, what: str) -> tuple[_Plan, _Plan]:
+        """Plan a transfer ending above ``low`` and the vertical descent to ``low``.
+
+        The transfer's null space is steered towards the top of ``lift`` (a lift known
+        to work from a comfortable configuration at ``low``); the descent then starts
+        wherever the transfer ended. If that descent fails, the transfer instead turns
+        the arm exactly into the top of ``lift`` and descends along ``lift`` backwards.
+        """
+        name = f"descent to the {what}"
+        transfer = self._plan_segment(seg, q_start, lift.q[-1])
+        try:
+            descend = self._plan_vertical(name, seg.end, low.z, transfer.q[-1])
+            return transfer, _Plan(name, transfer.q[-1].copy(), descend.q, low)
+        except _Abort:
+            pass
+        transfer = self._plan_segment(seg, q_start, lift.q[-1], settle=True)
+        return transfer, self._reversed(lift, name, low)
 
     def _vertical_plans(self, low: Pose, z_up: float, prefer: np.ndarray | None) -> list[_Plan]:
         """Plans lifting the hand from ``low`` to ``z_up``, one per comfortable configuration at ``low``.
@@ -682,7 +697,7 @@ class Panda:
         plans: list[_Plan] = []
         for q in lows:
             goal = min(ups, key=lambda v: float(np.sum((v - q) ** 2))) if ups else None
-            for target in (goal, None):
+            for target in (None, goal):
                 try:
                     plans.append(self._plan_vertical("lift", low, z_up, q, target))
                     break
@@ -729,64 +744,98 @@ class Panda:
 
     # -- planning -----------------------------------------------------------------------------
     def _plan(self, name: str, pose_at: Callable[[float], Pose], duration: float, q_start: np.ndarray,
-              q_end: np.ndarray | None) -> _Plan:
+              q_end: np.ndarray | None, settle: bool = False) -> _Plan:
         """Joint targets for every control step of ``pose_at`` over ``duration``.
 
-        The null space is steered from ``q_start`` towards ``q_end`` (or held at
-        ``q_start``) along the cubic time scaling. Raises :class:`_Abort` if the IK
-        cannot follow the path within ``plan_tolerance``.
+        With ``q_end``, the null space is steered from ``q_start`` towards ``q_end``
+        along the cubic time scaling; with ``settle`` the arm then keeps the final pose
+        while its redundant joint turns exactly onto ``q_end``. Without ``q_end``, the
+        null space only keeps the joints off their limits. The result is slowed down where a joint
+        would exceed ``max_joint_speed``. Raises :class:`_Abort` if the IK cannot
+        follow the path within ``plan_tolerance``.
         """
         cfg = self.config
         kin = self.kinematics
         n = max(1, int(math.ceil(duration / self._dt)))
         stride = max(1, cfg.ik_stride)
-        goal = q_start if q_end is None else q_end
         q = np.array(q_start, dtype=float)
         knots = sorted(set(range(stride, n, stride)) | {n})
-        solved = np.empty((len(knots) + 1, kin.dof))
-        solved[0] = q
+        solved = [q]
         worst = 0.0
         worst_yaw = 0.0
-        for i, k in enumerate(knots, start=1):
+        for k in knots:
             t = min(k * self._dt, duration)
             target = pose_at(t)
-            s = float(cubic_time_scaling(t, duration))
-            posture = q_start + (goal - q_start) * s
-            iterations = cfg.ik_iterations_per_step if k < n else 8
+            if q_end is None:
+                posture = q
+            else:
+                posture = q_start + (q_end - q_start) * float(cubic_time_scaling(t, duration))
             sol = kin.solve(np.array([target.x, target.y, target.z]), hand_rotation(target.yaw), q,
-                            iterations=iterations, damping=cfg.ik_damping, posture=posture)
+                            iterations=cfg.ik_iterations_per_step, damping=cfg.ik_damping, posture=posture)
             q = sol.q
-            solved[i] = q
+            solved.append(q)
             worst = max(worst, sol.position_error)
             worst_yaw = max(worst_yaw, sol.rotation_error)
-        # Joint targets for every control step, linear between the solved knots.
-        steps = np.arange(1, n + 1)
-        rows = np.empty((n, kin.dof))
-        for j in range(kin.dof):
-            rows[:, j] = np.interp(steps, [0] + knots, solved[:, j])
         end = pose_at(duration)
+        position, rotation = np.array([end.x, end.y, end.z]), hand_rotation(end.yaw)
+        if q_end is not None and settle:
+            # Self-motion at the final pose until the redundant joint sits on q_end.
+            for _ in range(200):
+                if float(np.max(np.abs(q - q_end))) < 1e-3:
+                    break
+                q = kin.solve(position, rotation, q, iterations=1, damping=cfg.ik_damping, posture=q_end).q
+                knots.append(knots[-1] + stride)
+                solved.append(q)
+            if float(np.max(np.abs(q - q_end))) > 1e-3:
+                raise _Abort(f"IK did not reach the {name}: the arm cannot turn into the planned "
+                             f"configuration at ({end.x:.3f}, {end.y:.3f}, {end.z:.3f})")
+            solved[-1] = np.array(q_end, dtype=float)
+        else:
+            solved[-1] = kin.solve(position, rotation, q, iterations=6, damping=cfg.ik_damping * 0.1).q
+        final = kin.solve(position, rotation, solved[-1], iterations=0)
+        worst = max(worst, final.position_error)
+        worst_yaw = max(worst_yaw, final.rotation_error)
         if worst > cfg.plan_tolerance or worst_yaw > math.radians(1.0):
             raise _Abort(f"IK did not reach the {name} (up to {worst * 1000:.1f} mm, "
                          f"{math.degrees(worst_yaw):.1f} deg off the path ending at "
                          f"({end.x:.3f}, {end.y:.3f}, {end.z:.3f}))")
-        return _Plan(name, np.array(q_start, dtype=float), rows, end)
+        # Joint targets for every control step, linear between the solved knots.
+        steps = np.arange(1, knots[-1] + 1)
+        table = np.array(solved)
+        rows = np.stack([np.interp(steps, [0] + knots, table[:, j]) for j in range(kin.dof)], axis=1)
+        return _Plan(name, np.array(q_start, dtype=float), self._slowed(np.asarray(q_start, dtype=float), rows),
+                     end)
 
-    def _plan_segment(self, seg: Segment, q_start: np.ndarray, q_end: np.ndarray | None) -> _Plan:
+    def _slowed(self, q_start: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Stretch a joint path in time, keeping its profile, so no joint exceeds ``max_joint_speed``."""
+        path = np.vstack([q_start[None, :], rows])
+        speed = float(np.max(np.abs(np.diff(path, axis=0)))) / self._dt
+        factor = speed / self.config.max_joint_speed
+        if factor <= 1.0:
+            return rows
+        n = len(rows)
+        m = int(math.ceil(n * factor))
+        u = np.arange(1, m + 1) * (n / m)
+        idx = np.arange(n + 1)
+        return np.stack([np.interp(u, idx, path[:, j]) for j in range(path.shape[1])], axis=1)
+
+    def _plan_segment(self, seg: Segment, q_start: np.ndarray, q_end: np.ndarray | None,
+                      settle: bool = False) -> _Plan:
         label = {"to_pick": "pick approach", "to_place": "place approach", "to_rest": "rest pose"}.get(seg.name,
                                                                                                      seg.name)
 
         def pose_at(t: float) -> Pose:
             return seg.at(t).pose()
-        return self._plan(label, pose_at, seg.duration, q_start, q_end)
+        return self._plan(label, pose_at, seg.duration, q_start, q_end, settle)
 
     def _plan_vertical(self, name: str, start: Pose, z_end: float, q_start: np.ndarray,
-                       q_end: np.ndarray | None = None) -> _Plan:
+                       q_end: np.ndarray | None = None, settle: bool = False) -> _Plan:
         dz = z_end - start.z
         duration = max(0.2, 1.5 * abs(dz) / self.config.vertical_speed)
 
         def pose_at(t: float) -> Pose:
             return start.with_z(start.z + dz * float(cubic_time_scaling(t, duration)))
-        return self._plan(name, pose_at, duration, q_start, q_end)
+        return self._plan(name, pose_at, duration, q_start, q_end, settle)
 
     # -- driving -------------------------------------------------------------------------------
     def _command_arm(self, targets: np.ndarray, velocities: np.ndarray) -> None:
