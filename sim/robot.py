@@ -420,6 +420,7 @@ class Panda:
         self.rest_joints: tuple[float, ...] = tuple(float(v) for v in q_rest)
         self._rest_pose = self.kinematics.pose(q_rest)
         self._q_cmd = np.array(self.rest_joints)
+        self._trail: list[np.ndarray] = []
         self._sim_time = 0.0
         self.reset_to_rest()
 
@@ -477,6 +478,7 @@ class Panda:
         wall0 = time.perf_counter()
         sim0 = self._sim_time
         run = _Run()
+        self._trail = [self._q_cmd.copy()]
         try:
             self._pick_and_place(command, params if params is not None else TrajectoryParams(), run)
             ok, reason = True, ""
@@ -523,9 +525,7 @@ class Panda:
         self._run(lift)
         if not self._still_holding(held):
             raise _Abort("object slipped while lifting", run.force)
-        if not np.allclose(self._q_cmd, to_place.start, atol=1e-9):
-            to_place = self._plan_segment(traj.to_place, self._q_cmd, lower.start)
-        self._run(to_place)
+        self._run(to_place)  # plans chain exactly: each starts where the previous one ends
         if not self._still_holding(held):
             raise _Abort("object slipped while carrying", run.force)
         if grasp.z - pick.z > 1e-6:
@@ -543,8 +543,6 @@ class Panda:
         self._open_fingers()
         self._hold(self.config.release_time)
         self._run(rise)
-        if not np.allclose(self._q_cmd, to_rest.start, atol=1e-9):
-            to_rest = self._plan_segment(traj.to_rest, self._q_cmd, np.array(self.rest_joints))
         self._run(to_rest)
 
     # -- choosing yaws and key configurations -----------------------------------------------
@@ -848,6 +846,8 @@ class Panda:
 
     def _drive(self, q: np.ndarray) -> None:
         velocities = (q - self._q_cmd) / self._dt
+        if float(np.max(np.abs(q - self._q_cmd))) > 1e-9:
+            self._trail.append(np.array(q, dtype=float))
         self._q_cmd = np.array(q, dtype=float)
         self._command_arm(self._q_cmd, velocities)
         self.step()
@@ -888,24 +888,31 @@ class Panda:
                 abs(angle_difference(h.yaw, target.yaw, math.pi)))
 
     def _retreat(self) -> None:
-        """After a failure: open, back off upwards and return to rest (never raises)."""
+        """After a failure: open, back off upwards and return to rest (never raises).
+
+        Prefers a planned vertical lift and the Cartesian way home; if those cannot be
+        planned, retraces the joint path this command came along, backwards.
+        """
         self._open_fingers()
         self._hold(self.config.release_time)
         here = self.kinematics.pose(self._q_cmd)
+        rest = np.array(self.rest_joints)
         try:
-            up = self._plan_vertical("retreat", here, max(here.z, here.z + self.config.hover_height), self._q_cmd)
-            self._run(up)
+            up = self._plan_vertical("retreat", here, here.z + self.config.hover_height, self._q_cmd)
             seg = pick_and_place_trajectory(self.rest_pose, up.end, up.end).to_rest
-            self._run(self._plan_segment(seg, self._q_cmd, np.array(self.rest_joints)))
+            home = self._plan_segment(seg, up.q[-1], rest, settle=True)
+            self._run(up)
+            self._run(home)
         except _Abort:
-            pass
-        # Whatever happened, finish with a joint-space move to the exact rest configuration.
+            trail = np.array(self._trail[::-1])
+            for q in trail[1:]:
+                self._drive(q)
+        # Finish exactly at the rest configuration (a no-op unless something went wrong).
         start = self._q_cmd.copy()
-        goal = np.array(self.rest_joints)
-        spread = float(np.max(np.abs(goal - start)))
-        n = max(1, int(math.ceil(max(0.2, 1.5 * spread) / self._dt)))
+        spread = float(np.max(np.abs(rest - start)))
+        n = max(1, int(math.ceil(max(0.1, 1.5 * spread / self.config.max_joint_speed) / self._dt)))
         for k in range(1, n + 1):
-            self._drive(start + (goal - start) * float(cubic_time_scaling(k, n)))
+            self._drive(start + (rest - start) * float(cubic_time_scaling(k, n)))
         self._hold(0.1)
 
     # -- fingers --------------------------------------------------------------------------------
