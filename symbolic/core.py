@@ -153,7 +153,7 @@ def goal_reached(state: frozenset[Atom], goal: frozenset[Atom]) -> bool:
 
 
 def _atoms_text(atoms: Iterable[Atom]) -> str:
-    return " ".join(atom_text(a) for a in sorted(atoms))
+    return ", ".join(atom_text(a) for a in sorted(atoms))
 
 
 def check_plan(domain: Domain, problem: Problem, plan: Sequence[PlanStep]) -> PlanCheck:

@@ -59,7 +59,8 @@ def check_template(name: str, text: str, where: str) -> None:
     """
     wanted = PLACEHOLDERS[name]
     found: set[str] = set()
-    stack: list[int] = []
+    stack: list[int] = []  # line of each open parenthesis
+    closed: tuple[int, int] | None = None  # (line, line opened) where the outermost form closed
     for number, line in enumerate(text.splitlines(), start=1):
         code, _, comment = line.partition(";")
         for match in _PLACEHOLDER.finditer(comment):
@@ -76,12 +77,20 @@ def check_template(name: str, text: str, where: str) -> None:
                 )
             found.add(key)
         for char in code:
+            if not stack and closed is not None and not char.isspace():
+                close_line, open_line = closed
+                raise PddlError(
+                    f"{where}, line {close_line}: ')' closes the '(' of line {open_line} too early, "
+                    f"text follows on line {number} (unbalanced parentheses)"
+                )
             if char == "(":
                 stack.append(number)
             elif char == ")":
                 if not stack:
                     raise PddlError(f"{where}, line {number}: ')' closes nothing (unbalanced parentheses)")
-                stack.pop()
+                opened = stack.pop()
+                if not stack:
+                    closed = (number, opened)
     if stack:
         raise PddlError(f"{where}, line {stack[-1]}: '(' is never closed (unbalanced parentheses)")
     missing = [k for k in wanted if k not in found]

@@ -275,7 +275,7 @@ def unreachable_goals(domain: Domain, problem: Problem) -> frozenset[tuple[str, 
 def _unsolvable_message(name: str, task: PlanningTask, proven: bool) -> str:
     never = unreachable_goals(task.domain, task.problem)
     if never:
-        return "unsolvable: goal facts never reachable: " + " ".join(atom_text(a) for a in sorted(never))
+        return "unsolvable: goal facts never reachable: " + ", ".join(atom_text(a) for a in sorted(never))
     how = "proved that no plan reaches" if proven else "found no plan (its search is incomplete) reaching"
     return f"unsolvable: every goal fact is reachable on its own, but {name} {how} them all together"
 

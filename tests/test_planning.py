@@ -1,0 +1,163 @@
+"""Planning through unified-planning on the hand-written Tower of Hanoi, plans validated twice."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from symbolic import core, pddl
+from symbolic.model import PlanningError, PlanningTimeout, Unsolvable
+from symbolic.planning import (
+    PLANNERS,
+    PlannerOutcome,
+    PlanResult,
+    PlanStatus,
+    available_planners,
+    plan,
+    unreachable_goals,
+)
+from test_symbolic_core import OPTIMAL3, hanoi
+
+
+@pytest.fixture(scope="module")
+def hanoi_files(tmp_path_factory):
+    domain, problem = hanoi()
+    return pddl.write_pddl(tmp_path_factory.mktemp("hanoi3"), domain, problem)
+
+
+@pytest.mark.parametrize("planner", ["fast-downward", "pyperplan"])
+def test_three_disks(planner, hanoi_files, capfd):
+    result = plan(hanoi_files, planner, timeout=60)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.planner == planner
+    assert result.length == 7 == len(result.labels)
+    assert result.labels[0].startswith("(move small ")
+    domain, problem = pddl.read_model(*hanoi_files)
+    assert core.check_plan(domain, problem, list(result.actions)).valid
+    assert "validator and check_plan" in result.message
+    assert result.seconds > 0
+    out, err = capfd.readouterr()
+    assert "credits" not in (out + err).lower() and "NOTE: To disable printing" not in out + err
+
+
+def test_sources_up_problem_paths_and_model_agree(hanoi_files):
+    from_paths = plan(hanoi_files, "bfs")
+    from_up = plan(pddl.read_pddl(*hanoi_files), "bfs")
+    from_model = plan(hanoi(), "bfs")
+    assert from_paths.actions == from_up.actions == from_model.actions == tuple(
+        (n, tuple(a)) for n, a in OPTIMAL3
+    )
+
+
+def test_goal_state_needs_no_action():
+    domain, problem = hanoi()
+    done = dataclasses.replace(problem, init=core.check_plan(domain, problem, OPTIMAL3).final_state)
+    for planner in ("fast-downward", "bfs"):
+        result = plan((domain, done), planner)
+        assert result.status is PlanStatus.SOLVED and result.length == 0 and result.actions == ()
+
+
+def test_optimal_remaining_length_from_half_way():
+    """After the first 3 optimal moves, 4 remain.
+
+    Uses Fast Downward's optimal configuration (A* with LM-cut) when its engine is
+    installed, else breadth-first search; both are optimal for unit-cost plans.
+    """
+    domain, problem = hanoi()
+    half = dataclasses.replace(problem, init=core.check_plan(domain, problem, OPTIMAL3[:3]).final_state)
+    planner = "fast-downward-opt" if "fast-downward-opt" in available_planners() else "bfs"
+    result = plan((domain, half), planner)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.length == 4
+    assert result.actions[0] == ("move", ("large", "base1", "base3"))
+
+
+def test_unreachable_goal_fact_is_named():
+    domain, problem = hanoi()
+    impossible = dataclasses.replace(problem, goal=frozenset({("on", "large", "small"), ("on", "small", "base2")}))
+    assert unreachable_goals(domain, impossible) == {("on", "large", "small")}
+    for planner in ("fast-downward", "bfs"):
+        result = plan((domain, impossible), planner)
+        assert result.status is PlanStatus.UNSOLVABLE
+        assert result.message == "unsolvable: goal facts never reachable: (on large small)"
+        assert result.actions == ()
+        with pytest.raises(Unsolvable, match=r"\(on large small\)"):
+            result.require()
+
+
+def test_goal_facts_reachable_one_by_one_but_not_together():
+    domain, problem = hanoi()
+    # only one disk can lie directly on base3
+    clash = dataclasses.replace(problem, goal=frozenset({("on", "small", "base3"), ("on", "medium", "base3")}))
+    assert unreachable_goals(domain, clash) == frozenset()
+    result = plan((domain, clash), "fast-downward")
+    assert result.status is PlanStatus.UNSOLVABLE
+    assert result.message.startswith("unsolvable: every goal fact is reachable on its own, but fast-downward")
+
+
+def test_tiny_timeout_on_ten_disks_is_a_clean_result():
+    domain, problem = hanoi(tuple(f"d{i}" for i in range(1, 11)))
+    result = plan((domain, problem), "fast-downward", timeout=0.05)
+    assert isinstance(result, PlanResult)
+    # a machine fast enough to solve 10 disks in 50 ms may do so, but must say it cleanly
+    assert result.status in (PlanStatus.TIMEOUT, PlanStatus.SOLVED), result.message
+    if result.status is PlanStatus.TIMEOUT:
+        assert result.message == "fast-downward found no plan within 0.05 s"
+        assert result.actions == ()
+        with pytest.raises(PlanningTimeout):
+            result.require()
+    else:
+        assert core.check_plan(domain, problem, list(result.actions)).valid
+
+
+def test_pyperplan_is_stopped_at_the_timeout():
+    domain, problem = hanoi(tuple(f"d{i}" for i in range(1, 11)))
+    result = plan((domain, problem), "pyperplan", timeout=0.5)
+    assert result.status in (PlanStatus.TIMEOUT, PlanStatus.SOLVED), result.message
+    if result.status is PlanStatus.TIMEOUT:
+        assert result.seconds < 5  # the child process was killed, not waited for
+        assert result.message == "pyperplan found no plan within 0.5 s"
+
+
+def test_unknown_planner_lists_the_known_ones(hanoi_files):
+    with pytest.raises(PlanningError, match=r"unknown planner 'lama'; known planners: fast-downward, .*pyperplan.*bfs"):
+        plan(hanoi_files, "lama")
+
+
+def test_a_bad_plan_is_never_returned_as_solved(hanoi_files):
+    swapped = list(OPTIMAL3)
+    swapped[2], swapped[3] = swapped[3], swapped[2]
+
+    def liar(task, timeout):
+        return PlannerOutcome(PlanStatus.SOLVED, tuple(swapped))
+
+    result = plan(hanoi_files, "liar", planners={**PLANNERS, "liar": liar})
+    assert result.status is PlanStatus.ERROR
+    assert result.actions == ()
+    assert "unified-planning's validator rejects the plan: inapplicable action" in result.message
+    assert "check_plan rejects the plan: step 3 (move large base1 base3): precondition (clear base3) is false" in result.message
+    with pytest.raises(PlanningError):
+        result.require()
+
+
+def test_a_plan_naming_unknown_things_is_an_error(hanoi_files):
+    def confused(task, timeout):
+        return PlannerOutcome(PlanStatus.SOLVED, (("jump", ("small",)),))
+
+    result = plan(hanoi_files, "confused", planners={"confused": confused})
+    assert result.status is PlanStatus.ERROR
+    assert "unified-planning cannot read the plan" in result.message
+    assert "unknown action 'jump'" in result.message
+
+
+def test_registry_is_read_only():
+    with pytest.raises(TypeError):
+        PLANNERS["mine"] = PLANNERS["bfs"]  # type: ignore[index]
+    assert {"fast-downward", "pyperplan", "bfs"} <= set(available_planners())
+
+
+def test_result_helpers():
+    result = PlanResult(PlanStatus.SOLVED, "bfs", (("move", ("small", "base1", "base2")),), 0.1, "ok")
+    assert result.labels == ("(move small base1 base2)",) and result.length == 1
+    assert result.require() is result
