@@ -82,6 +82,12 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
     with SimWorld.create(task, camera, with_robot=True) as world:
         world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
         world.lay_out_reproduction(rng)
+        if variant.hide_first_object:
+            from vsl.geometry import Pose
+
+            name = task.demo_operations[0].object
+            world.scene.set_pose(name, Pose(0.0, 0.50, world.scene.bodies[name].shape.height / 2, 0.0))
+            world.scene.settle()
         scored = _ScoredWorld(world, task)
         calibrator = FiducialCalibrator(world.scene.fiducials)
         result: ReproductionResult = reproduce_direct(scored, learned, calibrator, config.match,

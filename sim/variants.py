@@ -22,6 +22,7 @@ class Variant:
     ambient: float | None = None
     diffuse: float | None = None
     noise_sigma: float = 0.0  # grey levels of Gaussian noise added to every RGB image
+    hide_first_object: bool = False  # the first operation's object is not on the table
 
     def camera(self, base: CameraSpec) -> CameraSpec:
         cam = base
@@ -44,6 +45,8 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("lighting", "light from another direction, dimmer ambient and stronger diffuse light",
             light_direction=(-0.6, 0.5, 0.6), ambient=0.55, diffuse=0.6),
     Variant("noise", "Gaussian noise of 6 grey levels on every reproduction image", noise_sigma=6.0),
+    Variant("object-missing", "the object of the first operation is not in the world (bad input)",
+            hide_first_object=True),
 )}
 
 

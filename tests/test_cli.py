@@ -71,3 +71,39 @@ def test_vsl_and_symbolic_never_import_the_simulator():
                  if f.name != "cli.py" or f.parent.name != "vsl"
                  if pattern.search(f.read_text())]
     assert offenders == []
+
+
+def test_learn_writes_poses_and_overlays(hanoi_demo, tmp_path):
+    out = tmp_path / "learned.json"
+    r = run("learn", str(hanoi_demo), "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert len(data["operations"]) == 7
+    first = data["operations"][0]
+    assert {"x", "y", "theta_deg"} <= set(first["pick"]) and {"x", "y", "theta_deg"} <= set(first["place"])
+    assert abs(first["pick"]["x"] - (-0.20)) < 0.005  # base1 holds the stack in the demonstration
+    pictures = sorted(p.name for p in (tmp_path / "learned_overlays").iterdir())
+    assert pictures == [f"op{i:02d}.png" for i in range(1, 8)]
+
+
+def test_learn_reports_an_operation_that_moved_two_objects(hanoi_demo, tmp_path):
+    import shutil
+
+    folder = tmp_path / "bad"
+    shutil.copytree(hanoi_demo, folder)
+    m = json.loads((folder / "demo.json").read_text())
+    m["operations"][1].update(post="op03_post.png", post_depth="op03_post_depth.png")
+    (folder / "demo.json").write_text(json.dumps(m))
+    r = run("learn", str(folder), "--json", str(tmp_path / "l.json"))
+    line = one_line_error(r)
+    assert "operation 2: more than one object moved" in line
+    picture = tmp_path / "l_overlays" / "op02_failure.png"
+    assert picture.is_file() and str(picture) in line
+    assert not (tmp_path / "l.json").exists()
+
+
+def test_run_reports_an_object_missing_from_the_world(tmp_path):
+    r = run("run", "alphabet-ordering", "--variant", "object-missing", "--seed", "0", cwd=tmp_path)
+    line = one_line_error(r)
+    assert "operation 1: the object to pick: no match in the world" in line
+    assert (tmp_path / "vsl-pictures-alphabet-ordering-seed0" / "step01_not_found.png").is_file()

@@ -123,8 +123,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     keep: dict = {}
     result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n),
                          keep=keep)
-    if args.pictures:
-        _run_pictures(args.pictures, keep)
+    steps = keep["result"].steps
+    missing = next((st for st in steps if st.missing is not None), None)
+    if args.json:
+        _write_json(args.json, result)
+    if args.pictures or missing is not None:
+        _run_pictures(args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}"), keep)
+    if missing is not None:
+        k = steps.index(missing) + 1
+        folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
+        raise VslError(f"{missing.reason} (see {folder / f'step{k:02d}_not_found.png'})")
     ops = result["operations"]
     for op in ops:
         truth = op.get("truth", {})
@@ -136,8 +144,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
           f"({sum(o['succeeded'] for o in ops)}/{len(task.demo_operations)} operations; "
           f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
-    if args.json:
-        _write_json(args.json, result)
     return 0 if result["success"] else 2
 
 

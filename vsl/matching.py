@@ -327,6 +327,14 @@ def context_score(observation: ObservationLike, world: TopView, candidate: Candi
     Both images are compared at the height of the observed surface (the object's top, or
     the support at the place), so that parallax does not shift one against the other.
     """
+    return appearance(observation, world, candidate, side)[0]
+
+
+def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
+               ) -> tuple[float, float]:
+    """(grey-level NCC, mean chroma difference) of the frame of ``side`` against the world through
+    ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
+    which a change in light intensity leaves nearly alone."""
     demo = observation.view
     half = side / 2
     res = demo.canvas.resolution
@@ -348,15 +356,20 @@ def context_score(observation: ObservationLike, world: TopView, candidate: Candi
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
         valid &= ~ex
     if valid.sum() < 16:
-        return 0.0
+        return 0.0, 0.0
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
+    drgb = cv2.warpPerspective(demo.rgb, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    wrgb = cv2.warpPerspective(world.rgb, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    dlab = cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB)[valid][:, 1:].astype(np.float32).mean(0)
+    wlab = cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB)[valid][:, 1:].astype(np.float32).mean(0)
+    chroma = float(np.linalg.norm(dlab - wlab))
     x -= x.mean()
     y -= y.mean()
     den = float(np.sqrt((x * x).sum() * (y * y).sum()))
     if den < 1e-6:
-        return 1.0 if float(np.abs(x - y).mean()) < 8 else 0.0
-    return float((x * y).sum() / den)
+        return (1.0 if float(np.abs(x - y).mean()) < 8 else 0.0), chroma
+    return float((x * y).sum() / den), chroma
 
 
 # ---------------------------------------------------------------------------- best match
@@ -378,6 +391,9 @@ class MatchParams:
     growth: float = 1.5
     keep_margin: float = 0.08  # candidates within this NCC of the best survive a frame step
     lookalike_ratio: float = 0.6  # candidates with fewer features than this share of the best are not look-alikes
+    min_ncc: float = 0.3  # a candidate must look at least this much like the observation in the smallest frame
+    max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
+    use_colour: bool = True
     min_features: int = 8
     max_candidates: int = 6
 
@@ -401,6 +417,15 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)")
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
+    # verify: the candidate must look like the observation, not merely share a few features
+    looks = [appearance(observation, world, c, side) for c in cands]
+    verified = [c for c, (ncc, chroma) in zip(cands, looks)
+                if ncc >= params.min_ncc and (not params.use_colour or chroma <= params.max_chroma)]
+    if not verified:
+        best = max(range(len(cands)), key=lambda i: looks[i][0])
+        raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
+                            f"different: correlation {looks[best][0]:.2f}, colour difference {looks[best][1]:.0f})")
+    cands = verified
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
