@@ -161,3 +161,13 @@ def test_result_helpers():
     result = PlanResult(PlanStatus.SOLVED, "bfs", (("move", ("small", "base1", "base2")),), 0.1, "ok")
     assert result.labels == ("(move small base1 base2)",) and result.length == 1
     assert result.require() is result
+
+
+def test_benchmark_model_is_the_hand_written_one_and_runs():
+    from sim.bench_planning import hanoi_model, run
+
+    assert hanoi_model(4) == hanoi(("d1", "d2", "d3", "d4"))
+    lines: list[str] = []
+    rows = run(sizes=[3], planners=["bfs"], say=lines.append)
+    assert [(r.disks, r.results[0].status, r.results[0].length) for r in rows] == [(3, PlanStatus.SOLVED, 7)]
+    assert any(line.split()[:3] == ["3", f"{rows[0].emit_seconds * 1000:.2f}", "ms"] for line in lines)
