@@ -1,7 +1,7 @@
 ;; Domain skeleton. The learned model is filled into the placeholders in braces:
 ;; the domain name, the type hierarchy, the predicates and the action schemas.
-;; A placeholder stands alone on its line (except the name); what is filled in is
-;; indented like the placeholder. Keep the parentheses balanced.
+;; Several lines filled into a placeholder are indented like the placeholder's line.
+;; Keep the parentheses balanced.
 (define (domain {domain_name})
   (:requirements :strips :typing)
   (:types

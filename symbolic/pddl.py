@@ -41,8 +41,6 @@ PLACEHOLDERS: dict[str, tuple[str, ...]] = {
     "domain.pddl": ("domain_name", "types", "predicates", "actions"),
     "problem.pddl": ("problem_name", "domain_name", "objects", "init", "goal"),
 }
-# Placeholders replaced by several lines (they must stand alone on their line).
-_BLOCKS = frozenset({"types", "predicates", "actions", "objects", "init", "goal"})
 _PLACEHOLDER = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 _EMPTY_SECTION = re.compile(r"\(\s*:(?:types|predicates|objects)\s*\)")
 
@@ -54,8 +52,9 @@ def check_template(name: str, text: str, where: str) -> None:
     """Raise :class:`PddlError` (naming ``where`` and the line) unless ``text`` is a usable template ``name``.
 
     A usable template has balanced parentheses outside comments, every placeholder
-    of its kind at least once and no other, no placeholder inside a comment, and the
-    block placeholders (``{types}``, ``{init}``, ...) alone on their line.
+    of its kind at least once and no other, and no placeholder inside a comment.
+    A placeholder filled with several lines (``{types}``, ``{init}``, ...) indents
+    every line after the first like the line the placeholder is on.
     """
     wanted = PLACEHOLDERS[name]
     found: set[str] = set()
@@ -70,11 +69,6 @@ def check_template(name: str, text: str, where: str) -> None:
             if key not in wanted:
                 known = ", ".join("{" + k + "}" for k in wanted)
                 raise PddlError(f"{where}, line {number}: unknown placeholder {{{key}}} (this template takes {known})")
-            if key in _BLOCKS and (code[: match.start()].strip() or code[match.end() :].strip(" \t)")):
-                raise PddlError(
-                    f"{where}, line {number}: placeholder {{{key}}} must stand alone on its line "
-                    "(only closing parentheses may follow it)"
-                )
             found.add(key)
         for char in code:
             if not stack and closed is not None and not char.isspace():

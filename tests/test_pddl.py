@@ -200,6 +200,17 @@ def test_template_with_unknown_or_commented_placeholder(tmp_path):
         pddl.problem_text(hanoi()[1], template=broken)
 
 
+def test_an_edited_template_is_used(tmp_path):
+    domain, problem = hanoi()
+    edited = _broken_copy(tmp_path, "domain.pddl", "(:types\n    {types})", "(:types {types}) ; our hierarchy")
+    text = pddl.domain_text(domain, template=edited)
+    assert "(:types place - object\n  disk base - place) ; our hierarchy" in text
+    folder = tmp_path / "out"
+    paths = pddl.write_pddl(folder, domain, problem, domain_template=edited)
+    assert paths[0].read_text() == text
+    assert pddl.read_model(*paths) == (domain, problem)
+
+
 def test_package_templates_are_valid():
     for name in pddl_templates.NAMES:
         text, where = pddl_templates.template_source(name)
