@@ -48,6 +48,7 @@ class LearnParams:
     default_thickness: float = 0.02  # used when there is no depth
     top_band: float = 0.005  # the top face: within this of the region's highest point (m)
     min_region_ratio: float = 0.25  # a third region this large relative to the second means two objects moved
+    place_min_features: int = 20  # a place's smallest frame grows until it holds this many features
 
 
 @dataclass(frozen=True)
@@ -327,7 +328,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, p["pick"].top, biggest, obj_side,
                               obj_core, exclude=None)
         support = p["place"].top - p["thickness"]
-        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, 8, world_side, support)
+        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, params.place_min_features, world_side, support)
         post_obs = Observation(p["index"], "post", pre, p["place"].centre, support,
                                params.place_frame_factor * biggest, side, ctx, exclude=moved)
         ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,

@@ -72,6 +72,7 @@ class Match:
 class ObservationLike(Protocol):
     """What matching needs of an observation (see :class:`vsl.learning.Observation`)."""
 
+    kind: str  # "pre": an object; "post": a place's context
     view: TopView
     anchor: np.ndarray
     height: float
@@ -311,6 +312,15 @@ def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray |
 
 # ------------------------------------------------------------------------- context score
 
+def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray) -> float:
+    """Height of the matched surface in the world: where its matched features lie, else at the anchor."""
+    if world.height is None:
+        return 0.0
+    if len(candidate.pairs[1]):
+        return float(np.median(world.heights_at(candidate.pairs[1], iterations=1)))
+    return world.height_at(apply(candidate.transform, anchor))
+
+
 def _seen_at(view: TopView, height: float) -> np.ndarray:
     """3x3 map true table (x, y) at ``height`` -> where the view sees it on the table plane."""
     if view.camera is None or height == 0.0:
@@ -340,7 +350,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     res = demo.canvas.resolution
     n = max(8, int(round(side / res)))
     a = observation.anchor
-    world_height = world.height_at(apply(candidate.transform, a)) if world.height is not None else 0.0
+    world_height = candidate_height(world, candidate, a)
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
     m_demo = demo.canvas.affine() @ _seen_at(demo, observation.height) @ frame_to_demo
@@ -355,6 +365,14 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         ex = cv2.warpPerspective(observation.exclude.astype(np.uint8), m_demo, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
         valid &= ~ex
+    if observation.kind == "pre" and world.height is not None:
+        # an object is compared where its top is seen, not where something else lies on it
+        wh = cv2.warpPerspective(np.nan_to_num(world.height, nan=-1.0), m_world, (n, n),
+                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+        visible = np.abs(wh - world_height) < 0.006
+        if (visible & valid).sum() < 0.15 * valid.sum():
+            return 0.0, 0.0
+        valid &= visible
     if valid.sum() < 16:
         return 0.0, 0.0
     x = dpatch[valid].astype(np.float32)
@@ -419,8 +437,10 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     history: list[tuple[float, tuple[float, ...]]] = []
     # verify: the candidate must look like the observation, not merely share a few features
     looks = [appearance(observation, world, c, side) for c in cands]
+    # an object must also keep its colour; a place's context is the reference plus whatever lies around it
+    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
     verified = [c for c, (ncc, chroma) in zip(cands, looks)
-                if ncc >= params.min_ncc and (not params.use_colour or chroma <= params.max_chroma)]
+                if ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)]
     if not verified:
         best = max(range(len(cands)), key=lambda i: looks[i][0])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
