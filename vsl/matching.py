@@ -111,7 +111,7 @@ def putative_matches(a: Features, b: Features, k: int = 4, max_distance: float =
         if best > max_distance:
             continue
         for m in row:
-            if m.distance <= spread * best + 1e-6 and m.distance <= max_distance:
+            if m.distance <= max(spread * best, 250.0) and m.distance <= max_distance:
                 ia.append(m.queryIdx)
                 ib.append(m.trainIdx)
     return np.asarray(ia, int), np.asarray(ib, int)
@@ -317,7 +317,7 @@ def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray) -
     if world.height is None:
         return 0.0
     if len(candidate.pairs[1]):
-        return float(np.median(world.heights_at(candidate.pairs[1], iterations=1)))
+        return float(np.median(world.heights_at(candidate.pairs[1], iterations=3)))
     return world.height_at(apply(candidate.transform, anchor))
 
 
@@ -414,6 +414,24 @@ class MatchParams:
     use_colour: bool = True
     min_features: int = 8
     max_candidates: int = 6
+
+
+def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
+             ) -> list[Candidate]:
+    """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
+    for counting and telling apart look-alike objects."""
+    params = params or MatchParams()
+    name = params.matcher
+    if name == "auto":
+        name = "sift" if len(observation.core) >= params.min_features else "template"
+    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
+    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
+    out = []
+    for c in cands:
+        ncc, chroma = appearance(observation, world, c, observation.min_frame)
+        if ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma):
+            out.append(c)
+    return out
 
 
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,

@@ -50,12 +50,12 @@ def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_
     return float(view.heights_at(np.array(pts), iterations=2).max())
 
 
-def choose_grasp_axis(view: TopView, op: LearnedOperation, obj_xy: np.ndarray, obj_yaw: float,
+def choose_grasp_axis(view: TopView, size: tuple[float, float], obj_xy: np.ndarray, obj_yaw: float,
                       place_xy: np.ndarray, turn: float, grasp: GraspParams) -> float:
     """The gripper yaw at the pick: across the object's width, or for a square-ish object the
     one of its two axes with the more room for the fingers at the pick and at the place
     (section 4.4.4: the object's bounding box decides the more convenient axis)."""
-    length, width = op.pick.size
+    length, width = size
     options = [obj_yaw + math.pi / 2]
     if length < 1.15 * width:
         options.append(obj_yaw)
@@ -110,17 +110,24 @@ def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None
     target_yaw = wrap_angle(op.place.yaw + place_match.theta)
     top = view.height_at(pick_match.point) if view.height is not None else op.pick.top
     support = view.height_at(place_match.point) if view.height is not None else op.place.top - op.thickness
-    grip = min(op.thickness / 2, grasp.max_grasp_depth)
-    turn = wrap_angle(target_yaw - obj_yaw)
-    gripper_pick = choose_grasp_axis(view, op, pick_match.point, obj_yaw, place_match.point, turn, grasp)
-    command = PickPlace(
-        Pose(float(pick_match.point[0]), float(pick_match.point[1]), top - grip, gripper_pick),
-        Pose(float(place_match.point[0]), float(place_match.point[1]),
-             support + op.thickness - grip + grasp.place_clearance, gripper_pick + turn))
-    return GroundedAction(op.index, Pose(float(pick_match.point[0]), float(pick_match.point[1]), top, obj_yaw),
-                          Pose(float(place_match.point[0]), float(place_match.point[1]), support + op.thickness,
-                               target_yaw),
-                          command, pick_match, place_match, time.perf_counter() - t0)
+    obj = Pose(float(pick_match.point[0]), float(pick_match.point[1]), top, obj_yaw)
+    target = Pose(float(place_match.point[0]), float(place_match.point[1]), support + op.thickness, target_yaw)
+    command = pick_place_command(view, obj, target, op.pick.size, op.thickness, grasp)
+    return GroundedAction(op.index, obj, target, command, pick_match, place_match, time.perf_counter() - t0)
+
+
+def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float, float], thickness: float,
+                       grasp: GraspParams | None = None) -> PickPlace:
+    """The arm command that moves an object seen at ``obj`` (centre, top height ``z``, long-axis
+    yaw) so that it ends at ``target`` (centre, top height, yaw): the grasp in the middle of its
+    height, across the axis with room for the fingers, the hand turned by the object's turn."""
+    grasp = grasp or GraspParams()
+    grip = min(thickness / 2, grasp.max_grasp_depth)
+    turn = wrap_angle(target.yaw - obj.yaw)
+    obj_xy, target_xy = np.array([obj.x, obj.y]), np.array([target.x, target.y])
+    gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp)
+    return PickPlace(Pose(obj.x, obj.y, obj.z - grip, gripper),
+                     Pose(target.x, target.y, target.z - grip + grasp.place_clearance, gripper + turn))
 
 
 @dataclass(frozen=True)
