@@ -38,16 +38,22 @@ Conventions
   with yaw 0. The fingers close along x there, so the hand's long side runs along x
   and the whole hand stays behind ``y = -0.28``; it is below ``z = 0.6``.
 
-Inverse kinematics
-------------------
-The arm's chain is read from the URDF and solved in numpy (damped least squares
-with the redundant degree of freedom steered in the exact null space towards a
-posture, joint limits enforced). PyBullet's ``calculateInverseKinematics`` was not
-good enough here: with null-space rest poses its solutions are off by millimetres,
-without them the redundant joints drift into odd configurations, and it can only
-start from the simulated joint state. Each command is planned completely before the
-arm moves (key configurations for both hover poses, then every control step of
-every motion), so an unreachable command is reported without moving.
+Inverse kinematics and planning
+-------------------------------
+The arm's chain is read from the URDF and solved in numpy: damped least squares on
+the grasp point's position and orientation, the redundant seventh degree of freedom
+steered through the exact null space of the task Jacobian, joint limits enforced.
+(PyBullet's ``calculateInverseKinematics`` is not used: with null-space rest poses
+its solutions are off by millimetres, without them the redundant joints drift into
+odd configurations between commands, and it can only start from the simulated joint
+state.) Close to the base the hand-down constraint admits only a folded arm with the
+wrist turned over, so a command is planned completely before the arm moves: for
+both yaw representatives at pick and place, comfortable configurations come from a
+multi-start IK and vertical lifts are planned from them; then the transfers
+(rest -> above pick -> above place -> rest) are planned at every control step, the
+cheapest combination that works wins. An unreachable command is reported without
+moving. Planned motions are slowed down wherever a joint would exceed
+:attr:`ArmConfig.max_joint_speed`.
 
 What the scene must provide
 ---------------------------
@@ -314,7 +320,9 @@ class ArmConfig:
     finger_close_speed: float = 0.06       # per finger
     finger_open_speed: float = 0.15        # per finger
     min_grasp_opening: float = 0.006       # a gap below this means the fingers closed on nothing
-    release_time: float = 0.25
+    release_time: float = 0.25            # time given to open the hand after a failure
+    release_speed: float = 0.05           # per finger, while backing the pads off the released object
+    release_clearance: float = 0.008      # per finger, backed off slowly before opening fully
     finger_friction: float = 1.8           # lateral friction of the finger pads
     finger_spinning_friction: float = 0.05
     finger_coupling_force: float = 100.0   # strength of the gear coupling the two fingers
@@ -328,6 +336,8 @@ class ArmConfig:
     hover_height: float = 0.08             # approach height above pick and place
     vertical_speed: float = 0.15           # peak speed of the vertical descents and lifts
     min_table_clearance: float = 0.002     # fingertips never go lower above z = 0
+    grasp_raise: float = 0.003             # grasp this much above the commanded point (fingertips clear of supports)
+    place_overtravel: float = 0.004        # keep descending this far below the release point until the object touches
     table_z: float = 0.0
     settle_tolerance: float = 0.001        # stop settling at a key point once this close (m)
     settle_time: float = 0.3               # settle at most this long at a key point
@@ -338,7 +348,8 @@ class ArmConfig:
     ik_iterations_per_step: int = 1
     ik_stride: int = 2                     # solve every this many control steps, interpolate between
     ik_damping: float = 0.01
-    plan_tolerance: float = 0.001          # largest accepted IK error along a planned path (m)
+    plan_tolerance: float = 0.001          # largest IK error accepted on vertical moves and at key points (m)
+    transfer_tolerance: float = 0.02       # largest IK error accepted mid-air on the transfers (m)
     yaw_turn_weight: float = 0.3           # cost per radian of wrist turning when choosing yaws
     max_plan_attempts: int = 12            # yaw/configuration combinations tried before giving up
 
@@ -478,6 +489,7 @@ class Panda:
         wall0 = time.perf_counter()
         sim0 = self._sim_time
         run = _Run()
+        self._return_to_rest()
         self._trail = [self._q_cmd.copy()]
         try:
             self._pick_and_place(command, params if params is not None else TrajectoryParams(), run)
@@ -493,8 +505,12 @@ class Panda:
     def _pick_and_place(self, command: PickPlace, params: TrajectoryParams, run: _Run) -> None:
         cfg = self.config
         lowest = cfg.table_z + FINGERTIP_BELOW_GRASP_POINT + cfg.min_table_clearance
-        pick = command.pick.with_z(max(command.pick.z, lowest))
-        place = command.place.with_z(max(command.place.z, lowest))
+        pick = command.pick.with_z(max(command.pick.z + cfg.grasp_raise, lowest))
+        raised = pick.z - command.pick.z
+        # Release where asked (as much higher as the grasp was), but descend up to
+        # place_overtravel further until the object touches its support.
+        release_z = max(command.place.z + raised, lowest)
+        place = command.place.with_z(max(release_z - cfg.place_overtravel, lowest))
         # Plan everything first: an unreachable command must not move the arm.
         try:
             choice = self._plan_command(pick, place, params)
@@ -536,12 +552,11 @@ class Panda:
             release = self.kinematics.pose(self._q_cmd)
             rise = self._retrace(lower, len(lower.q) - 1 if stop is None else stop, "lift from the place",
                                  traj.place_hover)
-        run.details["release_height_offset"] = release.z - place.z
+        run.details["release_height_offset"] = release.z - release_z
         if not self._still_holding(held):
             raise _Abort("object slipped before the release", run.force)
         # Release, lift, go home.
-        self._open_fingers()
-        self._hold(self.config.release_time)
+        self._release()
         self._run(rise)
         self._run(to_rest)
 
@@ -669,16 +684,18 @@ class Panda:
 
         The transfer's null space is steered towards the top of ``lift`` (a lift known
         to work from a comfortable configuration at ``low``); the descent then starts
-        wherever the transfer ended. If that descent fails, the transfer instead turns
-        the arm exactly into the top of ``lift`` and descends along ``lift`` backwards.
+        wherever the transfer ended, its null space free or steered towards the bottom
+        of ``lift``. If neither works, the transfer instead turns the arm exactly into
+        the top of ``lift`` and descends along ``lift`` backwards.
         """
         name = f"descent to the {what}"
         transfer = self._plan_segment(seg, q_start, lift.q[-1])
-        try:
-            descend = self._plan_vertical(name, seg.end, low.z, transfer.q[-1])
-            return transfer, _Plan(name, transfer.q[-1].copy(), descend.q, low)
-        except _Abort:
-            pass
+        for goal in (None, lift.start):
+            try:
+                descend = self._plan_vertical(name, seg.end, low.z, transfer.q[-1], goal)
+                return transfer, _Plan(name, transfer.q[-1].copy(), descend.q, low)
+            except _Abort:
+                pass
         transfer = self._plan_segment(seg, q_start, lift.q[-1], settle=True)
         return transfer, self._reversed(lift, name, low)
 
@@ -723,8 +740,8 @@ class Panda:
         return _Plan(name, path[0].copy(), rows, end)
 
     def _retrace(self, plan: _Plan, stop: int, name: str, end: Pose) -> _Plan:
-        """Back along the first ``stop + 1`` steps of ``plan`` to its start."""
-        path = np.vstack([plan.q[stop::-1], plan.start[None, :]])
+        """From where the arm is back along the first ``stop + 1`` steps of ``plan`` to its start."""
+        path = np.vstack([self._q_cmd[None, :], plan.q[stop::-1], plan.start[None, :]])
         return self._resampled(name, path, end)
 
     def _shortened(self, plan: _Plan, z_end: float) -> _Plan:
@@ -742,7 +759,7 @@ class Panda:
 
     # -- planning -----------------------------------------------------------------------------
     def _plan(self, name: str, pose_at: Callable[[float], Pose], duration: float, q_start: np.ndarray,
-              q_end: np.ndarray | None, settle: bool = False) -> _Plan:
+              q_end: np.ndarray | None, settle: bool = False, tolerance: float | None = None) -> _Plan:
         """Joint targets for every control step of ``pose_at`` over ``duration``.
 
         With ``q_end``, the null space is steered from ``q_start`` towards ``q_end``
@@ -750,7 +767,8 @@ class Panda:
         while its redundant joint turns exactly onto ``q_end``. Without ``q_end``, the
         null space only keeps the joints off their limits. The result is slowed down where a joint
         would exceed ``max_joint_speed``. Raises :class:`_Abort` if the IK cannot
-        follow the path within ``plan_tolerance``.
+        follow the path within ``tolerance`` (default ``plan_tolerance``; and a
+        5 rad per metre of it, within 1 to 3 degrees, in orientation) or misses the end pose.
         """
         cfg = self.config
         kin = self.kinematics
@@ -791,9 +809,9 @@ class Panda:
         else:
             solved[-1] = kin.solve(position, rotation, q, iterations=6, damping=cfg.ik_damping * 0.1).q
         final = kin.solve(position, rotation, solved[-1], iterations=0)
-        worst = max(worst, final.position_error)
-        worst_yaw = max(worst_yaw, final.rotation_error)
-        if worst > cfg.plan_tolerance or worst_yaw > math.radians(1.0):
+        tol = cfg.plan_tolerance if tolerance is None else tolerance
+        if (worst > tol or worst_yaw > max(math.radians(1.0), min(math.radians(3.0), 5.0 * tol))
+                or final.position_error > cfg.plan_tolerance or final.rotation_error > math.radians(0.5)):
             raise _Abort(f"IK did not reach the {name} (up to {worst * 1000:.1f} mm, "
                          f"{math.degrees(worst_yaw):.1f} deg off the path ending at "
                          f"({end.x:.3f}, {end.y:.3f}, {end.z:.3f}))")
@@ -824,7 +842,7 @@ class Panda:
 
         def pose_at(t: float) -> Pose:
             return seg.at(t).pose()
-        return self._plan(label, pose_at, seg.duration, q_start, q_end, settle)
+        return self._plan(label, pose_at, seg.duration, q_start, q_end, settle, self.config.transfer_tolerance)
 
     def _plan_vertical(self, name: str, start: Pose, z_end: float, q_start: np.ndarray,
                        q_end: np.ndarray | None = None, settle: bool = False) -> _Plan:
@@ -868,6 +886,10 @@ class Panda:
             self._drive(q)
             if guard is not None and guard():
                 fired = k
+                # Stop where the arm is, not where it was told to be: holding the
+                # commanded joints would press on by the tracking lag.
+                self._q_cmd = np.array(self.joint_positions())
+                self._trail.append(self._q_cmd.copy())
                 break
         target = plan.end if fired is None else self.kinematics.pose(self._q_cmd)
         cfg = self.config
@@ -886,6 +908,24 @@ class Panda:
         h = self.hand_pose()
         return (math.dist((h.x, h.y, h.z), (target.x, target.y, target.z)),
                 abs(angle_difference(h.yaw, target.yaw, math.pi)))
+
+    def _return_to_rest(self) -> None:
+        """Start from the measured joints; if they are not at rest (say, after the scene
+        restored a saved state), drive there in joint space first."""
+        self._q_cmd = np.array(self.joint_positions())
+        self._joint_move(np.array(self.rest_joints))
+        self._open_fingers()
+
+    def _joint_move(self, goal: np.ndarray) -> None:
+        """Drive to ``goal`` in joint space with a cubic profile (nothing if already there)."""
+        start = self._q_cmd.copy()
+        spread = float(np.max(np.abs(goal - start)))
+        if spread < 1e-6:
+            return
+        n = max(1, int(math.ceil(max(0.1, 1.5 * spread / self.config.max_joint_speed) / self._dt)))
+        for k in range(1, n + 1):
+            self._drive(start + (goal - start) * float(cubic_time_scaling(k, n)))
+        self._hold(0.1)
 
     def _retreat(self) -> None:
         """After a failure: open, back off upwards and return to rest (never raises).
@@ -908,12 +948,7 @@ class Panda:
             for q in trail[1:]:
                 self._drive(q)
         # Finish exactly at the rest configuration (a no-op unless something went wrong).
-        start = self._q_cmd.copy()
-        spread = float(np.max(np.abs(rest - start)))
-        n = max(1, int(math.ceil(max(0.1, 1.5 * spread / self.config.max_joint_speed) / self._dt)))
-        for k in range(1, n + 1):
-            self._drive(start + (rest - start) * float(cubic_time_scaling(k, n)))
-        self._hold(0.1)
+        self._joint_move(rest)
 
     # -- fingers --------------------------------------------------------------------------------
     def _open_fingers(self) -> None:
@@ -922,6 +957,24 @@ class Panda:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=FINGER_TRAVEL,
                                     force=cfg.grip_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
+
+    def _release(self) -> None:
+        """Let go gently: stop squeezing, back the pads off slowly, then open fully.
+
+        Snapping a squeezed grip open can flick the object sideways by millimetres.
+        """
+        cfg = self.config
+        half = 0.5 * self.finger_opening()
+        for j in FINGER_JOINTS:
+            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=half, force=cfg.grip_force,
+                                    maxVelocity=cfg.release_speed, physicsClientId=self.client)
+        self._hold(0.05)
+        clear = min(FINGER_TRAVEL, half + cfg.release_clearance)
+        for j in FINGER_JOINTS:
+            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.grip_force,
+                                    maxVelocity=cfg.release_speed, physicsClientId=self.client)
+        self._hold(max(0.05, cfg.release_clearance / cfg.release_speed))
+        self._open_fingers()
 
     def _squeeze(self) -> None:
         cfg = self.config
