@@ -16,9 +16,14 @@ Conventions
 * ``Pose.z`` of a pick or place is the height of the grasp point: the centre of the
   finger pads, i.e. PyBullet's ``panda_grasptarget`` link (link 11), which sits
   :data:`FINGERTIP_BELOW_GRASP_POINT` above the fingertips. For a box resting on a
-  support, use the middle of the box's height. The arm never takes the fingertips
-  lower than :attr:`ArmConfig.min_table_clearance` above the table; if it has to
-  grasp higher than asked, it releases correspondingly higher.
+  support, use the middle of the box's height (at the place: support top plus half
+  the height). The arm grasps :attr:`ArmConfig.grasp_raise` higher than asked, so the
+  fingertips stay clear of what the object rests on, never takes the fingertips
+  lower than :attr:`ArmConfig.min_table_clearance` above the table, and stops a
+  descent as soon as the fingers (at the pick) or the held object (at the place)
+  touch anything. At the place it keeps descending up to
+  :attr:`ArmConfig.place_overtravel` below the release point until the object
+  touches, then lets go, so the object is set down rather than dropped.
 * **Gripper yaw.** The hand always points straight down. Its yaw ``psi`` is the
   direction along which the fingers close (the hand's local y axis): they close
   along the table direction ``(cos psi, sin psi)``. So ``psi = 0`` closes the
@@ -54,6 +59,18 @@ multi-start IK and vertical lifts are planned from them; then the transfers
 cheapest combination that works wins. An unreachable command is reported without
 moving. Planned motions are slowed down wherever a joint would exceed
 :attr:`ArmConfig.max_joint_speed`.
+
+Reports
+-------
+:meth:`Panda.execute` never raises for a failed command; the
+:class:`vsl.world.ExecutionReport` says why: ``"IK did not reach ..."`` (the command
+cannot be planned, in which case the arm has not moved, or the hand ended up off a
+key point), ``"no grasp: ..."`` (the fingers closed on nothing or did not reach the
+force threshold) or ``"object slipped ..."``. After a failure the hand opens and
+the arm returns to rest. ``grasp_force`` is the smaller finger force when the grasp
+closed, ``duration_s`` the simulated time; ``details`` holds the yaws used
+(``pick_yaw``, ``place_yaw``), ``grasp_opening``, the height offsets of grasp and
+release and ``wall_time_s``.
 
 What the scene must provide
 ---------------------------
@@ -607,6 +624,13 @@ class Panda:
             if len(out) == count:
                 break
         return out
+
+    def configuration_for(self, pose: Pose) -> tuple[float, ...] | None:
+        """A comfortable arm configuration putting the grasp point at ``pose`` (hand
+        pointing down, closing along ``pose.yaw``), or None if out of reach. Pure
+        kinematics: nothing moves."""
+        q = self._key_configuration(pose)
+        return None if q is None else tuple(float(v) for v in q)
 
     def _key_configuration(self, pose: Pose, prefer: np.ndarray | None = None) -> np.ndarray | None:
         """The most comfortable joint configuration reaching ``pose``, or None."""

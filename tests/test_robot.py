@@ -71,8 +71,8 @@ def test_kinematics_match_pybullet(world):
 def test_ik_solution_reaches_pose(world):
     _, robot = world
     target = Pose(0.12, 0.05, 0.03, 0.7)
-    q = robot._key_configuration(target)
-    assert q is not None
+    q = robot.configuration_for(target)
+    assert q is not None and len(q) == 7
     got = robot.kinematics.pose(q)
     assert math.dist((got.x, got.y, got.z), (target.x, target.y, target.z)) < 1e-5
     assert abs(angle_difference(got.yaw, target.yaw)) < 1e-5
@@ -81,7 +81,7 @@ def test_ik_solution_reaches_pose(world):
 def test_gripper_yaw_convention_fingers_close_along_yaw_direction(world):
     client, robot = world
     for yaw in (0.0, math.pi / 2, 0.6):
-        q = robot._key_configuration(Pose(0.05, 0.0, 0.2, yaw))
+        q = robot.configuration_for(Pose(0.05, 0.0, 0.2, yaw))
         for j, v in zip(ARM_JOINTS, q):
             p.resetJointState(robot.body, j, v, physicsClientId=client)  # test only
         left = np.array(p.getLinkState(robot.body, FINGER_JOINTS[0], computeForwardKinematics=True,
@@ -196,3 +196,31 @@ def test_unreachable_command_fails_without_moving(world):
 def test_gripper_yaw_for_box_grasps_across_the_narrow_side():
     assert gripper_yaw_for_box(0.3, 0.08, 0.04) == pytest.approx(0.3 + math.pi / 2)
     assert gripper_yaw_for_box(0.3, 0.04, 0.08) == pytest.approx(0.3)
+
+
+def test_two_commands_in_a_row_and_after_a_restored_state(world):
+    client, robot = world
+    size = (0.06, 0.04, 0.025)
+    bar = _box(client, size, (-0.1, 0.0, 0.013), 0.2)
+    robot.step(30)
+    state = p.saveState(physicsClientId=client)
+    for target, target_yaw in (((0.15, -0.05), -0.6), ((-0.2, 0.15), 1.0)):
+        pos, yaw = _pose(client, bar)
+        report = robot.execute(_command(pos, yaw, size, target, target_yaw, size[2] / 2 + 0.0005))
+        assert report.ok, report.reason
+        robot.step(30)
+        pos, yaw = _pose(client, bar)
+        assert math.hypot(pos[0] - target[0], pos[1] - target[1]) < 0.005
+        assert abs(math.degrees(angle_difference(yaw, target_yaw, math.pi))) < 3.0
+        np.testing.assert_allclose(robot.joint_positions(), robot.rest_joints, atol=0.01)
+    # The scene may restore a saved state (the arm then was wherever it was saved);
+    # the next command starts from the measured joints.
+    p.restoreState(state, physicsClientId=client)
+    for j, v in zip(ARM_JOINTS, (0.3, 0.2, 0.0, -2.0, 0.0, 2.2, 0.8)):
+        p.resetJointState(robot.body, j, v, physicsClientId=client)  # test only: an arm left elsewhere
+    pos, yaw = _pose(client, bar)
+    report = robot.execute(_command(pos, yaw, size, (0.0, 0.12), 0.0, size[2] / 2 + 0.0005))
+    assert report.ok, report.reason
+    robot.step(30)
+    pos, _ = _pose(client, bar)
+    assert math.hypot(pos[0], pos[1] - 0.12) < 0.005
