@@ -9,7 +9,9 @@ from the fiducials, and the arm; the ground truth used for scoring stays here.
 from __future__ import annotations
 
 import math
+import tempfile
 import time
+from pathlib import Path
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -26,6 +28,8 @@ from vsl.demonstration import Demonstration
 from vsl.learning import LearnParams, LearnedTask, learn
 from vsl.matching import MatchParams
 from vsl.reproduction import ReproductionResult, reproduce_direct
+from vsl.errors import VslError
+from vsl.geometry import Pose
 from vsl.view import TopView
 
 Progress = Callable[[int, int, str], None]
@@ -41,6 +45,9 @@ class EpisodeConfig:
     learn: LearnParams = field(default_factory=LearnParams)
     classify: bool = False
     variant: str = "standard"
+    planner: str = "fast-downward-opt"
+    problem_file: Path | None = None  # symbolic mode: a user-edited problem to execute instead
+    out: Path | None = None  # symbolic mode: where the PDDL files go (a temporary folder if None)
 
 
 def demonstrate(task: TaskSpec, config: EpisodeConfig) -> Demonstration:
@@ -71,23 +78,15 @@ class _ScoredWorld:
 
 
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
-              progress: Progress | None = None, keep: dict | None = None) -> dict:
+              progress: Progress | None = None, keep: dict | None = None,
+              fiducial_points: np.ndarray | None = None) -> dict:
     """Lay the world out anew and reproduce; ``keep`` receives the :class:`ReproductionResult`
     (with what the robot saw at each step) under ``"result"``."""
+    if config.mode == "symbolic":
+        return _reproduce_symbolic(task, learned, config, progress, keep, fiducial_points)
     if config.mode != "direct":
-        raise ValueError(f"unknown mode {config.mode!r}")
-    rng = np.random.default_rng([config.seed, 2])
-    variant = get_variant(config.variant)
-    camera = variant.camera(config.reproduction_camera or config.camera)
-    with SimWorld.create(task, camera, with_robot=True) as world:
-        world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
-        world.lay_out_reproduction(rng)
-        if variant.hide_first_object:
-            from vsl.geometry import Pose
-
-            name = task.demo_operations[0].object
-            world.scene.set_pose(name, Pose(0.0, 0.50, world.scene.bodies[name].shape.height / 2, 0.0))
-            world.scene.settle()
+        raise VslError(f"unknown mode {config.mode!r} (direct or symbolic)")
+    with _world(task, config) as world:
         scored = _ScoredWorld(world, task)
         calibrator = FiducialCalibrator(world.scene.fiducials)
         result: ReproductionResult = reproduce_direct(scored, learned, calibrator, config.match,
@@ -123,6 +122,52 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
                 "success": score.success}
 
 
+def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
+    rng = np.random.default_rng([config.seed, 2])
+    variant = get_variant(config.variant)
+    camera = variant.camera(config.reproduction_camera or config.camera)
+    world = SimWorld.create(task, camera, with_robot=True)
+    world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
+    world.lay_out_reproduction(rng)
+    if variant.hide_first_object:
+        name = task.demo_operations[0].object
+        world.scene.set_pose(name, Pose(0.0, 0.50, world.scene.bodies[name].shape.height / 2, 0.0))
+        world.scene.settle()
+    return world
+
+
+def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig, progress: Progress | None,
+                        keep: dict | None, fiducial_points: np.ndarray | None) -> dict:
+    from symbolic.bridge import BridgeParams, reproduce_symbolic
+    from symbolic.learn import build_model
+
+    t0 = time.perf_counter()
+    model = build_model(learned, fiducial_points, config.match)
+    modelling = time.perf_counter() - t0
+    with _world(task, config) as world, tempfile.TemporaryDirectory(prefix="vsl-pddl-") as scratch:
+        folder = config.out or Path(scratch)
+        calibrator = FiducialCalibrator(world.scene.fiducials)
+        result = reproduce_symbolic(world, model, calibrator, learned.views[0].canvas, folder,
+                                    BridgeParams(planner=config.planner), config.match,
+                                    user_problem=config.problem_file, progress=progress)
+        if keep is not None:
+            keep.update(result=result, model=model)
+            final = world.observe()
+            keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
+        steps = []
+        for k, step in enumerate(result.steps):
+            entry = step.to_dict()
+            truth = world.truth_log[k] if k < len(world.truth_log) else None
+            if truth is not None:
+                entry["truth"] = {"moved": truth["moved"], "support": truth["support"],
+                                  "pose": pose_dict(truth["pose"]) if truth["pose"] else None}
+            entry["succeeded"] = step.ok
+            steps.append(entry)
+        score = score_task(world.scene, task)
+        return {"reproduction": {**result.to_dict(), "modelling_s": modelling}, "steps": steps,
+                "score": score.to_dict(), "success": score.success and result.goal_reached}
+
+
 def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None,
                 keep: dict | None = None) -> dict:
     """Demonstrate, learn, reproduce and score; ``keep`` receives the demonstration, what was
@@ -134,11 +179,11 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     t2 = time.perf_counter()
     if keep is not None:
         keep.update(demo=demo, learned=learned)
-    out = reproduce(task, learned, config, progress, keep)
+    out = reproduce(task, learned, config, progress, keep, demo.calibration.table_points)
     t3 = time.perf_counter()
     return {"task": task.name, "mode": config.mode, "seed": config.seed, "variant": config.variant,
             "success": out["success"],
-            "operations": out["steps"], "score": out["score"],
+            "operations": out["steps"], "score": out["score"], "reproduction": out["reproduction"],
             "timings": {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2,
                         "wall_s": t3 - t0},
             "learned": learned.to_dict()}

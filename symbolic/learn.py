@@ -45,13 +45,9 @@ class Instance:
     size: tuple[float, float]
     thickness: float
     operations: tuple[int, ...] = ()
-
-    @property
-    def yaw0(self) -> float:
-        """Its frame angle where its observation was taken."""
-        return self.observation_yaw
-
-    observation_yaw: float = 0.0
+    observation_yaw: float = 0.0  # its frame angle where its observation was taken
+    polygon: np.ndarray | None = None  # its footprint there (table metres)
+    top: float = 0.0  # the height of its top there
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +60,7 @@ class SymbolicModel:
     demo_plan: tuple[tuple[str, tuple[str, ...]], ...]  # each demonstrated operation as a ground action
     relation_params: RelationParams = field(default_factory=RelationParams)
     landmarks: tuple[Landmark, ...] = ()
+    on_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where a stacked object sits in its support's frame
 
     def instance(self, name: str) -> Instance:
         for i in self.instances:
@@ -139,15 +136,15 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     first_view = learned.views[0]
 
     # --- types by appearance -------------------------------------------------------------
-    entries = []  # (kind, observation, size, thickness, colour, yaw, ops)
+    entries = []  # (kind, observation, size, thickness, colour, yaw, ops, polygon, top)
     for lm in landmarks:
         entries.append(("landmark", lm.observation, lm.size, max(lm.top, 0.001),
-                        colour_name(lm.observation.view, lm.polygon), lm.yaw, ()))
+                        colour_name(lm.observation.view, lm.polygon), lm.yaw, (), lm.polygon, lm.top))
     for t in tracks:
         op: LearnedOperation = t["first"]
         entries.append(("object", op.pre_observation, op.pick.size, op.thickness,
                         colour_name(op.pre_observation.view, op.pick.polygon), op.pick.yaw,
-                        tuple(o.index for o in t["ops"])))
+                        tuple(o.index for o in t["ops"]), op.pick.polygon, op.pick.top))
     type_of: list[int] = []
     reps: list[int] = []
     for k, e in enumerate(entries):
@@ -162,7 +159,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     type_names: dict[int, str] = {}
     used: set[str] = set()
     for t, r in enumerate(reps):
-        kind, _, size, _, colour, _, _ = entries[r]
+        kind, size, colour = entries[r][0], entries[r][2], entries[r][4]
         shape = ("pad" if size[0] > 0.11 else "marker") if kind == "landmark" else (
             "bar" if size[0] > 1.35 * size[1] else "block")
         base = f"{colour}-{shape}"
@@ -170,7 +167,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         while name in used:
             name, n = f"{base}-{n}", n + 1
         used.add(name)
-        type_names[t] = name
+        type_names[t] = name + "s"  # a type is plural: the blue-bar is one of the blue-bars
     counts: dict[str, int] = {}
     instances: dict[str, Instance] = {}
     for k, e in enumerate(entries):
@@ -181,9 +178,10 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     for k, e in enumerate(entries):
         tname = type_names[type_of[k]]
         seen[tname] = seen.get(tname, 0) + 1
-        name = tname if counts[tname] == 1 else f"{tname}{seen[tname]}"
+        name = tname[:-1] if counts[tname] == 1 else f"{tname[:-1]}{seen[tname]}"
         names.append(name)
-        instances[name] = Instance(name, tname, e[0], e[1], e[2], e[3], e[6], observation_yaw=e[5])
+        instances[name] = Instance(name, tname, e[0], e[1], e[2], e[3], e[6], observation_yaw=e[5], polygon=e[7],
+                                   top=e[8])
 
     # --- demonstrated states ---------------------------------------------------------------
     things: dict[str, Thing] = {}
@@ -209,6 +207,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     # --- placement kinds ----------------------------------------------------------------------
     kinds: list[PlacementKind] = []
     op_kind: dict[int, tuple[str, str, str]] = {}  # op -> (kind, from, reference)
+    on_offsets = []
     for op, before, after in zip(learned.operations, snapshots[:-1], snapshots[1:]):
         name, _ = mover[op.index]
         base_atoms = relations(after, (), params)
@@ -216,6 +215,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         prev = next(a[2] for a in relations(before, (), params) if a[0] == "on" and a[1] == name)
         if support != TABLE:
             op_kind[op.index] = ("on", prev, support)
+            on_offsets.append(after[support].to_local(after[name].centre, after[name].yaw))
             continue
         x = after[name]
         marks = [t for t in after.values() if t.kind == "landmark"]
@@ -284,8 +284,12 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         schema = next(s for s in schemas if s.name == ("put-on" if kind == "on" else f"put-{kind}"))
         args = {"?o": name, "?from": frm, "?to": ref}
         demo_plan.append((schema.name, tuple(args[v] for v, _ in schema.params)))
+    on_offset = (0.0, 0.0, 0.0)
+    if on_offsets:
+        o = np.array(on_offsets)
+        on_offset = (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
     return SymbolicModel(domain, tuple(instances.values()), tuple(kinds), goal, states, tuple(demo_plan), params,
-                         tuple(landmarks))
+                         tuple(landmarks), on_offset)
 
 
 def _lift(atoms: frozenset[Atom], sub: dict[str, str]) -> frozenset[Atom]:

@@ -119,12 +119,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     task = load_task(args.task)
     config = EpisodeConfig(mode=args.mode, seed=args.seed,
                            match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
-                           classify=args.classify, variant=args.variant)
+                           classify=args.classify, variant=args.variant, planner=args.planner,
+                           problem_file=args.problem, out=args.out)
     keep: dict = {}
     result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n),
                          keep=keep)
     steps = keep["result"].steps
-    missing = next((st for st in steps if st.missing is not None), None)
+    missing = next((st for st in steps if getattr(st, "missing", None) is not None), None)
     if args.json:
         _write_json(args.json, result)
     if args.pictures or missing is not None:
@@ -134,6 +135,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
         raise VslError(f"{missing.reason} (see {folder / f'step{k:02d}_not_found.png'})")
     ops = result["operations"]
+    if args.mode == "symbolic":
+        return _print_symbolic(task.name, args, result)
     for op in ops:
         truth = op.get("truth", {})
         err = truth.get("position_error_mm")
@@ -144,6 +147,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
           f"({sum(o['succeeded'] for o in ops)}/{len(task.demo_operations)} operations; "
           f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
+    return 0 if result["success"] else 2
+
+
+def _print_symbolic(name: str, args: argparse.Namespace, result: dict) -> int:
+    rep = result["reproduction"]
+    for p in rep["plans"]:
+        print(f"  plan ({p['planner']}, {p['length']} steps, {p['seconds']:.2f} s): " + " ".join(p["actions"]))
+    for st in result["operations"]:
+        truth = st.get("truth") or {}
+        print(f"  step {st['step']}: {'ok  ' if st['ok'] else 'FAIL'} {st['action']} "
+              f"(moved {truth.get('moved', '-')} onto {truth.get('support', '-')})"
+              + (f" - {st['reason']}" if st["reason"] else "") + ("  [after replanning]" if st["replanned_after"] else ""))
+    t = result["timings"]
+    print(f"{name} symbolic seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
+          f"({len(result['operations'])} steps, {rep['replans']} replans; planning {rep['planning_s']:.2f} s, "
+          f"reproduction {t['reproduction_s']:.1f} s)" + (f"; {rep['message']}" if rep["message"] else ""))
+    if rep.get("pddl"):
+        print(f"  PDDL: {' '.join(rep['pddl'])}")
     return 0 if result["success"] else 2
 
 
@@ -209,7 +230,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
-    p.add_argument("--mode", choices=["direct"], default="direct", help="reproduction mode")
+    p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
+                   help="symbolic (plan with PDDL, default) or direct (replay the demonstration)")
+    p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode")
+    p.add_argument("--problem", type=Path, help="symbolic mode: execute this (edited) problem file")
+    p.add_argument("--out", type=Path, help="symbolic mode: write domain.pddl and problem.pddl here")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--json", type=Path, help="write the episode result here")
     p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")

@@ -1,0 +1,217 @@
+"""Plan, ground, execute, monitor and replan: symbolic reproduction of a learned task.
+
+The robot perceives the world's symbolic state (:mod:`symbolic.perceive`), writes the
+learned domain and the perceived problem as PDDL, reads the *files* back and plans on
+what was read (so what is on disk is what was planned), and checks the plan twice
+(:mod:`symbolic.planning`). Each plan step is grounded to poses in the current image:
+the object where it was perceived, the place from the learned relation to its
+reference, found in the same image. After every step the robot looks again; if the
+step's effects do not hold (a slipped grasp, a person moving something) it replans
+from what it sees, a bounded number of times.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+
+from symbolic import core
+from symbolic.learn import SymbolicModel
+from symbolic.model import Domain, PlanningError, Problem
+from symbolic.pddl import read_model, write_pddl
+from symbolic.perceive import Perceived, perceive, world_goal
+from symbolic.planning import PlanResult, PlanStatus, plan
+from symbolic.things import TABLE, Atom
+from vsl.calibration import Canvas
+from vsl.errors import VslError
+from vsl.geometry import PickPlace, Pose, wrap_angle
+from vsl.matching import MatchParams
+from vsl.reproduction import Calibrator, GraspParams, pick_place_command
+from vsl.view import TopView
+from vsl.world import ExecutionReport, World
+
+Progress = Callable[[int, int, str], None]
+
+
+@dataclass(frozen=True)
+class BridgeParams:
+    planner: str = "fast-downward-opt"
+    timeout: float = 20.0
+    max_replans: int = 3
+    max_steps: int = 80
+
+
+def problem_for(model: SymbolicModel, perceived: Perceived, goal: frozenset[Atom] | None = None,
+                name: str = "reproduction") -> Problem:
+    objects = [(TABLE, "surface")] + [(t.name, t.type) for t in perceived.things.values()]
+    known = {n for n, _ in objects}
+    init = frozenset(a for a in perceived.atoms if all(x in known for x in a[1:]))
+    goal = world_goal(model, perceived) if goal is None else goal
+    unknown = sorted({x for a in goal for x in a[1:] if x not in known})
+    if unknown:
+        raise VslError(f"the goal names {', '.join(unknown)}, which the robot cannot see in the world")
+    return Problem(name, model.domain.name, tuple(objects), init, goal)
+
+
+@dataclass(frozen=True)
+class SymbolicStep:
+    index: int
+    action: str
+    ok: bool
+    reason: str
+    command: PickPlace | None
+    report: ExecutionReport | None
+    perception_s: float
+    execution_s: float
+    replanned: bool = False
+    view: TopView | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        d = {"step": self.index, "action": self.action, "ok": self.ok, "reason": self.reason,
+             "perception_s": self.perception_s, "execution_s": self.execution_s, "replanned_after": self.replanned}
+        if self.command is not None:
+            d["pick"] = self.command.pick.to_dict()
+            d["place"] = self.command.place.to_dict()
+        return d
+
+
+@dataclass(frozen=True)
+class SymbolicResult:
+    steps: tuple[SymbolicStep, ...]
+    plans: tuple[PlanResult, ...]
+    replans: int
+    goal_reached: bool
+    seconds: float
+    pddl: tuple[Path, Path] | None
+    message: str = ""
+
+    @property
+    def planning_s(self) -> float:
+        return sum(p.seconds for p in self.plans)
+
+    def to_dict(self) -> dict:
+        return {"mode": "symbolic", "goal_reached": self.goal_reached, "replans": self.replans,
+                "planning_s": self.planning_s, "seconds": self.seconds, "message": self.message,
+                "plans": [{"planner": p.planner, "status": p.status.name, "length": p.length, "seconds": p.seconds,
+                           "actions": list(p.labels)} for p in self.plans],
+                "pddl": [str(p) for p in self.pddl] if self.pddl else None,
+                "steps": [s.to_dict() for s in self.steps]}
+
+
+def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundAction,
+                grasp: GraspParams | None = None) -> PickPlace:
+    """Poses for one plan step: the object as perceived, the place from the learned relation."""
+    schema = model.domain.schema(action.name)
+    args = dict(zip((v for v, _ in schema.params), action.args))
+    obj = perceived.things[args["?o"]]
+    ref_name = args.get("?to")
+    view = perceived.view
+    if action.name == "put-on":
+        ref = perceived.things[ref_name]
+        centre, yaw = ref.to_world(model.on_offset)
+        # "on" says nothing of which way round: turn the object the shorter way
+        yaw = yaw + math.pi * round(wrap_angle(obj.yaw - yaw) / math.pi)
+        top = ref.top + obj.thickness
+    else:
+        kind = next(k for k in model.kinds if f"put-{k.name}" == action.name)
+        ref = perceived.things[ref_name]
+        centre, yaw = kind.slot(ref)
+        top = view.height_at(centre) + obj.thickness
+    return pick_place_command(view, Pose(float(obj.centre[0]), float(obj.centre[1]), obj.top, obj.yaw),
+                              Pose(float(centre[0]), float(centre[1]), top, wrap_angle(yaw)), obj.size, obj.thickness,
+                              grasp)
+
+
+def _plan(model: SymbolicModel, problem: Problem, folder: Path, params: BridgeParams,
+          user_problem: Path | None) -> tuple[PlanResult, Domain, Problem, tuple[Path, Path]]:
+    paths = write_pddl(folder, model.domain, problem)
+    if user_problem is not None:
+        paths = (paths[0], Path(user_problem))
+    domain, read_problem = read_model(*paths)
+    result = plan(paths, params.planner, params.timeout)
+    return result, domain, read_problem, paths
+
+
+def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrator, canvas: Canvas,
+                       folder: Path, params: BridgeParams | None = None, match: MatchParams | None = None,
+                       grasp: GraspParams | None = None, user_problem: Path | None = None,
+                       progress: Progress | None = None) -> SymbolicResult:
+    """Perceive, plan, and execute with monitoring and replanning (see the module docstring)."""
+    params = params or BridgeParams()
+    t0 = time.perf_counter()
+
+    def look() -> tuple[Perceived, float]:
+        snap = world.observe()
+        s = time.perf_counter()
+        view = TopView.from_snapshot(snap, calibrator(snap), canvas)
+        return perceive(view, model, previous, match), time.perf_counter() - s
+
+    previous = None
+    perceived, perception = look()
+    previous = perceived
+    plans: list[PlanResult] = []
+    steps: list[SymbolicStep] = []
+    replans = 0
+    goal: frozenset[Atom] | None = None
+    pddl_paths = None
+    replanned = False
+    while True:
+        problem = problem_for(model, perceived, goal)
+        result, domain, read_problem, paths = _plan(model, problem, folder, params, user_problem if not plans else None)
+        pddl_paths = pddl_paths or paths
+        plans.append(result)
+        if user_problem is not None and goal is None:
+            goal = read_problem.goal
+        goal = read_problem.goal if goal is None else goal
+        if result.status is not PlanStatus.SOLVED:
+            raise PlanningError(result.message)
+        actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
+        state = read_problem.init
+        deviated = False
+        for k, action in enumerate(actions):
+            if len(steps) >= params.max_steps:
+                return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0,
+                                      pddl_paths, f"stopped after {params.max_steps} steps")
+            s0 = time.perf_counter()
+            command = ground_step(model, perceived, action, grasp)
+            perception += time.perf_counter() - s0
+            e0 = time.perf_counter()
+            report = world.execute(command)
+            exec_s = time.perf_counter() - e0
+            expected = core.apply(state, action)
+            perceived, look_s = look()
+            previous = perceived
+            missing = sorted(a for a in action.add if a not in perceived.atoms)
+            lingering = sorted(a for a in action.delete if a in perceived.atoms)
+            ok = report.ok and not missing and not lingering
+            why = report.reason
+            if not ok and not why:
+                why = "expected " + ", ".join(f"({' '.join(a)})" for a in missing[:3]) if missing else \
+                    "still " + ", ".join(f"({' '.join(a)})" for a in lingering[:3])
+            steps.append(SymbolicStep(len(steps) + 1, action.label, ok, why, command, report, perception, exec_s,
+                                      replanned, perceived.view))
+            replanned = False
+            perception = look_s
+            if progress is not None:
+                progress(len(steps), len(steps) + len(actions) - k - 1, action.label)
+            state = expected
+            if not ok:
+                deviated = True
+                break
+        if core.goal_reached(perceived.atoms, goal):
+            return SymbolicResult(tuple(steps), tuple(plans), replans, True, time.perf_counter() - t0, pddl_paths)
+        if not deviated and not actions:
+            return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
+                                  "the plan is empty but the goal does not hold in what the robot sees")
+        replans += 1
+        replanned = True
+        if replans > params.max_replans:
+            return SymbolicResult(tuple(steps), tuple(plans), replans - 1, False, time.perf_counter() - t0,
+                                  pddl_paths, f"gave up after {params.max_replans} replans")
+
+
+__all__ = ["BridgeParams", "SymbolicResult", "SymbolicStep", "ground_step", "problem_for", "reproduce_symbolic"]
