@@ -257,9 +257,14 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
             pre_sets.append(_lift(pre, sub))
             add_sets.append(_lift(post - pre, sub))
             del_sets.append(_lift(pre - post, sub))
-        pre_l = frozenset.intersection(*pre_sets)
-        add_l = frozenset.intersection(*add_sets)
-        del_l = frozenset.intersection(*del_sets)
+        # the free places next to the moved object (or to where it came from) travel with it or stay
+        # behind; they are no condition for moving it
+        pre_l = frozenset(a for a in frozenset.intersection(*pre_sets)
+                          if not (a[0].startswith("free-") and a[1] in ("?o", "?from")))
+        add_l = frozenset(a for a in frozenset.intersection(*add_sets)
+                          if not (a[0].startswith("free-") and a[1] in ("?o", "?from")))
+        del_l = frozenset(a for a in frozenset.intersection(*del_sets)
+                          if not (a[0].startswith("free-") and a[1] in ("?o", "?from")))
         # a relation the action makes true must not already have to be true, and vice versa
         schema_params = tuple((v, _common_type(ts, instances)) for v, ts in zip(("?o", "?from", "?to"), binding_types)
                               if any(v in a for a in pre_l | add_l | del_l))
