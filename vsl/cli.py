@@ -194,6 +194,70 @@ def _run_pictures(folder: Path, keep: dict) -> None:
     print(f"pictures in {folder}/")
 
 
+def cmd_pddl(args: argparse.Namespace) -> int:
+    from symbolic.bridge import problem_for
+    from symbolic.learn import build_model
+    from symbolic.pddl import write_pddl
+    from symbolic.perceive import perceive
+    from vsl.demonstration import load_demonstration
+    from vsl.fiducials import FiducialLayout, calibrate
+    from vsl.io import read_depth_mm, read_rgb
+    from vsl.learning import learn
+    from vsl.view import TopView
+    from vsl.world import Snapshot
+
+    demo = load_demonstration(args.demo)
+    learned = learn(demo)
+    model = build_model(learned, demo.calibration.table_points)
+    rgb = read_rgb(args.world)
+    depth = read_depth_mm(args.world_depth) if args.world_depth else None
+    calibration = demo.calibration
+    if "fiducials" in demo.source:
+        try:  # the camera may have moved: recalibrate from the fiducials in the world image
+            layout = FiducialLayout.from_dict(demo.source["fiducials"])
+            calibration = calibrate(rgb, layout, demo.calibration.intrinsics)
+        except VslError:
+            pass
+    if depth is not None and depth.shape != rgb.shape[:2]:
+        raise VslError(f"{args.world_depth}: depth and image sizes differ")
+    view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, learned.views[0].canvas)
+    seen = perceive(view, model)
+    problem = problem_for(model, seen)
+    domain_path, problem_path = write_pddl(args.out, model.domain, problem)
+    print(f"wrote {domain_path} ({len(model.domain.schemas)} action schemas, {len(model.domain.types)} types) and "
+          f"{problem_path} ({len(problem.objects)} objects, {len(problem.init)} facts, {len(problem.goal)} goal facts)")
+    if seen.missing:
+        print(f"not seen in the world: {', '.join(seen.missing)}")
+    if seen.inferred:
+        print(f"inferred (hidden under others): {', '.join(seen.inferred)}")
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from symbolic.planning import PlanStatus, plan
+
+    for path in (args.domain, args.problem):
+        if not path.is_file():
+            raise VslError(f"{path}: no such PDDL file")
+    result = plan((args.domain, args.problem), args.planner, args.timeout)
+    if result.status is not PlanStatus.SOLVED:
+        raise VslError(result.message)
+    for label in result.labels:
+        print(label)
+    print(f";; {result.message}; {result.seconds:.2f} s", file=sys.stderr)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from sim.study import compare, format_table
+
+    rows = compare(args.task, args.seeds, workers=args.workers, progress=_progress(f"{args.task}: episodes"))
+    print(format_table(rows["summary"]))
+    if args.json:
+        _write_json(args.json, rows)
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     import sim.bench as bench
 
@@ -245,6 +309,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--classify", action="store_true",
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("pddl", help="write domain.pddl and problem.pddl for a demonstration and a world image")
+    p.add_argument("demo", type=Path, help="demonstration folder")
+    p.add_argument("--world", type=Path, required=True, help="image of the world to plan in (RGB PNG)")
+    p.add_argument("--world-depth", type=Path, help="its depth, 16-bit PNG in millimetres (optional)")
+    p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
+    p.set_defaults(func=cmd_pddl)
+
+    p = sub.add_parser("plan", help="plan for a PDDL domain and problem and validate the plan")
+    p.add_argument("domain", type=Path)
+    p.add_argument("problem", type=Path)
+    p.add_argument("--planner", default="fast-downward",
+                   help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds (default 10)")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("compare", help="run symbolic and direct reproduction on the same seeds and compare")
+    p.add_argument("task")
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--workers", type=int, default=0, help="parallel episodes (default: all cores)")
+    p.add_argument("--json", type=Path)
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("bench", help="rerunnable benchmarks: the arm, or perception speed")
     p.add_argument("what", choices=["arm", "perception"])
