@@ -69,6 +69,7 @@ class SymbolicStep:
     execution_s: float
     replanned: bool = False
     view: TopView | None = field(default=None, repr=False, compare=False)
+    seen: frozenset[Atom] = frozenset()  # what the robot saw holding after the step
 
     def to_dict(self) -> dict:
         d = {"step": self.index, "action": self.action, "ok": self.ok, "reason": self.reason,
@@ -76,6 +77,7 @@ class SymbolicStep:
         if self.command is not None:
             d["pick"] = self.command.pick.to_dict()
             d["place"] = self.command.place.to_dict()
+        d["seen"] = [" ".join(a) for a in sorted(self.seen) if a[0] in ("on", "clear") or a[0].startswith("at")]
         return d
 
 
@@ -168,7 +170,10 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
             goal = read_problem.goal
         goal = read_problem.goal if goal is None else goal
         if result.status is not PlanStatus.SOLVED:
-            raise PlanningError(result.message)
+            if not steps:
+                raise PlanningError(result.message)
+            return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
+                                  f"replanning failed: {result.message}")
         actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
         state = read_problem.init
         deviated = False
@@ -193,7 +198,7 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
                 why = "expected " + ", ".join(f"({' '.join(a)})" for a in missing[:3]) if missing else \
                     "still " + ", ".join(f"({' '.join(a)})" for a in lingering[:3])
             steps.append(SymbolicStep(len(steps) + 1, action.label, ok, why, command, report, perception, exec_s,
-                                      replanned, perceived.view))
+                                      replanned, perceived.view, perceived.atoms))
             replanned = False
             perception = look_s
             if progress is not None:

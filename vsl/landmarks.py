@@ -96,18 +96,29 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
         fill = np.zeros_like(comp)
         cv2.fillPoly(fill, [outline_px.astype(np.int32)], 1)
         region = fill.astype(bool)
-        view = first if (touched & region & ~not_table(first, params, table)).sum() <= \
-            (touched & region & ~not_table(last, params, table)).sum() else last
-        heights = view.height[region & ~touched] if view.height is not None else np.zeros(1)
+
+        def covered(v: TopView) -> np.ndarray:
+            """What stands on the landmark in view ``v`` (by depth, else by what the tutor touched)."""
+            if v.height is None:
+                return touched & region
+            ring = v.height[region & ~touched]
+            base = float(np.nanmedian(ring)) if np.isfinite(ring).any() else 0.0
+            with np.errstate(invalid="ignore"):
+                return region & (v.height > base + 0.006)
+
+        # keep the landmark's look from the image in which the least of it is covered
+        view = min((first, last), key=lambda v: int(covered(v).sum()))
+        hidden = cv2.dilate(covered(view).astype(np.uint8), k) > 0
+        heights = view.height[region & ~hidden] if view.height is not None else np.zeros(1)
         top = float(np.nanmedian(heights)) if np.isfinite(heights).any() else 0.0
         rect = cv2.minAreaRect((outline * 1000).astype(np.float32))
         (w, h), ang = rect[1], rect[2]
         yaw = math.radians(ang if w >= h else ang + 90.0)
         yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
         size = (max(w, h) / 1000.0, min(w, h) / 1000.0)
-        core = _features_in(view, region & ~touched)
+        core = _features_in(view, region & ~hidden)
         obs = Observation(0, "pre", view, np.array(rect[0], float) / 1000.0, top, max(size), max(size) * 1.05,
-                          core, exclude=touched)
+                          core, exclude=hidden)
         found.append(Landmark(0, outline, np.array(rect[0], float) / 1000.0, yaw, size, top, obs))
     found.sort(key=lambda lm: -lm.area)
     return [Landmark(k + 1, lm.polygon, lm.centre, lm.yaw, lm.size, lm.top, lm.observation)
