@@ -339,9 +339,12 @@ class ArmConfig:
     min_grasp_opening: float = 0.006       # a gap below this means the fingers closed on nothing
     release_time: float = 0.25            # time given to open the hand after a failure
     release_speed: float = 0.05           # per finger, while backing the pads off the released object
+    release_force: float = 2.0            # the squeeze is eased down to this before the pads back off
+    release_ease_time: float = 0.1
     release_clearance: float = 0.008      # per finger, backed off slowly before opening fully
     finger_friction: float = 1.8           # lateral friction of the finger pads
     finger_spinning_friction: float = 0.05
+    finger_friction_anchor: bool = True    # friction anchors on the pads (as in the URDF): steadier holding
     finger_coupling_force: float = 100.0   # strength of the gear coupling the two fingers
     # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
@@ -358,6 +361,8 @@ class ArmConfig:
     table_z: float = 0.0
     settle_tolerance: float = 0.001        # stop settling at a key point once this close (m)
     settle_time: float = 0.3               # settle at most this long at a key point
+    touch_settle_time: float = 0.1         # hold this long after a descent stopped on contact
+    touch_backoff: float = 0.0005          # back off this far after the held object touched its support
     reach_tolerance: float = 0.005         # farther than this from a key point is a failure (m)
     yaw_tolerance: float = math.radians(2.0)
     half_turn_symmetric: bool = True       # a yaw only matters modulo pi (parallel gripper)
@@ -439,7 +444,8 @@ class Panda:
                            physicsClientId=client)
         for link in FINGER_JOINTS:
             p.changeDynamics(self.body, link, lateralFriction=self.config.finger_friction,
-                             spinningFriction=self.config.finger_spinning_friction, physicsClientId=client)
+                             spinningFriction=self.config.finger_spinning_friction,
+                             frictionAnchor=self.config.finger_friction_anchor, physicsClientId=client)
         self._dt = float(p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"])
         rest = Pose(*self.config.rest_position, 0.0)
         q_rest = self._key_configuration(rest)
@@ -565,6 +571,11 @@ class Panda:
             lower = self._shortened(lower, place.z + (grasp.z - pick.z))
         stop = self._run(lower, guard=lambda: self._touches_other(held))
         release = lower.end
+        if stop is not None and cfg.touch_backoff > 0.0:
+            # Unload the support: stopping on contact leaves the arm pressing a little,
+            # and a pressed object jumps when the pads let go.
+            here = self.kinematics.pose(self._q_cmd)
+            self._run(self._plan_vertical("release point", here, here.z + cfg.touch_backoff, self._q_cmd))
         if stop is not None or grasp.z - pick.z > 1e-6:
             release = self.kinematics.pose(self._q_cmd)
             rise = self._retrace(lower, len(lower.q) - 1 if stop is None else stop, "lift from the place",
@@ -914,6 +925,7 @@ class Panda:
                 # commanded joints would press on by the tracking lag.
                 self._q_cmd = np.array(self.joint_positions())
                 self._trail.append(self._q_cmd.copy())
+                self._hold(self.config.touch_settle_time)
                 break
         target = plan.end if fired is None else self.kinematics.pose(self._q_cmd)
         cfg = self.config
@@ -983,17 +995,19 @@ class Panda:
                                     physicsClientId=self.client)
 
     def _release(self) -> None:
-        """Let go gently: stop squeezing, back the pads off slowly, then open fully.
+        """Let go gently: ease the squeeze off, back the pads away slowly, then open fully.
 
         Snapping a squeezed grip open can flick the object sideways by millimetres.
         """
         cfg = self.config
-        half = 0.5 * self.finger_opening()
-        for j in FINGER_JOINTS:
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=half, force=cfg.grip_force,
-                                    maxVelocity=cfg.release_speed, physicsClientId=self.client)
-        self._hold(0.05)
-        clear = min(FINGER_TRAVEL, half + cfg.release_clearance)
+        n = max(1, int(math.ceil(cfg.release_ease_time / self._dt)))
+        for k in range(1, n + 1):
+            force = cfg.grip_force + (cfg.release_force - cfg.grip_force) * k / n
+            for j in FINGER_JOINTS:
+                p.setJointMotorControl2(self.body, j, p.VELOCITY_CONTROL, targetVelocity=-cfg.finger_close_speed,
+                                        force=force, physicsClientId=self.client)
+            self._drive(self._q_cmd)
+        clear = min(FINGER_TRAVEL, 0.5 * self.finger_opening() + cfg.release_clearance)
         for j in FINGER_JOINTS:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.grip_force,
                                     maxVelocity=cfg.release_speed, physicsClientId=self.client)
