@@ -317,8 +317,26 @@ def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray) -
     if world.height is None:
         return 0.0
     if len(candidate.pairs[1]):
-        return float(np.median(world.heights_at(candidate.pairs[1], iterations=3)))
+        return surface_level(world.heights_at(candidate.pairs[1], iterations=3))
     return world.height_at(apply(candidate.transform, anchor))
+
+
+def surface_level(heights: np.ndarray, gap: float = 0.004) -> float:
+    """The height of the surface that matched features lie on.
+
+    Features at an object's edge often see the lower surface around it; the object's top
+    is the highest group of feature heights (groups split where heights jump by more than
+    ``gap``) that holds at least two features and a quarter of them.
+    """
+    h = np.sort(np.asarray(heights, float))
+    if len(h) == 0:
+        return 0.0
+    groups = np.split(h, np.flatnonzero(np.diff(h) > gap) + 1)
+    need = max(2, int(np.ceil(0.25 * len(h))))
+    for g in reversed(groups):
+        if len(g) >= min(need, len(h)):
+            return float(np.median(g))
+    return float(np.median(h))
 
 
 def _seen_at(view: TopView, height: float) -> np.ndarray:
