@@ -133,6 +133,11 @@ def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
         name = task.demo_operations[0].object
         world.scene.set_pose(name, Pose(0.0, 0.50, world.scene.bodies[name].shape.height / 2, 0.0))
         world.scene.settle()
+    n = len(task.demo_operations)
+    done = {0: 0, -1: n, -2: n // 2}.get(variant.solved_operations, variant.solved_operations)
+    for placement in task.demo_operations[:done]:
+        world.scene.apply(placement)
+    world.undo_after = variant.undo_after
     return world
 
 

@@ -23,6 +23,8 @@ class Variant:
     diffuse: float | None = None
     noise_sigma: float = 0.0  # grey levels of Gaussian noise added to every RGB image
     hide_first_object: bool = False  # the first operation's object is not on the table
+    solved_operations: int = 0  # the tutor first performs this many demonstrated operations (-1: all, -2: half)
+    undo_after: int = 0  # after the robot's step with this number the tutor puts the moved object back
 
     def camera(self, base: CameraSpec) -> CameraSpec:
         cam = base
@@ -45,6 +47,11 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("lighting", "light from another direction, dimmer ambient and stronger diffuse light",
             light_direction=(-0.6, 0.5, 0.6), ambient=0.55, diffuse=0.6),
     Variant("noise", "Gaussian noise of 6 grey levels on every reproduction image", noise_sigma=6.0),
+    Variant("midway", "a partly solved start: the tutor has already done the first half of the operations",
+            solved_operations=-2),
+    Variant("solved", "the start is already the goal", solved_operations=-1),
+    Variant("intervention", "after the robot's first step the tutor puts the object it moved back where it was",
+            undo_after=1),
     Variant("object-missing", "the object of the first operation is not in the world (bad input)",
             hide_first_object=True),
 )}

@@ -24,6 +24,7 @@ class SimWorld:
     robot: object | None = None
     truth_log: list = field(default_factory=list)  # per executed command: ground truth, for scoring only
     noise_sigma: float = 0.0  # grey levels of sensor noise added to every image
+    undo_after: int = 0  # the tutor puts back what the arm moved in this step (1-based; 0: never)
     rng: np.random.Generator | None = None  # draws the sensor noise
 
     @classmethod
@@ -65,6 +66,11 @@ class SimWorld:
         self.truth_log.append({"moved": name, "distance": dist,
                                "support": support_of(self.scene, name) if name else None,
                                "pose": after[name] if name else None})
+        if name and len(self.truth_log) == self.undo_after:
+            # a person intervenes: the object goes back where it was (the tutor's hand is not seen)
+            self.scene.set_pose(name, before[name])
+            self.scene.settle()
+            self.truth_log[-1]["undone_by_tutor"] = True
         return report
 
     def close(self) -> None:
