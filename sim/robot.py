@@ -82,6 +82,13 @@ the two) and a small spinning friction (0.002 or more). Objects must be narrower
 than the open hand (0.08 m) across the grasp axis and at least
 :attr:`ArmConfig.min_grasp_opening` wide. The pads are 18 mm tall, so objects
 shorter than about 15 mm are held by less pad.
+
+Reach: with the base at its default pose the whole workspace x in [-0.30, 0.30],
+y in [-0.22, 0.22] is reachable with the hand pointing down except grasp points
+right in front of the base at the near edge (about |x| < 0.05 for y < -0.18 and
+|x| < 0.15 for y < -0.21, i.e. closer than about 0.25 m to the base axis, a little
+more for grasp points high up on stacks); commands there are reported as "IK did
+not reach". Keep objects' grasp points out of that strip.
 """
 
 from __future__ import annotations
@@ -329,51 +336,63 @@ class PandaKinematics:
 # -- configuration ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ArmConfig:
-    """Tunables of the arm. Forces in N (N m for revolute joints), speeds in m/s, times in s."""
+    """Tunables of the arm. Lengths in m, forces in N (N m on revolute joints), speeds in
+    m/s (rad/s on revolute joints), times in s. The simulation step is read from the
+    physics client; all durations are converted with it."""
 
     # Grasp (section 4.4.4).
-    grasp_force_threshold: float = 12.0    # both finger motors must push harder than this
-    grip_force: float = 25.0               # force limit of each finger motor while closing and holding
-    finger_close_speed: float = 0.06       # per finger
-    finger_open_speed: float = 0.15        # per finger
-    min_grasp_opening: float = 0.006       # a gap below this means the fingers closed on nothing
-    release_time: float = 0.25            # time given to open the hand after a failure
-    release_speed: float = 0.05           # per finger, while backing the pads off the released object
-    release_force: float = 2.0            # the squeeze is eased down to this before the pads back off
-    release_ease_time: float = 0.1
-    release_clearance: float = 0.008      # per finger, backed off slowly before opening fully
-    finger_friction: float = 1.8           # lateral friction of the finger pads
+    grasp_force_threshold: float = 12.0     # both finger motors must push harder than this
+    grip_force: float = 25.0                # force limit of each finger motor while closing and holding
+    finger_close_speed: float = 0.06        # per finger
+    finger_open_speed: float = 0.15         # per finger
+    min_grasp_opening: float = 0.006        # a gap below this means the fingers closed on nothing
+    finger_friction: float = 1.8            # lateral friction of the finger pads
     finger_spinning_friction: float = 0.05
-    finger_friction_anchor: bool = True    # friction anchors on the pads (as in the URDF): steadier holding
-    finger_coupling_force: float = 100.0   # strength of the gear coupling the two fingers
+    finger_friction_anchor: bool = True     # friction anchors on the pads (as in the URDF): steadier holding
+    finger_coupling_force: float = 100.0    # strength of the gear coupling the two fingers
+    # Release.
+    release_force: float = 2.0              # the squeeze is eased down to this before the pads back off
+    release_ease_time: float = 0.1
+    release_speed: float = 0.05             # per finger, while backing the pads off the object
+    release_clearance: float = 0.008        # per finger, backed off slowly before opening fully
+    release_time: float = 0.25              # time given to open the hand after a failure
     # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
     position_gain: float = 0.25
-    max_joint_speed: float = 1.5           # rad/s; planned motions are slowed down to respect it
     velocity_gain: float = 1.0
+    max_joint_speed: float = 1.5            # planned motions are slowed down to respect it
     # Motion.
     rest_position: tuple[float, float, float] = (0.0, -0.32, 0.45)
-    hover_height: float = 0.08             # approach height above pick and place
-    vertical_speed: float = 0.15           # peak speed of the vertical descents and lifts
-    min_table_clearance: float = 0.002     # fingertips never go lower above z = 0
-    grasp_raise: float = 0.003             # grasp this much above the commanded point (fingertips clear of supports)
-    place_overtravel: float = 0.004        # keep descending this far below the release point until the object touches
+    hover_height: float = 0.08              # approach height above pick and place
+    vertical_speed: float = 0.15            # peak speed of the vertical descents and lifts
     table_z: float = 0.0
-    settle_tolerance: float = 0.001        # stop settling at a key point once this close (m)
-    settle_time: float = 0.3               # settle at most this long at a key point
-    touch_settle_time: float = 0.1         # hold this long after a descent stopped on contact
-    touch_backoff: float = 0.0005          # back off this far after the held object touched its support
-    reach_tolerance: float = 0.005         # farther than this from a key point is a failure (m)
+    min_table_clearance: float = 0.002      # the fingertips never go lower above the table
+    grasp_raise: float = 0.003              # grasp this much above the commanded point
+    place_overtravel: float = 0.004         # descend up to this far below the release point until contact
+    touch_settle_time: float = 0.1          # hold this long after a descent stopped on contact
+    touch_backoff: float = 0.0005           # then back off this far before letting go
+    settle_tolerance: float = 0.001         # stop settling at a key point once this close
+    settle_time: float = 0.3                # settle at most this long at a key point
+    reach_tolerance: float = 0.005          # farther than this from a key point is a failure
     yaw_tolerance: float = math.radians(2.0)
-    half_turn_symmetric: bool = True       # a yaw only matters modulo pi (parallel gripper)
-    # Inverse kinematics.
+    half_turn_symmetric: bool = True        # a yaw only matters modulo pi (parallel gripper)
+    # Inverse kinematics and planning.
     ik_iterations_per_step: int = 1
-    ik_stride: int = 2                     # solve every this many control steps, interpolate between
+    ik_stride: int = 2                      # solve every this many control steps, interpolate between
     ik_damping: float = 0.01
-    plan_tolerance: float = 0.001          # largest IK error accepted on vertical moves and at key points (m)
-    transfer_tolerance: float = 0.02       # largest IK error accepted mid-air on the transfers (m)
-    yaw_turn_weight: float = 0.3           # cost per radian of wrist turning when choosing yaws
-    max_plan_attempts: int = 12            # yaw/configuration combinations tried before giving up
+    plan_tolerance: float = 0.001           # largest IK error on vertical moves and at key points
+    transfer_tolerance: float = 0.02        # largest IK error accepted mid-air on the transfers
+    yaw_turn_weight: float = 0.3            # cost per radian of wrist turning when choosing yaws
+    max_plan_attempts: int = 12             # yaw/configuration combinations tried before giving up
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.grasp_force_threshold < self.grip_force:
+            raise VslError(f"ArmConfig: grasp_force_threshold ({self.grasp_force_threshold}) must be positive "
+                           f"and below grip_force ({self.grip_force})")
+        if len(self.arm_max_forces) != len(ARM_JOINTS):
+            raise VslError(f"ArmConfig.arm_max_forces needs {len(ARM_JOINTS)} values, got {len(self.arm_max_forces)}")
+        if self.hover_height <= 0.0 or self.vertical_speed <= 0.0 or self.max_joint_speed <= 0.0:
+            raise VslError("ArmConfig: hover_height, vertical_speed and max_joint_speed must be positive")
 
 
 @dataclass
