@@ -224,3 +224,13 @@ def test_two_commands_in_a_row_and_after_a_restored_state(world):
     robot.step(30)
     pos, _ = _pose(client, bar)
     assert math.hypot(pos[0], pos[1] - 0.12) < 0.005
+
+
+def test_arm_config_is_validated():
+    from sim.robot import ArmConfig
+    from vsl.errors import VslError
+
+    with pytest.raises(VslError):
+        ArmConfig(grasp_force_threshold=30.0, grip_force=25.0)
+    with pytest.raises(VslError):
+        ArmConfig(arm_max_forces=(87.0, 87.0))
