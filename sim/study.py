@@ -67,9 +67,9 @@ def format_table(rows: list[dict]) -> str:
 
 
 def compare(task: str, seeds: int, variants: tuple[str, ...] = ("standard",), workers: int = 0,
-            progress: Callable[[int, int], None] | None = None) -> dict:
+            progress: Callable[[int, int], None] | None = None, modes: tuple[str, ...] = MODES) -> dict:
     load_task(task)  # fail early on a bad name
-    jobs = [(task, mode, seed, variant) for variant in variants for seed in range(seeds) for mode in MODES]
+    jobs = [(task, mode, seed, variant) for variant in variants for seed in range(seeds) for mode in modes]
     workers = workers or os.cpu_count() or 1
     episodes = []
     with ProcessPoolExecutor(max_workers=workers) as pool:

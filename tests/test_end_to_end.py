@@ -1,0 +1,69 @@
+"""End to end in the simulator: demonstrate, learn from images, reproduce with the arm, and check the
+*ground-truth* end state. The default run covers each mode once; ``-m slow`` runs the 20-seed studies."""
+
+import pytest
+
+from sim.episode import EpisodeConfig, run_episode
+from sim.taskspec import load_task
+
+
+def episode(task, **kw):
+    return run_episode(load_task(task), EpisodeConfig(**kw))
+
+
+def test_symbolic_hanoi_plans_seven_legal_moves_and_succeeds():
+    r = episode("tower-of-hanoi", mode="symbolic", seed=0)
+    assert r["success"], r["score"]
+    plans = r["reproduction"]["plans"]
+    assert len(plans) == 1 and plans[0]["length"] == 7
+    # ground truth: every step moved a disk onto something at least as large (bases are larger than disks)
+    size = {"small": 0.06, "medium": 0.08, "large": 0.10, "base1": 1, "base2": 1, "base3": 1}
+    for step in r["operations"]:
+        truth = step["truth"]
+        assert size[truth["moved"]] < size[truth["support"]], step
+    assert all(rel["holds"] for rel in r["score"]["relations"])
+
+
+def test_direct_replay_of_the_alphabet_from_a_random_start():
+    r = episode("alphabet-ordering", mode="direct", seed=1)
+    assert r["success"], r["score"]
+    assert len(r["operations"]) == 4 and all(o["succeeded"] for o in r["operations"])
+    assert max(o["truth"]["position_error_mm"] for o in r["operations"]) < 5.0
+
+
+def test_intervention_is_noticed_and_the_robot_replans():
+    r = episode("tower-of-hanoi", mode="symbolic", seed=2, variant="intervention")
+    assert r["success"], r["score"]
+    assert r["reproduction"]["replans"] >= 1
+    assert not r["operations"][0]["ok"]  # the tutor undid it, and the robot saw that
+
+
+def test_from_midway_the_plan_is_the_optimal_rest_and_from_the_goal_it_is_empty():
+    mid = episode("tower-of-hanoi", mode="symbolic", seed=3, variant="midway")
+    assert mid["success"] and mid["reproduction"]["plans"][0]["length"] == 4
+    done = episode("tower-of-hanoi", mode="symbolic", seed=3, variant="solved")
+    assert done["success"] and done["reproduction"]["plans"][0]["length"] == 0 and not done["operations"]
+
+
+def test_camera_moved_between_demonstration_and_reproduction():
+    r = episode("alphabet-ordering", mode="direct", seed=2, variant="camera-moved")
+    assert r["success"], r["score"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["tower-of-hanoi", "alphabet-ordering", "roof-placement"])
+@pytest.mark.parametrize("mode", ["direct", "symbolic"])
+def test_nineteen_of_twenty_seeds(task, mode):
+    from sim.study import compare
+
+    rows = compare(task, 20, modes=(mode,))["summary"]
+    assert rows[0]["successes"] >= 19, rows
+
+
+@pytest.mark.slow
+def test_view_invariance_on_twenty_seeds():
+    from sim.study import compare
+
+    rows = compare("alphabet-ordering", 20, variants=("camera-moved",), modes=("direct",))["summary"]
+    assert rows[0]["successes"] >= 19, rows
+
