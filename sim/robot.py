@@ -565,8 +565,9 @@ class Panda:
         lift, descend, to_pick = choice.lift, choice.descend, choice.to_pick
         to_place, rise, lower, to_rest = choice.to_place, choice.rise, choice.lower, choice.to_rest
 
-        # Rest -> above the pick, opening the fingers on the way.
-        self._open_fingers()
+        # Rest -> above the pick, opening the fingers on the way (only as wide as asked).
+        self._opening = command.opening
+        self._open_fingers(command.opening)
         self._run(to_pick)
         # Descend, stopping early if the fingers touch anything.
         stop = self._run(descend, guard=self._fingers_touch)
@@ -1006,10 +1007,12 @@ class Panda:
         self._joint_move(rest)
 
     # -- fingers --------------------------------------------------------------------------------
-    def _open_fingers(self) -> None:
+    def _open_fingers(self, width: float | None = None) -> None:
+        """Open to a finger gap of ``width`` metres (fully if None or wider than the hand opens)."""
         cfg = self.config
+        target = FINGER_TRAVEL if width is None else float(np.clip(width / 2, 0.005, FINGER_TRAVEL))
         for j in FINGER_JOINTS:
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=FINGER_TRAVEL,
+            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=target,
                                     force=cfg.grip_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
 
@@ -1031,7 +1034,7 @@ class Panda:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.grip_force,
                                     maxVelocity=cfg.release_speed, physicsClientId=self.client)
         self._hold(max(0.05, cfg.release_clearance / cfg.release_speed))
-        self._open_fingers()
+        self._open_fingers(getattr(self, "_opening", None))
 
     def _squeeze(self) -> None:
         cfg = self.config

@@ -54,8 +54,11 @@ class PickPlace:
 
     ``pick`` is the gripper pose at the grasp (x, y of the grasp centre, z of the
     fingertips' centre, yaw of the gripper); ``place`` is the gripper pose at release.
-    The hand is kept perpendicular to the table throughout.
+    The hand is kept perpendicular to the table throughout. ``opening`` (metres, optional)
+    is how wide the fingers open around the object before the grasp and after the
+    release, so that they do not come down on its neighbours; ``None`` opens them fully.
     """
 
     pick: Pose
     place: Pose
+    opening: float | None = None

@@ -35,6 +35,7 @@ class GraspParams:
     place_clearance: float = 0.002  # release the object this far above its support (m)
     max_grasp_depth: float = 0.015  # grasp at most this far below the object's top (m)
     finger_reach: float = 0.035  # how far beyond the object's side the open fingers come down (m)
+    finger_gap: float = 0.014  # the fingers open this much wider than the object on each side (m)
 
 
 def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_width: float,
@@ -126,8 +127,11 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
     turn = wrap_angle(target.yaw - obj.yaw)
     obj_xy, target_xy = np.array([obj.x, obj.y]), np.array([target.x, target.y])
     gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp)
+    across = size[0] if abs(wrap_angle(gripper - obj.yaw)) < math.pi / 4 or \
+        abs(wrap_angle(gripper - obj.yaw)) > 3 * math.pi / 4 else size[1]
     return PickPlace(Pose(obj.x, obj.y, obj.z - grip, gripper),
-                     Pose(target.x, target.y, target.z - grip + grasp.place_clearance, gripper + turn))
+                     Pose(target.x, target.y, target.z - grip + grasp.place_clearance, gripper + turn),
+                     opening=across + 2 * grasp.finger_gap)
 
 
 @dataclass(frozen=True)
