@@ -371,7 +371,11 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     world_height = candidate_height(world, candidate, a)
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
-    m_demo = demo.canvas.affine() @ _seen_at(demo, observation.height) @ frame_to_demo
+    # align both at the level of the matched surface (the object's top, or the reference's)
+    demo_height = observation.height
+    if getattr(observation, "kind", "pre") != "pre" and len(observation.core):
+        demo_height = surface_level(observation.core.height)
+    m_demo = demo.canvas.affine() @ _seen_at(demo, demo_height) @ frame_to_demo
     m_world = world.canvas.affine() @ _seen_at(world, world_height) @ candidate.transform @ frame_to_demo
     dpatch = cv2.warpPerspective(demo.gray, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     wpatch = cv2.warpPerspective(world.gray, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
@@ -383,7 +387,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         ex = cv2.warpPerspective(observation.exclude.astype(np.uint8), m_demo, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
         valid &= ~ex
-    if observation.kind == "pre" and world.height is not None:
+    if observation.kind == "pre" and world.height is not None and side <= 1.2 * observation.min_frame:
         # an object is compared where its top is seen, not where something else lies on it
         wh = cv2.warpPerspective(np.nan_to_num(world.height, nan=-1.0), m_world, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
@@ -425,7 +429,7 @@ class MatchParams:
     matcher: str = "auto"  # "sift", "template" or "auto" (template when the observation has few features)
     adaptive: bool = True
     growth: float = 1.5
-    keep_margin: float = 0.08  # candidates within this NCC of the best survive a frame step
+    keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
     lookalike_ratio: float = 0.6  # candidates with fewer features than this share of the best are not look-alikes
     min_ncc: float = 0.3  # a candidate must look at least this much like the observation in the smallest frame
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
@@ -485,20 +489,23 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
+        # grow the frame; a candidate falls out once it trails the best by ``keep_margin``. If
+        # several are left at the size of the world, the frame that told them apart best decides.
         world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
-        scores = [context_score(observation, world, c, side) for c in alive]
-        history.append((side, tuple(scores)))
-        while len(alive) > 1:
-            best = max(scores)
-            keep = [i for i, s in enumerate(scores) if s >= best - params.keep_margin]
+        best_split: tuple[float, Candidate] | None = None
+        while True:
+            scores = [context_score(observation, world, c, side) for c in alive]
+            history.append((side, tuple(scores)))
+            order = np.argsort(scores)[::-1]
+            split = scores[order[0]] - scores[order[1]]
+            if best_split is None or split > best_split[0]:
+                best_split = (split, alive[order[0]])
+            keep = [i for i, sc in enumerate(scores) if sc >= scores[order[0]] - params.keep_margin]
             alive = [alive[i] for i in keep]
-            scores = [scores[i] for i in keep]
             if len(alive) == 1 or side >= world_side:
                 break
             side = min(side * params.growth, world_side)
-            scores = [context_score(observation, world, c, side) for c in alive]
-            history.append((side, tuple(scores)))
-        winner = alive[int(np.argmax(scores))]
+        winner = alive[0] if len(alive) == 1 else best_split[1]
     else:
         winner = alive[0]
     point = apply(winner.transform, observation.anchor)

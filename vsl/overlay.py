@@ -513,7 +513,7 @@ def _observation_patch(observation: ObservationLike, side: float, target: int,
     corners = seen_pixels(view, frame_corners(observation.anchor, side), height)
     lo, hi = corners.min(0), corners.max(0)
     span = float(max(hi - lo))
-    scale = max(1.0, target / max(span, 1.0))
+    scale = target / max(span, 1.0)  # enlarged, or shrunk for a frame as big as the world
     n = int(round(span * scale))
     m = np.array([[scale, 0.0, -scale * (lo[0] - 0.5) - 0.5], [0.0, scale, -scale * (lo[1] - 0.5) - 0.5]])
     patch = cv2.warpAffine(view.rgb, m, (n, n), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
