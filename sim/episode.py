@@ -156,7 +156,7 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
                                     BridgeParams(planner=config.planner), config.match,
                                     user_problem=config.problem_file, progress=progress)
         if keep is not None:
-            keep.update(result=result, model=model)
+            keep.update(result=result, model=model, first_view=result.first_view)
             final = world.observe()
             keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
         steps = []

@@ -90,6 +90,7 @@ class SymbolicResult:
     seconds: float
     pddl: tuple[Path, Path] | None
     message: str = ""
+    first_view: TopView | None = field(default=None, repr=False, compare=False)  # what the robot saw first
 
     @property
     def planning_s(self) -> float:
@@ -155,6 +156,7 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
     previous = None
     perceived, perception = look()
     previous = perceived
+    first_view = perceived.view
     plans: list[PlanResult] = []
     steps: list[SymbolicStep] = []
     replans = 0
@@ -173,14 +175,14 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
             if not steps:
                 raise PlanningError(result.message)
             return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
-                                  f"replanning failed: {result.message}")
+                                  f"replanning failed: {result.message}", first_view=first_view)
         actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
         state = read_problem.init
         deviated = False
         for k, action in enumerate(actions):
             if len(steps) >= params.max_steps:
                 return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0,
-                                      pddl_paths, f"stopped after {params.max_steps} steps")
+                                      pddl_paths, f"stopped after {params.max_steps} steps", first_view=first_view)
             s0 = time.perf_counter()
             command = ground_step(model, perceived, action, grasp)
             perception += time.perf_counter() - s0
@@ -208,15 +210,17 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
                 deviated = True
                 break
         if core.goal_reached(perceived.atoms, goal):
-            return SymbolicResult(tuple(steps), tuple(plans), replans, True, time.perf_counter() - t0, pddl_paths)
+            return SymbolicResult(tuple(steps), tuple(plans), replans, True, time.perf_counter() - t0, pddl_paths,
+                                  first_view=first_view)
         if not deviated and not actions:
             return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
-                                  "the plan is empty but the goal does not hold in what the robot sees")
+                                  "the plan is empty but the goal does not hold in what the robot sees",
+                                  first_view=first_view)
         replans += 1
         replanned = True
         if replans > params.max_replans:
             return SymbolicResult(tuple(steps), tuple(plans), replans - 1, False, time.perf_counter() - t0,
-                                  pddl_paths, f"gave up after {params.max_replans} replans")
+                                  pddl_paths, f"gave up after {params.max_replans} replans", first_view=first_view)
 
 
 __all__ = ["BridgeParams", "SymbolicResult", "SymbolicStep", "ground_step", "problem_for", "reproduce_symbolic"]

@@ -175,7 +175,14 @@ def _run_pictures(folder: Path, keep: dict) -> None:
 
     learned = keep["learned"]
     by_index = {op.index: op for op in learned.operations}
-    for k, step in enumerate(keep["result"].steps, 1):
+    steps = keep["result"].steps
+    if steps and not hasattr(steps[0], "operation"):  # symbolic steps: what the robot saw after each
+        views = [st.view.rgb for st in steps if st.view is not None]
+        if views:
+            write_png(folder / "steps.png", strip(views, height=240,
+                                                  captions=[f"{st.index}: {st.action}" for st in steps]))
+        steps = ()
+    for k, step in enumerate(steps, 1):
         op = by_index[step.operation]
         if step.grounded is not None and step.view is not None:
             g = step.grounded
@@ -185,7 +192,9 @@ def _run_pictures(folder: Path, keep: dict) -> None:
                                                                        f"step {k}: place of operation {op.index}"))
         elif step.view is not None and step.missing is not None:
             write_png(folder / f"step{k:02d}_not_found.png", not_found_overlay(step.missing, step.view, step.reason))
-    first = keep["result"].steps[0].view if keep["result"].steps else None
+    first = keep.get("first_view")
+    if first is None and keep["result"].steps:
+        first = keep["result"].steps[0].view
     if first is not None:
         views = [learned.views[0].rgb, learned.views[-1].rgb, first.rgb, keep["final_view"].rgb]
         write_png(folder / "before_after.png", strip(views,
