@@ -74,3 +74,70 @@ def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say
         say(f"perception with {n:2d} objects in the world: median {statistics.median(times):.3f} s per operation "
             f"(max {max(times):.3f}; {len(times)} operations; {wins}/{seeds} episodes succeeded)")
     return out
+
+
+def arm(trials: int = 50, seed: int = 0, say: Say = print) -> dict:
+    """The arm alone: pick each Hanoi disk and place it at random poses (rotations up to +-90
+    degrees) or onto another disk, from ground-truth poses; errors against ground truth."""
+    from sim.scene import _separated
+    from sim.scoring import support_of
+    from sim.world import SimWorld
+    from vsl.geometry import PickPlace, Pose, angle_difference
+
+    task = load_task("tower-of-hanoi")
+    rng = np.random.default_rng(seed)
+    results = []
+    with SimWorld.create(task, with_robot=True) as world:
+        scene = world.scene
+        scene.lay_out(task.repro_start, rng)
+        disks = [o.name for o in task.objects]
+        for k in range(trials):
+            clear = [d for d in disks if not any(support_of(scene, e) == d for e in disks if e != d)]
+            name = clear[int(rng.integers(len(clear)))]
+            body = scene.bodies[name]
+            now = scene.pose(name)
+            length, width = body.shape.extent
+            onto = [d for d in clear if d != name and scene.bodies[d].shape.extent[0] > length]
+            if onto and rng.random() < 0.35:
+                support = onto[int(rng.integers(len(onto)))]
+                sp = scene.pose(support)
+                target = Pose(sp.x, sp.y, scene.top_z(support) + body.shape.height / 2,
+                              sp.yaw + float(rng.uniform(-0.3, 0.3)))
+            else:
+                support = "table"
+                others = [n for n in scene.bodies if n != name and scene.bodies[n].kind != "fiducial"]
+                for _ in range(500):
+                    x, y = float(rng.uniform(-0.25, 0.25)), float(rng.uniform(-0.15, 0.2))
+                    target = Pose(x, y, body.shape.height / 2,
+                                  now.yaw + float(rng.uniform(-math.pi / 2, math.pi / 2)))
+                    # on the bare table, clear of the bases and the other disks (and room for the fingers)
+                    mine = scene.footprint(name, target)
+                    if all(_separated(mine, scene.footprint(n), 0.03) for n in others):
+                        break
+            grip = min(body.shape.height / 2, 0.015)
+            top = now.z + body.shape.height / 2
+            command = PickPlace(Pose(now.x, now.y, top - grip, now.yaw + math.pi / 2),
+                                Pose(target.x, target.y, target.z + body.shape.height / 2 - grip + 0.002,
+                                     target.yaw + math.pi / 2))
+            t0 = time.perf_counter()
+            report = world.execute(command)
+            wall = time.perf_counter() - t0
+            after = scene.pose(name)
+            xy = after.distance_xy(target)
+            yaw = abs(angle_difference(after.yaw, target.yaw, math.pi))
+            ok = report.ok and xy <= 0.005 and yaw <= math.radians(3.0) and abs(after.z - target.z) <= 0.005
+            results.append({"trial": k + 1, "object": name, "onto": support, "ok": ok, "arm_ok": report.ok,
+                            "reason": report.reason, "xy_error_mm": 1000 * xy, "yaw_error_deg": math.degrees(yaw),
+                            "z_error_mm": 1000 * (after.z - target.z), "wall_s": wall})
+            if not ok:
+                say(f"  trial {k + 1}: {name} onto {support}: {report.reason or 'placed off target'} "
+                    f"({1000 * xy:.1f} mm, {math.degrees(yaw):.1f} deg)")
+    good = [r for r in results if r["ok"]]
+    xy = [r["xy_error_mm"] for r in results if r["arm_ok"]]
+    yaw = [r["yaw_error_deg"] for r in results if r["arm_ok"]]
+    walls = [r["wall_s"] for r in results]
+    say(f"arm: {len(good)}/{trials} pick-and-place operations within 5 mm and 3 deg "
+        f"({sum(r['onto'] != 'table' for r in results)} onto another disk); position error median "
+        f"{statistics.median(xy):.2f} mm, max {max(xy):.2f} mm; angle error median {statistics.median(yaw):.2f} deg, "
+        f"max {max(yaw):.2f} deg; wall time per operation median {statistics.median(walls):.2f} s")
+    return {"trials": results, "successes": len(good)}

@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 
 from sim.camera import CameraSpec
-from sim.scoring import check_placement, pose_dict, score_task
+from sim.scoring import check_placement, pose_dict, score_task, support_of
 from sim.taskspec import TaskSpec
 from sim.tutor import record_demonstration
 from sim.variants import get_variant
@@ -169,8 +169,13 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
             entry["succeeded"] = step.ok
             steps.append(entry)
         score = score_task(world.scene, task)
-        return {"reproduction": {**result.to_dict(), "modelling_s": modelling}, "steps": steps,
-                "score": score.to_dict(), "success": score.success and result.goal_reached}
+        out = {"reproduction": {**result.to_dict(), "modelling_s": modelling}, "steps": steps,
+               "score": score.to_dict(), "success": score.success and result.goal_reached}
+        if config.problem_file is not None:
+            # another goal than the task's: judged by what the robot sees, with the final ground truth beside it
+            out["success"] = result.goal_reached
+            out["final_supports"] = {o.name: support_of(world.scene, o.name) for o in task.objects}
+        return out
 
 
 def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None,
@@ -189,6 +194,7 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     return {"task": task.name, "mode": config.mode, "seed": config.seed, "variant": config.variant,
             "success": out["success"],
             "operations": out["steps"], "score": out["score"], "reproduction": out["reproduction"],
+            **({"final_supports": out["final_supports"]} if "final_supports" in out else {}),
             "timings": {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2,
                         "wall_s": t3 - t0},
             "learned": learned.to_dict()}

@@ -130,13 +130,26 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
 
 
 def _plan(model: SymbolicModel, problem: Problem, folder: Path, params: BridgeParams,
-          user_problem: Path | None) -> tuple[PlanResult, Domain, Problem, tuple[Path, Path]]:
+          ) -> tuple[PlanResult, Domain, Problem, tuple[Path, Path]]:
+    """Write the files, read them back, and plan on what was read."""
     paths = write_pddl(folder, model.domain, problem)
-    if user_problem is not None:
-        paths = (paths[0], Path(user_problem))
     domain, read_problem = read_model(*paths)
     result = plan(paths, params.planner, params.timeout)
     return result, domain, read_problem, paths
+
+
+def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozenset[Atom]:
+    """The goal of a problem file a person edited, read against the learned domain."""
+    problem_file = Path(problem_file)
+    if not problem_file.is_file():
+        raise VslError(f"{problem_file}: no such problem file")
+    domain_path = folder / "domain.pddl"
+    if not domain_path.is_file():
+        from symbolic.pddl import domain_text
+        from vsl.io import atomic_write_text
+
+        atomic_write_text(domain_path, domain_text(model.domain))
+    return read_model(domain_path, problem_file)[1].goal
 
 
 def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrator, canvas: Canvas,
@@ -160,16 +173,14 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
     plans: list[PlanResult] = []
     steps: list[SymbolicStep] = []
     replans = 0
-    goal: frozenset[Atom] | None = None
+    goal: frozenset[Atom] | None = user_goal(model, folder, user_problem) if user_problem is not None else None
     pddl_paths = None
     replanned = False
     while True:
         problem = problem_for(model, perceived, goal)
-        result, domain, read_problem, paths = _plan(model, problem, folder, params, user_problem if not plans else None)
+        result, domain, read_problem, paths = _plan(model, problem, folder, params)
         pddl_paths = pddl_paths or paths
         plans.append(result)
-        if user_problem is not None and goal is None:
-            goal = read_problem.goal
         goal = read_problem.goal if goal is None else goal
         if result.status is not PlanStatus.SOLVED:
             if not steps:

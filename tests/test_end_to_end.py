@@ -67,3 +67,28 @@ def test_view_invariance_on_twenty_seeds():
     rows = compare("alphabet-ordering", 20, variants=("camera-moved",), modes=("direct",))["summary"]
     assert rows[0]["successes"] >= 19, rows
 
+
+
+def test_a_user_edited_goal_is_executed(tmp_path):
+    """Write the problem, change the goal to the third base, execute it through the problem file."""
+    from symbolic.learn import build_model
+    from sim.episode import demonstrate
+    from vsl.learning import learn
+
+    task = load_task("tower-of-hanoi")
+    demo = demonstrate(task, EpisodeConfig(seed=0))
+    model = build_model(learn(demo), demo.calibration.table_points)
+    # the base the demonstration left empty at the end is the third one
+    bases = [i.name for i in model.instances if i.kind == "landmark"]
+    target = next(b for b in bases if not any(a[2] == b for a in model.goal) and
+                  not any(a[0] == "on" and a[2] == b for a in model.demo_states[0]))
+    bottom = next(a for a in model.goal if a[2] in bases)
+    goal = "\n".join(f"    ({' '.join(a if a != bottom else (a[0], a[1], target))})" for a in sorted(model.goal))
+    edited = tmp_path / "edited.pddl"
+    objects = " ".join(f"{i.name} - {i.type}" for i in model.instances)
+    edited.write_text(f"(define (problem edited) (:domain {model.domain.name})\n"
+                      f"  (:objects table - surface {objects})\n  (:init)\n  (:goal (and\n{goal})))\n")
+    r = run_episode(task, EpisodeConfig(seed=0, mode="symbolic", problem_file=edited))
+    assert r["success"]
+    assert r["final_supports"]["large"] == "base3"
+    assert r["final_supports"]["medium"] == "large" and r["final_supports"]["small"] == "medium"
