@@ -101,8 +101,9 @@ def arm(trials: int = 50, seed: int = 0, say: Say = print) -> dict:
             if onto and rng.random() < 0.35:
                 support = onto[int(rng.integers(len(onto)))]
                 sp = scene.pose(support)
-                target = Pose(sp.x, sp.y, scene.top_z(support) + body.shape.height / 2,
-                              sp.yaw + float(rng.uniform(-0.3, 0.3)))
+                yaw = sp.yaw + float(rng.uniform(-0.3, 0.3))
+                yaw += math.pi * round((now.yaw - yaw) / math.pi)  # a bar on a bar: either way round
+                target = Pose(sp.x, sp.y, scene.top_z(support) + body.shape.height / 2, yaw)
             else:
                 support = "table"
                 others = [n for n in scene.bodies if n != name and scene.bodies[n].kind != "fiducial"]

@@ -126,6 +126,21 @@ def _infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicM
         things[pick.name] = Thing(pick.name, pick.type, "object", x.centre.copy(), x.yaw, pick.size, x.bottom,
                                   pick.thickness, poly)
         inferred.append(pick.name)
+    # a flat landmark hidden under what stands on it: something rests at the landmark's height
+    for name in [m for m in missing if m not in inferred]:
+        inst = model.instance(name)
+        if inst.kind != "landmark" or inst.top < 0.0015 or inst.polygon is None:
+            continue
+        resting = [t for t in things.values() if t.kind == "object" and abs(t.bottom - inst.top) < 0.003
+                   and support_of(t, things, params) == TABLE]
+        if not resting:
+            continue
+        x = min(resting, key=lambda t: t.bottom)
+        poly0 = inst.polygon - inst.polygon.mean(0)
+        c, s = np.cos(x.yaw - inst.observation_yaw), np.sin(x.yaw - inst.observation_yaw)
+        things[name] = Thing(name, inst.type, "landmark", x.centre.copy(), inst.observation_yaw + (x.yaw - inst.observation_yaw),
+                             inst.size, inst.top, inst.top, poly0 @ np.array([[c, s], [-s, c]]) + x.centre)
+        inferred.append(name)
     return inferred
 
 

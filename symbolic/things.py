@@ -111,6 +111,8 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
         y = support_of(x, things, params)
         atoms.add(("on", x.name, y))
         supported.add(y)
+    for x in objects:
+        atoms.add(("smaller", x.name, TABLE))  # the table is larger than anything on it
     for y in things.values():
         if y.name not in supported:
             atoms.add(("clear", y.name))
