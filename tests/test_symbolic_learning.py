@@ -92,3 +92,22 @@ def test_roofs_and_bodies_share_types_and_the_third_roof_goes_below(roof_model):
     assert above.offset[1] > 0.05 and below.offset[1] < -0.05
     assert abs(abs(below.offset[2]) - np.pi) < 0.2
     assert sorted(a[0] for a in m.goal) == [above.name, above.name, below.name]
+
+
+def test_scene_graph_orders_references_before_what_rests_on_them(hanoi_model):
+    from symbolic.perceive import perceive
+    from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
+
+    first = hanoi_model.instances[0].observation.view  # any demonstration view
+    demo_start = next(i for i in hanoi_model.instances if i.kind == "object").observation.view
+    seen = perceive(demo_start, hanoi_model)
+    g = scene_graph(seen.things, seen.atoms)
+    stack = sorted((i for i in hanoi_model.instances if i.kind == "object"), key=lambda i: -i.size[0])
+    order = placement_order(g)
+    edges = {(u, v) for u, v, d in g.edges(data=True) if d["relation"] == "on"}
+    # whatever the demonstration view, each disk rests on something, and comes after it in the order
+    for u, v in edges:
+        assert order.index(v) < order.index(u)
+    assert all(any(u == s.name for u, _ in edges) for s in stack)
+    picture = draw_scene_graph(g, first, "scene")
+    assert picture.ndim == 3 and picture.shape[1] > first.rgb.shape[1]

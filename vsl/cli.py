@@ -233,6 +233,12 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     seen = perceive(view, model)
     problem = problem_for(model, seen)
     domain_path, problem_path = write_pddl(args.out, model.domain, problem)
+    from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
+    from vsl.io import write_png
+
+    graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))
+    write_png(args.out / "scene_graph.png", draw_scene_graph(graph, view, "perceived scene"))
+    print("placement order: " + ", ".join(n for n in placement_order(graph) if n != "table"))
     print(f"wrote {domain_path} ({len(model.domain.schemas)} action schemas, {len(model.domain.types)} types) and "
           f"{problem_path} ({len(problem.objects)} objects, {len(problem.init)} facts, {len(problem.goal)} goal facts)")
     if seen.missing:
