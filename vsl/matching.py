@@ -434,6 +434,7 @@ class MatchParams:
     min_ncc: float = 0.3  # a candidate must look at least this much like the observation in the smallest frame
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
     use_colour: bool = True
+    grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
     min_features: int = 8
     max_candidates: int = 6
 
@@ -492,6 +493,12 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         # grow the frame; a candidate falls out once it trails the best by ``keep_margin``. If
         # several are left at the size of the world, the frame that told them apart best decides.
         world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
+        if not params.grow_to_world:
+            # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
+            # of unrelated things, which a new world does not repeat
+            captured = getattr(observation, "frame", world_side)
+            world_side = min(world_side, captured * (2.5 if getattr(observation, "kind", "pre") == "pre" else 1.0))
+            world_side = max(world_side, side)
         best_split: tuple[float, Candidate] | None = None
         while True:
             scores = [context_score(observation, world, c, side) for c in alive]
