@@ -214,7 +214,7 @@ class SiftRansacMatcher:
         ia, ib = putative_matches(core, wf)
         out: list[Candidate] = []
         alive = np.ones(len(ia), bool)
-        radius = max(observation.min_frame, 0.02)
+        radius = max(0.45 * observation.min_frame, 0.015)  # one instance's own neighbourhood
         while len(out) < max_candidates and alive.sum() >= self.min_inliers:
             idx = np.flatnonzero(alive)
             src, dst = core.xy[ia[idx]], wf.xy[ib[idx]]
@@ -431,7 +431,7 @@ class MatchParams:
     growth: float = 1.5
     keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
     lookalike_ratio: float = 0.6  # candidates with fewer features than this share of the best are not look-alikes
-    min_ncc: float = 0.3  # a candidate must look at least this much like the observation in the smallest frame
+    min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
     use_colour: bool = True
     grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
