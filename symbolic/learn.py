@@ -150,7 +150,9 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     for k, e in enumerate(entries):
         for r in reps:
             f = entries[r]
-            if f[0] == e[0] and _same_look(e[1], f[1], e[2], f[2], match, 0.008 if e[0] == "object" else 0.015):
+            tol = 0.008 if e[0] == "object" else 0.015
+            if f[0] == e[0] and (_same_look(e[1], f[1], e[2], f[2], match, tol) or
+                                 _same_look(f[1], e[1], f[2], e[2], match, tol)):
                 type_of.append(type_of[r])
                 break
         else:
