@@ -129,7 +129,9 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
                 dist = float(np.linalg.norm(x.centre - slot))
                 if dist < params.xy_tol and abs(wrap_angle(x.yaw - slot_yaw)) < params.yaw_tol:
                     atoms.add((k.name, x.name, ref.name))
-                if dist < 0.5 * max(k.size) + 0.5 * max(x.size) - 0.01:
+                # something well inside the slot but not quite at it can be put right by the same
+                # action; anything else overlapping the slot takes it
+                if 2 * params.xy_tol <= dist < 0.5 * max(k.size) + 0.5 * max(x.size) - 0.01:
                     occupied = True
             if not occupied:
                 atoms.add((f"free-{k.name}", ref.name))
