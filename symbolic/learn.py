@@ -24,7 +24,6 @@ import numpy as np
 
 from symbolic.model import Domain, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, RelationParams, Thing, relations
-from vsl.errors import VslError
 from vsl.landmarks import Landmark, detect_landmarks
 from vsl.learning import Footprint, LearnedOperation, LearnedTask, Observation
 from vsl.matching import MatchParams, find_all
@@ -314,5 +313,5 @@ def _distance_to_polygon(p: np.ndarray, poly: np.ndarray) -> float:
     return abs(cv2.pointPolygonTest(poly.astype(np.float32).reshape(-1, 1, 2), (float(p[0]), float(p[1])), True))
 
 
-__all__ = ["Instance", "SymbolicModel", "VslError", "build_model", "colour_name"]
+__all__ = ["Instance", "SymbolicModel", "build_model", "colour_name"]
 

@@ -16,8 +16,8 @@ import cv2
 import numpy as np
 
 from vsl.learning import LearnedTask, Observation, _features_in
-from vsl.matching import MatchParams, NotFoundError, find_best_match
-from vsl.view import Features, TopView
+from vsl.matching import MatchParams, find_best_match
+from vsl.view import TopView
 
 
 @dataclass(frozen=True)
@@ -148,6 +148,3 @@ def find_landmark(world: TopView, landmark: Landmark, match: MatchParams | None 
     t = m.candidate.transform
     return FoundLandmark(landmark, t, apply(t, landmark.centre), landmark.yaw + m.theta, apply(t, landmark.polygon))
 
-
-__all__ = ["Features", "FoundLandmark", "Landmark", "LandmarkParams", "NotFoundError", "detect_landmarks",
-           "find_landmark", "not_table", "table_colour"]

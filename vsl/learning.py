@@ -24,8 +24,8 @@ import numpy as np
 from vsl.change import Change, ChangeParams, Region, detect_changes
 from vsl.demonstration import Demonstration
 from vsl.errors import VslError
-from vsl.geometry import Pose, wrap_angle
-from vsl.homography import apply, decompose
+from vsl.geometry import wrap_angle
+from vsl.homography import decompose
 from vsl.matching import one_point_consensus, putative_matches
 from vsl.view import Features, TopView, table_canvas
 

@@ -22,7 +22,7 @@ All positions are table metres (see :mod:`vsl.view`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import cv2
