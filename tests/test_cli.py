@@ -110,3 +110,19 @@ def test_run_reports_an_object_missing_from_the_world(tmp_path):
     assert (tmp_path / "vsl-pictures-alphabet-ordering-seed0" / "step01_not_found.png").is_file()
     r = run("run", "alphabet-ordering", "--variant", "object-missing", "--seed", "0", cwd=tmp_path)
     assert "the goal names orange-block, which the robot cannot see in the world" in one_line_error(r)
+
+
+def test_pddl_then_plan_from_a_world_image(hanoi_demo, tmp_path):
+    out = tmp_path / "pddl"
+    r = run("pddl", str(hanoi_demo), "--world", str(hanoi_demo / "op03_pre.png"),
+            "--world-depth", str(hanoi_demo / "op03_pre_depth.png"), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert (out / "domain.pddl").is_file() and (out / "problem.pddl").is_file() and (out / "scene_graph.png").is_file()
+    r = run("plan", str(out / "domain.pddl"), str(out / "problem.pddl"), "--planner", "fast-downward-opt")
+    assert r.returncode == 0, r.stderr
+    actions = r.stdout.strip().splitlines()
+    assert len(actions) == 5 and all(a.startswith("(put-on ") for a in actions)  # two of seven already done
+    line = one_line_error(run("plan", str(out / "domain.pddl"), str(out / "problem.pddl"), "--planner", "magic"))
+    assert "unknown planner 'magic'" in line and "fast-downward" in line
+    line = one_line_error(run("plan", str(out / "domain.pddl"), str(tmp_path / "nope.pddl")))
+    assert "nope.pddl: no such PDDL file" in line
