@@ -92,3 +92,12 @@ def test_a_user_edited_goal_is_executed(tmp_path):
     assert r["success"]
     assert r["final_supports"]["large"] == "base3"
     assert r["final_supports"]["medium"] == "large" and r["final_supports"]["small"] == "medium"
+
+
+def test_symbolic_roof_placement_puts_the_third_roof_below_a_free_body():
+    r = episode("roof-placement", mode="symbolic", seed=0)
+    assert r["success"], r["score"]
+    actions = r["reproduction"]["plans"][0]["actions"]
+    assert len(actions) == 3 and sum("put-at" in a for a in actions) == 3
+    # ground truth: three different roofs moved, each ending next to a body
+    assert len({s["truth"]["moved"] for s in r["operations"]}) == 3
