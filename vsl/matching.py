@@ -430,7 +430,7 @@ class MatchParams:
     adaptive: bool = True
     growth: float = 1.5
     keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
-    lookalike_ratio: float = 0.6  # candidates with fewer features than this share of the best are not look-alikes
+    lookalike_ratio: float = 0.3  # candidates with fewer features than this share of the best are not look-alikes
     min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
     use_colour: bool = True
