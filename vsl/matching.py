@@ -439,22 +439,39 @@ class MatchParams:
     max_candidates: int = 6
 
 
+def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchParams,
+                    fallback: bool) -> tuple[str, list[Candidate]]:
+    """The chosen matcher's name and its candidates; with ``fallback``, window search when an
+    automatically chosen SIFT finds nothing."""
+    name = params.matcher
+    if name == "auto":
+        name = "sift" if len(observation.core) >= params.min_features else "template"
+    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
+    if not cands and fallback and name == "sift" and params.matcher == "auto":
+        cands = get_matcher("template").candidates(observation, world, params.max_candidates)
+    return name, cands
+
+
+def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate], params: MatchParams,
+           ) -> list[tuple[Candidate, float, float, bool]]:
+    """Each candidate with its appearance (correlation, colour difference) in the smallest frame and
+    whether it passes: it must look like the observation, not merely share a few features, and an
+    object must also keep its colour (a place's context is its reference plus whatever lies around)."""
+    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
+    out = []
+    for c in cands:
+        ncc, chroma = appearance(observation, world, c, observation.min_frame)
+        out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
+    return out
+
+
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
              ) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
     for counting and telling apart look-alike objects."""
     params = params or MatchParams()
-    name = params.matcher
-    if name == "auto":
-        name = "sift" if len(observation.core) >= params.min_features else "template"
-    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
-    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
-    out = []
-    for c in cands:
-        ncc, chroma = appearance(observation, world, c, observation.min_frame)
-        if ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma):
-            out.append(c)
-    return out
+    _, cands = _raw_candidates(world, observation, params, fallback=False)
+    return [c for c, _, _, ok in _looks(world, observation, cands, params) if ok]
 
 
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
@@ -466,26 +483,17 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     ``what`` when nothing matches.
     """
     params = params or MatchParams()
-    name = params.matcher
-    if name == "auto":
-        name = "sift" if len(observation.core) >= params.min_features else "template"
-    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
-    if not cands and name == "sift" and params.matcher == "auto":
-        cands = get_matcher("template").candidates(observation, world, params.max_candidates)
+    name, cands = _raw_candidates(world, observation, params, fallback=True)
     if not cands:
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)")
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
-    # verify: the candidate must look like the observation, not merely share a few features
-    looks = [appearance(observation, world, c, side) for c in cands]
-    # an object must also keep its colour; a place's context is the reference plus whatever lies around it
-    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
-    verified = [c for c, (ncc, chroma) in zip(cands, looks)
-                if ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)]
+    looks = _looks(world, observation, cands, params)
+    verified = [c for c, _, _, ok in looks if ok]
     if not verified:
-        best = max(range(len(cands)), key=lambda i: looks[i][0])
+        _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
-                            f"different: correlation {looks[best][0]:.2f}, colour difference {looks[best][1]:.0f})")
+                            f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})")
     cands = verified
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
