@@ -182,14 +182,7 @@ def _features_in(view: TopView, mask: np.ndarray) -> Features:
     if len(rows) == 0:
         return Features.concatenate([])
     f = view.features_in_pixels(int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
-    if len(f) == 0:
-        return f
-    pix = np.round(view.to_pixels(view.plane_xy(f.xy, f.height))).astype(int)
-    h, w = mask.shape
-    ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
-    keep = np.zeros(len(f), bool)
-    keep[ok] = mask[pix[ok, 1], pix[ok, 0]]
-    return f.subset(keep)
+    return f.subset(_features_mask(view, f, mask)) if len(f) else f
 
 
 def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
@@ -280,6 +273,7 @@ def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarr
 
 
 def _features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarray:
+    """Which features are seen inside the canvas ``mask``."""
     pix = np.round(view.to_pixels(view.plane_xy(feats.xy, feats.height))).astype(int)
     h, w = mask.shape
     ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
@@ -293,21 +287,21 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     params = params or LearnParams()
     t0 = time.perf_counter()
     canvas = table_canvas(demo.calibration, params.resolution)
-    views = [TopView.from_snapshot(demo.operations[0].pre, demo.calibration, canvas)]
-    for k, op in enumerate(demo.operations):
-        if k > 0 and op.pre is not demo.operations[k - 1].post and not np.array_equal(op.pre.rgb, demo.operations[k - 1].post.rgb):
-            views.append(TopView.from_snapshot(op.pre, demo.calibration, canvas))
-        views.append(TopView.from_snapshot(op.post, demo.calibration, canvas))
-    # pair each operation with its pre and post views (consecutive operations share a view)
+    # each operation's pre and post views; an operation whose pre-action image is the one
+    # after the previous operation shares that view
+    views: list[TopView] = []
     pairs = []
-    vi = 0
-    for k, op in enumerate(demo.operations):
-        pre = views[vi]
-        post = views[vi + 1]
+    last = None  # (snapshot, view) of the previous post-action image
+    for op in demo.operations:
+        if last is not None and (op.pre is last[0] or np.array_equal(op.pre.rgb, last[0].rgb)):
+            pre = last[1]
+        else:
+            pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
+            views.append(pre)
+        post = TopView.from_snapshot(op.post, demo.calibration, canvas)
+        views.append(post)
         pairs.append((pre, post))
-        vi += 1
-        if k + 1 < len(demo.operations) and not np.array_equal(demo.operations[k + 1].pre.rgb, op.post.rgb):
-            vi += 1
+        last = (op.post, post)
     parts = [learn_operation(k + 1, pre, post, params) for k, (pre, post) in enumerate(pairs)]
     biggest = max(max(p["pick"].size) for p in parts)
     world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
