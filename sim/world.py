@@ -9,6 +9,7 @@ import pybullet as p
 
 from sim.camera import CameraSpec
 from sim.scene import Scene
+from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import TaskSpec
 from vsl.geometry import PickPlace
 from vsl.world import ExecutionReport, Snapshot
@@ -56,8 +57,6 @@ class SimWorld:
     def execute(self, command: PickPlace) -> ExecutionReport:
         if self.robot is None:
             return ExecutionReport(False, "this world has no arm")
-        from sim.scoring import moved_object, snapshot_poses, support_of
-
         before = snapshot_poses(self.scene)
         report = self.robot.execute(command)  # type: ignore[attr-defined]
         self.scene.settle()

@@ -128,11 +128,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     missing = next((st for st in steps if getattr(st, "missing", None) is not None), None)
     if args.json:
         _write_json(args.json, result)
+    folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
     if args.pictures or missing is not None:
-        _run_pictures(args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}"), keep)
+        _run_pictures(folder, keep)
     if missing is not None:
         k = steps.index(missing) + 1
-        folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
         raise VslError(f"{missing.reason} (see {folder / f'step{k:02d}_not_found.png'})")
     ops = result["operations"]
     if args.mode == "symbolic":
