@@ -1,28 +1,47 @@
-"""Symbolic against direct reproduction on the same seeds: the episodes and the summary table."""
+"""Symbolic against direct reproduction on the same seeds: the episodes and the summary table.
+
+:func:`compare` runs every (task, mode, seed, variant) episode in one process pool;
+:func:`summarise` turns the episodes into one row per task, mode and variant and
+:func:`format_table` into Markdown. Files and pictures of a study are in :mod:`sim.report`.
+"""
 
 from __future__ import annotations
 
 import math
 import os
 import statistics
-from concurrent.futures import ProcessPoolExecutor
-from typing import Callable
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Callable, Sequence, TextIO
 
 from sim.episode import EpisodeConfig, run_episode
-from sim.taskspec import load_task
+from sim.taskspec import TaskSpec, load_task
+from sim.variants import get_variant
+from vsl.errors import VslError
 
 MODES = ("symbolic", "direct")
 
+Job = tuple[str, str, int, str]  # task (name or path), mode, seed, variant
 
-def _episode(job: tuple[str, str, int, str]) -> dict:
+
+def _episode(job: Job) -> dict:
     task, mode, seed, variant = job
+    name = task
     try:
-        r = run_episode(load_task(task), EpisodeConfig(mode=mode, seed=seed, variant=variant))
+        spec = load_task(task)
+        name = spec.name
+        r = run_episode(spec, EpisodeConfig(mode=mode, seed=seed, variant=variant))
     except Exception as e:  # an episode that breaks is a failed episode, not a failed study
-        return {"task": task, "mode": mode, "seed": seed, "variant": variant, "success": False,
-                "error": f"{type(e).__name__}: {e}", "operations": [], "timings": {}, "reproduction": {}}
+        return _broken(job, name, e)
     r.pop("learned", None)
     return r
+
+
+def _broken(job: Job, name: str, error: BaseException) -> dict:
+    task, mode, seed, variant = job
+    return {"task": name, "mode": mode, "seed": seed, "variant": variant, "success": False,
+            "error": f"{type(error).__name__}: {error}", "operations": [], "timings": {}, "reproduction": {}}
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -36,23 +55,51 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, c - h), min(1.0, c + h)
 
 
+def _in_order(values) -> list:
+    """The distinct values in the order they first appear."""
+    return list(dict.fromkeys(values))
+
+
 def summarise(episodes: list[dict]) -> list[dict]:
+    """One row per task, mode and variant: tasks, then variants, then modes in the order the
+    episodes first show them (the order they were asked for)."""
     rows = []
-    keys = sorted({(e["task"], e["mode"], e["variant"]) for e in episodes})
+    tasks = _in_order(e["task"] for e in episodes)
+    variants = _in_order(e["variant"] for e in episodes)
+    modes = _in_order(e["mode"] for e in episodes)
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for e in episodes:
+        groups.setdefault((e["task"], e["mode"], e["variant"]), []).append(e)
+    keys = sorted(groups, key=lambda k: (tasks.index(k[0]), variants.index(k[2]), modes.index(k[1])))
     for task, mode, variant in keys:
-        es = [e for e in episodes if (e["task"], e["mode"], e["variant"]) == (task, mode, variant)]
+        es = groups[(task, mode, variant)]
         wins = sum(bool(e["success"]) for e in es)
-        ops = [len(e["operations"]) for e in es]
-        failed = sum(not o.get("succeeded", False) for e in es for o in e["operations"])
-        planning = [e["reproduction"].get("planning_s", 0.0) for e in es]
-        wall = [e["timings"].get("wall_s", 0.0) for e in es if e["timings"]]
+        ops = [len(e.get("operations") or []) for e in es]
+        failed = sum(not o.get("succeeded", False) for e in es for o in e.get("operations") or [])
+        planning = [(e.get("reproduction") or {}).get("planning_s", 0.0) for e in es]
+        wall = [e["timings"].get("wall_s", 0.0) for e in es if e.get("timings")]
         lo, hi = wilson(wins, len(es))
         rows.append({"task": task, "mode": mode, "variant": variant, "episodes": len(es), "successes": wins,
                      "success_rate": wins / len(es), "ci95": [lo, hi], "operations_failed": failed,
                      "operations_total": sum(ops), "mean_operations": statistics.mean(ops) if ops else 0.0,
                      "planning_s": statistics.mean(planning) if planning else 0.0,
-                     "wall_s": statistics.mean(wall) if wall else 0.0})
+                     "wall_s": statistics.mean(wall) if wall else 0.0,
+                     "broken": sum("error" in e for e in es)})
     return rows
+
+
+def differences(rows: list[dict], a: str = "symbolic", b: str = "direct") -> list[dict]:
+    """Per task and variant with both modes: mode ``a``'s success rate minus mode ``b``'s, in
+    percentage points."""
+    by = {(r["task"], r["variant"], r["mode"]): r for r in rows}
+    out = []
+    for task, variant in _in_order((r["task"], r["variant"]) for r in rows):
+        ra, rb = by.get((task, variant, a)), by.get((task, variant, b))
+        if ra is None or rb is None:
+            continue
+        out.append({"task": task, "variant": variant, a: ra["success_rate"], b: rb["success_rate"],
+                    "difference_pp": 100.0 * (ra["success_rate"] - rb["success_rate"])})
+    return out
 
 
 def format_table(rows: list[dict]) -> str:
@@ -66,15 +113,96 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def compare(task: str, seeds: int, variants: tuple[str, ...] = ("standard",), workers: int = 0,
-            progress: Callable[[int, int], None] | None = None, modes: tuple[str, ...] = MODES) -> dict:
-    load_task(task)  # fail early on a bad name
-    jobs = [(task, mode, seed, variant) for variant in variants for seed in range(seeds) for mode in modes]
-    workers = workers or os.cpu_count() or 1
-    episodes = []
+def _format_seconds(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+class ProgressBar:
+    """A text bar on ``stream``: ``label [#####     ] 12/40  30 %  elapsed 1:02  ETA 2:25``.
+
+    On a terminal it is redrawn in place (``\\r``) at every call; otherwise (a log, a pipe)
+    a line is written each time another tenth of the jobs is done, and at the end.
+    """
+
+    def __init__(self, label: str, stream: TextIO | None = None, width: int = 24,
+                 clock: Callable[[], float] = time.monotonic, tty: bool | None = None):
+        self.label, self.width, self.clock = label, width, clock
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = tty if tty is not None else bool(getattr(self.stream, "isatty", lambda: False)())
+        self.start = clock()
+        self.tenths = 0  # tenths already reported (not on a terminal)
+
+    def line(self, done: int, total: int) -> str:
+        elapsed = self.clock() - self.start
+        frac = done / total if total else 1.0
+        eta = _format_seconds(elapsed * (total - done) / done) if done else "?"
+        bar = "#" * int(self.width * frac)
+        return (f"{self.label} [{bar:<{self.width}}] {done}/{total} {100 * frac:3.0f} %  "
+                f"elapsed {_format_seconds(elapsed)}  ETA {eta}")
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.tty:
+            end = "\n" if done >= total else ""
+            print("\r" + self.line(done, total), end=end, file=self.stream, flush=True)
+            return
+        tenths = 10 * done // total if total else 10
+        if tenths > self.tenths or done >= total:
+            self.tenths = tenths
+            print(self.line(done, total), file=self.stream, flush=True)
+
+
+def jobs_for(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str]) -> list[Job]:
+    """Every episode of a study, task by task, then variant, seed and mode (so that the two
+    modes of one seed run side by side)."""
+    return [(task, mode, seed, variant) for task in tasks for variant in variants
+            for seed in range(seeds) for mode in modes]
+
+
+def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str]) -> list[TaskSpec]:
+    """Fail early, before anything runs, on a bad task, variant, mode or count; returns the
+    tasks' specifications."""
+    if not tasks:
+        raise VslError("no task to compare (name one or more tasks, or --all)")
+    if seeds < 1:
+        raise VslError(f"--seeds must be at least 1, got {seeds}")
+    for m in modes:
+        if m not in MODES:
+            raise VslError(f"unknown mode {m!r} (known: {', '.join(MODES)})")
+    if not modes:
+        raise VslError("no mode to run (symbolic, direct)")
+    if not variants:
+        raise VslError("no variant to run")
+    for v in variants:
+        get_variant(v)
+    return [load_task(t) for t in tasks]
+
+
+def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("standard",), workers: int = 0,
+            progress: Callable[[int, int], None] | None = None, modes: Sequence[str] = MODES) -> dict:
+    """Run ``modes`` on seeds ``0 .. seeds-1`` and ``variants`` of one task or several, in one
+    pool of ``workers`` processes (0: all cores). Returns the summary rows, the episodes in
+    job order, the study's tasks (name: capabilities from the task file; name: what was
+    given, a name or a path), seeds, variants, modes and wall time."""
+    t0 = time.perf_counter()
+    tasks = [task] if isinstance(task, str) else _in_order(task)
+    variants, modes = tuple(_in_order(variants)), tuple(_in_order(modes))
+    specs = check_study(tasks, seeds, variants, modes)
+    name_of = {t: spec.name for t, spec in zip(tasks, specs)}
+    name_of_source = {spec.name: t for t, spec in zip(tasks, specs)}  # to load a task again by its name
+    jobs = jobs_for(tasks, seeds, variants, modes)
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    episodes: list[dict | None] = [None] * len(jobs)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        for k, r in enumerate(pool.map(_episode, jobs), 1):
-            episodes.append(r)
+        futures = {pool.submit(_episode, job): k for k, job in enumerate(jobs)}
+        for done, future in enumerate(as_completed(futures), 1):
+            k = futures[future]
+            try:
+                episodes[k] = future.result()
+            except Exception as e:  # the worker process itself died (BrokenProcessPool): still a failed episode
+                episodes[k] = _broken(jobs[k], name_of[jobs[k][0]], e)
             if progress is not None:
-                progress(k, len(jobs))
-    return {"summary": summarise(episodes), "episodes": episodes}
+                progress(done, len(jobs))
+    return {"summary": summarise(episodes), "episodes": episodes,
+            "tasks": {spec.name: list(spec.capabilities) for spec in specs}, "task_sources": name_of_source,
+            "seeds": seeds, "variants": list(variants), "modes": list(modes), "wall_s": time.perf_counter() - t0}
