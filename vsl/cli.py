@@ -170,36 +170,11 @@ def _print_symbolic(name: str, args: argparse.Namespace, result: dict) -> int:
 
 def _run_pictures(folder: Path, keep: dict) -> None:
     """Per step: the pick and place matches in what the robot saw, or why nothing matched."""
+    from sim.report import episode_pictures
     from vsl.io import write_png
-    from vsl.overlay import match_overlay, not_found_overlay, strip
 
-    learned = keep["learned"]
-    by_index = {op.index: op for op in learned.operations}
-    steps = keep["result"].steps
-    if steps and not hasattr(steps[0], "operation"):  # symbolic steps: what the robot saw after each
-        views = [st.view.rgb for st in steps if st.view is not None]
-        if views:
-            write_png(folder / "steps.png", strip(views, height=240,
-                                                  captions=[f"{st.index}: {st.action}" for st in steps]))
-        steps = ()
-    for k, step in enumerate(steps, 1):
-        op = by_index[step.operation]
-        if step.grounded is not None and step.view is not None:
-            g = step.grounded
-            write_png(folder / f"step{k:02d}_pick.png", match_overlay(op.pre_observation, step.view, g.pick_match,
-                                                                      f"step {k}: pick of operation {op.index}"))
-            write_png(folder / f"step{k:02d}_place.png", match_overlay(op.post_observation, step.view, g.place_match,
-                                                                       f"step {k}: place of operation {op.index}"))
-        elif step.view is not None and step.missing is not None:
-            write_png(folder / f"step{k:02d}_not_found.png", not_found_overlay(step.missing, step.view, step.reason))
-    first = keep.get("first_view")
-    if first is None and keep["result"].steps:
-        first = keep["result"].steps[0].view
-    if first is not None:
-        views = [learned.views[0].rgb, learned.views[-1].rgb, first.rgb, keep["final_view"].rgb]
-        write_png(folder / "before_after.png", strip(views,
-                                                     height=360, captions=["demonstration: start", "demonstration: end",
-                                                                           "reproduction: start", "reproduction: end"]))
+    for name, image in episode_pictures(keep).items():
+        write_png(folder / name, image)
     print(f"pictures in {folder}/")
 
 
