@@ -17,7 +17,7 @@ from typing import Callable, Sequence, TextIO
 
 from sim.episode import EpisodeConfig, run_episode
 from sim.taskspec import TaskSpec, load_task
-from sim.variants import get_variant
+from sim.variants import VARIANTS
 from vsl.errors import VslError
 
 MODES = ("symbolic", "direct")
@@ -152,30 +152,43 @@ class ProgressBar:
             print(self.line(done, total), file=self.stream, flush=True)
 
 
-def jobs_for(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str]) -> list[Job]:
+def knows_variant(spec: TaskSpec, name: str) -> bool:
+    """Whether ``name`` is a variant of every task (:data:`sim.variants.VARIANTS`) or one the
+    task file defines."""
+    own = getattr(spec, "variant", None)  # task files may define variants of their own
+    return name in VARIANTS or (own is not None and own(name) is not None)
+
+
+def jobs_for(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str],
+             specs: Sequence[TaskSpec] | None = None) -> list[Job]:
     """Every episode of a study, task by task, then variant, seed and mode (so that the two
-    modes of one seed run side by side)."""
-    return [(task, mode, seed, variant) for task in tasks for variant in variants
-            for seed in range(seeds) for mode in modes]
+    modes of one seed run side by side); with ``specs`` a task runs only the variants it knows."""
+    specs = list(specs) if specs is not None else [None] * len(tasks)
+    return [(task, mode, seed, variant) for task, spec in zip(tasks, specs) for variant in variants
+            if spec is None or knows_variant(spec, variant) for seed in range(seeds) for mode in modes]
 
 
 def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str]) -> list[TaskSpec]:
     """Fail early, before anything runs, on a bad task, variant, mode or count; returns the
-    tasks' specifications."""
+    tasks' specifications. A variant must be known to at least one of the tasks (a variant
+    that a task file defines runs on that task only)."""
     if not tasks:
         raise VslError("no task to compare (name one or more tasks, or --all)")
     if seeds < 1:
         raise VslError(f"--seeds must be at least 1, got {seeds}")
+    if not modes:
+        raise VslError("no mode to run (symbolic, direct)")
     for m in modes:
         if m not in MODES:
             raise VslError(f"unknown mode {m!r} (known: {', '.join(MODES)})")
-    if not modes:
-        raise VslError("no mode to run (symbolic, direct)")
     if not variants:
         raise VslError("no variant to run")
+    specs = [load_task(t) for t in tasks]
     for v in variants:
-        get_variant(v)
-    return [load_task(t) for t in tasks]
+        if not any(knows_variant(spec, v) for spec in specs):
+            own = [tv.name for spec in specs for tv in getattr(spec, "variants", ())]
+            raise VslError(f"unknown variant {v!r} (known: {', '.join(dict.fromkeys([*VARIANTS, *own]))})")
+    return specs
 
 
 def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("standard",), workers: int = 0,
@@ -190,7 +203,7 @@ def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("s
     specs = check_study(tasks, seeds, variants, modes)
     name_of = {t: spec.name for t, spec in zip(tasks, specs)}
     name_of_source = {spec.name: t for t, spec in zip(tasks, specs)}  # to load a task again by its name
-    jobs = jobs_for(tasks, seeds, variants, modes)
+    jobs = jobs_for(tasks, seeds, variants, modes, specs)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
     episodes: list[dict | None] = [None] * len(jobs)
     with ProcessPoolExecutor(max_workers=workers) as pool:

@@ -238,13 +238,41 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_compare(args: argparse.Namespace) -> int:
-    from sim.study import compare, format_table
+def _names(text: str) -> list[str]:
+    return [v.strip() for v in text.split(",") if v.strip()]
 
-    rows = compare(args.task, args.seeds, workers=args.workers, progress=_progress(f"{args.task}: episodes"))
-    print(format_table(rows["summary"]))
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    import os
+
+    from sim.study import ProgressBar, check_study, compare, format_table, jobs_for
+    from sim.taskspec import catalogue
+
+    if args.all and args.tasks:
+        raise VslError("name tasks or give --all, not both")
+    tasks = list(catalogue()) if args.all else list(dict.fromkeys(args.tasks))
+    variants, modes = list(dict.fromkeys(_names(args.variants))), list(dict.fromkeys(_names(args.modes)))
+    if args.workers < 0:
+        raise VslError(f"--workers must be 0 (all cores) or more, got {args.workers}")
+    specs = check_study(tasks, args.seeds, variants, modes)  # every complaint before anything runs or is written
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise VslError(f"{args.out}: exists and is not a folder")
+    n = len(jobs_for(tasks, args.seeds, variants, modes, specs))
+    workers = args.workers or os.cpu_count() or 1
+    label = tasks[0] if len(tasks) == 1 else f"{len(tasks)} tasks"
+    seeds = f"{args.seeds} seed" + ("s" if args.seeds != 1 else "")
+    print(f"vsl compare: {n} episodes ({', '.join(tasks)}; {', '.join(modes)}; {', '.join(variants)}; {seeds}) "
+          f"on {min(workers, n)} workers", file=sys.stderr, flush=True)
+    study = compare(tasks, args.seeds, variants=variants, workers=args.workers, modes=modes,
+                    progress=ProgressBar(f"{label}: episodes"))
+    print(format_table(study["summary"]))
     if args.json:
-        _write_json(args.json, rows)
+        _write_json(args.json, study)
+    if args.out is not None:
+        from sim.report import write_report
+
+        written = write_report(args.out, study)
+        print(f"wrote {len(written)} files in {args.out}/", file=sys.stderr)
     return 0
 
 
@@ -316,10 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("compare", help="run symbolic and direct reproduction on the same seeds and compare")
-    p.add_argument("task")
-    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
+    p.add_argument("--all", action="store_true", help="every built-in task")
+    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
+    p.add_argument("--variants", default="standard", metavar="V1,V2,...",
+                   help="comma-separated variants (default standard; see vsl run --variant)")
+    p.add_argument("--modes", default="symbolic,direct", metavar="M1,M2",
+                   help="comma-separated modes (default symbolic,direct)")
     p.add_argument("--workers", type=int, default=0, help="parallel episodes (default: all cores)")
-    p.add_argument("--json", type=Path)
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="write results.md/.csv, capabilities.md/.csv, episodes.json and pictures here")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("bench", help="rerunnable benchmarks: the arm, or perception speed")
