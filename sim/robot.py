@@ -352,6 +352,8 @@ class ArmConfig:
     finger_coupling_force: float = 100.0    # strength of the gear coupling the two fingers
     # Release.
     release_force: float = 2.0              # the squeeze is eased down to this before the pads back off
+    open_force: float = 50.0                # force limit of each finger motor while opening (the Panda
+                                            # hand gives 70 N): a pad wedged against a slanted face frees
     release_ease_time: float = 0.1
     release_speed: float = 0.05             # per finger, while backing the pads off the object
     release_clearance: float = 0.008        # per finger, backed off slowly before opening fully
@@ -1013,7 +1015,7 @@ class Panda:
         target = FINGER_TRAVEL if width is None else float(np.clip(width / 2, 0.005, FINGER_TRAVEL))
         for j in FINGER_JOINTS:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=target,
-                                    force=cfg.grip_force, maxVelocity=cfg.finger_open_speed,
+                                    force=cfg.open_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
 
     def _release(self) -> None:
@@ -1031,10 +1033,17 @@ class Panda:
             self._drive(self._q_cmd)
         clear = min(FINGER_TRAVEL, 0.5 * self.finger_opening() + cfg.release_clearance)
         for j in FINGER_JOINTS:
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.grip_force,
+            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.open_force,
                                     maxVelocity=cfg.release_speed, physicsClientId=self.client)
         self._hold(max(0.05, cfg.release_clearance / cfg.release_speed))
-        self._open_fingers(getattr(self, "_opening", None))
+        width = getattr(self, "_opening", None)
+        self._open_fingers(width)
+        # rise only once the pads are off the object, or it comes up with the hand
+        wanted = min(2 * FINGER_TRAVEL if width is None else width, 2 * FINGER_TRAVEL) - 0.004
+        for _ in range(int(math.ceil(cfg.release_time / self._dt))):
+            if self.finger_opening() >= min(wanted, 2 * clear):
+                break
+            self._drive(self._q_cmd)
 
     def _squeeze(self) -> None:
         cfg = self.config

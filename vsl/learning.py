@@ -108,6 +108,16 @@ class LearnedTask:
     views: tuple[TopView, ...]  # the demonstration views, first pre then each post
     seconds: float
 
+    def picked_from(self, op: LearnedOperation, xy_tol: float = 0.015, z_tol: float = 0.006) -> int | None:
+        """The latest earlier operation that put down the object ``op`` picks up (the same
+        object moved again, as the small disk of the tower of Hanoi), or None for an object
+        that no earlier operation touched."""
+        for earlier in reversed(self.operations[:op.index - 1]):
+            if np.linalg.norm(earlier.place.centre - op.pick.centre) < xy_tol and \
+                    abs(earlier.place.top - op.pick.top) < z_tol:
+                return earlier.index
+        return None
+
     def to_dict(self) -> dict:
         ops = []
         for op in self.operations:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, Sequence
 
 import cv2
 import numpy as np
@@ -348,18 +348,28 @@ def _seen_at(view: TopView, height: float) -> np.ndarray:
     return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
 
 
-def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float) -> float:
+def frame_centre(observation: ObservationLike) -> np.ndarray:
+    """Where the adaptive frame grows around: an object's own centre, or for a place the
+    middle of its context (the reference the object is put against), so that a bigger frame
+    takes in what lies on and around the reference before unrelated things farther off."""
+    if getattr(observation, "kind", "pre") == "pre" or not len(observation.core):
+        return observation.anchor
+    return np.median(observation.core.xy, axis=0)
+
+
+def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
+                  centre: np.ndarray | None = None) -> float:
     """Normalised cross-correlation of the observation's frame of side ``side`` with the world
     seen through ``candidate`` (the world warped into the demonstration's frame).
 
     Both images are compared at the height of the observed surface (the object's top, or
     the support at the place), so that parallax does not shift one against the other.
     """
-    return appearance(observation, world, candidate, side)[0]
+    return appearance(observation, world, candidate, side, centre)[0]
 
 
 def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
-               ) -> tuple[float, float]:
+               centre: np.ndarray | None = None) -> tuple[float, float]:
     """(grey-level NCC, mean chroma difference) of the frame of ``side`` against the world through
     ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
     which a change in light intensity leaves nearly alone."""
@@ -367,8 +377,8 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     half = side / 2
     res = demo.canvas.resolution
     n = max(8, int(round(side / res)))
-    a = observation.anchor
-    world_height = candidate_height(world, candidate, a)
+    a = observation.anchor if centre is None else centre
+    world_height = candidate_height(world, candidate, observation.anchor)
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
     # align both at the level of the matched surface (the object's top, or the reference's)
@@ -435,6 +445,7 @@ class MatchParams:
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
     use_colour: bool = True
     grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
+    place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
     min_features: int = 8
     max_candidates: int = 6
 
@@ -475,12 +486,15 @@ def find_all(world: TopView, observation: ObservationLike, params: MatchParams |
 
 
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-                    what: str = "observation") -> Match:
+                    what: str = "observation", avoid: Sequence[np.ndarray] = (),
+                    avoid_radius: float = 0.02) -> Match:
     """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
 
     Without the adaptive frame the candidate with the most support in the smallest
     frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
-    ``what`` when nothing matches.
+    ``what`` when nothing matches. Candidates whose anchor lies within ``avoid_radius`` of
+    a point in ``avoid`` (objects the robot has put in place itself, as (x, y) or (x, y,
+    top height); with a height only at that height) are not considered.
     """
     params = params or MatchParams()
     name, cands = _raw_candidates(world, observation, params, fallback=True)
@@ -494,6 +508,24 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
                             f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})")
+    if avoid:
+        # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
+        pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
+
+        def put_there(c: Candidate) -> bool:
+            near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < avoid_radius
+            if not near.any():
+                return False
+            tops = pts[near, 2]
+            if np.isnan(tops).any() or world.height is None:
+                return True
+            return bool(np.any(np.abs(tops - candidate_height(world, c, observation.anchor)) < 0.006))
+
+        free = [c for c in verified if not put_there(c)]
+        if not free:
+            raise NotFoundError(f"{what}: every match in the world is something already put in place "
+                                f"({len(verified)} found)")
+        verified = free
     cands = verified
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
@@ -505,11 +537,12 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
             # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
             # of unrelated things, which a new world does not repeat
             captured = getattr(observation, "frame", world_side)
-            world_side = min(world_side, captured * (2.5 if getattr(observation, "kind", "pre") == "pre" else 1.0))
+            world_side = min(world_side, captured * (2.5 if getattr(observation, "kind", "pre") == "pre" else params.place_frame_growth))
             world_side = max(world_side, side)
         best_split: tuple[float, Candidate] | None = None
+        centre = frame_centre(observation)
         while True:
-            scores = [context_score(observation, world, c, side) for c in alive]
+            scores = [context_score(observation, world, c, side, centre) for c in alive]
             history.append((side, tuple(scores)))
             order = np.argsort(scores)[::-1]
             split = scores[order[0]] - scores[order[1]]
