@@ -19,9 +19,9 @@ import numpy as np
 
 from sim.camera import CameraSpec
 from sim.scoring import check_placement, pose_dict, score_task, support_of
-from sim.taskspec import TaskSpec
+from sim.taskspec import Interaction, TaskSpec
 from sim.tutor import record_demonstration
-from sim.variants import get_variant
+from sim.variants import Variant, get_variant
 from sim.world import SimWorld
 from vsl.calibrators import FiducialCalibrator
 from vsl.demonstration import Demonstration
@@ -89,8 +89,10 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
     with _world(task, config) as world:
         scored = _ScoredWorld(world, task)
         calibrator = FiducialCalibrator(world.scene.fiducials)
+        _, _, interaction = resolve(task, config.variant)
         result: ReproductionResult = reproduce_direct(scored, learned, calibrator, config.match,
-                                                      classify=config.classify, progress=progress)
+                                                      classify=config.classify or interaction.classify,
+                                                      progress=progress, turns=interaction.turns)
         if keep is not None:
             keep["result"] = result
             final = world.observe()
@@ -119,20 +121,44 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
             steps.append(entry)
         score = score_task(world.scene, task)
         return {"reproduction": result.to_dict(), "steps": steps, "score": score.to_dict(),
-                "success": score.success}
+                "success": score.success, "tutor": world.tutor_log}
+
+
+def resolve(task: TaskSpec, variant_name: str) -> tuple[TaskSpec, Variant, Interaction]:
+    """The task as judged in a variant, the named perturbation, and the tutor's part: a
+    variant of the task file brings its own interaction and success relations."""
+    own = task.variant(variant_name)
+    if own is not None:
+        judged = replace(task, success=own.success) if own.success else task
+        return judged, get_variant("standard"), own.interaction
+    return task, get_variant(variant_name, task), task.interaction
+
+
+def exercised(task: TaskSpec, config: EpisodeConfig, interaction: Interaction) -> list[str]:
+    """The capabilities of Table 4.1 an episode puts to the test."""
+    caps = [c for c in ("relative-positioning", "absolute-positioning") if c in task.capabilities]
+    if config.classify or interaction.classify:
+        caps.append("classification")
+    if interaction.turns != "none":
+        caps.append("turn-taking")
+    if interaction.tutor or get_variant("standard" if task.variant(config.variant) else config.variant,
+                                        task).undo_after:
+        caps.append("user-intervention")
+    return caps
 
 
 def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
     rng = np.random.default_rng([config.seed, 2])
-    variant = get_variant(config.variant)
+    _, variant, interaction = resolve(task, config.variant)
     camera = variant.camera(config.reproduction_camera or config.camera)
     world = SimWorld.create(task, camera, with_robot=True)
     world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
-    world.lay_out_reproduction(rng)
+    world.lay_out_reproduction(rng, interaction.hidden)
+    world.tutor = list(interaction.tutor)
+    world.tutor_rng = np.random.default_rng([config.seed, 4])
     if variant.hide_first_object:
         name = task.demo_operations[0].object
-        world.scene.set_pose(name, Pose(0.0, 0.50, world.scene.bodies[name].shape.height / 2, 0.0))
-        world.scene.settle()
+        world.hide(name)
     n = len(task.demo_operations)
     done = {0: 0, -1: n, -2: n // 2}.get(variant.solved_operations, variant.solved_operations)
     for placement in task.demo_operations[:done]:
@@ -152,9 +178,10 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
     with _world(task, config) as world, tempfile.TemporaryDirectory(prefix="vsl-pddl-") as scratch:
         folder = config.out or Path(scratch)
         calibrator = FiducialCalibrator(world.scene.fiducials)
+        _, _, interaction = resolve(task, config.variant)
         result = reproduce_symbolic(world, model, calibrator, learned.views[0].canvas, folder,
                                     BridgeParams(planner=config.planner), config.match,
-                                    user_problem=config.problem_file, progress=progress)
+                                    user_problem=config.problem_file, progress=progress, turns=interaction.turns)
         if keep is not None:
             keep.update(result=result, model=model, first_view=result.first_view)
             final = world.observe()
@@ -171,6 +198,7 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
         score = score_task(world.scene, task)
         out = {"reproduction": {**result.to_dict(), "modelling_s": modelling}, "steps": steps,
                "score": score.to_dict(), "success": score.success and result.goal_reached}
+        out["tutor"] = world.tutor_log
         if config.problem_file is not None:
             # another goal than the task's: judged by what the robot sees, with the final ground truth beside it
             out["success"] = result.goal_reached
@@ -183,6 +211,8 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     """Demonstrate, learn, reproduce and score; ``keep`` receives the demonstration, what was
     learned and the reproduction result, for pictures."""
     t0 = time.perf_counter()
+    spec = task
+    task, _, interaction = resolve(spec, config.variant)
     demo = demonstrate(task, config)
     t1 = time.perf_counter()
     learned = learn(demo, config.learn)
@@ -192,7 +222,8 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     out = reproduce(task, learned, config, progress, keep, demo.calibration.table_points)
     t3 = time.perf_counter()
     return {"task": task.name, "mode": config.mode, "seed": config.seed, "variant": config.variant,
-            "success": out["success"],
+            "success": out["success"], "exercised": exercised(spec, config, interaction),
+            "tutor": out.get("tutor", []),
             "operations": out["steps"], "score": out["score"], "reproduction": out["reproduction"],
             **({"final_supports": out["final_supports"]} if "final_supports" in out else {}),
             "timings": {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2,

@@ -40,6 +40,19 @@ File layout (all lengths in metres, angles in degrees)::
 
     interchangeable = [["roof1", "roof2"]]   # look-alikes: success up to swapping them
 
+    [reproduction]                    # the tutor during reproduction (all optional)
+    turns = "alternate"               # "none", "tutor-first" or "alternate" (turn-taking)
+    hidden = ["cat"]                  # off the table at the start
+    tutor = [ {after = 0, object = "cat", at = [0.1, 0.15, 0]}, ... ]  # after the robot's n-th turn
+    classify = true                   # the robot classifies what it sees (animals versus machines)
+
+    [[variants]]                      # named variants of this task, as `vsl run --variant NAME`
+    name = "user-intervention"
+    description = "..."
+    turns = "tutor-first"
+    tutor = [ {after = 0, object = "small", on = "base3"} ]
+    success = [ {relation = "on", object = "large", support = "base3"}, ... ]  # judged by these instead
+
 A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``),
 ``{object, near, offset}`` (a pose in the frame of ``near``, resting on the table) or
 ``{object, at = [x, y, yaw]}`` (an absolute table pose).
@@ -121,6 +134,44 @@ class Sample:
     gap: float
 
 
+TURNS = ("none", "tutor-first", "alternate")
+
+
+@dataclass(frozen=True)
+class TutorMove:
+    """What the tutor does during reproduction: ``placement``, once the robot has taken
+    ``after`` turns (0: before the robot's first). The robot is not told; it sees it."""
+
+    after: int
+    placement: "Placement | Sample"  # a sample puts the objects at random poses in its region
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """How the tutor takes part in a reproduction.
+
+    ``turns``: "none" (the robot works alone), "tutor-first" (the robot waits until the
+    tutor has acted, then carries on alone) or "alternate" (before each of its turns the
+    robot waits until the world changes, then takes one action). ``hidden`` objects are
+    off the table at the start; a tutor move brings them in.
+    """
+
+    turns: str = "none"
+    tutor: tuple[TutorMove, ...] = ()
+    hidden: tuple[str, ...] = ()
+    classify: bool = False  # the robot classifies what it sees instead of following the demonstrated order
+
+
+@dataclass(frozen=True)
+class TaskVariant:
+    """A variant defined by the task file: another interaction, and the success it is judged by."""
+
+    name: str
+    description: str
+    interaction: Interaction
+    success: tuple["SuccessRelation", ...] = ()  # empty: the task's own
+
+
 @dataclass(frozen=True)
 class SuccessRelation:
     relation: str
@@ -150,6 +201,11 @@ class TaskSpec:
     scoring: Scoring
     source: str
     interchangeable: tuple[tuple[str, ...], ...] = ()  # groups of look-alike bodies, any of which will do
+    interaction: Interaction = Interaction()
+    variants: tuple[TaskVariant, ...] = ()
+
+    def variant(self, name: str) -> TaskVariant | None:
+        return next((v for v in self.variants if v.name == name), None)
 
     def group_of(self, name: str) -> tuple[str, ...]:
         for g in self.interchangeable:
@@ -333,7 +389,7 @@ def parse_task(text: str, source: str) -> TaskSpec:
         raise TaskFileError(f"{source}: not valid TOML: {e}") from None
     r = _Reader(source, data)
     r.unknown_keys({"name", "description", "capabilities", "landmarks", "objects",
-                    "demonstration", "reproduction", "success", "scoring", "interchangeable"})
+                    "demonstration", "reproduction", "success", "scoring", "interchangeable", "variants"})
     name = r.get("name", str)
     caps = r.get("capabilities", list, [])
     for c in caps:
@@ -376,28 +432,18 @@ def parse_task(text: str, source: str) -> TaskSpec:
     if not ops:
         raise demo.fail("a demonstration needs at least one operation", "operations")
     repro = r.sub("reproduction") if r.has("reproduction") else _Reader(source, {}, "reproduction")
-    repro.unknown_keys({"start"})
+    repro.unknown_keys({"start", "turns", "tutor", "hidden", "classify"})
     repro_start = tuple(_placement(p, names, movable) for p in repro.items("start", []))
-
-    success = []
-    for sr in r.items("success"):
-        sr.unknown_keys({"relation", "object", "support", "ref", "offset"})
-        rel = sr.get("relation", str)
-        if rel not in RELATIONS:
-            raise sr.fail(f"unknown relation {rel!r} (one of {', '.join(RELATIONS)})", "relation")
-        obj = sr.get("object", str)
-        if obj not in movable:
-            raise sr.fail(f"unknown object {obj!r}", "object")
-        ref = sr.get("support" if rel == "on" else "ref", str)
-        if ref not in names:
-            raise sr.fail(f"unknown body {ref!r}", "support" if rel == "on" else "ref")
-        off = (0.0, 0.0, 0.0)
-        if sr.has("offset"):
-            dx, dy, dyaw = sr.numbers("offset", 3)
-            off = (dx, dy, math.radians(dyaw))
-        success.append(SuccessRelation(rel, obj, ref, off))
+    interaction = _interaction(repro, names, movable)
+    success = _success(r.items("success"), names, movable)
     if not success:
         raise r.fail("a task needs at least one success relation", "success")
+    variants = []
+    for vr in r.items("variants", []):
+        vr.unknown_keys({"name", "description", "turns", "tutor", "hidden", "classify", "success"})
+        variants.append(TaskVariant(vr.get("name", str), vr.get("description", str, ""),
+                                    _interaction(vr, names, movable),
+                                    tuple(_success(vr.items("success", []), names, movable))))
     sc = r.sub("scoring") if r.has("scoring") else _Reader(source, {}, "scoring")
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
     scoring = Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
@@ -413,7 +459,53 @@ def parse_task(text: str, source: str) -> TaskSpec:
                 raise r.fail(f"{n!r} is in two groups", f"interchangeable[{k}]")
         groups.append(tuple(g))
     return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
-                    demo_start, tuple(ops), repro_start, tuple(success), scoring, source, tuple(groups))
+                    demo_start, tuple(ops), repro_start, tuple(success), scoring, source, tuple(groups),
+                    interaction, tuple(variants))
+
+
+def _interaction(r: _Reader, names: set[str], movable: set[str]) -> Interaction:
+    turns = r.get("turns", str, "none")
+    if turns not in TURNS:
+        raise r.fail(f"unknown turns {turns!r} (one of {', '.join(TURNS)})", "turns")
+    moves = []
+    for tr in r.items("tutor", []):
+        if not isinstance(tr.data, dict):
+            raise tr.fail("expected a table such as {after = 0, object = \"a\", on = \"b\"}")
+        after = tr.data.get("after", 0)
+        if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+            raise tr.fail(f"expected a turn count >= 0, got {after!r}", "after")
+        body = _Reader(tr.source, {k: v for k, v in tr.data.items() if k != "after"}, tr.path)
+        placement = _placement(body, names, movable)
+        if (placement.names if isinstance(placement, Sample) else (placement.object,)) and not all(
+                n in movable for n in (placement.names if isinstance(placement, Sample) else (placement.object,))):
+            raise tr.fail("a tutor move puts objects (with 'on', 'near', 'at', or 'sample' in a region)")
+        moves.append(TutorMove(after, placement))
+    hidden = r.get("hidden", list, [])
+    for n in hidden:
+        if n not in movable:
+            raise r.fail(f"unknown object {n!r}", "hidden")
+    return Interaction(turns, tuple(moves), tuple(hidden), r.get("classify", bool, False))
+
+
+def _success(items: list["_Reader"], names: set[str], movable: set[str]) -> list[SuccessRelation]:
+    success = []
+    for sr in items:
+        sr.unknown_keys({"relation", "object", "support", "ref", "offset"})
+        rel = sr.get("relation", str)
+        if rel not in RELATIONS:
+            raise sr.fail(f"unknown relation {rel!r} (one of {', '.join(RELATIONS)})", "relation")
+        obj = sr.get("object", str)
+        if obj not in movable:
+            raise sr.fail(f"unknown object {obj!r}", "object")
+        ref = sr.get("support" if rel == "on" else "ref", str)
+        if ref not in names:
+            raise sr.fail(f"unknown body {ref!r}", "support" if rel == "on" else "ref")
+        off = (0.0, 0.0, 0.0)
+        if sr.has("offset"):
+            dx, dy, dyaw = sr.numbers("offset", 3)
+            off = (dx, dy, math.radians(dyaw))
+        success.append(SuccessRelation(rel, obj, ref, off))
+    return success
 
 
 def load_task_file(path: str | Path) -> TaskSpec:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-PATTERNS = ("solid", "blobs", "stripes", "checker", "letter", "label")
+PATTERNS = ("solid", "blobs", "stripes", "checker", "letter", "label", "domino")
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,35 @@ def _marks(img: np.ndarray, rng: np.random.Generator, n: int) -> None:
             cv2.fillPoly(img, [pts], c, cv2.LINE_AA)
 
 
+#: The colour of each half of a domino tile by its number, so that matching halves look alike.
+DOMINO_COLOURS = ((235, 235, 225), (230, 90, 70), (80, 160, 230), (240, 200, 60), (110, 200, 110),
+                  (190, 110, 210), (240, 150, 60))
+_PIPS = {0: (), 1: ((0.5, 0.5),), 2: ((0.25, 0.25), (0.75, 0.75)), 3: ((0.25, 0.25), (0.5, 0.5), (0.75, 0.75)),
+         4: ((0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)),
+         5: ((0.25, 0.25), (0.75, 0.25), (0.5, 0.5), (0.25, 0.75), (0.75, 0.75)),
+         6: ((0.25, 0.2), (0.75, 0.2), (0.25, 0.5), (0.75, 0.5), (0.25, 0.8), (0.75, 0.8))}
+
+
+def _domino(img: np.ndarray, look: Look, rng: np.random.Generator, m: int) -> None:
+    """A tile "a:b": two halves along its length, each in its number's colour with its pips."""
+    try:
+        a, b = (int(v) for v in (look.text or "0:0").split(":"))
+    except ValueError:
+        raise ValueError(f"a domino look needs text 'a:b' with numbers 0-6, got {look.text!r}") from None
+    h, w = img.shape[:2]
+    for k, n in enumerate((a, b)):
+        if not 0 <= n <= 6:
+            raise ValueError(f"domino numbers are 0-6, got {n}")
+        x0, x1 = k * w // 2, (k + 1) * w // 2
+        half = img[:, x0:x1]
+        half[:] = DOMINO_COLOURS[n]
+        _doodle(half, np.random.default_rng([look.seed, k, n]), 8, m, 0.5)
+        r = max(3, int(min(h, x1 - x0) * 0.09))
+        for px, py in _PIPS[n]:
+            cv2.circle(half, (int(px * (x1 - x0)), int(py * h)), r, (25, 25, 25), -1, cv2.LINE_AA)
+    cv2.line(img, (w // 2, 0), (w // 2, h - 1), (30, 30, 30), max(2, m // 2))
+
+
 def render_look(look: Look, width: int, height: int) -> np.ndarray:
     """Draw ``look`` as an RGB uint8 image of ``height`` x ``width`` pixels."""
     if look.pattern not in PATTERNS:
@@ -109,6 +138,8 @@ def render_look(look: Look, width: int, height: int) -> np.ndarray:
                     cv2.rectangle(img, (i * width // n, j * height // n),
                                   ((i + 1) * width // n, (j + 1) * height // n), ink, -1)
         _doodle(img, rng, 12, m, 0.6)
+    elif look.pattern == "domino":
+        _domino(img, look, rng, m)
     elif look.pattern in ("letter", "label"):
         text = look.text or "?"
         if look.pattern == "label":

@@ -57,8 +57,10 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
 )}
 
 
-def get_variant(name: str) -> Variant:
+def get_variant(name: str, task=None) -> Variant:
+    """A named perturbation; ``task`` (a TaskSpec) adds the variants its file defines to the error."""
     try:
         return VARIANTS[name]
     except KeyError:
-        raise VslError(f"unknown variant {name!r} (known: {', '.join(VARIANTS)})") from None
+        own = [v.name for v in getattr(task, "variants", ())]
+        raise VslError(f"unknown variant {name!r} (known: {', '.join([*VARIANTS, *own])})") from None

@@ -10,8 +10,8 @@ import pybullet as p
 from sim.camera import CameraSpec
 from sim.scene import Scene
 from sim.scoring import moved_object, snapshot_poses, support_of
-from sim.taskspec import TaskSpec
-from vsl.geometry import PickPlace
+from sim.taskspec import Sample, TaskSpec
+from vsl.geometry import PickPlace, Pose
 from vsl.world import ExecutionReport, Snapshot
 
 
@@ -27,6 +27,12 @@ class SimWorld:
     noise_sigma: float = 0.0  # grey levels of sensor noise added to every image
     undo_after: int = 0  # the tutor puts back what the arm moved in this step (1-based; 0: never)
     rng: np.random.Generator | None = None  # draws the sensor noise
+    tutor: list = field(default_factory=list)  # TutorMove: what the tutor still does during reproduction
+    tutor_delay: int = 2  # the tutor acts on the robot's this-many-th look once its move is due
+    tutor_log: list = field(default_factory=list)  # what the tutor did, when (ground truth, for scoring)
+    tutor_rng: np.random.Generator | None = None  # where the tutor's sampled moves put things
+    _looks: int = 0
+    _hidden: set = field(default_factory=set)
 
     @classmethod
     def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
@@ -42,11 +48,56 @@ class SimWorld:
     def lay_out_demonstration(self, rng: np.random.Generator) -> None:
         self.scene.lay_out(self.task.demo_start, rng)
 
-    def lay_out_reproduction(self, rng: np.random.Generator) -> None:
+    def lay_out_reproduction(self, rng: np.random.Generator, hidden: tuple[str, ...] = ()) -> None:
         self.scene.lay_out(self.task.repro_start, rng)
+        for k, name in enumerate(hidden):
+            self.hide(name, k)
+        if hidden:
+            self.scene.settle()
+
+    def hide(self, name: str, slot: int = 0) -> None:
+        """Put an object off the table, out of the camera's view (in the tutor's hands): held
+        still there, so that it neither falls nor counts as moved."""
+        bid = self.scene.bodies[name].id
+        self.scene.set_pose(name, Pose(-0.4 + 0.15 * slot, 0.55, self.scene.bodies[name].shape.height / 2, 0.0))
+        p.changeDynamics(bid, -1, mass=0.0, physicsClientId=self.client)
+        self._hidden.add(name)
+
+    def unhide(self, name: str) -> None:
+        if name in self._hidden:
+            p.changeDynamics(self.scene.bodies[name].id, -1, mass=self.task.object(name).mass,
+                             physicsClientId=self.client)
+            self._hidden.discard(name)
+
+    def _tutor_acts(self) -> None:
+        """The tutor's move that is due (the robot has taken enough turns) happens while the
+        robot looks: not on the first look after the robot's turn, so that the robot sees an
+        unchanged world first and has to wait for the change."""
+        turns = len(self.truth_log)
+        due = [m for m in self.tutor if m.after <= turns]
+        if not due:
+            return
+        self._looks += 1
+        if self._looks <= self.tutor_delay:
+            return
+        move = due[0]
+        self.tutor.remove(move)
+        self._looks = 0
+        step = move.placement
+        for name in (step.names if isinstance(step, Sample) else (step.object,)):
+            self.unhide(name)
+        if isinstance(step, Sample):
+            self.scene.sample(step, self.tutor_rng if self.tutor_rng is not None else np.random.default_rng(0))
+            moved = step.names
+        else:
+            self.scene.apply(step)
+            moved = (step.object,)
+        for name in moved:
+            self.tutor_log.append({"after": turns, "object": name, "support": support_of(self.scene, name)})
 
     # -- vsl.world.World ------------------------------------------------------------
     def observe(self) -> Snapshot:
+        self._tutor_acts()
         snap = self.scene.observe()
         if self.noise_sigma > 0:
             rng = self.rng if self.rng is not None else np.random.default_rng(0)
@@ -59,6 +110,7 @@ class SimWorld:
             return ExecutionReport(False, "this world has no arm")
         before = snapshot_poses(self.scene)
         report = self.robot.execute(command)  # type: ignore[attr-defined]
+        self._looks = 0
         self.scene.settle()
         after = snapshot_poses(self.scene)
         name, dist = moved_object(before, after)

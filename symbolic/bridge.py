@@ -29,6 +29,8 @@ from symbolic.things import TABLE, Atom
 from vsl.calibration import Canvas
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
+from vsl.interaction import WaitParams, wait_for_change
+from vsl.interaction import look as look_at
 from vsl.matching import MatchParams
 from vsl.reproduction import Calibrator, GraspParams, pick_place_command
 from vsl.view import TopView
@@ -91,6 +93,7 @@ class SymbolicResult:
     pddl: tuple[Path, Path] | None
     message: str = ""
     first_view: TopView | None = field(default=None, repr=False, compare=False)  # what the robot saw first
+    waits: int = 0  # turns the robot waited for (and saw) a change in the world
 
     @property
     def planning_s(self) -> float:
@@ -99,6 +102,7 @@ class SymbolicResult:
     def to_dict(self) -> dict:
         return {"mode": "symbolic", "goal_reached": self.goal_reached, "replans": self.replans,
                 "planning_s": self.planning_s, "seconds": self.seconds, "message": self.message,
+                "waits": self.waits,
                 "plans": [{"planner": p.planner, "status": p.status.name, "length": p.length, "seconds": p.seconds,
                            "actions": list(p.labels)} for p in self.plans],
                 "pddl": [str(p) for p in self.pddl] if self.pddl else None,
@@ -115,7 +119,7 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
     view = perceived.view
     if action.name == "put-on":
         ref = perceived.things[ref_name]
-        centre, yaw = ref.to_world(model.on_offset)
+        centre, yaw = ref.to_world(model.offset_on(obj.name, ref.name))
         # "on" says nothing of which way round: turn the object the shorter way
         yaw = yaw + math.pi * round(wrap_angle(obj.yaw - yaw) / math.pi)
         top = ref.top + obj.thickness
@@ -152,13 +156,89 @@ def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozens
     return read_model(domain_path, problem_file)[1].goal
 
 
+def visible_goal(model: SymbolicModel, perceived: Perceived) -> frozenset[Atom]:
+    """The demonstrated goal restricted to what is in view: when objects come one at a time,
+    the robot does its part for those it can see."""
+    return frozenset(a for a in world_goal(model, perceived)
+                     if all(x == TABLE or x in perceived.things for x in a[1:]))
+
+
+def _take_turns(world: World, model: SymbolicModel, calibrator: Calibrator, canvas: Canvas, folder: Path,
+                params: BridgeParams, match: MatchParams | None, grasp: GraspParams | None,
+                wait: WaitParams | None, progress: Progress | None) -> SymbolicResult:
+    """Turn-taking: wait until the world changes, perceive, plan for what is in view, take
+    the plan's first action, and wait again; stop when nothing changes any more."""
+    t0 = time.perf_counter()
+    reference = look_at(world, calibrator, canvas)
+    first_view = reference
+    previous: Perceived | None = None
+    steps: list[SymbolicStep] = []
+    plans: list[PlanResult] = []
+    pddl_paths = None
+    waits = 0
+    message = ""
+    while len(steps) < params.max_steps:
+        turn = wait_for_change(world, calibrator, canvas, reference, wait)
+        if turn is None:
+            break
+        waits += 1
+        s0 = time.perf_counter()
+        perceived = perceive(turn.view, model, previous, match)
+        previous = perceived
+        goal = visible_goal(model, perceived)
+        if core.goal_reached(perceived.atoms, goal):
+            reference = turn.view  # nothing for the robot to do this turn
+            continue
+        result, domain, read_problem, paths = _plan(model, problem_for(model, perceived, goal), folder, params)
+        pddl_paths = pddl_paths or paths
+        plans.append(result)
+        if result.status is not PlanStatus.SOLVED or not result.actions:
+            message = f"no plan at turn {waits}: {result.message}"
+            reference = turn.view
+            continue
+        action = core.instantiate(domain.schema(result.actions[0][0]), result.actions[0][1])
+        command = ground_step(model, perceived, action, grasp)
+        perception = time.perf_counter() - s0
+        e0 = time.perf_counter()
+        report = world.execute(command)
+        exec_s = time.perf_counter() - e0
+        reference = look_at(world, calibrator, canvas)
+        perceived = perceive(reference, model, previous, match)
+        previous = perceived
+        missing = sorted(a for a in action.add if a not in perceived.atoms)
+        ok = report.ok and not missing
+        why = report.reason or ("expected " + ", ".join(f"({' '.join(a)})" for a in missing[:3]) if missing else "")
+        steps.append(SymbolicStep(len(steps) + 1, action.label, ok, why, command, report, perception, exec_s,
+                                  False, perceived.view, perceived.atoms))
+        if progress is not None:
+            progress(len(steps), len(steps), action.label)
+    final = perceive(look_at(world, calibrator, canvas), model, previous, match)
+    reached = not final.missing and core.goal_reached(final.atoms, world_goal(model, final))
+    if not reached and not message:
+        message = "the robot stopped waiting with the goal not reached" + (
+            f" ({', '.join(final.missing)} never seen)" if final.missing else "")
+    return SymbolicResult(tuple(steps), tuple(plans), 0, reached, time.perf_counter() - t0, pddl_paths, message,
+                          first_view=first_view, waits=waits)
+
+
 def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrator, canvas: Canvas,
                        folder: Path, params: BridgeParams | None = None, match: MatchParams | None = None,
                        grasp: GraspParams | None = None, user_problem: Path | None = None,
-                       progress: Progress | None = None) -> SymbolicResult:
-    """Perceive, plan, and execute with monitoring and replanning (see the module docstring)."""
+                       progress: Progress | None = None, turns: str = "none",
+                       wait: WaitParams | None = None) -> SymbolicResult:
+    """Perceive, plan, and execute with monitoring and replanning (see the module docstring).
+
+    With ``turns`` "alternate" the robot takes turns with a person (:func:`_take_turns`);
+    with "tutor-first" it waits until the person has acted, then carries on alone.
+    """
     params = params or BridgeParams()
+    if turns == "alternate":
+        return _take_turns(world, model, calibrator, canvas, folder, params, match, grasp, wait, progress)
     t0 = time.perf_counter()
+    waits = 0
+    if turns == "tutor-first":
+        if wait_for_change(world, calibrator, canvas, look_at(world, calibrator, canvas), wait) is not None:
+            waits = 1
 
     def look() -> tuple[Perceived, float]:
         snap = world.observe()
@@ -222,7 +302,7 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
                 break
         if core.goal_reached(perceived.atoms, goal):
             return SymbolicResult(tuple(steps), tuple(plans), replans, True, time.perf_counter() - t0, pddl_paths,
-                                  first_view=first_view)
+                                  first_view=first_view, waits=waits)
         if not deviated and not actions:
             return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
                                   "the plan is empty but the goal does not hold in what the robot sees",

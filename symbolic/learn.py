@@ -60,6 +60,14 @@ class SymbolicModel:
     relation_params: RelationParams = field(default_factory=RelationParams)
     landmarks: tuple[Landmark, ...] = ()
     on_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where a stacked object sits in its support's frame
+    # where each object was put on a flat landmark (several share one, as sorted into a bin)
+    pad_offsets: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
+
+    def offset_on(self, obj: str, support: str) -> tuple[float, float, float]:
+        for o, sup, off in self.pad_offsets:
+            if o == obj and sup == support:
+                return off
+        return self.on_offset
 
     def instance(self, name: str) -> Instance:
         for i in self.instances:
@@ -209,6 +217,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
     kinds: list[PlacementKind] = []
     op_kind: dict[int, tuple[str, str, str]] = {}  # op -> (kind, from, reference)
     on_offsets = []
+    pads: list[tuple[str, str, tuple[float, float, float]]] = []
     for op, before, after in zip(learned.operations, snapshots[:-1], snapshots[1:]):
         name, _ = mover[op.index]
         base_atoms = relations(after, (), params)
@@ -216,7 +225,11 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         prev = next(a[2] for a in relations(before, (), params) if a[0] == "on" and a[1] == name)
         if support != TABLE:
             op_kind[op.index] = ("on", prev, support)
-            on_offsets.append(after[support].to_local(after[name].centre, after[name].yaw))
+            local = after[support].to_local(after[name].centre, after[name].yaw)
+            if after[support].kind == "landmark":
+                pads.append((name, support, tuple(float(v) for v in local)))
+            else:
+                on_offsets.append(local)
             continue
         x = after[name]
         marks = [t for t in after.values() if t.kind == "landmark"]
@@ -291,11 +304,13 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         args = {"?o": name, "?from": frm, "?to": ref}
         demo_plan.append((schema.name, tuple(args[v] for v, _ in schema.params)))
     on_offset = (0.0, 0.0, 0.0)
+    if pads and not on_offsets:
+        on_offsets = [p[2] for p in pads]
     if on_offsets:
         o = np.array(on_offsets)
         on_offset = (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
     return SymbolicModel(domain, tuple(instances.values()), tuple(kinds), goal, states, tuple(demo_plan), params,
-                         tuple(landmarks), on_offset)
+                         tuple(landmarks), on_offset, tuple(pads))
 
 
 def _lift(atoms: frozenset[Atom], sub: dict[str, str]) -> frozenset[Atom]:

@@ -21,6 +21,7 @@ import numpy as np
 from vsl.calibration import Calibration, Canvas
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
+from vsl.interaction import WaitParams, look, wait_for_change
 from vsl.learning import LearnedOperation, LearnedTask
 from vsl.matching import Match, MatchParams, NotFoundError, find_best_match
 from vsl.view import TopView
@@ -100,12 +101,15 @@ def _candidates(m: Match) -> list[dict]:
 
 
 def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None,
-           grasp: GraspParams | None = None, pick_match: Match | None = None) -> GroundedAction:
-    """Find operation ``op``'s object and place in ``view`` and build the arm command."""
+           grasp: GraspParams | None = None, pick_match: Match | None = None,
+           placed: Iterable[np.ndarray] = ()) -> GroundedAction:
+    """Find operation ``op``'s object and place in ``view`` and build the arm command; the
+    object is not one of those at ``placed`` (what the robot has already put in place)."""
     t0 = time.perf_counter()
     grasp = grasp or GraspParams()
     if pick_match is None:
-        pick_match = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick")
+        pick_match = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick",
+                                     avoid=tuple(placed))
     place_match = find_best_match(view, op.post_observation, match, what=f"{op.name}: the place")
     obj_yaw = wrap_angle(op.pick.yaw + pick_match.theta)
     target_yaw = wrap_angle(op.place.yaw + place_match.theta)
@@ -163,6 +167,8 @@ class ReproductionResult:
     mode: str
     steps: tuple[StepResult, ...]
     seconds: float
+    tutor_operations: tuple[int, ...] = ()  # learned operations the robot saw the tutor do
+    waits: int = 0  # turns the robot waited for (and saw) a change in the world
 
     @property
     def completed(self) -> bool:
@@ -170,41 +176,79 @@ class ReproductionResult:
 
     def to_dict(self) -> dict:
         return {"mode": self.mode, "completed": self.completed, "seconds": self.seconds,
+                "tutor_operations": list(self.tutor_operations), "waits": self.waits,
                 "steps": [s.to_dict() for s in self.steps]}
-
-
-def look(world: World, calibrator: Calibrator, canvas: Canvas) -> TopView:
-    snap = world.observe()
-    return TopView.from_snapshot(snap, calibrator(snap), canvas)
 
 
 def reproduce_direct(world: World, learned: LearnedTask, calibrator: Calibrator,
                      match: MatchParams | None = None, grasp: GraspParams | None = None,
                      classify: bool = False, stop_on_failure: bool = True,
-                     progress: Progress | None = None) -> ReproductionResult:
+                     progress: Progress | None = None, turns: str = "none",
+                     wait: WaitParams | None = None) -> ReproductionResult:
     """Replay the learned policy in ``world`` (Algorithm 4.7, lines 13–17).
 
     With ``classify`` the robot does not follow the demonstrated order: at each turn it
     searches the pre-pick observations not used yet for the best match in the world
     (section 4.5.2, animals versus machines).
+
+    The robot remembers where it has put things. An operation that in the demonstration
+    took an object no earlier operation had touched does not pick one of those (a roof
+    already on its house looks like any other roof); one that moved an object again may.
+
+    With ``turns`` "alternate" the robot takes turns with a person: before each of its
+    operations it waits until it sees the world change (:func:`vsl.interaction.wait_for_change`);
+    operations whose object it then finds at its place were done by the person and are
+    skipped. With "tutor-first" it waits once, then works alone.
     """
     t0 = time.perf_counter()
     canvas = learned.views[0].canvas
     pending = list(learned.operations)
     steps: list[StepResult] = []
     total = len(pending)
+    placed: dict[int, np.ndarray] = {}  # operation -> where the robot put its object
+    waiting = turns in ("tutor-first", "alternate")
+    reference: TopView | None = None
+    tutor_ops: list[int] = []
+    waits = 0
     while pending:
-        snap = world.observe()
-        view_t = time.perf_counter()  # perception: from the new image to poses and angles
-        view = TopView.from_snapshot(snap, calibrator(snap), canvas)
-        view.features()
+        if waiting:
+            if reference is None:
+                reference = look(world, calibrator, canvas)
+            turn = wait_for_change(world, calibrator, canvas, reference, wait)
+            if turn is None:
+                break  # nobody acts any more
+            waits += 1
+            view_t = time.perf_counter()
+            view = turn.view
+            view.features()
+            for op in [o for o in pending if _done_already(o, view, match, tuple(placed.values()))]:
+                pending.remove(op)
+                tutor_ops.append(op.index)
+            waiting = turns == "alternate"
+            if not pending:
+                break
+        else:
+            snap = world.observe()
+            view_t = time.perf_counter()  # perception: from the new image to poses and angles
+            view = TopView.from_snapshot(snap, calibrator(snap), canvas)
+            view.features()
         if classify:
-            op, pick_m = _classify(view, pending, match)
+            try:
+                op, pick_m = _classify(view, pending, match, tuple(placed.values()))
+            except NotFoundError as e:
+                steps.append(StepResult(0, False, str(e), None, None, time.perf_counter() - view_t, 0.0, view))
+                if stop_on_failure and not waiting:
+                    break
+                reference = view  # nothing it knows in view: wait for the next change
+                continue
         else:
             op, pick_m = pending[0], None
         pending.remove(op)
+        again = learned.picked_from(op)
+        if again is not None:
+            placed.pop(again, None)
         try:
-            g = ground(op, view, match, grasp, pick_match=pick_m)
+            g = ground(op, view, match, grasp, pick_match=pick_m, placed=tuple(placed.values()))
         except NotFoundError as e:
             missing = op.post_observation if "the place" in str(e) else op.pre_observation
             steps.append(StepResult(op.index, False, str(e), None, None, time.perf_counter() - view_t, 0.0,
@@ -215,25 +259,41 @@ def reproduce_direct(world: World, learned: LearnedTask, calibrator: Calibrator,
         perception = time.perf_counter() - view_t
         e0 = time.perf_counter()
         report = world.execute(g.command)
+        if report.ok:
+            placed[op.index] = np.array([g.target_pose.x, g.target_pose.y, g.target_pose.z])
         steps.append(StepResult(op.index, report.ok, report.reason, g, report, perception,
                                 time.perf_counter() - e0, view))
         if progress is not None:
             progress(len(steps), total, f"operation {op.index}")
         if not report.ok and stop_on_failure:
             break
-    return ReproductionResult("direct", tuple(steps), time.perf_counter() - t0)
+        if waiting:
+            reference = look(world, calibrator, canvas)  # the world after the robot's own turn
+    return ReproductionResult("direct", tuple(steps), time.perf_counter() - t0, tuple(tutor_ops), waits)
+
+
+def _done_already(op: LearnedOperation, view: TopView, match: MatchParams | None,
+                  placed: tuple[np.ndarray, ...]) -> bool:
+    """Whether ``op``'s object is already at its place in ``view`` (someone else did it)."""
+    try:
+        obj = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object", avoid=placed)
+        place = find_best_match(view, op.post_observation, match, what=f"{op.name}: the place")
+    except NotFoundError:
+        return False
+    return bool(np.linalg.norm(obj.point - place.point) < 0.015)
 
 
 def _classify(view: TopView, pending: Iterable[LearnedOperation], match: MatchParams | None,
-              ) -> tuple[LearnedOperation, Match | None]:
+              placed: tuple[np.ndarray, ...] = ()) -> tuple[LearnedOperation, Match | None]:
     best: tuple[float, LearnedOperation, Match | None] | None = None
     for op in pending:
         try:
-            m = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick")
+            m = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick",
+                                avoid=placed)
         except NotFoundError:
             continue
         if best is None or m.candidate.score > best[0]:
             best = (m.candidate.score, op, m)
     if best is None:
-        raise VslError("no learned object is in view")
+        raise NotFoundError("classification: none of the learned objects is in view")
     return best[1], best[2]

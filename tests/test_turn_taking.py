@@ -1,0 +1,106 @@
+"""Turn-taking with the tutor: the robot waits for a change it sees, and takes its turn.
+
+Unit tests feed known views to :func:`vsl.interaction.wait_for_change`; the end-to-end
+tests run the domino and animals-versus-machines tasks in the simulator and check the
+ground-truth end state and who did what."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+from sim.episode import EpisodeConfig, run_episode
+from sim.taskspec import TaskFileError, load_task, parse_task
+from vsl.calibration import Calibration, Canvas
+from vsl.interaction import WaitParams, wait_for_change
+from vsl.world import Intrinsics, Snapshot
+
+
+CANVAS = Canvas(-0.1, -0.1, 0.1, 0.1, 0.002)  # 100 x 100 pixels
+
+
+@dataclass
+class Scripted:
+    """A world whose camera shows ``frames`` in turn (the last one from then on)."""
+
+    frames: list
+    looks: int = 0
+
+    def observe(self) -> Snapshot:
+        rgb = self.frames[min(self.looks, len(self.frames) - 1)]
+        self.looks += 1
+        return Snapshot(rgb)
+
+
+def calibrator(snap):
+    # the camera looks straight down: image pixel (col, row) is canvas pixel (col, row)
+    table = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    return Calibration(CANVAS.table_to_canvas(table), table)
+
+
+def frame(square=None):
+    img = np.full((100, 100, 3), 200, np.uint8)
+    if square is not None:
+        r, c = square
+        img[r:r + 20, c:c + 20] = (200, 40, 40)
+    return img
+
+
+def reference():
+    from vsl.interaction import look
+
+    return look(Scripted([frame()]), calibrator, CANVAS)
+
+
+def test_the_robot_waits_until_something_changes_and_settles():
+    world = Scripted([frame(), frame(), frame((40, 40)), frame((40, 40))])
+    turn = wait_for_change(world, calibrator, CANVAS, reference(), WaitParams(max_looks=10))
+    assert turn is not None and turn.looks == 3
+    assert world.looks == 4  # one more look to see that the world is still
+    (region,) = turn.change.regions
+    assert np.allclose(region.centroid, CANVAS.canvas_to_table(np.array([49.5, 49.5])), atol=0.004)
+
+
+def test_a_change_still_going_on_is_waited_out():
+    world = Scripted([frame((40, 40)), frame((40, 60)), frame((40, 60))])
+    turn = wait_for_change(world, calibrator, CANVAS, reference(), WaitParams(max_looks=10))
+    assert turn is not None
+    (region,) = turn.change.regions
+    assert region.centroid[0] > 0.015  # where the object came to rest, not where it passed
+
+
+def test_nothing_changes_so_the_robot_stops_waiting():
+    world = Scripted([frame()])
+    assert wait_for_change(world, calibrator, CANVAS, reference(), WaitParams(max_looks=5)) is None
+    assert world.looks == 5
+
+
+def test_tutor_moves_are_read_and_checked():
+    spec = load_task("domino")
+    assert spec.interaction.turns == "alternate"
+    assert [m.after for m in spec.interaction.tutor] == [0, 1]
+    text = (load_task("domino").source and
+            __import__("importlib.resources", fromlist=["files"]).files("sim.tasks").joinpath("domino.toml").read_text())
+    with pytest.raises(TaskFileError, match="turns"):
+        parse_task(text.replace('turns = "alternate"', 'turns = "sometimes"'), "bad.toml")
+    with pytest.raises(TaskFileError, match="after"):
+        parse_task(text.replace("after = 1,", "after = -1,"), "bad.toml")
+
+
+def test_domino_in_turns_with_the_tutor():
+    r = run_episode(load_task("domino"), EpisodeConfig(mode="direct", seed=0))
+    assert r["success"], r["score"]
+    # the tutor laid two tiles, the robot saw each and laid the matching next one
+    assert [t["object"] for t in r["tutor"]] == ["t23", "t45"]
+    assert [o["truth"]["moved"] for o in r["operations"]] == ["t34", "t56"]
+    assert r["reproduction"]["tutor_operations"] == [1, 3]
+    assert "turn-taking" in r["exercised"]
+
+
+def test_animals_and_machines_handed_over_one_at_a_time_are_classified():
+    r = run_episode(load_task("animals-vs-machines"), EpisodeConfig(mode="direct", seed=0))
+    assert r["success"], r["score"]
+    handed = [t["object"] for t in r["tutor"]]
+    moved = [o["truth"]["moved"] for o in r["operations"]]
+    assert moved == handed == ["robot", "frog", "car", "cat"]  # another order than demonstrated
+    assert {"classification", "turn-taking"} <= set(r["exercised"])
