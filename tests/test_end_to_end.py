@@ -101,3 +101,14 @@ def test_symbolic_roof_placement_puts_the_third_roof_below_a_free_body():
     assert len(actions) == 3 and sum("put-at" in a for a in actions) == 3
     # ground truth: three different roofs moved, each ending next to a body
     assert len({s["truth"]["moved"] for s in r["operations"]}) == 3
+
+
+def test_without_the_adaptive_frame_the_third_roof_goes_to_a_house_that_has_one():
+    from vsl.matching import MatchParams
+
+    on = episode("roof-placement", mode="direct", seed=3)
+    off = episode("roof-placement", mode="direct", seed=3, match=MatchParams(adaptive=False))
+    assert on["success"], on["score"]
+    assert not off["success"]
+    # the first two roofs land on houses either way; it is the third that needs the bigger frame
+    assert all(o["succeeded"] for o in off["operations"][:2])

@@ -87,10 +87,10 @@ def test_roofs_and_bodies_share_types_and_the_third_roof_goes_below(roof_model):
     for i in m.instances:
         types.setdefault(i.type, []).append(i.name)
     assert sorted(len(v) for v in types.values()) == [3, 3]  # three look-alike bodies, three look-alike roofs
-    assert len(m.kinds) == 2  # above a body, and below one turned round
+    assert len(m.kinds) == 2  # above a body, and below one
     above, below = sorted(m.kinds, key=lambda k: -k.offset[1])
     assert above.offset[1] > 0.05 and below.offset[1] < -0.05
-    assert abs(abs(below.offset[2]) - np.pi) < 0.2
+    assert abs(below.offset[2]) < 0.2  # the same way round as its body
     assert sorted(a[0] for a in m.goal) == [above.name, above.name, below.name]
 
 
