@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 import time
+
+import numpy as np
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -156,6 +158,26 @@ def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozens
     return read_model(domain_path, problem_file)[1].goal
 
 
+def intervention_roles(model: SymbolicModel, before: Perceived, after: Perceived) -> dict[str, str]:
+    """What a person's move means for the goal: if they moved an object as the demonstration's
+    first move of it did, but onto another landmark, the two landmarks swap roles (the
+    paper's user intervention: the smallest disk put on the third base moves the whole tower
+    there). Returns the substitution of landmark names, empty if the move changes nothing."""
+    sub: dict[str, str] = {}
+    for name, now in after.things.items():
+        was = before.things.get(name)
+        if now.kind != "object" or was is None or float(np.linalg.norm(now.centre - was.centre)) < 0.015:
+            continue
+        support = next((a[-1] for a in after.atoms if a[0] == "on" and a[1] == name), None)
+        shown = next((args[-1] for _, args in model.demo_plan if args and args[0] == name), None)
+        if support is None or shown is None or support == shown or support in sub or shown in sub:
+            continue
+        kinds = {model.instance(n).kind for n in (support, shown) if n != TABLE}
+        if kinds == {"landmark"} and TABLE not in (support, shown):
+            sub.update({shown: support, support: shown})
+    return sub
+
+
 def visible_goal(model: SymbolicModel, perceived: Perceived) -> frozenset[Atom]:
     """The demonstrated goal restricted to what is in view: when objects come one at a time,
     the robot does its part for those it can see."""
@@ -236,9 +258,14 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
         return _take_turns(world, model, calibrator, canvas, folder, params, match, grasp, wait, progress)
     t0 = time.perf_counter()
     waits = 0
+    substitution: dict[str, str] = {}
     if turns == "tutor-first":
-        if wait_for_change(world, calibrator, canvas, look_at(world, calibrator, canvas), wait) is not None:
+        start = look_at(world, calibrator, canvas)
+        turn = wait_for_change(world, calibrator, canvas, start, wait)
+        if turn is not None:
             waits = 1
+            before = perceive(start, model, None, match)
+            substitution = intervention_roles(model, before, perceive(turn.view, model, before, match))
 
     def look() -> tuple[Perceived, float]:
         snap = world.observe()
@@ -254,6 +281,8 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
     steps: list[SymbolicStep] = []
     replans = 0
     goal: frozenset[Atom] | None = user_goal(model, folder, user_problem) if user_problem is not None else None
+    if goal is None and substitution:
+        goal = frozenset((a[0], *(substitution.get(x, x) for x in a[1:])) for a in world_goal(model, perceived))
     pddl_paths = None
     replanned = False
     while True:

@@ -104,3 +104,13 @@ def test_animals_and_machines_handed_over_one_at_a_time_are_classified():
     moved = [o["truth"]["moved"] for o in r["operations"]]
     assert moved == handed == ["robot", "frog", "car", "cat"]  # another order than demonstrated
     assert {"classification", "turn-taking"} <= set(r["exercised"])
+
+
+def test_user_intervention_moves_the_tower_to_the_third_base():
+    # the tutor starts differently, the smallest disk onto the third base; the robot sees it,
+    # takes the third base for the second, and builds the tower there in the six moves left
+    r = run_episode(load_task("tower-of-hanoi"), EpisodeConfig(mode="symbolic", seed=0, variant="user-intervention"))
+    assert r["success"], r["score"]
+    assert r["tutor"] == [{"after": 0, "object": "small", "support": "base3"}]
+    assert [p["length"] for p in r["reproduction"]["plans"]] == [6]
+    assert {rel["reference"] for rel in r["score"]["relations"] if rel["object"] == "large"} == {"base3"}
