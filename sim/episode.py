@@ -130,6 +130,8 @@ def resolve(task: TaskSpec, variant_name: str) -> tuple[TaskSpec, Variant, Inter
     own = task.variant(variant_name)
     if own is not None:
         judged = replace(task, success=own.success) if own.success else task
+        if own.start:
+            judged = replace(judged, repro_start=own.start)
         return judged, get_variant("standard"), own.interaction
     return task, get_variant(variant_name, task), task.interaction
 
@@ -187,9 +189,13 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
             final = world.observe()
             keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
         steps = []
-        for k, step in enumerate(result.steps):
+        executed = 0
+        for step in result.steps:
             entry = step.to_dict()
-            truth = world.truth_log[k] if k < len(world.truth_log) else None
+            truth = None
+            if step.report is not None and executed < len(world.truth_log):  # only executed steps moved anything
+                truth = world.truth_log[executed]
+                executed += 1
             if truth is not None:
                 entry["truth"] = {"moved": truth["moved"], "support": truth["support"],
                                   "pose": pose_dict(truth["pose"]) if truth["pose"] else None}

@@ -170,6 +170,7 @@ class TaskVariant:
     description: str
     interaction: Interaction
     success: tuple["SuccessRelation", ...] = ()  # empty: the task's own
+    start: tuple["Placement | Sample", ...] = ()  # empty: the task's reproduction start
 
 
 @dataclass(frozen=True)
@@ -440,10 +441,11 @@ def parse_task(text: str, source: str) -> TaskSpec:
         raise r.fail("a task needs at least one success relation", "success")
     variants = []
     for vr in r.items("variants", []):
-        vr.unknown_keys({"name", "description", "turns", "tutor", "hidden", "classify", "success"})
+        vr.unknown_keys({"name", "description", "turns", "tutor", "hidden", "classify", "success", "start"})
         variants.append(TaskVariant(vr.get("name", str), vr.get("description", str, ""),
                                     _interaction(vr, names, movable),
-                                    tuple(_success(vr.items("success", []), names, movable))))
+                                    tuple(_success(vr.items("success", []), names, movable)),
+                                    tuple(_placement(p, names, movable) for p in vr.items("start", []))))
     sc = r.sub("scoring") if r.has("scoring") else _Reader(source, {}, "scoring")
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
     scoring = Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),

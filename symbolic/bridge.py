@@ -33,7 +33,7 @@ from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.interaction import WaitParams, wait_for_change
 from vsl.interaction import look as look_at
-from vsl.matching import MatchParams
+from vsl.matching import MatchParams, NotFoundError
 from vsl.reproduction import Calibrator, GraspParams, pick_place_command
 from vsl.view import TopView
 from vsl.world import ExecutionReport, World
@@ -116,6 +116,9 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
     """Poses for one plan step: the object as perceived, the place from the learned relation."""
     schema = model.domain.schema(action.name)
     args = dict(zip((v for v, _ in schema.params), action.args))
+    gone = [a for a in action.args if a != TABLE and a not in perceived.things]
+    if gone:
+        raise NotFoundError(f"{action.label}: {', '.join(gone)} not in view")
     obj = perceived.things[args["?o"]]
     ref_name = args.get("?to")
     view = perceived.view
@@ -304,7 +307,13 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
                 return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0,
                                       pddl_paths, f"stopped after {params.max_steps} steps", first_view=first_view)
             s0 = time.perf_counter()
-            command = ground_step(model, perceived, action, grasp)
+            try:
+                command = ground_step(model, perceived, action, grasp)
+            except NotFoundError as e:  # what the plan names is not in view now: look again, replan
+                steps.append(SymbolicStep(len(steps) + 1, action.label, False, str(e), None, None,
+                                          perception, 0.0, replanned, perceived.view, perceived.atoms))
+                deviated = True
+                break
             perception += time.perf_counter() - s0
             e0 = time.perf_counter()
             report = world.execute(command)

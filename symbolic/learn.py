@@ -254,7 +254,8 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         name, _ = mover[op.index]
         kind, frm, ref = op_kind[op.index]
         uses.setdefault(kind, []).append((name, frm, ref, pre, post))
-    type_tree = [("movable", None), ("landmark", None), ("surface", None)]
+    # "unseen": objects the demonstration never showed, found in a new world by their shape
+    type_tree = [("movable", None), ("landmark", None), ("surface", None), ("unseen", "movable")]
     for inst in instances.values():
         parent = "movable" if inst.kind == "object" else "landmark"
         if (inst.type, parent) not in type_tree:
