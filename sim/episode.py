@@ -156,6 +156,8 @@ def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
     world = SimWorld.create(task, camera, with_robot=True)
     world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
     world.lay_out_reproduction(rng, interaction.hidden)
+    if variant.distractors:
+        world.add_distractors(variant.distractors, np.random.default_rng([config.seed, 5]))
     world.tutor = list(interaction.tutor)
     world.tutor_rng = np.random.default_rng([config.seed, 4])
     if variant.hide_first_object:

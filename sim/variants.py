@@ -25,6 +25,7 @@ class Variant:
     hide_first_object: bool = False  # the first operation's object is not on the table
     solved_operations: int = 0  # the tutor first performs this many demonstrated operations (-1: all, -2: half)
     undo_after: int = 0  # after the robot's step with this number the tutor puts the moved object back
+    distractors: int = 0  # objects the task does not know, laid out at random on the free table
 
     def camera(self, base: CameraSpec) -> CameraSpec:
         cam = base
@@ -52,6 +53,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("solved", "the start is already the goal", solved_operations=-1),
     Variant("intervention", "after the robot's first step the tutor puts the object it moved back where it was",
             undo_after=1),
+    Variant("distractors", "three objects the demonstration never had lie about the table", distractors=3),
     Variant("object-missing", "the object of the first operation is not in the world (bad input)",
             hide_first_object=True),
 )}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,6 +13,7 @@ from sim.scene import Scene
 from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import Sample, TaskSpec
 from vsl.geometry import PickPlace, Pose
+from vsl.errors import VslError
 from vsl.world import ExecutionReport, Snapshot
 
 
@@ -54,6 +56,28 @@ class SimWorld:
             self.hide(name, k)
         if hidden:
             self.scene.settle()
+
+    def add_distractors(self, n: int, rng: np.random.Generator,
+                        region: tuple[float, float, float, float] = (-0.27, -0.15, 0.27, 0.22)) -> list[str]:
+        """Lay ``n`` objects the task does not know (striped boxes of random colours) on the free
+        table; as many as fit, without touching what is there."""
+        from sim.taskspec import ObjectSpec, Sample, Shape
+        from sim.meshes import rectangle
+        from sim.textures import Look
+
+        names = []
+        for k in range(n):
+            colour = tuple(int(c) for c in rng.integers(40, 230, 3))
+            spec = ObjectSpec(f"distractor{k + 1}", Shape(rectangle(0.045, 0.035), 0.03, True),
+                              Look("stripes", colour, int(rng.integers(1 << 30))), 0.1, math.pi)
+            self.scene.add_object(spec)
+            try:
+                self.scene.sample(Sample((spec.name,), region, (-math.pi, math.pi), 0.035), rng)
+            except VslError:
+                self.hide(spec.name, k)  # no room left: it stays off the table
+                continue
+            names.append(spec.name)
+        return names
 
     def hide(self, name: str, slot: int = 0) -> None:
         """Put an object off the table, out of the camera's view (in the tutor's hands): held

@@ -333,12 +333,15 @@ def size_chain(model: SymbolicModel) -> list[str] | None:
     return [on[bottoms[0]], *chain]
 
 
-def _family(model: SymbolicModel, chain: list[str], t: Thing) -> bool:
-    """Whether an unseen thing is of the stack's kind: as thick and as wide as its members."""
+def _family(model: SymbolicModel, chain: list[str], t: Thing, perceived: "Perceived") -> bool:
+    """Whether an unseen thing is of the stack's kind: as wide as its members, and its top as
+    high above what it rests on as they are thick."""
     members = [model.instance(n) for n in chain[1:]]
     thick = np.median([m.thickness for m in members])
     width = np.median([m.size[1] for m in members])
-    return abs(t.thickness - thick) < 0.006 and abs(t.size[1] - width) < 0.008
+    under = next((a[2] for a in perceived.atoms if a[0] == "on" and a[1] == t.name), TABLE)
+    base = 0.0 if under == TABLE or under not in perceived.things else perceived.things[under].top
+    return abs((t.top - base) - thick) < 0.006 and abs(t.size[1] - width) < 0.008
 
 
 def world_goal(model: SymbolicModel, perceived: Perceived) -> frozenset[Atom]:
@@ -346,7 +349,7 @@ def world_goal(model: SymbolicModel, perceived: Perceived) -> frozenset[Atom]:
     facts as possible already hold. A goal that stacks objects in size order takes in the
     unseen objects of the same kind: all of them in one stack, in size order."""
     chain = size_chain(model)
-    extra = [t for t in perceived.things.values() if t.type == UNSEEN and chain and _family(model, chain, t)]
+    extra = [t for t in perceived.things.values() if t.type == UNSEEN and chain and _family(model, chain, t, perceived)]
     if chain is not None and extra:
         members = [perceived.things[n] for n in chain[1:] if n in perceived.things] + extra
         order = sorted(members, key=lambda t: -t.area)
