@@ -36,9 +36,12 @@ def test_catalogue_lists_hanoi_with_description():
 
 def test_hanoi_is_fully_defined():
     t = load_task("tower-of-hanoi")
-    assert [o.name for o in t.objects] == ["large", "medium", "small"]
-    sizes = [o.shape.extent[0] for o in t.objects]
-    assert sizes[0] > sizes[1] > sizes[2]
+    # three disks demonstrated, and two more for the variants with more disks than shown
+    assert [o.name for o in t.objects] == ["large", "medium", "small", "xlarge", "tiny"]
+    sizes = {o.name: o.shape.extent[0] for o in t.objects}
+    assert sizes["xlarge"] > sizes["large"] > sizes["medium"] > sizes["small"] > sizes["tiny"]
+    assert {v.name for v in t.variants} == {"user-intervention", "four-disks", "five-disks"}
+    assert t.variant("four-disks").start[1] == Placement("xlarge", on="base1")
     assert len(t.demo_operations) == 7
     assert all(isinstance(op, Placement) for op in t.demo_operations)
     assert t.demo_operations[0] == Placement("small", on="base2")
