@@ -274,8 +274,10 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
             del_sets.append(_lift(pre - post, sub))
         # the free places next to the moved object (or to where it came from) travel with it or stay
         # behind; they are no condition for moving it
+        # of the free places it needs only the one it fills: the others of its reference are
+        # other actions' business
         pre_l = frozenset(a for a in frozenset.intersection(*pre_sets)
-                          if not (a[0].startswith("free-") and a[1] in ("?o", "?from")))
+                          if not (a[0].startswith("free-") and (a[1] in ("?o", "?from") or a[0] != f"free-{kind}")))
         add_l = frozenset(a for a in frozenset.intersection(*add_sets)
                           if not (a[0].startswith("free-") and a[1] in ("?o", "?from")))
         del_l = frozenset(a for a in frozenset.intersection(*del_sets)
@@ -293,10 +295,15 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         predicates.append(Predicate(f"free-{k}", (("?y", "object"),)))
     domain = Domain("vsl-learned", tuple(type_tree), tuple(predicates), tuple(schemas))
 
-    moved = {n for n, _ in mover.values()}
+    # the goal: where each moved object was put by its last operation, as long as that still
+    # holds at the end; relations that merely happen to hold between pieces are not part of it
     final = states[-1]
-    goal = frozenset(a for a in final if a[0] in ("on", *kind_names) and a[1] in moved
-                     and not (a[0] == "on" and a[2] == TABLE and any(b[0] in kind_names and b[1] == a[1] for b in final)))
+    last: dict[str, Atom] = {}
+    for op in learned.operations:
+        name, _ = mover[op.index]
+        kind, _, ref = op_kind[op.index]
+        last[name] = (kind, name, ref)
+    goal = frozenset(a for a in last.values() if a in final)
     demo_plan = []
     for op in learned.operations:
         name, _ = mover[op.index]

@@ -402,7 +402,14 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         wh = cv2.warpPerspective(np.nan_to_num(world.height, nan=-1.0), m_world, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
         visible = np.abs(wh - world_height) < 0.006
-        if (visible & valid).sum() < 0.15 * valid.sum():
+        # enough of its top must show of what showed in the demonstration (over a third of it),
+        # whatever share of the square frame a long thin object covers
+        own = valid.sum()
+        if demo.height is not None:
+            dh = cv2.warpPerspective(np.nan_to_num(demo.height, nan=-1.0), m_demo, (n, n),
+                                     flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+            own = (np.abs(dh - demo_height) < 0.006)[valid].sum()
+        if (visible & valid).sum() < 0.35 * max(own, 1) or (visible & valid).sum() < 16:
             return 0.0, 0.0
         valid &= visible
     if valid.sum() < 16:
