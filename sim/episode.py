@@ -136,15 +136,16 @@ def resolve(task: TaskSpec, variant_name: str) -> tuple[TaskSpec, Variant, Inter
     return task, get_variant(variant_name, task), task.interaction
 
 
-def exercised(task: TaskSpec, config: EpisodeConfig, interaction: Interaction) -> list[str]:
-    """The capabilities of Table 4.1 an episode puts to the test."""
+def exercised(task: TaskSpec, config: EpisodeConfig) -> list[str]:
+    """The capabilities of Table 4.1 an episode puts to the test: the positioning its task file
+    names, and classification, turn-taking and user intervention where the robot met them."""
+    _, variant, interaction = resolve(task, config.variant)
     caps = [c for c in ("relative-positioning", "absolute-positioning") if c in task.capabilities]
     if config.classify or interaction.classify:
         caps.append("classification")
     if interaction.turns != "none":
         caps.append("turn-taking")
-    if interaction.tutor or get_variant("standard" if task.variant(config.variant) else config.variant,
-                                        task).undo_after:
+    if interaction.tutor or variant.undo_after:
         caps.append("user-intervention")
     return caps
 
@@ -220,7 +221,7 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     learned and the reproduction result, for pictures."""
     t0 = time.perf_counter()
     spec = task
-    task, _, interaction = resolve(spec, config.variant)
+    task, _, _ = resolve(spec, config.variant)
     demo = demonstrate(task, config)
     t1 = time.perf_counter()
     learned = learn(demo, config.learn)
@@ -230,7 +231,7 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     out = reproduce(task, learned, config, progress, keep, demo.calibration.table_points)
     t3 = time.perf_counter()
     return {"task": task.name, "mode": config.mode, "seed": config.seed, "variant": config.variant,
-            "success": out["success"], "exercised": exercised(spec, config, interaction),
+            "success": out["success"], "exercised": exercised(spec, config),
             "tutor": out.get("tutor", []),
             "operations": out["steps"], "score": out["score"], "reproduction": out["reproduction"],
             **({"final_supports": out["final_supports"]} if "final_supports" in out else {}),
