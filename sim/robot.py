@@ -1,4 +1,4 @@
-"""The Franka Panda of the simulated tabletop: trajectories, inverse kinematics, grasping.
+"""The Franka Panda of the simulated tabletop: trajectories, grasping (kinematics: :mod:`sim.kinematics`).
 
 :class:`Panda` carries out :class:`vsl.geometry.PickPlace` commands the way section
 4.4 of the VSL chapter describes: a Cartesian trajectory from :mod:`vsl.trajectory`
@@ -96,7 +96,6 @@ from __future__ import annotations
 import math
 import os
 import time
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -109,6 +108,7 @@ from vsl.geometry import PickPlace, Pose, angle_difference
 from vsl.trajectory import (PickPlaceTrajectory, Segment, TrajectoryParams, cubic_time_scaling,
                             pick_and_place_trajectory)
 from vsl.world import ExecutionReport
+from sim.kinematics import IkSolution, PandaKinematics  # noqa: F401  (IkSolution: part of this module's API)
 
 #: Joint indices of the seven arm joints and the two finger joints; link indices of
 #: the hand and of the grasp point (``panda_grasptarget``).
@@ -138,199 +138,6 @@ def gripper_yaw_for_box(object_yaw: float, size_x: float, size_y: float) -> floa
     ``object_yaw`` is the direction of its local x axis on the table.
     """
     return object_yaw + math.pi / 2 if size_y <= size_x else object_yaw
-
-
-# -- kinematics ---------------------------------------------------------------------------
-def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _transform(rotation: np.ndarray, translation) -> np.ndarray:
-    t = np.eye(4)
-    t[:3, :3] = rotation
-    t[:3, 3] = translation
-    return t
-
-
-@dataclass(frozen=True)
-class IkSolution:
-    """Joint angles and how far their grasp point is from the target (m, rad)."""
-
-    q: np.ndarray
-    position_error: float
-    rotation_error: float
-
-
-class PandaKinematics:
-    """Forward and inverse kinematics of the arm's chain, read from the URDF.
-
-    Every revolute joint of the Panda turns about its local z axis; the chain runs
-    from ``panda_link0`` through the seven arm joints to ``panda_grasptarget``.
-    """
-
-    def __init__(self, urdf: str, base: Pose, base_link: str = "panda_link0",
-                 tip_link: str = "panda_grasptarget"):
-        root = ET.parse(urdf).getroot()
-        by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
-        chain = []
-        link = tip_link
-        while link != base_link:
-            if link not in by_child:
-                raise VslError(f"{urdf}: no joint chain from {base_link!r} to {tip_link!r}")
-            joint = by_child[link]
-            chain.append(joint)
-            link = joint.find("parent").get("link")
-        chain.reverse()
-        pending = _transform(_rpy_matrix(0.0, 0.0, base.yaw), [base.x, base.y, base.z])
-        origins, lower, upper = [], [], []
-        for joint in chain:
-            o = joint.find("origin")
-            xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
-            rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
-            local = _transform(_rpy_matrix(*rpy), xyz)
-            if joint.get("type") == "fixed":
-                pending = pending @ local
-                continue
-            axis = [float(v) for v in joint.find("axis").get("xyz").split()]
-            if joint.get("type") != "revolute" or not np.allclose(axis, [0.0, 0.0, 1.0]):
-                raise VslError(f"{urdf}: joint {joint.get('name')!r} is not a revolute joint about z")
-            limit = joint.find("limit")
-            origins.append(pending @ local)
-            pending = np.eye(4)
-            lower.append(float(limit.get("lower")))
-            upper.append(float(limit.get("upper")))
-        self._origins = origins
-        self._tip = pending
-        self.lower = np.array(lower)
-        self.upper = np.array(upper)
-        self.dof = len(origins)
-
-    def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t = np.eye(4)
-        axes = np.empty((self.dof, 3))
-        points = np.empty((self.dof, 3))
-        for i, origin in enumerate(self._origins):
-            t = t @ origin
-            axes[i] = t[:3, 2]
-            points[i] = t[:3, 3]
-            c, s = math.cos(q[i]), math.sin(q[i])
-            x, y = t[:3, 0].copy(), t[:3, 1].copy()
-            t[:3, 0] = c * x + s * y
-            t[:3, 1] = -s * x + c * y
-        return t @ self._tip, axes, points
-
-    def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Position (3,) and rotation matrix (3, 3) of the grasp point at joints ``q``."""
-        t, _, _ = self._chain(np.asarray(q, dtype=float))
-        return t[:3, 3].copy(), t[:3, :3].copy()
-
-    def pose(self, q) -> Pose:
-        """Grasp-point pose at ``q``; yaw is the closing direction (hand y axis)."""
-        pos, rot = self.fk(q)
-        return Pose(float(pos[0]), float(pos[1]), float(pos[2]), math.atan2(rot[1, 1], rot[0, 1]))
-
-    @staticmethod
-    def _rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """Half the sum of ``current[:, i] x target[:, i]``: the small rotation taking current to target."""
-        m = target @ current.T
-        return 0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])
-
-    def solve_many(self, position: np.ndarray, rotation: np.ndarray, seeds: np.ndarray, iterations: int = 30,
-                   damping: float = 0.03, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Damped least squares from many seeds at once, shape (S, dof).
-
-        Returns the solutions and their position and rotation errors, each (S,).
-        The damping is lowered over the iterations for a precise finish.
-        """
-        q = np.array(seeds, dtype=float)
-        lo, hi = self.lower + margin, self.upper - margin
-        for it in range(iterations):
-            lam = damping if it < iterations - 6 else damping * 0.1
-            t, axes, points = self._chain_many(q)
-            tip = t[:, :3, 3]
-            e = np.empty((len(q), 6))
-            e[:, :3] = position - tip
-            e[:, 3:] = self._rotation_error_many(t[:, :3, :3], rotation)
-            arm = tip[:, None, :] - points
-            jac = np.empty((len(q), 6, self.dof))
-            jac[:, :3] = np.cross(axes, arm).transpose(0, 2, 1)
-            jac[:, 3:] = axes.transpose(0, 2, 1)
-            a = jac @ jac.transpose(0, 2, 1) + (lam * lam) * np.eye(6)
-            dq = (jac.transpose(0, 2, 1) @ np.linalg.solve(a, e[:, :, None]))[:, :, 0]
-            q = np.clip(q + dq, lo, hi)
-        t, _, _ = self._chain_many(q)
-        pos_err = np.linalg.norm(position - t[:, :3, 3], axis=1)
-        rot_err = np.linalg.norm(self._rotation_error_many(t[:, :3, :3], rotation), axis=1)
-        return q, pos_err, rot_err
-
-    def _chain_many(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        n = len(q)
-        t = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-        axes = np.empty((n, self.dof, 3))
-        points = np.empty((n, self.dof, 3))
-        c, s = np.cos(q), np.sin(q)
-        for i, origin in enumerate(self._origins):
-            t = t @ origin
-            axes[:, i] = t[:, :3, 2]
-            points[:, i] = t[:, :3, 3]
-            x, y = t[:, :3, 0].copy(), t[:, :3, 1].copy()
-            t[:, :3, 0] = c[:, i, None] * x + s[:, i, None] * y
-            t[:, :3, 1] = -s[:, i, None] * x + c[:, i, None] * y
-        return t @ self._tip, axes, points
-
-    @staticmethod
-    def _rotation_error_many(current: np.ndarray, target: np.ndarray) -> np.ndarray:
-        m = target @ current.transpose(0, 2, 1)
-        return 0.5 * np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], axis=1)
-
-    def solve(self, position: np.ndarray, rotation: np.ndarray, q0, iterations: int = 2,
-              damping: float = 0.01, posture: np.ndarray | None = None, posture_gain: float = 0.5,
-              margin: float = 0.05, max_posture_step: float = 0.02) -> IkSolution:
-        """Damped least squares from ``q0``; ``posture`` steers the null space.
-
-        The posture pull is projected into the null space of the task Jacobian, so it
-        does not bias the grasp point, and limited to ``max_posture_step`` rad per
-        iteration; joints are kept ``margin`` inside their limits and pushed away from
-        them when closer than 0.3 rad.
-        """
-        q = np.array(q0, dtype=float)
-        lo, hi = self.lower + margin, self.upper - margin
-        damp = damping * damping * np.eye(6)
-        e = np.empty(6)
-        jac = np.empty((6, self.dof))
-        for _ in range(iterations):
-            t, axes, points = self._chain(q)
-            tip = t[:3, 3]
-            e[:3] = position - tip
-            e[3:] = self._rotation_error(t[:3, :3], rotation)
-            arm = tip - points
-            jac[0] = axes[:, 1] * arm[:, 2] - axes[:, 2] * arm[:, 1]
-            jac[1] = axes[:, 2] * arm[:, 0] - axes[:, 0] * arm[:, 2]
-            jac[2] = axes[:, 0] * arm[:, 1] - axes[:, 1] * arm[:, 0]
-            jac[3:] = axes.T
-            pinv = jac.T @ np.linalg.inv(jac @ jac.T + damp)
-            dq = pinv @ e
-            if posture is not None:
-                pull = posture - q
-                pull += np.where(q < lo + 0.3, lo + 0.3 - q, 0.0) + np.where(q > hi - 0.3, hi - 0.3 - q, 0.0)
-                # Exact projector onto the null space of the task Jacobian (from its SVD), so
-                # the posture pull cannot leak into the grasp point's motion.
-                _, sv, vt = np.linalg.svd(jac)
-                rows = vt[: int(np.sum(sv > 1e-6 * sv[0]))]
-                step = posture_gain * (pull - rows.T @ (rows @ pull))
-                size = float(np.max(np.abs(step)))
-                if size > max_posture_step:
-                    step *= max_posture_step / size
-                dq += step
-            q = np.clip(q + dq, lo, hi)
-        t, _, _ = self._chain(q)
-        return IkSolution(q, float(np.linalg.norm(position - t[:3, 3])),
-                          float(np.linalg.norm(self._rotation_error(t[:3, :3], rotation))))
 
 
 # -- configuration ---------------------------------------------------------------------------
