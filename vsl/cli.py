@@ -143,9 +143,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  operation {op['operation']}: {'ok  ' if op['succeeded'] else 'FAIL'} "
               f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
               + (f", {err:.1f} mm off" if err is not None else "") + (f" ({op['reason']})" if op["reason"] else ""))
+    for t in result.get("tutor", []):
+        print(f"  the tutor, after the robot's turn {t['after']}: moved {t['object']} onto {t['support']}")
+    rep = result["reproduction"]
+    seen = (f"; {rep['waits']} waits, the robot saw the tutor do operation(s) "
+            f"{', '.join(map(str, rep['tutor_operations']))}" if rep.get("tutor_operations") else
+            f"; {rep['waits']} waits" if rep.get("waits") else "")
     t = result["timings"]
     print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
-          f"({sum(o['succeeded'] for o in ops)}/{len(task.demo_operations)} operations; "
+          f"({sum(o['succeeded'] for o in ops)}/{len(ops)} robot operations{seen}; "
           f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
     return 0 if result["success"] else 2
 
@@ -159,6 +165,8 @@ def _print_symbolic(name: str, args: argparse.Namespace, result: dict) -> int:
         print(f"  step {st['step']}: {'ok  ' if st['ok'] else 'FAIL'} {st['action']} "
               f"(moved {truth.get('moved', '-')} onto {truth.get('support', '-')})"
               + (f" - {st['reason']}" if st["reason"] else "") + ("  [after replanning]" if st["replanned_after"] else ""))
+    for tm in result.get("tutor", []):
+        print(f"  the tutor, after the robot's turn {tm['after']}: moved {tm['object']} onto {tm['support']}")
     t = result["timings"]
     print(f"{name} symbolic seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
           f"({len(result['operations'])} steps, {rep['replans']} replans; planning {rep['planning_s']:.2f} s, "
