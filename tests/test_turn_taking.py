@@ -114,3 +114,11 @@ def test_user_intervention_moves_the_tower_to_the_third_base():
     assert r["tutor"] == [{"after": 0, "object": "small", "support": "base3"}]
     assert [p["length"] for p in r["reproduction"]["plans"]] == [6]
     assert {rel["reference"] for rel in r["score"]["relations"] if rel["object"] == "large"} == {"base3"}
+
+
+def test_domino_in_turns_with_the_tutor_planned():
+    # tiles whose mean colours are alike are told apart cell by cell, so each is its own type
+    r = run_episode(load_task("domino"), EpisodeConfig(mode="symbolic", seed=0))
+    assert r["success"], (r["score"], r["reproduction"]["message"])
+    assert [o["truth"]["moved"] for o in r["operations"]] == ["t34", "t56"]
+    assert r["reproduction"]["waits"] == 2

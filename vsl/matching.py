@@ -348,6 +348,28 @@ def _seen_at(view: TopView, height: float) -> np.ndarray:
     return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
 
 
+def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int = 3) -> float:
+    """How differently coloured two aligned patches are: the distance of their mean (a*, b*)
+    colours, cell by cell on a coarse grid, the median over the cells. A two-coloured tile and
+    another in two other colours can have the same mean colour; they differ cell by cell."""
+    n = valid.shape[0]
+    edges = np.linspace(0, n, cells + 1).astype(int)
+    diffs = []
+    for i in range(cells):
+        for j in range(cells):
+            m = valid[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
+            if m.sum() < max(4, 0.1 * m.size):
+                continue
+            d = dlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
+            w = wlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
+            diffs.append(float(np.linalg.norm(d - w)))
+    if not diffs:
+        d = dlab[valid][:, 1:].astype(np.float32).mean(0)
+        w = wlab[valid][:, 1:].astype(np.float32).mean(0)
+        return float(np.linalg.norm(d - w))
+    return float(np.median(diffs))
+
+
 def frame_centre(observation: ObservationLike) -> np.ndarray:
     """Where the adaptive frame grows around: an object's own centre, or for a place the
     middle of its context (the reference the object is put against), so that a bigger frame
@@ -418,9 +440,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     y = wpatch[valid].astype(np.float32)
     drgb = cv2.warpPerspective(demo.rgb, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     wrgb = cv2.warpPerspective(world.rgb, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-    dlab = cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB)[valid][:, 1:].astype(np.float32).mean(0)
-    wlab = cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB)[valid][:, 1:].astype(np.float32).mean(0)
-    chroma = float(np.linalg.norm(dlab - wlab))
+    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid)
     x -= x.mean()
     y -= y.mean()
     den = float(np.sqrt((x * x).sum() * (y * y).sum()))
