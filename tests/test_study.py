@@ -241,8 +241,8 @@ def test_compare_rejects_an_unknown_task_or_variant_and_writes_nothing(tmp_path)
     assert not out.exists() and not js.exists()
 
 
-@pytest.mark.slow
 def test_compare_writes_its_folder(tmp_path):
+    # the smallest real study: one task, one seed, both modes (about 20 s)
     r = run("compare", "roof-placement", "--seeds", "1", "--out", "tmp", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("| task | mode | variant |") and r.stdout.count("| roof-placement |") == 2
