@@ -279,7 +279,7 @@ def _infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicM
             break
         floating = [t for t in things.values() if t.kind == "object" and t.bottom > params.z_tol
                     and support_of(t, things, params) == TABLE]
-        cands = [model.instance(m) for m in pending]
+        cands = [model.instance(m) for m in pending if model.instance(m).kind == "object"]
         # what rests on a hidden thing is smaller than it (the tower of Hanoi's rule); a thing
         # resting on something smaller than any missing one rests on something never shown
         options = [(x, [c for c in cands if c.size[0] * c.size[1] > x.area]) for x in floating]
