@@ -289,7 +289,13 @@ def reproduce_symbolic(world: World, model: SymbolicModel, calibrator: Calibrato
     pddl_paths = None
     replanned = False
     while True:
-        problem = problem_for(model, perceived, goal)
+        try:
+            problem = problem_for(model, perceived, goal)
+        except VslError as e:
+            if not steps:
+                raise
+            return SymbolicResult(tuple(steps), tuple(plans), replans, False, time.perf_counter() - t0, pddl_paths,
+                                  f"cannot replan: {e}", first_view=first_view, waits=waits)
         result, domain, read_problem, paths = _plan(model, problem, folder, params)
         pddl_paths = pddl_paths or paths
         plans.append(result)

@@ -195,7 +195,7 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
             # under something that rests on it, only parts show (the camera may see one end
             # only): such an object lies centred under what rests on it
             above = [t for t in things.values() if t.kind == "object" and abs(t.bottom - level) < 0.005
-                     and np.linalg.norm(t.centre - allpts.mean(0)) < longest]
+                     and _inside(t.polygon, allpts, 0.015).mean() > 0.2]
             if above:
                 t = min(above, key=lambda t: np.linalg.norm(t.centre - allpts.mean(0)))
                 d = np.array([np.cos(t.yaw), np.sin(t.yaw)])
