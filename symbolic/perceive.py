@@ -172,9 +172,6 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
         if sel.sum() * res * res < min_area:
             continue
         pts = xy[sel]
-        if any(abs(f[0] - level) < 2 * level_tol and np.min(np.linalg.norm(f[1].mean(0) - pts.mean(0))) < longest
-               for f in found):
-            continue  # the same object seen a level lower or higher
         # pieces of one object: cluster the points within an object's length
         grid = np.round((pts - pts.min(0)) / res).astype(int)
         img = np.zeros(grid.max(0)[::-1] + 1, np.uint8)
@@ -207,6 +204,9 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
                         float(np.degrees(t.yaw))
             if min(w, l) < 0.02 or max(w, l) > longest:
                 continue
+            if any(abs(f[0] - level) < 2 * level_tol and np.linalg.norm(np.subtract(f[2], (cx, cy))) < 0.02
+                   for f in found):
+                continue  # the same object, seen at the next level
             found.append((level, allpts, (cx, cy), (w, l), ang))
     out = []
     for k, (level, pts, (cx, cy), (w, l), ang) in enumerate(sorted(found, key=lambda f: -f[3][0] * f[3][1])):
