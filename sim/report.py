@@ -498,8 +498,9 @@ def rerun_pictures(task: str, episode: dict) -> dict[str, np.ndarray]:
                                                variant=episode["variant"]), keep=keep)
     pictures = episode_pictures(keep)
     out = {}
-    if "before_after.png" in pictures:
-        out["before_after.png"] = pictures["before_after.png"]
+    for name in ("before_after.png", "steps.png"):  # steps: what the robot saw after each operation
+        if name in pictures:
+            out[name] = pictures[name]
     match = match_picture(keep, pictures)
     if match is not None:
         out["match.png"] = match

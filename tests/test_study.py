@@ -251,5 +251,6 @@ def test_compare_writes_its_folder(tmp_path):
                  "success_by_mode.png", "trajectory.png", "roof-placement-before_after.png",
                  "roof-placement-match.png"):
         assert (out / name).is_file(), name
+    assert (out / "roof-placement-steps.png").is_file()  # the first episode shown is a symbolic one
     assert len(json.loads((out / "episodes.json").read_text())) == 2
     assert "roof-placement: not in the paper's Table 4.1" in (out / "capabilities.md").read_text()
