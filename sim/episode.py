@@ -95,12 +95,15 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
                                                       progress=progress, turns=interaction.turns)
         if keep is not None:
             keep["result"] = result
-            final = world.observe()
-            keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
+            keep["final_view"] = _final_view(world, calibrator, learned.views[0].canvas)
         steps = []
         executed = 0
         for step in result.steps:
             entry = step.to_dict()
+            if step.operation == 0:  # nothing it knew was in view: no operation to judge
+                entry["succeeded"] = False
+                steps.append(entry)
+                continue
             op = task.demo_operations[step.operation - 1]
             entry["expected"] = {"object": op.object, "relation": "on" if op.on else "near" if op.near else "at",
                                  "reference": op.on or op.near or "table"}
@@ -150,6 +153,12 @@ def exercised(task: TaskSpec, config: EpisodeConfig) -> list[str]:
     return caps
 
 
+def _final_view(world: SimWorld, calibrator: FiducialCalibrator, canvas) -> TopView:
+    """What the camera shows at the end, for pictures."""
+    final = world.observe()
+    return TopView.from_snapshot(final, calibrator(final), canvas)
+
+
 def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
     rng = np.random.default_rng([config.seed, 2])
     _, variant, interaction = resolve(task, config.variant)
@@ -189,8 +198,7 @@ def _reproduce_symbolic(task: TaskSpec, learned: LearnedTask, config: EpisodeCon
                                     user_problem=config.problem_file, progress=progress, turns=interaction.turns)
         if keep is not None:
             keep.update(result=result, model=model, first_view=result.first_view)
-            final = world.observe()
-            keep["final_view"] = TopView.from_snapshot(final, calibrator(final), learned.views[0].canvas)
+            keep["final_view"] = _final_view(world, calibrator, learned.views[0].canvas)
         steps = []
         executed = 0
         for step in result.steps:
