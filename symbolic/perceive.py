@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symbolic.learn import Instance, SymbolicModel
-from symbolic.things import TABLE, Atom, Thing, relations, support_of
+from symbolic.things import TABLE, Atom, Thing, inside, relations, support_of
 from vsl.homography import apply
 from vsl.matching import MatchParams, candidate_height, find_all
 from vsl.view import TopView
@@ -156,9 +156,9 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
     explained = np.zeros(len(xy), bool)
     for t in things.values():
         poly = t.polygon.astype(np.float32).reshape(-1, 1, 2)
-        inside = np.array([cv2.pointPolygonTest(poly, (float(x), float(y)), True) > -0.004 for x, y in xy]) \
+        covered = np.array([cv2.pointPolygonTest(poly, (float(x), float(y)), True) > -0.004 for x, y in xy]) \
             if len(xy) < 4000 else _inside(t.polygon, xy, 0.004)
-        explained |= inside & (heights <= t.top + 0.004)
+        explained |= covered & (heights <= t.top + 0.004)
     xy, heights = xy[~explained], heights[~explained]
     res = view.canvas.resolution
     if len(xy) * res * res < min_area:
@@ -209,13 +209,12 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
                 continue  # the same object, seen at the next level
             found.append((level, allpts, (cx, cy), (w, l), ang))
     out = []
+    chain = size_chain(model)
     for k, (level, pts, (cx, cy), (w, l), ang) in enumerate(sorted(found, key=lambda f: -f[3][0] * f[3][1])):
         yaw = np.radians(ang) if w >= l else np.radians(ang + 90)
         centre = np.array([cx, cy])
-        below = [t.top for t in things.values() if t.top < level - 0.005 and
-                 cv2.pointPolygonTest(t.polygon.astype(np.float32).reshape(-1, 1, 2), (float(cx), float(cy)), False) >= 0]
+        below = [t.top for t in things.values() if t.top < level - 0.005 and inside(centre, t.polygon)]
         thickness = level - max(below, default=0.0)
-        chain = size_chain(model)
         if chain is not None:
             # what lies under it may not be perceived yet: take the stack's members' thickness
             thickness = float(np.median([model.instance(n).thickness for n in chain[1:]]))
@@ -288,11 +287,8 @@ def _infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicM
             break
         x, bigger = min(options, key=lambda o: o[0].bottom)
         pick = min(bigger, key=lambda c: c.size[0] * c.size[1])
-        poly0 = pick.polygon - pick.polygon.mean(0) if pick.polygon is not None else np.zeros((4, 2))
-        c, s = np.cos(x.yaw - pick.observation_yaw), np.sin(x.yaw - pick.observation_yaw)
-        poly = poly0 @ np.array([[c, s], [-s, c]]) + x.centre
         things[pick.name] = Thing(pick.name, pick.type, "object", x.centre.copy(), x.yaw, pick.size, x.bottom,
-                                  pick.thickness, poly)
+                                  pick.thickness, _footprint(pick, x.centre, x.yaw))
         inferred.append(pick.name)
     # a flat landmark hidden under what stands on it: something rests at the landmark's height
     for name in [m for m in missing if m not in inferred]:
@@ -304,10 +300,8 @@ def _infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicM
         if not resting:
             continue
         x = min(resting, key=lambda t: t.bottom)
-        poly0 = inst.polygon - inst.polygon.mean(0)
-        c, s = np.cos(x.yaw - inst.observation_yaw), np.sin(x.yaw - inst.observation_yaw)
-        things[name] = Thing(name, inst.type, "landmark", x.centre.copy(), inst.observation_yaw + (x.yaw - inst.observation_yaw),
-                             inst.size, inst.top, inst.top, poly0 @ np.array([[c, s], [-s, c]]) + x.centre)
+        things[name] = Thing(name, inst.type, "landmark", x.centre.copy(), x.yaw,
+                             inst.size, inst.top, inst.top, _footprint(inst, x.centre, x.yaw))
         inferred.append(name)
     return inferred
 
