@@ -24,6 +24,7 @@ import numpy as np
 
 from symbolic.model import Domain, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, RelationParams, Thing, relations
+from vsl.calibration import Canvas
 from vsl.landmarks import Landmark, detect_landmarks
 from vsl.learning import Footprint, LearnedOperation, LearnedTask, Observation
 from vsl.matching import MatchParams, find_all
@@ -62,6 +63,7 @@ class SymbolicModel:
     on_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where a stacked object sits in its support's frame
     # where each object was put on a flat landmark (several share one, as sorted into a bin)
     pad_offsets: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
+    canvas: Canvas | None = None  # the table canvas the model's observations (and every view) are drawn on
 
     def offset_on(self, obj: str, support: str) -> tuple[float, float, float]:
         for o, sup, off in self.pad_offsets:
@@ -133,12 +135,13 @@ def _common_type(types: set[str], instances: dict[str, Instance]) -> str:
     return kinds.pop() if len(kinds) == 1 else "object"
 
 
-def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
-                match: MatchParams | None = None, params: RelationParams | None = None) -> SymbolicModel:
-    """Lift a learned demonstration into a typed domain, a goal and the demonstrated states."""
+def build_model(learned: LearnedTask, match: MatchParams | None = None,
+                params: RelationParams | None = None) -> SymbolicModel:
+    """Lift a learned demonstration into a typed domain, a goal and the demonstrated states
+    (what it needs of the calibration, where the fiducials lie, travels in ``learned``)."""
     match = match or MatchParams()
     params = params or RelationParams()
-    landmarks = detect_landmarks(learned, fiducial_points)
+    landmarks = detect_landmarks(learned, learned.fiducial_points)
     tracks = _track(learned)
     first_view = learned.views[0]
 
@@ -318,7 +321,7 @@ def build_model(learned: LearnedTask, fiducial_points: np.ndarray | None = None,
         o = np.array(on_offsets)
         on_offset = (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
     return SymbolicModel(domain, tuple(instances.values()), tuple(kinds), goal, states, tuple(demo_plan), params,
-                         tuple(landmarks), on_offset, tuple(pads))
+                         tuple(landmarks), on_offset, tuple(pads), learned.canvas)
 
 
 def _lift(atoms: frozenset[Atom], sub: dict[str, str]) -> frozenset[Atom]:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vsl.settings import RelationParams
 from vsl.geometry import wrap_angle
 
 Atom = tuple[str, ...]
@@ -75,14 +76,6 @@ class PlacementKind:
 
     def slot(self, ref: Thing) -> tuple[np.ndarray, float]:
         return ref.to_world(self.offset)
-
-
-@dataclass(frozen=True)
-class RelationParams:
-    z_tol: float = 0.008
-    xy_tol: float = 0.02
-    yaw_tol: float = math.radians(15.0)
-    size_margin: float = 0.9
 
 
 def inside(point: np.ndarray, polygon: np.ndarray, margin: float = 0.0) -> bool:

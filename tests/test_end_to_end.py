@@ -3,12 +3,12 @@
 
 import pytest
 
-from sim.episode import EpisodeConfig, run_episode
+from sim.experiments.episode import EpisodeConfig, run_episode
 from sim.taskspec import load_task
 
 
 def episode(task, **kw):
-    return run_episode(load_task(task), EpisodeConfig(**kw))
+    return run_episode(load_task(task), EpisodeConfig(**kw)).to_dict()
 
 
 def test_symbolic_hanoi_plans_seven_legal_moves_and_succeeds():
@@ -35,7 +35,7 @@ def test_intervention_is_noticed_and_the_robot_replans():
     r = episode("tower-of-hanoi", mode="symbolic", seed=2, variant="intervention")
     assert r["success"], r["score"]
     assert r["reproduction"]["replans"] >= 1
-    assert not r["operations"][0]["ok"]  # the tutor undid it, and the robot saw that
+    assert not r["operations"][0]["believed"]  # the tutor undid it, and the robot saw that
 
 
 def test_from_midway_the_plan_is_the_optimal_rest_and_from_the_goal_it_is_empty():
@@ -54,7 +54,7 @@ def test_camera_moved_between_demonstration_and_reproduction():
 @pytest.mark.parametrize("task", ["tower-of-hanoi", "alphabet-ordering", "roof-placement"])
 @pytest.mark.parametrize("mode", ["direct", "symbolic"])
 def test_nineteen_of_twenty_seeds(task, mode):
-    from sim.study import compare
+    from sim.experiments.study import compare
 
     rows = compare(task, 20, modes=(mode,))["summary"]
     assert rows[0]["successes"] >= 19, rows
@@ -62,7 +62,7 @@ def test_nineteen_of_twenty_seeds(task, mode):
 
 @pytest.mark.slow
 def test_view_invariance_on_twenty_seeds():
-    from sim.study import compare
+    from sim.experiments.study import compare
 
     rows = compare("alphabet-ordering", 20, variants=("camera-moved",), modes=("direct",))["summary"]
     assert rows[0]["successes"] >= 19, rows
@@ -72,12 +72,12 @@ def test_view_invariance_on_twenty_seeds():
 def test_a_user_edited_goal_is_executed(tmp_path):
     """Write the problem, change the goal to the third base, execute it through the problem file."""
     from symbolic.learn import build_model
-    from sim.episode import demonstrate
+    from sim.experiments.episode import demonstrate
     from vsl.learning import learn
 
     task = load_task("tower-of-hanoi")
     demo = demonstrate(task, EpisodeConfig(seed=0))
-    model = build_model(learn(demo), demo.calibration.table_points)
+    model = build_model(learn(demo))
     # the base the demonstration left empty at the end is the third one
     bases = [i.name for i in model.instances if i.kind == "landmark"]
     target = next(b for b in bases if not any(a[2] == b for a in model.goal) and
@@ -88,7 +88,7 @@ def test_a_user_edited_goal_is_executed(tmp_path):
     objects = " ".join(f"{i.name} - {i.type}" for i in model.instances)
     edited.write_text(f"(define (problem edited) (:domain {model.domain.name})\n"
                       f"  (:objects table - surface {objects})\n  (:init)\n  (:goal (and\n{goal})))\n")
-    r = run_episode(task, EpisodeConfig(seed=0, mode="symbolic", problem_file=edited))
+    r = run_episode(task, EpisodeConfig(seed=0, mode="symbolic", problem_file=edited)).to_dict()
     assert r["success"]
     assert r["final_supports"]["large"] == "base3"
     assert r["final_supports"]["medium"] == "large" and r["final_supports"]["small"] == "medium"
@@ -105,9 +105,10 @@ def test_symbolic_roof_placement_puts_the_third_roof_below_a_free_body():
 
 def test_without_the_adaptive_frame_the_third_roof_goes_to_a_house_that_has_one():
     from vsl.matching import MatchParams
+    from vsl.settings import Settings
 
     on = episode("roof-placement", mode="direct", seed=3)
-    off = episode("roof-placement", mode="direct", seed=3, match=MatchParams(adaptive=False))
+    off = episode("roof-placement", mode="direct", seed=3, settings=Settings(match=MatchParams(adaptive=False)))
     assert on["success"], on["score"]
     assert not off["success"]
     # the first two roofs land on houses either way; it is the third that needs the bigger frame

@@ -7,7 +7,7 @@ rendered start world; the full runs with the arm are marked slow."""
 import numpy as np
 import pytest
 
-from sim.episode import EpisodeConfig, _world, demonstrate, resolve, run_episode
+from sim.experiments.episode import EpisodeConfig, _world, demonstrate, resolve, run_episode
 from sim.taskspec import load_task
 from symbolic.bridge import problem_for
 from symbolic.learn import build_model
@@ -24,7 +24,7 @@ def hanoi_model():
     task = load_task("tower-of-hanoi")
     demo = demonstrate(task, EpisodeConfig(seed=0))
     learned = learn(demo)
-    return task, learned, build_model(learned, demo.calibration.table_points)
+    return task, learned, build_model(learned)
 
 
 @pytest.mark.parametrize("variant,disks,moves", [("four-disks", 4, 15), ("five-disks", 5, 31)])
@@ -53,7 +53,7 @@ def test_unseen_disks_are_found_and_the_plan_has_the_optimal_length(hanoi_model,
 @pytest.mark.slow
 @pytest.mark.parametrize("variant,moves", [("four-disks", 15), ("five-disks", 31)])
 def test_more_disks_than_shown_are_stacked_with_the_arm(variant, moves):
-    r = run_episode(load_task("tower-of-hanoi"), EpisodeConfig(mode="symbolic", seed=0, variant=variant))
+    r = run_episode(load_task("tower-of-hanoi"), EpisodeConfig(mode="symbolic", seed=0, variant=variant)).to_dict()
     assert r["success"], r["score"]
     assert r["reproduction"]["plans"][0]["length"] == moves
     sizes = {"tiny": 1, "small": 2, "medium": 3, "large": 4, "xlarge": 5}

@@ -3,7 +3,7 @@ each one is demonstrated, learned and reproduced by direct replay on seed 0."""
 
 import pytest
 
-from sim.episode import EpisodeConfig, run_episode
+from sim.experiments.episode import EpisodeConfig, run_episode
 from sim.taskspec import load_task
 from vsl.cli import main
 
@@ -50,7 +50,7 @@ def test_vsl_tasks_lists_them(capsys):
 
 @pytest.mark.parametrize("name", NEW_TASKS)
 def test_direct_replay_on_seed_0_succeeds(name):
-    r = run_episode(load_task(name), EpisodeConfig(mode="direct", seed=0))
+    r = run_episode(load_task(name), EpisodeConfig(mode="direct", seed=0)).to_dict()
     assert r["success"], r["score"]
     assert len(r["operations"]) == len(load_task(name).demo_operations)
     assert all(o["succeeded"] for o in r["operations"]), [o.get("reason") for o in r["operations"]]

@@ -164,7 +164,7 @@ def test_result_helpers():
 
 
 def test_benchmark_model_is_the_hand_written_one_and_runs():
-    from sim.bench_planning import hanoi_model, run
+    from sim.experiments.bench_planning import hanoi_model, run
 
     assert hanoi_model(4) == hanoi(("d1", "d2", "d3", "d4"))
     lines: list[str] = []

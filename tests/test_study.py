@@ -9,10 +9,10 @@ import sys
 import cv2
 import pytest
 
-from sim.report import (CSV_COLUMNS, capabilities_csv, capability_matrix, chart_size, paper_lines, paper_table_4_1,
-                        representative_pick_place, results_csv, results_markdown, success_chart, write_charts,
-                        write_tables)
-from sim.study import ProgressBar, _episode, differences, jobs_for, knows_variant, summarise, wilson
+from sim.experiments.charts import chart_size, representative_pick_place, success_chart
+from sim.experiments.report import (CSV_COLUMNS, capabilities_csv, capability_matrix, paper_lines, paper_table_4_1,
+                                    results_csv, results_markdown, write_charts, write_tables)
+from sim.experiments.study import ProgressBar, _episode, differences, jobs_for, knows_variant, summarise, wilson
 
 HANOI_CAPS = ["relative-positioning", "absolute-positioning", "turn-taking", "user-intervention"]
 CAPS = {"tower-of-hanoi": HANOI_CAPS, "alphabet-ordering": ["relative-positioning", "absolute-positioning"],
@@ -21,9 +21,10 @@ CAPS = {"tower-of-hanoi": HANOI_CAPS, "alphabet-ordering": ["relative-positionin
 
 def ep(task="tower-of-hanoi", mode="symbolic", seed=0, variant="standard", success=True, ops=(True, True),
        planning=0.0, wall=10.0, **extra):
-    operations = [{"operation": k + 1, "succeeded": ok, "reason": "" if ok else "missed",
-                   "pick": {"x": -0.2, "y": 0.02, "z": 0.03, "theta_deg": 10.0},
-                   "place": {"x": 0.0, "y": 0.02, "z": 0.05, "theta_deg": 90.0}} for k, ok in enumerate(ops)]
+    operations = [{"operation": k + 1, "succeeded": ok, "believed": ok, "reason": "" if ok else "missed",
+                   "command": {"pick": {"x": -0.2, "y": 0.02, "z": 0.03, "theta_deg": 10.0},
+                               "place": {"x": 0.0, "y": 0.02, "z": 0.05, "theta_deg": 90.0}}}
+                  for k, ok in enumerate(ops)]
     return {"task": task, "mode": mode, "seed": seed, "variant": variant, "success": success,
             "operations": operations, "score": {}, "reproduction": {"planning_s": planning} if mode == "symbolic" else {},
             "timings": {"wall_s": wall}, **extra}

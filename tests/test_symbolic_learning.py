@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sim.episode import EpisodeConfig, demonstrate
+from sim.experiments.episode import EpisodeConfig, demonstrate
 from sim.taskspec import load_task
 from symbolic import core
 from symbolic.learn import build_model
@@ -16,13 +16,13 @@ from vsl.learning import learn
 @pytest.fixture(scope="module")
 def hanoi_model():
     demo = demonstrate(load_task("tower-of-hanoi"), EpisodeConfig(seed=0))
-    return build_model(learn(demo), demo.calibration.table_points)
+    return build_model(learn(demo))
 
 
 @pytest.fixture(scope="module")
 def roof_model():
     demo = demonstrate(load_task("roof-placement"), EpisodeConfig(seed=0))
-    return build_model(learn(demo), demo.calibration.table_points)
+    return build_model(learn(demo))
 
 
 def _problem(model, k):

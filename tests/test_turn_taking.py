@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from sim.episode import EpisodeConfig, run_episode
+from sim.experiments.episode import EpisodeConfig, run_episode
 from sim.taskspec import TaskFileError, load_task, parse_task
 from vsl.calibration import Calibration, Canvas
 from vsl.interaction import WaitParams, wait_for_change
@@ -88,7 +88,7 @@ def test_tutor_moves_are_read_and_checked():
 
 
 def test_domino_in_turns_with_the_tutor():
-    r = run_episode(load_task("domino"), EpisodeConfig(mode="direct", seed=0))
+    r = run_episode(load_task("domino"), EpisodeConfig(mode="direct", seed=0)).to_dict()
     assert r["success"], r["score"]
     # the tutor laid two tiles, the robot saw each and laid the matching next one
     assert [t["object"] for t in r["tutor"]] == ["t23", "t45"]
@@ -98,7 +98,7 @@ def test_domino_in_turns_with_the_tutor():
 
 
 def test_animals_and_machines_handed_over_one_at_a_time_are_classified():
-    r = run_episode(load_task("animals-vs-machines"), EpisodeConfig(mode="direct", seed=0))
+    r = run_episode(load_task("animals-vs-machines"), EpisodeConfig(mode="direct", seed=0)).to_dict()
     assert r["success"], r["score"]
     handed = [t["object"] for t in r["tutor"]]
     moved = [o["truth"]["moved"] for o in r["operations"]]
@@ -109,7 +109,7 @@ def test_animals_and_machines_handed_over_one_at_a_time_are_classified():
 def test_user_intervention_moves_the_tower_to_the_third_base():
     # the tutor starts differently, the smallest disk onto the third base; the robot sees it,
     # takes the third base for the second, and builds the tower there in the six moves left
-    r = run_episode(load_task("tower-of-hanoi"), EpisodeConfig(mode="symbolic", seed=0, variant="user-intervention"))
+    r = run_episode(load_task("tower-of-hanoi"), EpisodeConfig(mode="symbolic", seed=0, variant="user-intervention")).to_dict()
     assert r["success"], r["score"]
     assert r["tutor"] == [{"after": 0, "object": "small", "support": "base3"}]
     assert [p["length"] for p in r["reproduction"]["plans"]] == [6]
@@ -118,7 +118,7 @@ def test_user_intervention_moves_the_tower_to_the_third_base():
 
 def test_domino_in_turns_with_the_tutor_planned():
     # tiles whose mean colours are alike are told apart cell by cell, so each is its own type
-    r = run_episode(load_task("domino"), EpisodeConfig(mode="symbolic", seed=0))
+    r = run_episode(load_task("domino"), EpisodeConfig(mode="symbolic", seed=0)).to_dict()
     assert r["success"], (r["score"], r["reproduction"]["message"])
     assert [o["truth"]["moved"] for o in r["operations"]] == ["t34", "t56"]
     assert r["reproduction"]["waits"] == 2

@@ -46,22 +46,19 @@ def cmd_tasks(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from sim.taskspec import load_task
     from sim.camera import CameraSpec
-    from sim.tutor import record_demonstration
-    from sim.world import SimWorld
+    from sim.experiments.episode import EpisodeConfig, demonstrate, resolve
+    from sim.taskspec import load_task
     from vsl.demonstration import save_demonstration
 
     task = load_task(args.task)
     camera = CameraSpec()
     if args.resolution:
         camera = camera.with_resolution(*args.resolution)
-    rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
-    with SimWorld.create(task, camera, with_robot=False) as world:
-        world.lay_out_demonstration(rng)
-        demo = record_demonstration(world.scene, task, progress=_progress(f"{task.name}: recording"))
-    demo = type(demo)(demo.calibration, demo.operations, {**demo.source, "seed": args.seed})
+    # the demonstration `vsl run TASK --seed N` learns from, fiducials included
+    demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
+                       progress=_progress(f"{task.name}: recording"))
     out = save_demonstration(args.out, demo)
     res = demo.calibration.residuals_mm()
     print(f"wrote {out}/demo.json: {len(demo)} operations, {2 * len(demo)} images; "
@@ -112,76 +109,65 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from sim.episode import EpisodeConfig, run_episode
+    from sim.experiments.episode import EpisodeConfig, run_episode
     from sim.taskspec import load_task
     from vsl.matching import MatchParams
+    from vsl.settings import PlanningParams, Settings
 
     task = load_task(args.task)
-    config = EpisodeConfig(mode=args.mode, seed=args.seed,
-                           match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
-                           classify=args.classify, variant=args.variant, planner=args.planner,
-                           problem_file=args.problem, out=args.out)
-    keep: dict = {}
-    result = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n),
-                         keep=keep)
-    steps = keep["result"].steps
-    missing = next((st for st in steps if getattr(st, "missing", None) is not None), None)
+    settings = Settings(match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
+                        planning=PlanningParams(planner=args.planner))
+    config = EpisodeConfig(mode=args.mode, seed=args.seed, settings=settings, classify=args.classify,
+                           variant=args.variant, problem_file=args.problem, out=args.out)
+    episode = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n))
+    result = episode.to_dict()
+    steps = episode.run.steps
+    missing = next((st for st in steps if st.missing is not None), None)
     if args.json:
         _write_json(args.json, result)
     folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
     if args.pictures or missing is not None:
-        _run_pictures(folder, keep)
+        _run_pictures(folder, episode)
     if missing is not None:
-        k = steps.index(missing) + 1
-        raise VslError(f"{missing.reason} (see {folder / f'step{k:02d}_not_found.png'})")
-    ops = result["operations"]
-    if args.mode == "symbolic":
-        return _print_symbolic(task.name, args, result)
-    for op in ops:
-        truth = op.get("truth", {})
-        err = truth.get("position_error_mm")
-        print(f"  operation {op['operation']}: {'ok  ' if op['succeeded'] else 'FAIL'} "
-              f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
-              + (f", {err:.1f} mm off" if err is not None else "") + (f" ({op['reason']})" if op["reason"] else ""))
-    for t in result.get("tutor", []):
-        print(f"  the tutor, after the robot's turn {t['after']}: moved {t['object']} onto {t['support']}")
+        raise VslError(f"{missing.reason} (see {folder / f'step{missing.index:02d}_not_found.png'})")
     rep = result["reproduction"]
-    seen = (f"; {rep['waits']} waits, the robot saw the tutor do operation(s) "
-            f"{', '.join(map(str, rep['tutor_operations']))}" if rep.get("tutor_operations") else
-            f"; {rep['waits']} waits" if rep.get("waits") else "")
-    t = result["timings"]
-    print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
-          f"({sum(o['succeeded'] for o in ops)}/{len(ops)} robot operations{seen}; "
-          f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s)")
-    return 0 if result["success"] else 2
-
-
-def _print_symbolic(name: str, args: argparse.Namespace, result: dict) -> int:
-    rep = result["reproduction"]
-    for p in rep["plans"]:
+    for p in rep.get("plans", []):
         print(f"  plan ({p['planner']}, {p['length']} steps, {p['seconds']:.2f} s): " + " ".join(p["actions"]))
     for st in result["operations"]:
         truth = st.get("truth") or {}
-        print(f"  step {st['step']}: {'ok  ' if st['ok'] else 'FAIL'} {st['action']} "
-              f"(moved {truth.get('moved', '-')} onto {truth.get('support', '-')})"
-              + (f" - {st['reason']}" if st["reason"] else "") + ("  [after replanning]" if st["replanned_after"] else ""))
-    for tm in result.get("tutor", []):
-        print(f"  the tutor, after the robot's turn {tm['after']}: moved {tm['object']} onto {tm['support']}")
+        err = truth.get("position_error_mm")
+        belief = "" if st["believed"] == st["succeeded"] else \
+            ("  [the robot believed it done]" if st["believed"] else "  [the robot doubted it]")
+        why = st.get("truth_reason") or st["reason"]
+        print(f"  step {st['step']}: {'ok  ' if st['succeeded'] else 'FAIL'} {st['label']}: "
+              f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
+              + (f", {err:.1f} mm off" if err is not None else "") + (f" ({why})" if why else "")
+              + ("  [after replanning]" if st["replanned_after"] else "") + belief)
+    for t in result.get("tutor", []):
+        print(f"  the tutor, after the robot's turn {t['after']}: moved {t['object']} onto {t['support']}")
+    ops = result["operations"]
+    extra = [f"{sum(o['succeeded'] for o in ops)}/{len(ops)} robot steps succeeded"]
+    if "replans" in rep:
+        extra.append(f"{rep['replans']} replans; planning {rep['planning_s']:.2f} s")
+    if rep.get("waits"):
+        extra.append(f"{rep['waits']} waits")
+    if rep.get("tutor_operations"):
+        extra.append(f"the robot saw the tutor do operation(s) {', '.join(map(str, rep['tutor_operations']))}")
     t = result["timings"]
-    print(f"{name} symbolic seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
-          f"({len(result['operations'])} steps, {rep['replans']} replans; planning {rep['planning_s']:.2f} s, "
-          f"reproduction {t['reproduction_s']:.1f} s)" + (f"; {rep['message']}" if rep["message"] else ""))
+    extra.append(f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s")
+    print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
+          f"({'; '.join(extra)})" + (f"; {rep['message']}" if rep["message"] else ""))
     if rep.get("pddl"):
         print(f"  PDDL: {' '.join(rep['pddl'])}")
     return 0 if result["success"] else 2
 
 
-def _run_pictures(folder: Path, keep: dict) -> None:
+def _run_pictures(folder: Path, episode) -> None:
     """Per step: the pick and place matches in what the robot saw, or why nothing matched."""
-    from sim.report import episode_pictures
+    from sim.experiments.pictures import episode_pictures
     from vsl.io import write_png
 
-    for name, image in episode_pictures(keep).items():
+    for name, image in episode_pictures(episode).items():
         write_png(folder / name, image)
     print(f"pictures in {folder}/")
 
@@ -200,7 +186,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
 
     demo = load_demonstration(args.demo)
     learned = learn(demo)
-    model = build_model(learned, demo.calibration.table_points)
+    model = build_model(learned)
     rgb = read_rgb(args.world)
     depth = read_depth_mm(args.world_depth) if args.world_depth else None
     calibration = demo.calibration
@@ -253,7 +239,7 @@ def _names(text: str) -> list[str]:
 def cmd_compare(args: argparse.Namespace) -> int:
     import os
 
-    from sim.study import ProgressBar, check_study, compare, format_table, jobs_for
+    from sim.experiments.study import ProgressBar, check_study, compare, format_table, jobs_for
     from sim.taskspec import catalogue
 
     if args.all and args.tasks:
@@ -277,7 +263,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(args.json, study)
     if args.out is not None:
-        from sim.report import write_report
+        from sim.experiments.report import write_report
 
         written = write_report(args.out, study)
         print(f"wrote {len(written)} files in {args.out}/", file=sys.stderr)
@@ -285,7 +271,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    import sim.bench as bench
+    import sim.experiments.bench as bench
 
     t0 = time.perf_counter()
     if args.what == "perception":

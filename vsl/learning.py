@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from vsl.calibration import Calibration, Canvas
 from vsl.change import Change, ChangeParams, Region, detect_changes
 from vsl.demonstration import Demonstration
 from vsl.errors import VslError
@@ -107,6 +108,17 @@ class LearnedTask:
     biggest_object: float  # side of the biggest object's bounding square (m)
     views: tuple[TopView, ...]  # the demonstration views, first pre then each post
     seconds: float
+    calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
+
+    @property
+    def canvas(self) -> Canvas:
+        """The table canvas every view of the demonstration (and of reproduction) is drawn on."""
+        return self.views[0].canvas
+
+    @property
+    def fiducial_points(self) -> np.ndarray | None:
+        """Where the calibration's reference points lie on the table (no landmark is there)."""
+        return self.calibration.table_points if self.calibration is not None else None
 
     def picked_from(self, op: LearnedOperation, xy_tol: float = 0.015, z_tol: float = 0.006) -> int | None:
         """The latest earlier operation that put down the object ``op`` picks up (the same
@@ -338,4 +350,4 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,
                                     post_obs, p["change"], p["pick_region"], p["place_region"], p["pairs"],
                                     p["seconds"] + time.perf_counter() - t1))
-    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0)
+    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration)

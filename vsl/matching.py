@@ -34,7 +34,12 @@ from vsl.view import Features, TopView
 
 
 class NotFoundError(VslError):
-    """An observation has no match in the world."""
+    """An observation has no match in the world; ``observation`` is the one not found (if any),
+    for a picture of why."""
+
+    def __init__(self, message: str, observation: "ObservationLike | None" = None):
+        super().__init__(message)
+        self.observation = observation
 
 
 @dataclass(frozen=True, eq=False)
@@ -526,7 +531,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     params = params or MatchParams()
     name, cands = _raw_candidates(world, observation, params, fallback=True)
     if not cands:
-        raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)")
+        raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
     looks = _looks(world, observation, cands, params)
@@ -534,7 +539,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     if not verified:
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
-                            f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})")
+                            f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})", observation)
     if avoid:
         # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
         pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
@@ -551,7 +556,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         free = [c for c in verified if not put_there(c)]
         if not free:
             raise NotFoundError(f"{what}: every match in the world is something already put in place "
-                                f"({len(verified)} found)")
+                                f"({len(verified)} found)", observation)
         verified = free
     cands = verified
     top = max(c.score for c in cands)

@@ -1,6 +1,6 @@
 """Planning benchmark: Tower of Hanoi with 3 to 8 disks, from PDDL files on disk to a validated plan.
 
-``python -m sim.bench_planning`` prints, per number of disks, the time to emit the
+``python -m sim.experiments.bench_planning`` prints, per number of disks, the time to emit the
 PDDL text, and per planner the wall time of :func:`symbolic.planning.plan` on the two
 files (reading them with unified-planning, converting back to the model, planning,
 and validating the plan with unified-planning's validator and ``check_plan``) with

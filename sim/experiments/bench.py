@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from sim.episode import EpisodeConfig, demonstrate, reproduce
+from sim.experiments.episode import EpisodeConfig, demonstrate, reproduce
 from sim.taskspec import ObjectSpec, Sample, TaskSpec, load_task
 from sim.textures import Look
 from vsl.learning import learn
@@ -64,10 +64,10 @@ def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say
         times, wins = [], 0
         for seed in range(seeds):
             learned = learn(demonstrate(alphabet, EpisodeConfig(seed=seed)))
-            result = reproduce(task, learned, EpisodeConfig(seed=seed))
-            times += [st["perception_s"] for st in result["steps"]]
+            result = reproduce(task, learned, EpisodeConfig(seed=seed)).to_dict()
+            times += [st["perception_s"] for st in result["operations"]]
             wins += result["success"]
-            for st in result["steps"]:
+            for st in result["operations"]:
                 if not st["succeeded"]:
                     say(f"  {n} objects, seed {seed}: operation {st['operation']} failed: {st['reason']}")
         out["perception_s_per_op"][n] = times

@@ -2,7 +2,7 @@
 
 :func:`compare` runs every (task, mode, seed, variant) episode in one process pool;
 :func:`summarise` turns the episodes into one row per task, mode and variant and
-:func:`format_table` into Markdown. Files and pictures of a study are in :mod:`sim.report`.
+:func:`format_table` into Markdown. Files and pictures of a study are in :mod:`sim.experiments.report`.
 """
 
 from __future__ import annotations
@@ -15,12 +15,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable, Sequence, TextIO
 
-from sim.episode import EpisodeConfig, run_episode
+from sim.experiments.episode import MODES, EpisodeConfig, run_episode
 from sim.taskspec import TaskSpec, load_task
-from sim.variants import VARIANTS
+from sim.experiments.variants import VARIANTS
 from vsl.errors import VslError
-
-MODES = ("symbolic", "direct")
 
 Job = tuple[str, str, int, str]  # task (name or path), mode, seed, variant
 
@@ -31,11 +29,9 @@ def _episode(job: Job) -> dict:
     try:
         spec = load_task(task)
         name = spec.name
-        r = run_episode(spec, EpisodeConfig(mode=mode, seed=seed, variant=variant))
+        return run_episode(spec, EpisodeConfig(mode=mode, seed=seed, variant=variant)).to_dict(with_learned=False)
     except Exception as e:  # an episode that breaks is a failed episode, not a failed study
         return _broken(job, name, e)
-    r.pop("learned", None)
-    return r
 
 
 def _broken(job: Job, name: str, error: BaseException) -> dict:
@@ -75,12 +71,17 @@ def summarise(episodes: list[dict]) -> list[dict]:
         es = groups[(task, mode, variant)]
         wins = sum(bool(e["success"]) for e in es)
         ops = [len(e.get("operations") or []) for e in es]
-        failed = sum(not o.get("succeeded", False) for e in es for o in e.get("operations") or [])
+        steps = [o for e in es for o in e.get("operations") or []]
+        failed = sum(not o.get("succeeded", False) for o in steps)
+        # the robot's belief against ground truth: it believed a step that failed, or doubted one that held
+        believed_failed = sum(bool(o.get("believed")) and not o.get("succeeded", False) for o in steps)
+        doubted_held = sum(not o.get("believed") and bool(o.get("succeeded", False)) for o in steps)
         planning = [(e.get("reproduction") or {}).get("planning_s", 0.0) for e in es]
         wall = [e["timings"].get("wall_s", 0.0) for e in es if e.get("timings")]
         lo, hi = wilson(wins, len(es))
         rows.append({"task": task, "mode": mode, "variant": variant, "episodes": len(es), "successes": wins,
                      "success_rate": wins / len(es), "ci95": [lo, hi], "operations_failed": failed,
+                     "believed_but_failed": believed_failed, "doubted_but_held": doubted_held,
                      "operations_total": sum(ops), "mean_operations": statistics.mean(ops) if ops else 0.0,
                      "planning_s": statistics.mean(planning) if planning else 0.0,
                      "wall_s": statistics.mean(wall) if wall else 0.0,
@@ -103,12 +104,14 @@ def differences(rows: list[dict], a: str = "symbolic", b: str = "direct") -> lis
 
 
 def format_table(rows: list[dict]) -> str:
-    head = "| task | mode | variant | success | 95 % interval | failed ops | mean ops | planning s | wall s |"
-    lines = [head, "|" + "---|" * 9]
+    head = ("| task | mode | variant | success | 95 % interval | failed ops | belief ≠ truth | mean ops | "
+            "planning s | wall s |")
+    lines = [head, "|" + "---|" * 10]
     for r in rows:
         lines.append(f"| {r['task']} | {r['mode']} | {r['variant']} | {r['successes']}/{r['episodes']} | "
                      f"{100 * r['ci95'][0]:.0f}-{100 * r['ci95'][1]:.0f} % | "
-                     f"{r['operations_failed']}/{r['operations_total']} | {r['mean_operations']:.1f} | "
+                     f"{r['operations_failed']}/{r['operations_total']} | "
+                     f"{r.get('believed_but_failed', 0)} + {r.get('doubted_but_held', 0)} | {r['mean_operations']:.1f} | "
                      f"{r['planning_s']:.2f} | {r['wall_s']:.1f} |")
     return "\n".join(lines)
 
@@ -153,7 +156,7 @@ class ProgressBar:
 
 
 def knows_variant(spec: TaskSpec, name: str) -> bool:
-    """Whether ``name`` is a variant of every task (:data:`sim.variants.VARIANTS`) or one the
+    """Whether ``name`` is a variant of every task (:data:`sim.experiments.variants.VARIANTS`) or one the
     task file defines."""
     own = getattr(spec, "variant", None)  # task files may define variants of their own
     return name in VARIANTS or (own is not None and own(name) is not None)

@@ -1,0 +1,228 @@
+"""One episode on the simulated bench: the tutor demonstrates, the robot learns from the
+images, the world is laid out anew, the robot reproduces, ground truth judges it.
+
+Both modes run through the one executive (:func:`vsl.executive.reproduce`) with their
+policy (:class:`vsl.replay.DirectReplay` or :class:`symbolic.policy.PlannedPolicy`), and
+every step of both is judged the same way on ground truth right after it
+(:mod:`sim.experiments.judge`), with the robot's own belief beside it. Learning and
+reproduction get only images, the calibration the robot computes from the fiducials, and
+the arm; the ground truth used for judging stays here.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from sim.camera import CameraSpec
+from sim.experiments.judge import Verdict, judge_step
+from sim.experiments.variants import Variant, get_variant
+from sim.scoring import TaskScore, score_task, support_of
+from sim.taskspec import Interaction, TaskSpec
+from sim.tutor import record_demonstration
+from sim.world import SimWorld
+from vsl.calibrators import FiducialCalibrator
+from vsl.demonstration import Demonstration
+from vsl.errors import VslError
+from vsl.executive import Run, Step, reproduce as run_policy
+from vsl.learning import LearnedTask, learn
+from vsl.replay import DirectReplay
+from vsl.settings import Settings
+
+Progress = Callable[[int, int, str], None]
+MODES = ("symbolic", "direct")
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    mode: str = "direct"
+    seed: int = 0
+    camera: CameraSpec = field(default_factory=CameraSpec)
+    reproduction_camera: CameraSpec | None = None  # None: the same camera
+    settings: Settings = field(default_factory=Settings)
+    classify: bool = False
+    variant: str = "standard"
+    problem_file: Path | None = None  # symbolic mode: a user-edited problem to execute instead
+    out: Path | None = None  # symbolic mode: where the PDDL files go (a temporary folder if None)
+
+    @property
+    def planner(self) -> str:
+        return self.settings.planning.planner
+
+
+@dataclass(frozen=True, eq=False)
+class Episode:
+    """What happened in one episode: the run, each step's verdict on ground truth, the final score."""
+
+    task: TaskSpec  # as judged in the variant
+    config: EpisodeConfig
+    exercised: tuple[str, ...]
+    run: Run
+    verdicts: tuple[Verdict, ...]  # one per step of ``run``
+    score: TaskScore
+    tutor: tuple[dict, ...]  # what the tutor did during reproduction (ground truth)
+    timings: dict
+    demonstration: Demonstration | None = field(default=None, repr=False)
+    learned: LearnedTask | None = field(default=None, repr=False)
+    model: object | None = field(default=None, repr=False)  # the symbolic model, in symbolic mode
+    final_supports: dict | None = None  # with an edited problem: what each object ended on
+
+    @property
+    def success(self) -> bool:
+        """The ground-truth end state is the goal's (with an edited problem, whose goal the task
+        file does not know: what the robot concluded, the final supports beside it)."""
+        if self.config.problem_file is not None:
+            return self.run.believed_done
+        return self.score.success
+
+    def to_dict(self, with_learned: bool = True) -> dict:
+        steps = [{**s.to_dict(), **v.to_dict()} for s, v in zip(self.run.steps, self.verdicts)]
+        out = {"task": self.task.name, "mode": self.config.mode, "seed": self.config.seed,
+               "variant": self.config.variant, "success": self.success, "exercised": list(self.exercised),
+               "tutor": list(self.tutor), "operations": steps, "score": self.score.to_dict(),
+               "reproduction": {k: v for k, v in self.run.to_dict().items() if k != "steps"},
+               "timings": self.timings, "settings": self.config.settings.to_dict()}
+        if self.final_supports is not None:
+            out["final_supports"] = self.final_supports
+        if with_learned and self.learned is not None:
+            out["learned"] = self.learned.to_dict()
+        return out
+
+
+def demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Demonstration:
+    """The tutor's demonstration of ``task`` for ``config.seed``, fiducials included (what
+    ``vsl demo --seed N`` writes and ``vsl run --seed N`` learns from)."""
+    rng = np.random.default_rng([config.seed, 1])
+    with SimWorld.create(task, config.camera, with_robot=False) as world:
+        world.lay_out_demonstration(rng)
+        demo = record_demonstration(world.scene, task, progress=progress)
+        fiducials = world.scene.fiducials.to_dict()
+    return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials})
+
+
+def resolve(task: TaskSpec, variant_name: str) -> tuple[TaskSpec, Variant, Interaction]:
+    """The task as judged in a variant, the named perturbation, and the tutor's part: a
+    variant of the task file brings its own interaction and success relations."""
+    own = task.variant(variant_name)
+    if own is not None:
+        judged = replace(task, success=own.success) if own.success else task
+        if own.start:
+            judged = replace(judged, repro_start=own.start)
+        return judged, get_variant("standard"), own.interaction
+    return task, get_variant(variant_name, task), task.interaction
+
+
+def exercised(task: TaskSpec, config: EpisodeConfig) -> list[str]:
+    """The capabilities of Table 4.1 an episode puts to the test: the positioning its task file
+    names, and classification, turn-taking and user intervention where the robot met them."""
+    _, variant, interaction = resolve(task, config.variant)
+    caps = [c for c in ("relative-positioning", "absolute-positioning") if c in task.capabilities]
+    if config.classify or interaction.classify:
+        caps.append("classification")
+    if interaction.turns != "none":
+        caps.append("turn-taking")
+    if interaction.tutor or variant.undo_after:
+        caps.append("user-intervention")
+    return caps
+
+
+def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
+    rng = np.random.default_rng([config.seed, 2])
+    _, variant, interaction = resolve(task, config.variant)
+    camera = variant.camera(config.reproduction_camera or config.camera)
+    world = SimWorld.create(task, camera, with_robot=True)
+    world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
+    world.lay_out_reproduction(rng, interaction.hidden)
+    if variant.distractors:
+        world.add_distractors(variant.distractors, np.random.default_rng([config.seed, 5]))
+    world.tutor = list(interaction.tutor)
+    world.tutor_rng = np.random.default_rng([config.seed, 4])
+    if variant.hide_first_object:
+        world.hide(task.demo_operations[0].object)
+    n = len(task.demo_operations)
+    done = {0: 0, -1: n, -2: n // 2}.get(variant.solved_operations, variant.solved_operations)
+    for placement in task.demo_operations[:done]:
+        world.scene.apply(placement)
+    world.undo_after = variant.undo_after
+    return world
+
+
+class _JudgedWorld:
+    """The world as the robot sees it; before each command it notes where everything is, so
+    that the step can be judged on ground truth as soon as it is recorded."""
+
+    def __init__(self, world: SimWorld, task: TaskSpec):
+        self.world, self.task = world, task
+        self.before: dict = {}
+        self.verdicts: list[Verdict] = []
+
+    def observe(self):
+        return self.world.observe()
+
+    def execute(self, command):
+        scene = self.world.scene
+        self.before = {n: scene.pose(n) for n, b in scene.bodies.items() if b.kind != "fiducial"}
+        return self.world.execute(command)
+
+    def judge(self, step: Step) -> None:
+        truth = self.world.truth_log[-1] if step.executed and self.world.truth_log else None
+        self.verdicts.append(judge_step(self.world.scene, self.task, step, truth, self.before))
+
+
+def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interaction, folder: Path | None):
+    """The policy of ``config.mode``, and the symbolic model it plans on (None in direct mode)."""
+    s = config.settings
+    if config.mode == "direct":
+        return DirectReplay(learned, s.match, s.grasp, s.tolerances,
+                            classify=config.classify or interaction.classify), None
+    if config.mode != "symbolic":
+        raise VslError(f"unknown mode {config.mode!r} (known: {', '.join(MODES)})")
+    from symbolic.learn import build_model
+    from symbolic.policy import PlannedPolicy
+
+    model = build_model(learned, s.match, s.relations)
+    return PlannedPolicy(model, params=s.planning, folder=folder, problem_file=config.problem_file,
+                         match=s.match, grasp=s.grasp), model
+
+
+def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
+              progress: Progress | None = None) -> Episode:
+    """Lay the world out anew, reproduce with the policy of ``config.mode``, and judge."""
+    t0 = time.perf_counter()
+    judged, _, interaction = resolve(task, config.variant)
+    with _world(judged, config) as world:
+        policy, model = policy_for(learned, config, interaction, config.out)
+        modelling = time.perf_counter() - t0
+        scored = _JudgedWorld(world, judged)
+        run = run_policy(scored, policy, FiducialCalibrator(world.scene.fiducials), turns=interaction.turns,
+                         params=config.settings.executive, wait=config.settings.wait, progress=progress,
+                         on_step=scored.judge)
+        score = score_task(world.scene, judged)
+        supports = ({o.name: support_of(world.scene, o.name) for o in task.objects}
+                    if config.problem_file is not None else None)
+        tutor = tuple(world.tutor_log)
+    return Episode(judged, config, tuple(exercised(task, config)), run, tuple(scored.verdicts), score, tutor,
+                   {"modelling_s": modelling}, learned=learned, model=model, final_supports=supports)
+
+
+def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Episode:
+    """Demonstrate, learn, reproduce and judge."""
+    t0 = time.perf_counter()
+    judged, _, _ = resolve(task, config.variant)
+    demo = demonstrate(judged, config)
+    t1 = time.perf_counter()
+    learned = learn(demo, config.settings.learn)
+    t2 = time.perf_counter()
+    episode = reproduce(task, learned, config, progress)
+    t3 = time.perf_counter()
+    timings = {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2, "wall_s": t3 - t0,
+               **episode.timings}
+    return replace(episode, demonstration=demo, timings=timings)
+
+
+__all__ = ["Episode", "EpisodeConfig", "MODES", "demonstrate", "exercised", "policy_for", "reproduce", "resolve",
+           "run_episode"]

@@ -1,0 +1,153 @@
+"""Direct replay, Part II of Algorithm 4.7, as a policy of the one executive (:mod:`vsl.executive`).
+
+For each learned operation, in the demonstrated order (or, in classification mode, the
+operation whose pre-pick observation matches the world best), the policy grounds the
+operation in the current view (:func:`vsl.grounding.ground`) and asks for its arm command.
+Replay is open loop, as in the paper: it stops when the arm reports a failure or an
+observation is not found, and otherwise goes on. After each step it still looks whether
+the object now lies where it was meant to (the robot's belief, recorded beside the
+ground truth).
+
+The robot remembers where it has put things. An operation that in the demonstration took
+an object no earlier operation had touched does not pick one of those (a roof already on
+its house looks like any other roof); one that moved an object again may.
+
+When taking turns, operations whose object the robot finds at its place after the
+person's turn were done by the person and are skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterable
+
+import numpy as np
+
+from vsl.executive import Act, Decision, Done, Intent, Stuck, xy
+from vsl.grounding import GraspParams, GroundedAction, ground
+from vsl.homography import apply
+from vsl.learning import LearnedOperation, LearnedTask
+from vsl.matching import Match, MatchParams, NotFoundError, candidate_height, find_all, find_best_match
+from vsl.tolerances import Tolerances
+from vsl.view import TopView
+from vsl.world import ExecutionReport
+
+
+@dataclass
+class DirectReplay:
+    """Replay ``learned`` operation by operation (see the module docstring)."""
+
+    learned: LearnedTask
+    match: MatchParams = field(default_factory=MatchParams)
+    grasp: GraspParams = field(default_factory=GraspParams)
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    classify: bool = False
+    mode: str = "direct"
+
+    def __post_init__(self) -> None:
+        self.canvas = self.learned.views[0].canvas
+        self._pending: list[LearnedOperation] = list(self.learned.operations)
+        self._placed: dict[int, np.ndarray] = {}  # operation -> where the robot put its object (x, y, top)
+        self._tutor_ops: list[int] = []
+        self._stopped = ""
+        self._turns = "none"
+
+    # -- the policy -------------------------------------------------------------------------
+    def start(self, view: TopView, turns: str) -> None:
+        self._turns = turns
+
+    def turn(self, before: TopView, after: TopView) -> None:
+        after.features()
+        for op in [o for o in self._pending if self._done_already(o, after)]:
+            self._pending.remove(op)
+            self._tutor_ops.append(op.index)
+
+    def decide(self, view: TopView) -> Decision:
+        if self._stopped:
+            return Done(False, self._stopped)
+        if not self._pending:
+            return Done(True)
+        view.features()
+        placed = tuple(self._placed.values())
+        pick: Match | None = None
+        if self.classify:
+            try:
+                op, pick = self._classify(view, placed)
+            except NotFoundError as e:
+                return Stuck("classification", str(e), final=self._turns != "alternate")
+        else:
+            op = self._pending[0]
+        self._pending.remove(op)
+        again = self.learned.picked_from(op, self.tolerances.same_place, self.tolerances.same_height)
+        if again is not None:
+            self._placed.pop(again, None)
+        try:
+            g = ground(op, view, self.match, self.grasp, pick_match=pick, placed=tuple(self._placed.values()))
+        except NotFoundError as e:
+            return Stuck(op.name, str(e), final=True, operation=op.index, missing=e.observation)
+        intent = Intent(f"the object of operation {op.index}", xy(g.pick_match.point), "place", "table",
+                        xy(g.place_match.point), (op.index,), op.index)
+        return Act(op.name, g.command, intent, details=g.to_dict(), grounding=g)
+
+    def believe(self, act: Act, report: ExecutionReport, view: TopView) -> tuple[bool, str]:
+        g: GroundedAction = act.grounding
+        if not report.ok:
+            self._stopped = f"stopped: {act.label} failed ({report.reason})"
+            return False, report.reason
+        target = np.array([g.target_pose.x, g.target_pose.y, g.target_pose.z])
+        self._placed[g.operation] = target
+        op = self.learned.operations[g.operation - 1]
+        if self._seen_at(view, op, target):
+            return True, ""
+        return False, f"the object of {op.name} is not seen at its place"
+
+    def concluded(self, view: TopView) -> tuple[bool, str]:
+        if self._pending:
+            return False, self._stopped or f"{len(self._pending)} operation(s) not done"
+        return not self._stopped, self._stopped
+
+    def remaining(self) -> int:
+        return len(self._pending)
+
+    def record(self) -> dict:
+        return {"tutor_operations": list(self._tutor_ops)}
+
+    # -- looking ------------------------------------------------------------------------------
+    def _seen_at(self, view: TopView, op: LearnedOperation, target: np.ndarray) -> bool:
+        """Whether something that looks like ``op``'s object lies at ``target`` (x, y, top) in ``view``."""
+        tol = self.tolerances
+        for c in find_all(view, op.pre_observation, self.match):
+            if np.linalg.norm(apply(c.transform, op.pre_observation.anchor) - target[:2]) >= tol.same_place:
+                continue
+            if view.height is None or abs(candidate_height(view, c, op.pre_observation.anchor) - target[2]) \
+                    < tol.same_height:
+                return True
+        return False
+
+    def _done_already(self, op: LearnedOperation, view: TopView) -> bool:
+        """Whether ``op``'s object is already at its place in ``view`` (someone else did it)."""
+        try:
+            obj = find_best_match(view, op.pre_observation, self.match, what=f"{op.name}: the object",
+                                  avoid=tuple(self._placed.values()))
+            place = find_best_match(view, op.post_observation, self.match, what=f"{op.name}: the place")
+        except NotFoundError:
+            return False
+        return bool(np.linalg.norm(obj.point - place.point) < self.tolerances.same_place)
+
+    def _classify(self, view: TopView, placed: Iterable[np.ndarray]) -> tuple[LearnedOperation, Match]:
+        """The pending operation whose object the view shows best (section 4.5.2, animals versus machines)."""
+        best: tuple[float, LearnedOperation, Match] | None = None
+        for op in self._pending:
+            try:
+                m = find_best_match(view, op.pre_observation, self.match, what=f"{op.name}: the object to pick",
+                                    avoid=tuple(placed))
+            except NotFoundError:
+                continue
+            if best is None or m.candidate.score > best[0]:
+                best = (m.candidate.score, op, m)
+        if best is None:
+            raise NotFoundError("classification: none of the learned objects is in view")
+        return best[1], best[2]
+
+
+__all__ = ["DirectReplay"]
