@@ -24,7 +24,8 @@ import numpy as np
 
 from symbolic.model import Domain, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, RelationParams, Thing, relations
-from vsl.calibration import Canvas
+from vsl.calibration import Calibration, Canvas
+from vsl.fiducials import FiducialLayout
 from vsl.landmarks import Landmark, detect_landmarks
 from vsl.learning import Footprint, LearnedOperation, LearnedTask, Observation
 from vsl.matching import MatchParams, find_all
@@ -64,6 +65,8 @@ class SymbolicModel:
     # where each object was put on a flat landmark (several share one, as sorted into a bin)
     pad_offsets: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
     canvas: Canvas | None = None  # the table canvas the model's observations (and every view) are drawn on
+    calibration: Calibration | None = None  # the demonstration's calibration ...
+    fiducials: FiducialLayout | None = None  # ... and the markers to recalibrate a new image from
 
     def offset_on(self, obj: str, support: str) -> tuple[float, float, float]:
         for o, sup, off in self.pad_offsets:
@@ -321,7 +324,8 @@ def build_model(learned: LearnedTask, match: MatchParams | None = None,
         o = np.array(on_offsets)
         on_offset = (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
     return SymbolicModel(domain, tuple(instances.values()), tuple(kinds), goal, states, tuple(demo_plan), params,
-                         tuple(landmarks), on_offset, tuple(pads), learned.canvas)
+                         tuple(landmarks), on_offset, tuple(pads), learned.canvas,
+                         learned.calibration, learned.fiducials)
 
 
 def _lift(atoms: frozenset[Atom], sub: dict[str, str]) -> frozenset[Atom]:

@@ -2,9 +2,37 @@
 
 Perception and learning work on camera images and a calibration only; nothing in
 this package reads simulator state (see ``DESIGN.md``).
+
+The public API::
+
+    learned = vsl.learn_folder("demo/")          # a demonstration folder -> LearnedTask
+    learned.save("learned/"); vsl.LearnedTask.load("learned/")
+    run = vsl.reproduce(world, vsl.DirectReplay(learned), learned.calibrator())
+
+``world`` is anything that implements :class:`vsl.World` (``observe()`` and ``execute()``).
 """
 
-from vsl.errors import VslError
+from __future__ import annotations
 
-__all__ = ["VslError", "__version__"]
+import os
+
+from vsl.demonstration import Demonstration, load_demonstration
+from vsl.errors import VslError
+from vsl.executive import Policy, Run, Step, reproduce
+from vsl.geometry import PickPlace, Pose
+from vsl.learning import LearnedTask, learn
+from vsl.replay import DirectReplay
+from vsl.settings import Settings
+from vsl.world import ExecutionReport, Intrinsics, Snapshot, World
+
 __version__ = "0.1.0"
+
+
+def learn_folder(path: str | os.PathLike, settings: Settings | None = None) -> LearnedTask:
+    """Learn every operation of the demonstration folder at ``path`` (images and ``demo.json``)."""
+    return learn(load_demonstration(path), (settings or Settings()).learn)
+
+
+__all__ = ["Demonstration", "DirectReplay", "ExecutionReport", "Intrinsics", "LearnedTask", "PickPlace", "Policy",
+           "Pose", "Run", "Settings", "Snapshot", "Step", "VslError", "World", "__version__", "learn", "learn_folder",
+           "load_demonstration", "reproduce"]

@@ -98,6 +98,9 @@ def cmd_learn(args: argparse.Namespace) -> int:
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
     _write_json(out, data)
+    if args.save is not None:
+        learned.save(args.save)
+        print(f"saved what was learned in {args.save}/ (vsl pddl {args.save} --world IMAGE reads it)")
     for op in data["operations"]:
         pk, pl = op["pick"], op["place"]
         print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
@@ -172,41 +175,34 @@ def _run_pictures(folder: Path, episode) -> None:
     print(f"pictures in {folder}/")
 
 
-def cmd_pddl(args: argparse.Namespace) -> int:
-    from symbolic.bridge import problem_for
-    from symbolic.learn import build_model
-    from symbolic.pddl import write_pddl
-    from symbolic.perceive import perceive
-    from vsl.demonstration import load_demonstration
-    from vsl.fiducials import FiducialLayout, calibrate
-    from vsl.io import read_depth_mm, read_rgb
-    from vsl.learning import learn
-    from vsl.view import TopView
-    from vsl.world import Snapshot
+def _learned(folder: Path):
+    """A saved learned task (``learned.json`` of format vsl-learned/2), or a demonstration folder learned now."""
+    from vsl.learned_io import MANIFEST as LEARNED
+    from vsl.learning import LearnedTask
 
-    demo = load_demonstration(args.demo)
-    learned = learn(demo)
-    model = build_model(learned)
+    if (folder / LEARNED).is_file() and not (folder / "demo.json").is_file():
+        return LearnedTask.load(folder)
+    import vsl
+
+    return vsl.learn_folder(folder)
+
+
+def cmd_pddl(args: argparse.Namespace) -> int:
+    from symbolic import build_model, pddl_for_image
+    from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
+    from vsl.io import read_depth_mm, read_rgb, write_png
+
+    model = build_model(_learned(args.demo))
     rgb = read_rgb(args.world)
     depth = read_depth_mm(args.world_depth) if args.world_depth else None
-    calibration = demo.calibration
-    if "fiducials" in demo.source:
-        try:  # the camera may have moved: recalibrate from the fiducials in the world image
-            layout = FiducialLayout.from_dict(demo.source["fiducials"])
-            calibration = calibrate(rgb, layout, demo.calibration.intrinsics)
-        except VslError:
-            pass
     if depth is not None and depth.shape != rgb.shape[:2]:
         raise VslError(f"{args.world_depth}: depth and image sizes differ")
-    view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, learned.views[0].canvas)
-    seen = perceive(view, model)
-    problem = problem_for(model, seen)
-    domain_path, problem_path = write_pddl(args.out, model.domain, problem)
-    from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
-    from vsl.io import write_png
-
+    texts = pddl_for_image(model, rgb, depth)
+    domain_path, problem_path = texts.write(args.out)
+    seen = texts.perceived
     graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))
-    write_png(args.out / "scene_graph.png", draw_scene_graph(graph, view, "perceived scene"))
+    write_png(args.out / "scene_graph.png", draw_scene_graph(graph, seen.view, "perceived scene"))
+    problem = texts.problem_record
     print("placement order: " + ", ".join(n for n in placement_order(graph) if n != "table"))
     print(f"wrote {domain_path} ({len(model.domain.schemas)} action schemas, {len(model.domain.types)} types) and "
           f"{problem_path} ({len(problem.objects)} objects, {len(problem.init)} facts, {len(problem.goal)} goal facts)")
@@ -301,7 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("learn", help="learn a demonstration folder (simulated or real photographs)")
     p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write what was learned (default DEMO/learned.json)")
+    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
+    p.add_argument("--save", type=Path, metavar="DIR",
+                   help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
@@ -323,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("pddl", help="write domain.pddl and problem.pddl for a demonstration and a world image")
-    p.add_argument("demo", type=Path, help="demonstration folder")
+    p.add_argument("demo", type=Path, help="demonstration folder, or a learned task saved by vsl learn --save")
     p.add_argument("--world", type=Path, required=True, help="image of the world to plan in (RGB PNG)")
     p.add_argument("--world-depth", type=Path, help="its depth, 16-bit PNG in millimetres (optional)")
     p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")

@@ -37,7 +37,7 @@ import numpy as np
 
 from vsl.calibration import Calibration
 from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, read_rgb, write_png
+from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, read_rgb, replace_folder, write_png
 from vsl.world import Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -99,13 +99,7 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
         manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
                     "operations": ops, "source": demo.source}
         atomic_write_json(tmp / MANIFEST, manifest)
-        if folder.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=folder.parent))
-            os.replace(folder, old / "d")
-            os.replace(tmp, folder)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, folder)
+        replace_folder(tmp, folder)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

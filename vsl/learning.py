@@ -15,8 +15,10 @@ context before the object arrived, in a frame 2.5 times that), the observations
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -25,6 +27,7 @@ from vsl.calibration import Calibration, Canvas
 from vsl.change import Change, ChangeParams, Region, detect_changes
 from vsl.demonstration import Demonstration
 from vsl.errors import VslError
+from vsl.fiducials import FiducialLayout
 from vsl.geometry import wrap_angle
 from vsl.homography import decompose
 from vsl.matching import one_point_consensus, putative_matches
@@ -109,11 +112,23 @@ class LearnedTask:
     views: tuple[TopView, ...]  # the demonstration views, first pre then each post
     seconds: float
     calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
+    fiducials: FiducialLayout | None = None  # the markers it was computed from, to recalibrate a moved camera
 
     @property
     def canvas(self) -> Canvas:
         """The table canvas every view of the demonstration (and of reproduction) is drawn on."""
         return self.views[0].canvas
+
+    def calibrator(self):
+        """How to calibrate a new image: from the fiducials it shows (the camera may have moved),
+        or, without a known layout, with the demonstration's calibration."""
+        from vsl.calibrators import FiducialCalibrator, FixedCalibrator
+
+        if self.fiducials is not None:
+            return FiducialCalibrator(self.fiducials)
+        if self.calibration is None:
+            raise VslError("the learned task holds no calibration to reproduce with")
+        return FixedCalibrator(self.calibration)
 
     @property
     def fiducial_points(self) -> np.ndarray | None:
@@ -130,7 +145,21 @@ class LearnedTask:
                 return earlier.index
         return None
 
+    def save(self, folder: str | os.PathLike) -> Path:
+        """Write what was learned to ``folder`` (:mod:`vsl.learned_io`); :meth:`load` reads it back."""
+        from vsl.learned_io import save_learned
+
+        return save_learned(self, folder)
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> "LearnedTask":
+        """Read a folder that :meth:`save` wrote."""
+        from vsl.learned_io import load_learned
+
+        return load_learned(folder)
+
     def to_dict(self) -> dict:
+        """A summary of what was learned, as JSON (``vsl learn --json``); :meth:`save` keeps it all."""
         ops = []
         for op in self.operations:
             ops.append({
@@ -350,4 +379,16 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,
                                     post_obs, p["change"], p["pick_region"], p["place_region"], p["pairs"],
                                     p["seconds"] + time.perf_counter() - t1))
-    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration)
+    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
+                       _layout(demo))
+
+
+def _layout(demo: Demonstration) -> FiducialLayout | None:
+    """The fiducial layout a demonstration names in its source, if any."""
+    data = demo.source.get("fiducials") if isinstance(demo.source, dict) else None
+    if data is None:
+        return None
+    try:
+        return FiducialLayout.from_dict(data)
+    except VslError:
+        return None
