@@ -42,7 +42,8 @@ class SimWorld:
         scene = Scene.for_task(client, task, camera)
         robot = None
         if with_robot:
-            from sim.robot import ArmConfig, Panda
+            from sim.arm import ArmConfig
+            from sim.robot import Panda
             # objects with a unique look must not come out turned by half a turn
             robot = Panda(client, config=ArmConfig(half_turn_symmetric=False))
         return cls(client, scene, task, robot)

@@ -9,14 +9,14 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from sim.robot import (
+from sim.arm import (
     ARM_JOINTS,
     FINGER_JOINTS,
     GRASP_LINK,
-    Panda,
     gripper_yaw_for_box,
     hand_rotation,
 )
+from sim.robot import Panda
 from vsl.geometry import PickPlace, Pose, angle_difference
 from vsl.world import ExecutionReport
 
@@ -227,7 +227,7 @@ def test_two_commands_in_a_row_and_after_a_restored_state(world):
 
 
 def test_arm_config_is_validated():
-    from sim.robot import ArmConfig
+    from sim.arm import ArmConfig
     from vsl.errors import VslError
 
     with pytest.raises(VslError):
