@@ -4,6 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
+from vsl import drawing as dr
 from vsl import overlay as ov
 from vsl.change import Change, Region
 from vsl.cli import main
@@ -11,7 +12,8 @@ from vsl.demonstration import load_demonstration
 from vsl.homography import apply, similarity
 from vsl.io import read_rgb, write_png
 from vsl.learning import learn
-from vsl.matching import Candidate, Match, find_best_match
+from vsl.candidates import Candidate
+from vsl.matching import Match, find_best_match
 
 
 @pytest.fixture(scope="module")
@@ -144,8 +146,8 @@ def test_operation_overlay_without_post_view_and_determinism(learned, op1):
 def test_operation_overlay_is_legible_at_a_finer_canvas(op1):
     # font and line sizes follow the canvas: a double-size image has a taller title bar
     op, _, img = op1
-    assert ov.font_px(1040) >= 2 * ov.font_px(520) - 1
-    assert ov.line_width(1040) == 2 * ov.line_width(520)
+    assert dr.font_px(1040) >= 2 * dr.font_px(520) - 1
+    assert dr.line_width(1040) == 2 * dr.line_width(520)
 
 
 # --------------------------------------------------------------------------------- match
@@ -256,23 +258,23 @@ def test_failure_overlay_when_nothing_moved(learned):
 def test_strip_scales_to_one_height_and_sums_widths():
     images = [np.full((100, 200, 3), 80, np.uint8), np.full((50, 50), 200, np.uint8),
               np.full((480, 640, 3), 30, np.uint8)]
-    s = ov.strip(images, height=120)
+    s = dr.strip(images, height=120)
     assert s.dtype == np.uint8 and s.shape == (120, 240 + 120 + 160 + 2 * 4, 3)
     assert np.all(s[:, :240] == 80) and np.all(s[:, 244:364] == 200) and np.all(s[:, 368:] == 30)
     assert np.all(s[:, 240:244] == 255)  # the separator
-    c = ov.strip(images, height=120, captions=["before", "grey", "after 90°"])
+    c = dr.strip(images, height=120, captions=["before", "grey", "after 90°"])
     assert c.shape[1] == s.shape[1] and c.shape[0] > 120
     assert np.array_equal(c[:120], s)
     assert c[120:].max() > 200  # caption text
     with pytest.raises(ValueError):
-        ov.strip([])
+        dr.strip([])
     with pytest.raises(ValueError):
-        ov.strip(images, captions=["one"])
+        dr.strip(images, captions=["one"])
 
 
 def test_strip_of_overlays_writes_a_png(learned, op1, tmp_path):
     op, post, img = op1
-    s = ov.strip([learned.views[0].rgb, img], height=200, captions=["demonstration start", op.name])
+    s = dr.strip([learned.views[0].rgb, img], height=200, captions=["demonstration start", op.name])
     write_png(tmp_path / "strip.png", s)
     assert np.array_equal(read_rgb(tmp_path / "strip.png"), s)
 
@@ -280,23 +282,23 @@ def test_strip_of_overlays_writes_a_png(learned, op1, tmp_path):
 # ------------------------------------------------------------------------------- helpers
 
 def test_text_helpers_draw_degree_and_theta():
-    assert ov.text_width("12.5°", 20) > ov.text_width("12.5", 20)
-    assert ov.text_width("θ", 20) > 0
+    assert dr.text_width("12.5°", 20) > dr.text_width("12.5", 20)
+    assert dr.text_width("θ", 20) > 0
     img = np.zeros((40, 200, 3), np.uint8)
-    end = ov.put_text(img, "θ 12.5°", (5, 30), 20, (255, 255, 255))
-    assert end == 5 + ov.text_width("θ 12.5°", 20)
+    end = dr.put_text(img, "θ 12.5°", (5, 30), 20, (255, 255, 255))
+    assert end == 5 + dr.text_width("θ 12.5°", 20)
     assert img[:, :25].max() > 200  # the theta glyph is drawn
-    lines = ov.wrap_text("a long message that does not fit on one line at all", 20, 200)
-    assert len(lines) > 1 and all(ov.text_width(line, 20) <= 200 for line in lines)
+    lines = dr.wrap_text("a long message that does not fit on one line at all", 20, 200)
+    assert len(lines) > 1 and all(dr.text_width(line, 20) <= 200 for line in lines)
 
 
 def test_dashed_polygon_and_cross_helpers():
     img = np.zeros((100, 100, 3), np.uint8)
-    ov.draw_dashed_rect(img, (10, 10), (90, 90), (255, 255, 255), 1)
+    dr.draw_dashed_rect(img, (10, 10), (90, 90), (255, 255, 255), 1)
     top = img[10, 15:85, 0] > 128
     assert 0.3 < top.mean() < 0.9  # dashes and gaps
     assert img[50, 50].max() == 0
-    ov.draw_cross(img, np.array([50.0, 50.0]), (255, 0, 0))
+    dr.draw_cross(img, np.array([50.0, 50.0]), (255, 0, 0))
     assert tuple(img[50, 50]) == (255, 0, 0)
-    ov.draw_arrow(img, np.array([20.0, 70.0]), np.array([80.0, 70.0]), (0, 255, 0))
+    dr.draw_arrow(img, np.array([20.0, 70.0]), np.array([80.0, 70.0]), (0, 255, 0))
     assert (img[70, 25:75, 1] > 200).mean() > 0.9
