@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 
 
 @pytest.fixture(scope="session")

@@ -10,9 +10,10 @@ import cv2
 import numpy as np
 import pytest
 
-from vsl.calibration import (Calibration, CameraPose, Canvas, correct_parallax, fit_homography, height_map,
-                             rectification_matrix, rectify)
+from vsl.calibration import Calibration, fit_homography
+from vsl.camera_pose import CameraPose, correct_parallax, height_map
 from vsl.errors import CalibrationError, VslError
+from vsl.rectification import Canvas, rectification_matrix, rectify
 from vsl.world import Intrinsics
 
 INTRINSICS = Intrinsics(fx=1250.0, fy=1250.0, cx=640.0, cy=480.0, width=1280, height=960)

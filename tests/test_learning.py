@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
 from vsl.demonstration import load_demonstration, save_demonstration

@@ -4,7 +4,7 @@ each one is demonstrated, learned and reproduced by direct replay on seed 0."""
 import pytest
 
 from sim.experiments.episode import EpisodeConfig, run_episode
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 from vsl.cli import main
 
 NEW_TASKS = ("house-scene", "animal-puzzle")

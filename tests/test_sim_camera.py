@@ -7,7 +7,7 @@ import pytest
 
 from sim.camera import CameraSpec, project
 from sim.scene import Scene
-from vsl.calibration import height_map
+from vsl.camera_pose import height_map
 from vsl.fiducials import calibrate
 
 

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from sim.taskspec import Placement, Sample, catalogue, load_task, load_task_file, parse_task
+from sim.taskfile import catalogue, load_task, load_task_file, parse_task
+from sim.taskspec import Placement, Sample
 from vsl.errors import TaskFileError
 
 MINIMAL = """

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 from sim.experiments.episode import EpisodeConfig, run_episode
-from sim.taskspec import TaskFileError, load_task, parse_task
-from vsl.calibration import Calibration, Canvas
+from sim.taskfile import load_task, parse_task
+from vsl.calibration import Calibration
+from vsl.errors import TaskFileError
 from vsl.interaction import WaitParams, wait_for_change
+from vsl.rectification import Canvas
 from vsl.world import Intrinsics, Snapshot
 
 

@@ -1,4 +1,7 @@
-"""Image-to-table calibration: the homography T, the camera pose, rectification.
+"""Image-to-table calibration: point pairs and the homography T they determine.
+
+The camera pose, heights from depth and parallax correction are in
+:mod:`vsl.camera_pose`; the table canvas and rectification in :mod:`vsl.rectification`.
 
 Symbols used throughout:
 
@@ -22,9 +25,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import cv2
 import numpy as np
 
+from vsl.camera_pose import CameraPose, pose_from_homography
 from vsl.errors import CalibrationError
 from vsl.world import Intrinsics
 
@@ -199,7 +202,8 @@ def _scaled(h: np.ndarray) -> np.ndarray:
     return h / norm
 
 
-def _map(h: np.ndarray, points: Any) -> np.ndarray:
+def map_points(h: np.ndarray, points: Any) -> np.ndarray:
+    """Apply the 3x3 projective matrix ``h`` to (2,) or (N, 2) points; same shape out."""
     p = np.asarray(points, dtype=float)
     if p.shape == (2,):
         return _apply(h, p[None])[0]
@@ -211,47 +215,15 @@ def _map(h: np.ndarray, points: Any) -> np.ndarray:
 # --------------------------------------------------------------------------- calibration
 
 @dataclass(frozen=True, eq=False)
-class CameraPose:
-    """Camera pose: ``X_cam = rotation @ X_table + translation`` (table -> camera)."""
-
-    rotation: np.ndarray
-    translation: np.ndarray
-
-    def __post_init__(self) -> None:
-        rotation = np.array(self.rotation, dtype=float)
-        translation = np.array(self.translation, dtype=float).reshape(-1)
-        if rotation.shape != (3, 3) or translation.shape != (3,):
-            raise ValueError(f"a camera pose needs a 3x3 rotation and a 3-vector translation, "
-                             f"got {rotation.shape} and {translation.shape}")
-        for name, arr in (("rotation", rotation), ("translation", translation)):
-            arr.flags.writeable = False
-            object.__setattr__(self, name, arr)
-
-    @property
-    def centre(self) -> np.ndarray:
-        """Camera centre in the table frame, ``-R^T t`` (metres)."""
-        return -self.rotation.T @ self.translation
-
-    @property
-    def nadir(self) -> np.ndarray:
-        """The table point straight below the camera centre, (x, y)."""
-        return self.centre[:2].copy()
-
-    @property
-    def height(self) -> float:
-        """Height of the camera centre above the table (metres)."""
-        return float(self.centre[2])
-
-
-@dataclass(frozen=True, eq=False)
 class Calibration:
     """Corresponding image and table points, and the homographies they determine.
 
     ``image_points`` (N, 2) are pixels ``(u, v)``; ``table_points`` (N, 2) are the
     same points on the table, ``(x, y)`` in metres. ``intrinsics`` (optional) are
-    needed for :meth:`camera_pose` and :func:`height_map`. ``homography`` (image ->
-    table) and ``inverse`` (table -> image) are computed on construction. Instances
-    compare by identity; compare :meth:`to_dict` outputs for equality of content.
+    needed for :meth:`camera_pose` and :func:`vsl.camera_pose.height_map`.
+    ``homography`` (image -> table) and ``inverse`` (table -> image) are computed on
+    construction. Instances compare by identity; compare :meth:`to_dict` outputs for
+    equality of content.
     """
 
     image_points: np.ndarray
@@ -273,42 +245,21 @@ class Calibration:
 
     def image_to_table(self, points: Any) -> np.ndarray:
         """Table (x, y) of image pixels (u, v); (2,) or (N, 2) in, same shape out."""
-        return _map(self.homography, points)
+        return map_points(self.homography, points)
 
     def table_to_image(self, points: Any) -> np.ndarray:
         """Image pixels (u, v) of table points (x, y); (2,) or (N, 2) in, same shape out."""
-        return _map(self.inverse, points)
+        return map_points(self.inverse, points)
 
     def residuals_mm(self) -> np.ndarray:
         """Per pair, the distance (mm) between the mapped image point and its table point."""
         return 1000.0 * np.linalg.norm(self.image_to_table(self.image_points) - self.table_points, axis=1)
 
     def camera_pose(self) -> CameraPose:
-        """The camera pose from ``G = H^-1 = K [r1 r2 t]`` up to scale (Zhang's method).
-
-        With ``a_i = K^-1 g_i`` for the columns ``g_i`` of ``G``: ``lambda = 1/|a_1|``
-        (here the mean of ``|a_1|`` and ``|a_2|``, equal without noise),
-        ``r1 = lambda a_1``, ``r2 = lambda a_2``, ``t = lambda a_3``, ``r3 = r1 x r2``;
-        ``R`` is made orthonormal by SVD. The sign of ``lambda`` puts the table in
-        front of the camera.
-        """
+        """The camera pose, by :func:`vsl.camera_pose.pose_from_homography`; needs ``intrinsics``."""
         if self.intrinsics is None:
             raise CalibrationError("intrinsics are needed to recover the camera pose; this calibration has none")
-        k_inv = np.linalg.inv(self.intrinsics.matrix())
-        a = k_inv @ self.inverse
-        scale = 2.0 / (np.linalg.norm(a[:, 0]) + np.linalg.norm(a[:, 1]))
-        centroid = np.append(self.table_points.mean(axis=0), 1.0)
-        if (a @ centroid)[2] < 0:  # depth of the table points must be positive
-            scale = -scale
-        r1, r2, t = scale * a[:, 0], scale * a[:, 1], scale * a[:, 2]
-        u, _, vt = np.linalg.svd(np.column_stack([r1, r2, np.cross(r1, r2)]))
-        rotation = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
-        pose = CameraPose(rotation, t)
-        if pose.height <= 0:
-            raise CalibrationError(
-                "the calibration puts the camera below the table; the table points look mirrored "
-                "(x and y swapped, or one axis flipped)")
-        return pose
+        return pose_from_homography(self.inverse, self.intrinsics, self.table_points)
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"image_points": [[u, v], ...], "table_points": [[x, y], ...], "intrinsics": {...}}``."""
@@ -340,7 +291,8 @@ class Calibration:
             raise CalibrationError(f"{source}: {e}") from None
 
 
-def _number(value: Any) -> bool:
+def is_finite_number(value: Any) -> bool:
+    """A real number (not a bool) that is neither NaN nor infinite."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
@@ -349,7 +301,7 @@ def _pairs(d: dict, key: str, shape: str, source: str) -> np.ndarray:
         raise CalibrationError(f"{source}.{key}: missing")
     value = d[key]
     if not isinstance(value, list) or not all(
-            isinstance(p, list) and len(p) == 2 and all(_number(c) for c in p) for p in value):
+            isinstance(p, list) and len(p) == 2 and all(is_finite_number(c) for c in p) for p in value):
         raise CalibrationError(f"{source}.{key}: expected a list of {shape} pairs of finite numbers")
     return np.array(value, dtype=float).reshape(-1, 2)
 
@@ -360,7 +312,7 @@ def _intrinsics(value: Any, where: str) -> Intrinsics:
     for key in ("fx", "fy", "cx", "cy", "width", "height"):
         if key not in value:
             raise CalibrationError(f"{where}.{key}: missing")
-        if not _number(value[key]):
+        if not is_finite_number(value[key]):
             raise CalibrationError(f"{where}.{key}: expected a finite number, got {value[key]!r}")
     for key in ("width", "height"):
         if value[key] != int(value[key]) or value[key] <= 0:
@@ -369,159 +321,3 @@ def _intrinsics(value: Any, where: str) -> Intrinsics:
         if value[key] <= 0:
             raise CalibrationError(f"{where}.{key}: expected a positive focal length, got {value[key]!r}")
     return Intrinsics.from_dict(value)
-
-
-# --------------------------------------------------------------------------- depth
-
-def height_map(depth: np.ndarray, calibration: Calibration) -> np.ndarray:
-    """Height above the table (metres, float32, image-sized) of the point seen at each pixel.
-
-    ``depth`` is (H, W) metric distance along the optical axis; 0, NaN, negative or
-    infinite values are unknown and give NaN. Each pixel is back-projected,
-    ``X_cam = d K^-1 [u, v, 1]``, and moved to the table frame, ``X = R^T (X_cam - t)``;
-    its ``z`` is returned. Needs ``calibration.intrinsics``.
-    """
-    if calibration.intrinsics is None:
-        raise CalibrationError("intrinsics are needed to turn depth into height; this calibration has none")
-    depth = np.asarray(depth)
-    k = calibration.intrinsics
-    if depth.ndim != 2:
-        raise CalibrationError(f"depth must be a single-channel (H, W) image, got shape {depth.shape}")
-    if depth.shape != (k.height, k.width):
-        raise CalibrationError(
-            f"depth image is {depth.shape[1]}x{depth.shape[0]} but the intrinsics are for {k.width}x{k.height}")
-    pose = calibration.camera_pose()
-    r = pose.rotation
-    # z = d * (R[0,2] (u - cx)/fx + R[1,2] (v - cy)/fy + R[2,2]) + camera height
-    columns = (r[0, 2] * (np.arange(k.width) - k.cx) / k.fx).astype(np.float32)
-    rows = (r[1, 2] * (np.arange(k.height) - k.cy) / k.fy + r[2, 2]).astype(np.float32)
-    d = depth.astype(np.float32, copy=False)
-    with np.errstate(invalid="ignore"):
-        z = d * (rows[:, None] + columns[None, :])
-        z += np.float32(pose.height)
-        z[~(d > 0) | ~np.isfinite(d)] = np.nan
-    return z
-
-
-def correct_parallax(xy_on_plane: Any, height: Any, camera_pose: CameraPose) -> np.ndarray:
-    """True (x, y) of a point at ``height`` seen where its ray meets the table at ``xy_on_plane``.
-
-    With ``N`` the nadir and ``H`` the camera height: ``N + (p - N) (H - h) / H``.
-    ``xy_on_plane`` is (2,) or (N, 2); ``height`` a number or one per point.
-    """
-    p = np.asarray(xy_on_plane, dtype=float)
-    if p.shape != (2,) and (p.ndim != 2 or p.shape[1] != 2):
-        raise ValueError(f"xy_on_plane must be (2,) or (N, 2), got shape {p.shape}")
-    h = np.asarray(height, dtype=float)
-    cam_h = camera_pose.height
-    if np.any(h >= cam_h):
-        raise CalibrationError(f"a height of {float(np.max(h)):.3f} m is not below the camera ({cam_h:.3f} m)")
-    if p.ndim == 2 and h.ndim == 1:
-        h = h[:, None]
-    nadir = camera_pose.nadir
-    return nadir + (p - nadir) * (cam_h - h) / cam_h
-
-
-# --------------------------------------------------------------------------- rectification
-
-@dataclass(frozen=True)
-class Canvas:
-    """The rectified image grid over the table rectangle ``[xmin, xmax] x [ymin, ymax]`` (metres).
-
-    ``resolution`` is metres per pixel. Columns grow with ``x``, rows grow with
-    decreasing ``y``, so the rectified image shows the table from above with +y up.
-    Pixel (0, 0) has its centre at ``(xmin + res/2, ymax - res/2)``.
-    """
-
-    xmin: float
-    ymin: float
-    xmax: float
-    ymax: float
-    resolution: float = 0.001
-
-    def __post_init__(self) -> None:
-        values = (self.xmin, self.ymin, self.xmax, self.ymax, self.resolution)
-        if not all(_number(v) for v in values):
-            raise CalibrationError(f"canvas bounds and resolution must be finite numbers, got {values}")
-        if self.xmax <= self.xmin or self.ymax <= self.ymin:
-            raise CalibrationError(
-                f"canvas is empty: x from {self.xmin} to {self.xmax}, y from {self.ymin} to {self.ymax}")
-        if self.resolution <= 0:
-            raise CalibrationError(f"canvas resolution must be positive, got {self.resolution}")
-
-    @property
-    def width(self) -> int:
-        """Number of columns."""
-        return math.ceil((self.xmax - self.xmin) / self.resolution - 1e-9)
-
-    @property
-    def height(self) -> int:
-        """Number of rows."""
-        return math.ceil((self.ymax - self.ymin) / self.resolution - 1e-9)
-
-    def affine(self) -> np.ndarray:
-        """3x3 matrix table (x, y) -> canvas (col, row)."""
-        r = self.resolution
-        return np.array([[1.0 / r, 0.0, -self.xmin / r - 0.5],
-                         [0.0, -1.0 / r, self.ymax / r - 0.5],
-                         [0.0, 0.0, 1.0]])
-
-    def table_to_canvas(self, points: Any) -> np.ndarray:
-        """Fractional canvas pixel (col, row) of table points (x, y); (2,) or (N, 2)."""
-        return _map(self.affine(), points)
-
-    def canvas_to_table(self, pixels: Any) -> np.ndarray:
-        """Table (x, y) of canvas pixels (col, row); (2,) or (N, 2)."""
-        return _map(np.linalg.inv(self.affine()), pixels)
-
-    def to_dict(self) -> dict:
-        return {"xmin": self.xmin, "ymin": self.ymin, "xmax": self.xmax, "ymax": self.ymax,
-                "resolution": self.resolution}
-
-    @classmethod
-    def from_dict(cls, d: Any, source: str = "canvas") -> "Canvas":
-        """Inverse of :meth:`to_dict` (``resolution`` optional); errors name ``source`` and the key."""
-        if not isinstance(d, dict):
-            raise CalibrationError(f"{source}: expected a mapping, got {type(d).__name__}")
-        values = {}
-        for key in ("xmin", "ymin", "xmax", "ymax", "resolution"):
-            if key not in d:
-                if key == "resolution":
-                    continue
-                raise CalibrationError(f"{source}.{key}: missing")
-            if not _number(d[key]):
-                raise CalibrationError(f"{source}.{key}: expected a finite number, got {d[key]!r}")
-            values[key] = float(d[key])
-        try:
-            return cls(**values)
-        except CalibrationError as e:
-            raise CalibrationError(f"{source}: {e}") from None
-
-
-def rectification_matrix(calibration: Calibration, canvas: Canvas) -> np.ndarray:
-    """3x3 matrix image (u, v) -> canvas (col, row): ``canvas.affine() @ calibration.homography``."""
-    return canvas.affine() @ calibration.homography
-
-
-def rectify(image: np.ndarray, calibration: Calibration, canvas: Canvas,
-            interpolation: int = cv2.INTER_LINEAR, border_value: float = 0) -> np.ndarray:
-    """Warp a camera image onto the canvas: the table seen from straight above.
-
-    ``image`` is RGB uint8 (H, W, 3), grey (H, W), or a float map such as a height
-    map. Canvas pixels outside the camera image get ``border_value`` (pass
-    ``np.nan`` for float maps). A boolean mask comes back boolean. Bilinear interpolation would spread each NaN of a
-    float map into its neighbours, so float images containing NaN are always
-    warped with ``cv2.INTER_NEAREST``.
-    """
-    image = np.asarray(image)
-    if image.ndim not in (2, 3) or image.size == 0:
-        raise CalibrationError(f"rectify needs an (H, W) or (H, W, C) image, got shape {image.shape}")
-    if image.dtype.kind == "f" and interpolation != cv2.INTER_NEAREST and np.isnan(image).any():
-        interpolation = cv2.INTER_NEAREST
-    is_mask = image.dtype == np.bool_
-    if is_mask:
-        image = image.astype(np.uint8)
-    border = (float(border_value),) * 4
-    out = cv2.warpPerspective(image, rectification_matrix(calibration, canvas), (canvas.width, canvas.height),
-                              flags=interpolation, borderMode=cv2.BORDER_CONSTANT, borderValue=border)
-    return out.astype(bool) if is_mask else out

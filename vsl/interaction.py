@@ -13,8 +13,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-from vsl.calibration import Canvas, Calibration
+from vsl.calibration import Calibration
 from vsl.change import Change, ChangeParams, detect_changes
+from vsl.rectification import Canvas
 from vsl.view import TopView
 from vsl.world import Snapshot, World
 

@@ -1,11 +1,11 @@
 """The world seen from above: a camera frame rectified onto the table, with heights and features.
 
 A :class:`TopView` is what learning and matching work on. It holds the rectified RGB
-image on a :class:`~vsl.calibration.Canvas`, the height above the table of what is
+image on a :class:`~vsl.rectification.Canvas`, the height above the table of what is
 seen at each canvas pixel (when the camera gives depth), and the image's local
 features with their *true* table positions: a feature seen on the top of a 5 cm
 stack is moved from where its ray meets the table to where it really is
-(:func:`~vsl.calibration.correct_parallax`). Every position that leaves this module is
+(:func:`~vsl.camera_pose.correct_parallax`). Every position that leaves this module is
 in table metres, so nothing downstream depends on where the camera stood.
 """
 
@@ -17,8 +17,10 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from vsl.calibration import Calibration, CameraPose, Canvas, height_map, rectify
+from vsl.calibration import Calibration
+from vsl.camera_pose import CameraPose, height_map
 from vsl.errors import VslError
+from vsl.rectification import Canvas, rectify
 from vsl.world import Snapshot
 
 DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel

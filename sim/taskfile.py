@@ -1,0 +1,266 @@
+"""Tasks are data: one TOML file per task, validated into the typed records of :mod:`sim.taskspec`.
+
+A malformed file raises :class:`vsl.errors.TaskFileError` whose message names the
+file, the key and what is wrong, e.g.
+``tower-of-hanoi.toml: objects[1].shape.box: expected 3 positive numbers (metres), got [0.1, 0.04]``.
+
+File layout (all lengths in metres, angles in degrees)::
+
+    name = "tower-of-hanoi"
+    description = "one line"
+    capabilities = ["relative-positioning", ...]
+
+    [[landmarks]]                     # seen, never moved by the robot
+    name = "base1"
+    shape = { box = [0.12, 0.09, 0.004] }        # or { polygon = [[x, y], ...], height = h }
+    look = { pattern = "label", color = "#d8c8a0", text = "1", seed = 1 }
+    pose = [x, y, yaw]
+    solid = true                      # false: paint on the table, no collision
+    dynamic = false                   # true: the tutor may move it before reproduction
+
+    [[objects]]                       # what the tutor (and then the robot) moves
+    name = "small"
+    shape = { box = [0.06, 0.04, 0.02] }
+    look = { pattern = "blobs", color = "#3070c0", seed = 11 }
+    mass = 0.1
+    symmetry_deg = 180                # the yaw period of the shape for scoring
+
+    [demonstration]
+    start = [ {object = "large", on = "base1"}, ... ]      # placements, in order
+    operations = [ {object = "small", on = "base2"}, ... ] # what the tutor does
+
+    [reproduction]
+    start = [ {sample = ["base1", "base2"], region = [x0, y0, x1, y1], yaw = [-15, 15], gap = 0.03},
+              {object = "large", on = "base1"}, ... ]
+
+    [[success]]
+    relation = "on"                   # or "near" with ref and offset = [dx, dy, dyaw]
+    object = "small"
+    support = "medium"
+
+    interchangeable = [["roof1", "roof2"]]   # look-alikes: success up to swapping them
+
+    [reproduction]                    # the tutor during reproduction (all optional)
+    turns = "alternate"               # "none", "tutor-first" or "alternate" (turn-taking)
+    hidden = ["cat"]                  # off the table at the start
+    tutor = [ {after = 0, object = "cat", at = [0.1, 0.15, 0]}, ... ]  # after the robot's n-th turn
+    classify = true                   # the robot classifies what it sees (animals versus machines)
+
+    [[variants]]                      # named variants of this task, as `vsl run --variant NAME`
+    name = "user-intervention"
+    description = "..."
+    turns = "tutor-first"
+    tutor = [ {after = 0, object = "small", on = "base3"} ]
+    success = [ {relation = "on", object = "large", support = "base3"}, ... ]  # judged by these instead
+
+A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``),
+``{object, near, offset}`` (a pose in the frame of ``near``, resting on the table) or
+``{object, at = [x, y, yaw]}`` (an absolute table pose).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+from sim.taskreader import TaskReader, read_look, read_placement, read_pose, read_shape
+from sim.taskspec import (CAPABILITIES, RELATIONS, TURNS, Interaction, LandmarkSpec, ObjectSpec, Placement, Sample,
+                          Scoring, SuccessRelation, TaskSpec, TaskVariant, TutorMove)
+from vsl.errors import TaskFileError
+
+
+def parse_task(text: str, source: str) -> TaskSpec:
+    """Parse and validate the TOML ``text`` of a task; ``source`` names it in errors."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise TaskFileError(f"{source}: not valid TOML: {e}") from None
+    r = TaskReader(source, data)
+    r.unknown_keys({"name", "description", "capabilities", "landmarks", "objects",
+                    "demonstration", "reproduction", "success", "scoring", "interchangeable", "variants"})
+    name = r.get("name", str)
+    caps = r.get("capabilities", list, [])
+    for c in caps:
+        if c not in CAPABILITIES:
+            raise r.fail(f"unknown capability {c!r} (one of {', '.join(CAPABILITIES)})", "capabilities")
+
+    landmarks, objects = _landmarks(r), _objects(r)
+    all_names = [b.name for b in landmarks] + [o.name for o in objects]
+    dupes = sorted({n for n in all_names if all_names.count(n) > 1})
+    if dupes:
+        raise r.fail(f"duplicate body name {dupes[0]!r}")
+    names, movable = set(all_names), {o.name for o in objects}
+
+    demo_start, ops = _demonstration(r.sub("demonstration"), names, movable)
+    repro_start, interaction = _reproduction(r, names, movable)
+    success = _success(r.items("success"), names, movable)
+    if not success:
+        raise r.fail("a task needs at least one success relation", "success")
+    variants = _variants(r, names, movable)
+    scoring = _scoring(r)
+    groups = _interchangeable(r, names)
+    return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
+                    demo_start, ops, repro_start, tuple(success), scoring, source, groups,
+                    interaction, variants)
+
+
+def _landmarks(r: TaskReader) -> list[LandmarkSpec]:
+    landmarks = []
+    for lr in r.items("landmarks", []):
+        lr.unknown_keys({"name", "shape", "look", "pose", "solid", "dynamic"})
+        landmarks.append(LandmarkSpec(lr.get("name", str), read_shape(lr.sub("shape")), read_look(lr.sub("look")),
+                                      read_pose(lr, "pose"), lr.get("solid", bool, True),
+                                      lr.get("dynamic", bool, False)))
+    return landmarks
+
+
+def _objects(r: TaskReader) -> list[ObjectSpec]:
+    objects = []
+    for orr in r.items("objects"):
+        orr.unknown_keys({"name", "shape", "look", "mass", "symmetry_deg"})
+        mass = orr.get("mass", float, 0.1)
+        if mass <= 0:
+            raise orr.fail("expected a positive mass (kg)", "mass")
+        sym = orr.get("symmetry_deg", float, 360.0)
+        if sym <= 0 or sym > 360:
+            raise orr.fail("expected a yaw period in (0, 360] degrees", "symmetry_deg")
+        objects.append(ObjectSpec(orr.get("name", str), read_shape(orr.sub("shape")), read_look(orr.sub("look")),
+                                  mass, math.radians(sym)))
+    if not objects:
+        raise r.fail("a task needs at least one object", "objects")
+    return objects
+
+
+def _demonstration(demo: TaskReader, names: set[str], movable: set[str]
+                   ) -> tuple[tuple[Placement | Sample, ...], tuple[Placement, ...]]:
+    """The start placements and the tutor's operations of ``[demonstration]``."""
+    demo.unknown_keys({"start", "operations"})
+    demo_start = tuple(read_placement(p, names, movable) for p in demo.items("start", []))
+    ops = []
+    for p in demo.items("operations"):
+        op = read_placement(p, names, movable)
+        if isinstance(op, Sample) or op.object not in movable:
+            raise p.fail("an operation moves one object with 'on', 'near' or 'at'")
+        ops.append(op)
+    if not ops:
+        raise demo.fail("a demonstration needs at least one operation", "operations")
+    return demo_start, tuple(ops)
+
+
+def _reproduction(r: TaskReader, names: set[str], movable: set[str]
+                  ) -> tuple[tuple[Placement | Sample, ...], Interaction]:
+    """The start placements and the tutor's part of ``[reproduction]`` (all optional)."""
+    repro = r.sub("reproduction") if r.has("reproduction") else TaskReader(r.source, {}, "reproduction")
+    repro.unknown_keys({"start", "turns", "tutor", "hidden", "classify"})
+    repro_start = tuple(read_placement(p, names, movable) for p in repro.items("start", []))
+    return repro_start, _interaction(repro, names, movable)
+
+
+def _variants(r: TaskReader, names: set[str], movable: set[str]) -> tuple[TaskVariant, ...]:
+    variants = []
+    for vr in r.items("variants", []):
+        vr.unknown_keys({"name", "description", "turns", "tutor", "hidden", "classify", "success", "start"})
+        variants.append(TaskVariant(vr.get("name", str), vr.get("description", str, ""),
+                                    _interaction(vr, names, movable),
+                                    tuple(_success(vr.items("success", []), names, movable)),
+                                    tuple(read_placement(p, names, movable) for p in vr.items("start", []))))
+    return tuple(variants)
+
+
+def _scoring(r: TaskReader) -> Scoring:
+    sc = r.sub("scoring") if r.has("scoring") else TaskReader(r.source, {}, "scoring")
+    sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
+    return Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
+                   sc.get("z_tol", float, 0.006))
+
+
+def _interchangeable(r: TaskReader, names: set[str]) -> tuple[tuple[str, ...], ...]:
+    """The groups of look-alike bodies; a body is in at most one."""
+    groups = []
+    for k, g in enumerate(r.get("interchangeable", list, [])):
+        if not isinstance(g, list) or len(g) < 2 or not all(isinstance(n, str) for n in g):
+            raise r.fail("expected a list of at least two body names", f"interchangeable[{k}]")
+        for n in g:
+            if n not in names:
+                raise r.fail(f"unknown body {n!r}", f"interchangeable[{k}]")
+            if any(n in other for other in groups):
+                raise r.fail(f"{n!r} is in two groups", f"interchangeable[{k}]")
+        groups.append(tuple(g))
+    return tuple(groups)
+
+
+def _interaction(r: TaskReader, names: set[str], movable: set[str]) -> Interaction:
+    turns = r.get("turns", str, "none")
+    if turns not in TURNS:
+        raise r.fail(f"unknown turns {turns!r} (one of {', '.join(TURNS)})", "turns")
+    moves = []
+    for tr in r.items("tutor", []):
+        if not isinstance(tr.data, dict):
+            raise tr.fail("expected a table such as {after = 0, object = \"a\", on = \"b\"}")
+        after = tr.data.get("after", 0)
+        if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+            raise tr.fail(f"expected a turn count >= 0, got {after!r}", "after")
+        body = TaskReader(tr.source, {k: v for k, v in tr.data.items() if k != "after"}, tr.path)
+        placement = read_placement(body, names, movable)
+        if (placement.names if isinstance(placement, Sample) else (placement.object,)) and not all(
+                n in movable for n in (placement.names if isinstance(placement, Sample) else (placement.object,))):
+            raise tr.fail("a tutor move puts objects (with 'on', 'near', 'at', or 'sample' in a region)")
+        moves.append(TutorMove(after, placement))
+    hidden = r.get("hidden", list, [])
+    for n in hidden:
+        if n not in movable:
+            raise r.fail(f"unknown object {n!r}", "hidden")
+    return Interaction(turns, tuple(moves), tuple(hidden), r.get("classify", bool, False))
+
+
+def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> list[SuccessRelation]:
+    success = []
+    for sr in items:
+        sr.unknown_keys({"relation", "object", "support", "ref", "offset"})
+        rel = sr.get("relation", str)
+        if rel not in RELATIONS:
+            raise sr.fail(f"unknown relation {rel!r} (one of {', '.join(RELATIONS)})", "relation")
+        obj = sr.get("object", str)
+        if obj not in movable:
+            raise sr.fail(f"unknown object {obj!r}", "object")
+        ref = sr.get("support" if rel == "on" else "ref", str)
+        if ref not in names:
+            raise sr.fail(f"unknown body {ref!r}", "support" if rel == "on" else "ref")
+        off = (0.0, 0.0, 0.0)
+        if sr.has("offset"):
+            dx, dy, dyaw = sr.numbers("offset", 3)
+            off = (dx, dy, math.radians(dyaw))
+        success.append(SuccessRelation(rel, obj, ref, off))
+    return success
+
+
+def load_task_file(path: str | Path) -> TaskSpec:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise TaskFileError(f"{path}: cannot read task file: {e.strerror}") from None
+    return parse_task(text, str(path))
+
+
+def catalogue() -> dict[str, str]:
+    """Built-in task names and their one-line descriptions, from the packaged task files."""
+    out = {}
+    for entry in sorted(resources.files("sim.tasks").iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            spec = parse_task(entry.read_text(encoding="utf-8"), entry.name)
+            out[spec.name] = spec.description
+    return out
+
+
+def load_task(name_or_path: str) -> TaskSpec:
+    """Load a built-in task by name, or a task file by path."""
+    if name_or_path.endswith(".toml") or "/" in name_or_path:
+        return load_task_file(name_or_path)
+    entry = resources.files("sim.tasks").joinpath(f"{name_or_path}.toml")
+    if not entry.is_file():
+        known = ", ".join(catalogue())
+        raise TaskFileError(f"unknown task {name_or_path!r} (built-in tasks: {known})")
+    return parse_task(entry.read_text(encoding="utf-8"), entry.name)
