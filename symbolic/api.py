@@ -16,7 +16,7 @@ from symbolic.perceive import Perceived, perceive
 from vsl.calibration import Calibration
 from vsl.errors import VslError
 from vsl.fiducials import calibrate
-from vsl.matching import MatchParams
+from vsl.settings import Settings
 from vsl.view import TopView
 from vsl.world import Snapshot
 
@@ -50,7 +50,7 @@ def calibration_for(model: SymbolicModel, rgb: np.ndarray) -> Calibration:
 
 
 def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | None = None,
-                   calibration: Calibration | None = None, match: MatchParams | None = None) -> PddlTexts:
+                   calibration: Calibration | None = None, settings: Settings | None = None) -> PddlTexts:
     """The learned domain and the problem of the world in ``rgb`` (and, if given, ``depth`` in
     metres): what the robot perceives there is the initial state, the demonstrated goal
     (over the things seen) the goal."""
@@ -61,7 +61,7 @@ def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | No
         raise VslError(f"depth {np.asarray(depth).shape} and image {rgb.shape[:2]} sizes differ")
     calibration = calibration or calibration_for(model, rgb)
     view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, model.canvas)
-    seen = perceive(view, model, match=match)
+    seen = perceive(view, model, settings=settings)
     problem = problem_for(model, seen)
     return PddlTexts(domain_text(model.domain), problem_text(problem), seen, model, problem)
 

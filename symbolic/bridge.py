@@ -21,11 +21,12 @@ from symbolic.learn import SymbolicModel
 from symbolic.model import Problem
 from symbolic.pddl import read_model
 from symbolic.perceive import Perceived, world_goal
-from symbolic.things import TABLE, Atom
+from symbolic.things import TABLE, Atom, relation_of
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.grounding import GraspParams, pick_place_command
 from vsl.matching import NotFoundError
+from vsl.tolerances import DEFAULT, Tolerances
 
 
 def problem_for(model: SymbolicModel, perceived: Perceived, goal: frozenset[Atom] | None = None,
@@ -51,14 +52,15 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
     obj = perceived.things[args["?o"]]
     ref_name = args.get("?to")
     view = perceived.view
-    if action.name == "put-on":
+    relation = relation_of(action.name)
+    if relation == "on":
         ref = perceived.things[ref_name]
         centre, yaw = ref.to_world(model.offset_on(obj.name, ref.name))
         # "on" says nothing of which way round: turn the object the shorter way
         yaw = yaw + math.pi * round(wrap_angle(obj.yaw - yaw) / math.pi)
         top = ref.top + obj.thickness
     else:
-        kind = next(k for k in model.kinds if f"put-{k.name}" == action.name)
+        kind = next(k for k in model.kinds if k.name == relation)
         ref = perceived.things[ref_name]
         centre, yaw = kind.slot(ref)
         top = view.height_at(centre) + obj.thickness
@@ -81,7 +83,8 @@ def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozens
     return read_model(domain_path, problem_file)[1].goal
 
 
-def intervention_roles(model: SymbolicModel, before: Perceived, after: Perceived) -> dict[str, str]:
+def intervention_roles(model: SymbolicModel, before: Perceived, after: Perceived,
+                       tol: Tolerances = DEFAULT) -> dict[str, str]:
     """What a person's move means for the goal: if they moved an object as the demonstration's
     first move of it did, but onto another landmark, the two landmarks swap roles (the
     paper's user intervention: the smallest disk put on the third base moves the whole tower
@@ -89,7 +92,7 @@ def intervention_roles(model: SymbolicModel, before: Perceived, after: Perceived
     sub: dict[str, str] = {}
     for name, now in after.things.items():
         was = before.things.get(name)
-        if now.kind != "object" or was is None or float(np.linalg.norm(now.centre - was.centre)) < 0.015:
+        if now.kind != "object" or was is None or float(np.linalg.norm(now.centre - was.centre)) < tol.same_place:
             continue
         support = next((a[-1] for a in after.atoms if a[0] == "on" and a[1] == name), None)
         shown = next((args[-1] for _, args in model.demo_plan if args and args[0] == name), None)

@@ -99,6 +99,19 @@ def atom_text(atom: Atom) -> str:
     return "(" + " ".join(atom) + ")"
 
 
+def _unknown_arguments(atoms: object, owner: str, part: str, known) -> Iterable[tuple[Atom, str]]:
+    """Each (atom, argument) of ``atoms`` whose argument is not in ``known``; ``atoms`` must be a
+    frozenset of atoms (tuples of strings), else a :class:`ModelError` names ``owner`` and ``part``."""
+    if not isinstance(atoms, frozenset):
+        raise ModelError(f"{owner}: {part} must be a frozenset of atoms")
+    for atom in atoms:
+        if not (isinstance(atom, tuple) and atom and all(isinstance(a, str) for a in atom)):
+            raise ModelError(f"{owner}: {part} holds {atom!r}, which is not an atom")
+        for arg in atom[1:]:
+            if arg not in known:
+                yield atom, arg
+
+
 def _check_params(params: object, owner: str, known_types: Iterable[str] | None) -> dict[str, str]:
     if not isinstance(params, tuple):
         raise ModelError(f"{owner}: parameters must be a tuple of (variable, type) pairs")
@@ -152,18 +165,11 @@ class Schema:
         check_name(self.name, "action")
         params = _check_params(self.params, f"action {self.name}", None)
         for part in ("pre", "add", "delete"):
-            atoms = getattr(self, part)
-            if not isinstance(atoms, frozenset):
-                raise ModelError(f"action {self.name}: {part} must be a frozenset of atoms")
-            for atom in atoms:
-                if not (isinstance(atom, tuple) and atom and all(isinstance(a, str) for a in atom)):
-                    raise ModelError(f"action {self.name}: {part} holds {atom!r}, which is not an atom")
-                for arg in atom[1:]:
-                    if arg not in params:
-                        raise ModelError(
-                            f"action {self.name}: variable {arg} in {part} atom {atom_text(atom)} "
-                            f"is not a parameter (parameters: {' '.join(params) or 'none'})"
-                        )
+            for atom, arg in _unknown_arguments(getattr(self, part), f"action {self.name}", part, params):
+                raise ModelError(
+                    f"action {self.name}: variable {arg} in {part} atom {atom_text(atom)} "
+                    f"is not a parameter (parameters: {' '.join(params) or 'none'})"
+                )
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -318,18 +324,11 @@ class Problem:
                 raise ModelError(f"problem {self.name}: object {obj} has type {typ!r}, not a type name")
             seen.add(obj)
         for part in ("init", "goal"):
-            atoms = getattr(self, part)
-            if not isinstance(atoms, frozenset):
-                raise ModelError(f"problem {self.name}: {part} must be a frozenset of atoms")
-            for atom in atoms:
-                if not (isinstance(atom, tuple) and atom and all(isinstance(a, str) for a in atom)):
-                    raise ModelError(f"problem {self.name}: {part} holds {atom!r}, which is not an atom")
-                for arg in atom[1:]:
-                    if arg not in seen:
-                        raise ModelError(
-                            f"problem {self.name}: {part} atom {atom_text(atom)} names {arg!r}, "
-                            "which is not a declared object"
-                        )
+            for atom, arg in _unknown_arguments(getattr(self, part), f"problem {self.name}", part, seen):
+                raise ModelError(
+                    f"problem {self.name}: {part} atom {atom_text(atom)} names {arg!r}, "
+                    "which is not a declared object"
+                )
 
     @property
     def object_types(self) -> dict[str, str]:

@@ -17,6 +17,7 @@ the person (:func:`symbolic.bridge.intervention_roles`).
 from __future__ import annotations
 
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 from symbolic import core
@@ -26,12 +27,11 @@ from symbolic.model import Domain, PlanningError, Problem
 from symbolic.pddl import read_model, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanResult, PlanStatus, plan
-from symbolic.things import TABLE, Atom
+from symbolic.things import TABLE, Atom, relation_of
 from vsl.errors import VslError
 from vsl.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
-from vsl.grounding import GraspParams
-from vsl.matching import MatchParams, NotFoundError
-from vsl.settings import PlanningParams
+from vsl.matching import NotFoundError
+from vsl.settings import Settings
 from vsl.view import TopView
 from vsl.world import ExecutionReport
 
@@ -39,20 +39,21 @@ from vsl.world import ExecutionReport
 class PlannedPolicy:
     """Reproduce a learned :class:`SymbolicModel` by planning (see the module docstring).
 
-    ``folder`` receives the PDDL files (a temporary folder, removed at the end, if None);
-    ``problem_file`` is a problem a person edited, whose goal replaces the learned one.
+    ``planner`` names the planner (else ``settings.planning.planner``); ``folder`` receives the
+    PDDL files (a temporary folder, removed at the end, if None); ``problem_file`` is a problem a
+    person edited, whose goal replaces the learned one.
     """
 
     mode = "symbolic"
 
-    def __init__(self, model: SymbolicModel, planner: str | None = None, *, params: PlanningParams | None = None,
-                 folder: str | Path | None = None, problem_file: str | Path | None = None,
-                 match: MatchParams | None = None, grasp: GraspParams | None = None):
+    def __init__(self, model: SymbolicModel, planner: str | None = None, *, settings: Settings | None = None,
+                 folder: str | Path | None = None, problem_file: str | Path | None = None):
         self.model = model
-        self.params = params or PlanningParams()
+        self.settings = settings or Settings()
+        self.params = self.settings.planning
         if planner is not None:
-            self.params = PlanningParams(planner, self.params.timeout, self.params.max_replans)
-        self.match, self.grasp = match or MatchParams(), grasp or GraspParams()
+            self.params = replace(self.params, planner=planner)
+        self.grasp = self.settings.grasp
         self.canvas = model.canvas
         self._scratch = tempfile.TemporaryDirectory(prefix="vsl-pddl-") if folder is None else None
         self.folder = Path(folder) if folder is not None else Path(self._scratch.name)
@@ -72,7 +73,7 @@ class PlannedPolicy:
     # -- perception ---------------------------------------------------------------------------
     def _perceive(self, view: TopView) -> Perceived:
         if self._previous is None or self._previous.view is not view:
-            self._previous = perceive(view, self.model, self._previous, self.match)
+            self._previous = perceive(view, self.model, self._previous, self.settings)
         return self._previous
 
     # -- the policy -------------------------------------------------------------------------
@@ -84,7 +85,7 @@ class PlannedPolicy:
         was = self._perceive(before)
         now = self._perceive(after)
         if self._turns == "tutor-first" and self._goal is None and not self._plans:
-            sub = intervention_roles(self.model, was, now)
+            sub = intervention_roles(self.model, was, now, self.settings.tolerances)
             if sub:
                 self._goal = frozenset((a[0], *(sub.get(x, x) for x in a[1:])) for a in world_goal(self.model, now))
 
@@ -164,7 +165,7 @@ class PlannedPolicy:
         schema = self.model.domain.schema(action.name)
         args = dict(zip((v for v, _ in schema.params), action.args))
         obj, ref = args["?o"], args.get("?to", TABLE)
-        kind = next((k.name for k in self.model.kinds if f"put-{k.name}" == action.name), "on")
+        kind = relation_of(action.name)
         known = {i.name: i for i in self.model.instances}
         ops = known[obj].operations if obj in known else ()
         shown = next((k + 1 for k, step in enumerate(self.model.demo_plan) if step == (action.name, action.args)), 0)

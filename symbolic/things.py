@@ -78,6 +78,18 @@ class PlacementKind:
         return ref.to_world(self.offset)
 
 
+def schema_name(relation: str) -> str:
+    """The action schema that makes ``relation`` (``on``, or a learned placement such as ``at1``)."""
+    return f"put-{relation}"
+
+
+def relation_of(schema: str) -> str:
+    """The relation an action schema named by :func:`schema_name` makes."""
+    if not schema.startswith("put-"):
+        raise ValueError(f"{schema!r} is not a learned placement schema")
+    return schema[len("put-"):]
+
+
 def inside(point: np.ndarray, polygon: np.ndarray, margin: float = 0.0) -> bool:
     return cv2.pointPolygonTest(polygon.astype(np.float32).reshape(-1, 1, 2),
                                 (float(point[0]), float(point[1])), True) >= -margin
@@ -86,9 +98,10 @@ def inside(point: np.ndarray, polygon: np.ndarray, margin: float = 0.0) -> bool:
 def support_of(x: Thing, things: dict[str, Thing], params: RelationParams) -> str:
     best, best_top = TABLE, -1.0
     for y in things.values():
-        if y.name == x.name or y.top > x.top - 0.003:
+        if y.name == x.name or y.top > x.top - params.support_below:
             continue
-        if abs(x.bottom - y.top) < params.z_tol and inside(x.centre, y.polygon, 0.005) and y.top > best_top:
+        if abs(x.bottom - y.top) < params.z_tol and inside(x.centre, y.polygon, params.support_margin) \
+                and y.top > best_top:
             best, best_top = y.name, y.top
     return best
 
@@ -124,7 +137,7 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
                     atoms.add((k.name, x.name, ref.name))
                 # something well inside the slot but not quite at it can be put right by the same
                 # action; anything else overlapping the slot takes it
-                if 2 * params.xy_tol <= dist < 0.5 * max(k.size) + 0.5 * max(x.size) - 0.01:
+                if 2 * params.xy_tol <= dist < 0.5 * max(k.size) + 0.5 * max(x.size) - params.slot_overlap:
                     occupied = True
             if not occupied:
                 atoms.add((f"free-{k.name}", ref.name))

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def hanoi_demo(tmp_path_factory):
     from sim.experiments.episode import EpisodeConfig, demonstrate
-    from sim.taskspec import load_task
+    from sim.taskfile import load_task
     from vsl.demonstration import save_demonstration
 
     folder = tmp_path_factory.mktemp("api") / "hanoi-demo"

@@ -4,7 +4,7 @@
 import pytest
 
 from sim.experiments.episode import EpisodeConfig, run_episode
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 
 
 def episode(task, **kw):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim.experiments.episode import EpisodeConfig, _world, demonstrate, resolve, run_episode
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 from symbolic.bridge import problem_for
 from symbolic.learn import build_model
 from symbolic.pddl import write_pddl

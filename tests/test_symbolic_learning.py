@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim.experiments.episode import EpisodeConfig, demonstrate
-from sim.taskspec import load_task
+from sim.taskfile import load_task
 from symbolic import core
 from symbolic.learn import build_model
 from symbolic.model import Problem

@@ -34,7 +34,7 @@ def _progress(label: str):
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from sim.taskspec import catalogue
+    from sim.taskfile import catalogue
 
     cat = catalogue()
     width = max(len(n) for n in cat)
@@ -48,7 +48,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     from sim.camera import CameraSpec
     from sim.experiments.episode import EpisodeConfig, demonstrate, resolve
-    from sim.taskspec import load_task
+    from sim.taskfile import load_task
     from vsl.demonstration import save_demonstration
 
     task = load_task(args.task)
@@ -113,7 +113,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sim.experiments.episode import EpisodeConfig, run_episode
-    from sim.taskspec import load_task
+    from sim.taskfile import load_task
     from vsl.matching import MatchParams
     from vsl.settings import PlanningParams, Settings
 
@@ -236,7 +236,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     import os
 
     from sim.experiments.study import ProgressBar, check_study, compare, format_table, jobs_for
-    from sim.taskspec import catalogue
+    from sim.taskfile import catalogue
 
     if args.all and args.tasks:
         raise VslError("name tasks or give --all, not both")

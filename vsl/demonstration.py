@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,7 +35,7 @@ import numpy as np
 
 from vsl.calibration import Calibration
 from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, read_rgb, replace_folder, write_png
+from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, folder_in_place, read_rgb, write_png
 from vsl.world import Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -77,14 +75,7 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
     A non-empty ``folder`` that is not a demonstration is left alone and reported.
     """
     folder = Path(folder)
-    if folder.exists():
-        if not folder.is_dir():
-            raise DemonstrationError(f"{folder}: exists and is not a folder")
-        if any(folder.iterdir()) and not (folder / MANIFEST).is_file():
-            raise DemonstrationError(f"{folder}: exists, is not empty and holds no {MANIFEST}; not overwriting it")
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-    try:
+    with folder_in_place(folder, MANIFEST, DemonstrationError) as tmp:
         ops = []
         for i, op in enumerate(demo.operations):
             names = _op_names(i)
@@ -99,10 +90,6 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
         manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
                     "operations": ops, "source": demo.source}
         atomic_write_json(tmp / MANIFEST, manifest)
-        replace_folder(tmp, folder)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder
 
 

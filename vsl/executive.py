@@ -21,9 +21,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Union
 
-from vsl.calibration import Calibration, Canvas
+from vsl.calibration import Calibration
+from vsl.errors import VslError
 from vsl.geometry import PickPlace
 from vsl.interaction import WaitParams, look, wait_for_change
+from vsl.rectification import Canvas
 from vsl.view import TopView
 from vsl.world import ExecutionReport, Snapshot, World
 
@@ -198,95 +200,122 @@ class ExecutiveParams:
     max_steps: int = 80  # a run stops after this many steps, whatever the policy says
 
 
+class _Session:
+    """The state of one run while the executive drives it."""
+
+    def __init__(self, world: World, policy: Policy, calibrator: Calibrator, turns: str, wait: WaitParams | None,
+                 progress: Progress | None, on_step: Callable[[Step], None] | None):
+        self.world, self.policy, self.calibrator, self.wait = world, policy, calibrator, wait
+        self.progress, self.on_step = progress, on_step
+        self.alternate = turns == "alternate"
+        self.waiting = turns != "none"
+        self.view = self.look()
+        self.first = self.reference = self.view
+        self.steps: list[Step] = []
+        self.waits = 0
+
+    def look(self) -> TopView:
+        return look(self.world, self.calibrator, self.policy.canvas)
+
+    def wait_turn(self) -> bool:
+        """Wait for the person's move, if it is theirs; False if nobody acts any more."""
+        if not self.waiting:
+            return True
+        turn = wait_for_change(self.world, self.calibrator, self.policy.canvas, self.reference, self.wait)
+        if turn is None and self.alternate:
+            return False
+        self.waiting = self.alternate
+        if turn is not None:  # (the person who was to go first did nothing: the robot goes on alone)
+            self.waits += 1
+            self.policy.turn(self.reference, turn.view)
+            self.view = turn.view
+        return True
+
+    def next_turn(self, view: TopView) -> None:
+        """Taking turns, the person plays next, compared with ``view``."""
+        self.reference, self.waiting = view, True
+
+    def record(self, step: Step) -> None:
+        self.steps.append(step)
+        if self.on_step is not None:
+            self.on_step(step)
+        if self.progress is not None:
+            self.progress(len(self.steps), len(self.steps) + self.policy.remaining(), step.label)
+
+    def stuck(self, decision: Stuck, started: float) -> Done | None:
+        """Record a step the policy could not ground; a :class:`Done` if that ends the run."""
+        self.record(Step(len(self.steps) + 1, decision.label, None, None, None, False, decision.reason,
+                         time.perf_counter() - started, 0.0, before=self.view, missing=decision.missing,
+                         details={"operation": decision.operation} if decision.operation else {}))
+        if decision.final:
+            return Done(False, decision.reason)
+        if self.alternate:
+            self.next_turn(self.view)
+        else:
+            self.view = self.look()
+        return None
+
+    def act(self, decision: Act, started: float) -> None:
+        """Execute, look again, and record what the robot believes happened."""
+        perception = time.perf_counter() - started
+        e0 = time.perf_counter()
+        report = self.world.execute(decision.command)
+        execution = time.perf_counter() - e0
+        after = self.look()
+        believed, why = self.policy.believe(decision, report, after)
+        self.record(Step(len(self.steps) + 1, decision.label, decision.intent, decision.command, report,
+                         bool(report.ok and believed), report.reason or why, perception, execution,
+                         decision.replanned, decision.details, self.view, after, decision.grounding))
+        self.view = after
+        if self.alternate:
+            self.next_turn(after)
+
+
 def reproduce(world: World, policy: Policy, calibrator: Calibrator, *, turns: str = "none",
               params: ExecutiveParams | None = None, wait: WaitParams | None = None,
               progress: Progress | None = None, on_step: Callable[[Step], None] | None = None) -> Run:
     """Run ``policy`` in ``world`` until it is done, gives up, or (taking turns) nobody acts any more.
 
     ``turns``: "none" (the robot works alone), "tutor-first" (it waits until it sees the person
-    act once, then works alone) or "alternate" (it waits for a change before each of its turns,
-    and stops when nothing changes for a while). ``calibrator`` turns each camera image into a
-    calibration (a fixed one, or one recomputed from fiducials). ``on_step`` is called with
-    every step as soon as it is recorded (while the world is as the step left it).
+    act once, or for a while, then works alone) or "alternate" (it waits for a change before each
+    of its turns, and stops when nothing changes for a while). ``calibrator`` turns each camera
+    image into a calibration (a fixed one, or one recomputed from fiducials). ``on_step`` is
+    called with every step as soon as it is recorded (while the world is as the step left it).
     """
     if turns not in TURNS:
-        from vsl.errors import VslError
-
         raise VslError(f"unknown turn-taking {turns!r} (known: {', '.join(TURNS)})")
     params = params or ExecutiveParams()
     t0 = time.perf_counter()
-    canvas = policy.canvas
-    view = look(world, calibrator, canvas)
-    first = view
-    policy.start(view, turns)
-    alternate = turns == "alternate"
-    waiting = turns != "none"
-    reference = view
-    steps: list[Step] = []
-    waits = 0
-    done: Done | None = None
-
-    def record(step: Step) -> None:
-        steps.append(step)
-        if on_step is not None:
-            on_step(step)
-        if progress is not None:
-            progress(len(steps), len(steps) + policy.remaining(), step.label)
-
-    while len(steps) < params.max_steps:
-        if waiting:
-            turn = wait_for_change(world, calibrator, canvas, reference, wait)
-            if turn is None and alternate:
-                break  # nobody acts any more
-            waiting = alternate
-            if turn is not None:  # (the person who was to go first did nothing: the robot goes on alone)
-                waits += 1
-                policy.turn(reference, turn.view)
-                view = turn.view
-        s0 = time.perf_counter()
-        decision = policy.decide(view)
-        if isinstance(decision, Done):
-            done = decision
+    run = _Session(world, policy, calibrator, turns, wait, progress, on_step)
+    policy.start(run.view, turns)
+    done: Done | None = Done(False, f"stopped after {params.max_steps} steps")
+    while len(run.steps) < params.max_steps:
+        if not run.wait_turn():
+            done = None  # nobody acts any more
             break
-        if isinstance(decision, Idle):
-            if alternate:
-                reference, waiting = view, True
-                continue
-            done = Done(False, decision.message)
-            break
-        if isinstance(decision, Stuck):
-            record(Step(len(steps) + 1, decision.label, None, None, None, False, decision.reason,
-                        time.perf_counter() - s0, 0.0, before=view, missing=decision.missing,
-                        details={"operation": decision.operation} if decision.operation else {}))
-            if decision.final:
-                done = Done(False, decision.reason)
-                break
-            if alternate:
-                reference, waiting = view, True
-            else:
-                view = look(world, calibrator, canvas)
+        started = time.perf_counter()
+        decision = policy.decide(run.view)
+        if isinstance(decision, Act):
+            run.act(decision, started)
             continue
-        perception = time.perf_counter() - s0
-        e0 = time.perf_counter()
-        report = world.execute(decision.command)
-        execution = time.perf_counter() - e0
-        after = look(world, calibrator, canvas)
-        believed, why = policy.believe(decision, report, after)
-        record(Step(len(steps) + 1, decision.label, decision.intent, decision.command, report,
-                    bool(report.ok and believed), report.reason or why, perception, execution, decision.replanned,
-                    decision.details, view, after, decision.grounding))
-        view = after
-        if alternate:
-            reference, waiting = after, True
-    else:
-        done = Done(False, f"stopped after {params.max_steps} steps")
+        if isinstance(decision, Stuck):
+            done = run.stuck(decision, started)
+            if done is None:
+                continue
+        elif isinstance(decision, Idle) and run.alternate:
+            run.next_turn(run.view)
+            continue
+        elif isinstance(decision, Idle):
+            done = Done(False, decision.message)
+        else:
+            done = decision
+        break
     # the last view is the world as it is now: after the robot's last step, or a look that saw no change
-    final = view
-    reached, message = policy.concluded(final)
+    reached, message = policy.concluded(run.view)
     if done is not None and done.message and not message:
         message = done.message
-    return Run(policy.mode, tuple(steps), reached, message, time.perf_counter() - t0, waits, policy.record(),
-               first, final)
+    return Run(policy.mode, tuple(run.steps), reached, message, time.perf_counter() - t0, run.waits,
+               policy.record(), run.first, run.view)
 
 
 def xy(point) -> tuple[float, float]:

@@ -28,17 +28,20 @@ class GraspParams:
     max_grasp_depth: float = 0.015  # grasp at most this far below the object's top (m)
     finger_reach: float = 0.035  # how far beyond the object's side the open fingers come down (m)
     finger_gap: float = 0.014  # the fingers open this much wider than the object on each side (m)
+    finger_clearance: float = 0.006  # room is looked for from this far beyond the object's side (m) ...
+    finger_spread: float = 0.008  # ... across the finger's width, this far either side of its middle (m)
+    square_aspect: float = 1.15  # an object this close to square may be grasped along either axis
 
 
 def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_width: float,
-                    reach: float) -> float:
+                    grasp: "GraspParams") -> float:
     """Highest surface (m) under the two open fingers when the hand closes along ``closing_yaw``."""
     if view.height is None:
         return 0.0
     d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
     n = np.array([-d[1], d[0]])
-    r = np.linspace(half_width + 0.006, half_width + reach, 4)
-    k = np.array([-0.008, 0.0, 0.008])
+    r = np.linspace(half_width + grasp.finger_clearance, half_width + grasp.finger_reach, 4)
+    k = np.array([-grasp.finger_spread, 0.0, grasp.finger_spread])
     pts = [np.asarray(centre) + side * ri * d + ki * n for side in (-1.0, 1.0) for ri in r for ki in k]
     return float(view.heights_at(np.array(pts), iterations=2).max())
 
@@ -50,15 +53,15 @@ def choose_grasp_axis(view: TopView, size: tuple[float, float], obj_xy: np.ndarr
     (section 4.4.4: the object's bounding box decides the more convenient axis)."""
     length, width = size
     options = [obj_yaw + math.pi / 2]
-    if length < 1.15 * width:
+    if length < grasp.square_aspect * width:
         options.append(obj_yaw)
     if len(options) == 1 or view.height is None:
         return options[0]
 
     def blocked(yaw: float) -> float:
         half = (length if abs(wrap_angle(yaw - obj_yaw)) < math.pi / 4 else width) / 2
-        return max(finger_obstacle(view, obj_xy, yaw, half, grasp.finger_reach),
-                   finger_obstacle(view, place_xy, yaw + turn, half, grasp.finger_reach))
+        return max(finger_obstacle(view, obj_xy, yaw, half, grasp),
+                   finger_obstacle(view, place_xy, yaw + turn, half, grasp))
 
     return min(options, key=blocked)
 

@@ -10,8 +10,9 @@ import json
 import os
 import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import cv2
 import numpy as np
@@ -45,6 +46,28 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2) + "\n")
 
 
+@contextmanager
+def folder_in_place(folder: str | os.PathLike, manifest: str, error: type[VslError] = VslError) -> Iterator[Path]:
+    """Write a whole folder at once: yields a new sibling folder to fill, which then takes
+    ``folder``'s place (:func:`replace_folder`); on any failure it is removed and ``folder`` is
+    as it was. A ``folder`` that exists, is not empty and holds no ``manifest`` is not ours to
+    replace: ``error`` says so before anything is written."""
+    folder = Path(folder)
+    if folder.exists():
+        if not folder.is_dir():
+            raise error(f"{folder}: exists and is not a folder")
+        if any(folder.iterdir()) and not (folder / manifest).is_file():
+            raise error(f"{folder}: exists, is not empty and holds no {manifest}; not overwriting it")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    try:
+        yield tmp
+        replace_folder(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def replace_folder(new: str | os.PathLike, folder: str | os.PathLike) -> None:
     """Put the finished folder ``new`` (a sibling of ``folder``) in ``folder``'s place by renames;
     what was at ``folder`` before is removed only once the new folder is in place."""
@@ -73,25 +96,27 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     atomic_write_bytes(path, encode_png(image))
 
 
-def read_rgb(path: str | os.PathLike) -> np.ndarray:
-    """Read a colour image as RGB uint8; a missing or unreadable file is a :class:`VslError`."""
+def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.ndarray]:
+    """The image at ``path``; ``kind`` ("image", "depth") names it in the errors."""
     path = Path(path)
     if not path.is_file():
-        raise VslError(f"{path}: image file is missing")
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        raise VslError(f"{path}: {kind} file is missing")
+    img = cv2.imread(str(path), flags)
     if img is None:
-        raise VslError(f"{path}: not a readable image (corrupt or unsupported format)")
+        image = "image" if kind == "image" else f"{kind} image"
+        raise VslError(f"{path}: not a readable {image} (corrupt or unsupported format)")
+    return path, img
+
+
+def read_rgb(path: str | os.PathLike) -> np.ndarray:
+    """Read a colour image as RGB uint8; a missing or unreadable file is a :class:`VslError`."""
+    _, img = _imread(path, cv2.IMREAD_COLOR, "image")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
 def read_depth_mm(path: str | os.PathLike) -> np.ndarray:
     """Read a 16-bit depth PNG in millimetres and return depth in metres (float32, 0 = unknown)."""
-    path = Path(path)
-    if not path.is_file():
-        raise VslError(f"{path}: depth file is missing")
-    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if img is None:
-        raise VslError(f"{path}: not a readable depth image (corrupt or unsupported format)")
+    path, img = _imread(path, cv2.IMREAD_UNCHANGED, "depth")
     if img.dtype != np.uint16 or img.ndim != 2:
         raise VslError(f"{path}: depth must be a single-channel 16-bit PNG in millimetres")
     return img.astype(np.float32) / 1000.0

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.learning import LearnedTask, Observation, _features_in
+from vsl.footprints import features_in
+from vsl.learning import LearnedTask, Observation
 from vsl.matching import MatchParams, find_best_match
 from vsl.view import TopView
 
@@ -26,6 +27,9 @@ class LandmarkParams:
     min_height: float = 0.002  # anything this high above the table is not bare table (m)
     min_area: float = 6e-4  # m^2
     fiducial_clearance: float = 0.045  # regions this close to a calibration point are the fiducials (m)
+    min_solidity: float = 0.35  # an outline filling less of its hull than this (an L, a ring) is kept as it is
+    raised: float = 0.006  # a landmark's part this much above what surrounds it is its top (m)
+    frame_margin: float = 1.05  # a landmark's observation frame is its length times this
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +91,7 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
         # a landmark partly covered by objects is seen as a ring: its outline is the hull of what shows
         hull = cv2.convexHull(contour.astype(np.float32)).reshape(-1, 2)
         solid = cv2.contourArea(contour.astype(np.float32)) / max(cv2.contourArea(hull), 1.0)
-        outline_px = hull if solid > 0.35 or _ring(comp) else contour.astype(np.float32)
+        outline_px = hull if solid > params.min_solidity or _ring(comp) else contour.astype(np.float32)
         outline = first.to_table(outline_px.astype(float))
         centre = outline.mean(0)
         if fiducial_points is not None and len(fiducial_points):
@@ -104,7 +108,7 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
             ring = v.height[region & ~touched]
             base = float(np.nanmedian(ring)) if np.isfinite(ring).any() else 0.0
             with np.errstate(invalid="ignore"):
-                return region & (v.height > base + 0.006)
+                return region & (v.height > base + params.raised)
 
         # keep the landmark's look from the image in which the least of it is covered
         view = min((first, last), key=lambda v: int(covered(v).sum()))
@@ -116,8 +120,8 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
         yaw = math.radians(ang if w >= h else ang + 90.0)
         yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
         size = (max(w, h) / 1000.0, min(w, h) / 1000.0)
-        core = _features_in(view, region & ~hidden)
-        obs = Observation(0, "pre", view, np.array(rect[0], float) / 1000.0, top, max(size), max(size) * 1.05,
+        core = features_in(view, region & ~hidden)
+        obs = Observation(0, "pre", view, np.array(rect[0], float) / 1000.0, top, max(size), max(size) * params.frame_margin,
                           core, exclude=hidden)
         found.append(Landmark(0, outline, np.array(rect[0], float) / 1000.0, yaw, size, top, obs))
     found.sort(key=lambda lm: -lm.area)

@@ -20,19 +20,20 @@ import io
 import json
 import math
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from vsl.calibration import Calibration, CameraPose, Canvas
+from vsl.calibration import Calibration
+from vsl.camera_pose import CameraPose
 from vsl.change import Change, Region
 from vsl.errors import VslError
 from vsl.fiducials import FiducialLayout
-from vsl.io import atomic_write_bytes, atomic_write_json, read_rgb, replace_folder, write_png
-from vsl.learning import Footprint, LearnedOperation, LearnedTask, Observation
+from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
+from vsl.footprints import Footprint
+from vsl.learning import LearnedOperation, LearnedTask, Observation
+from vsl.rectification import Canvas
 from vsl.view import Features, TopView
 
 FORMAT = "vsl-learned/2"
@@ -71,16 +72,10 @@ def _footprint(f: Footprint) -> dict:
 def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
     """Write ``learned`` to ``folder`` (see the module docstring)."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise VslError(f"{folder}: exists and is not a folder")
-    if folder.is_dir() and any(folder.iterdir()) and not (folder / MANIFEST).is_file():
-        raise VslError(f"{folder}: exists, is not empty and holds no {MANIFEST}; not overwriting it")
     w = _Writer()
     view_index = {id(v): k for k, v in enumerate(learned.views)}
     views = []
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-    try:
+    with folder_in_place(folder, MANIFEST) as tmp:
         for k, v in enumerate(learned.views):
             write_png(tmp / f"view{k:02d}.png", v.rgb)
             views.append({"rgb": f"view{k:02d}.png", "height": w.put(f"view{k}.height", v.height),
@@ -118,10 +113,6 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
                     "fiducials": learned.fiducials.to_dict() if learned.fiducials is not None else None,
                     "views": views, "operations": ops, "summary": learned.to_dict()}
         atomic_write_json(tmp / MANIFEST, manifest)
-        replace_folder(tmp, folder)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder
 
 

@@ -20,18 +20,23 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from vsl.calibration import Calibration, Canvas
+from vsl.calibration import Calibration
 from vsl.change import Change, ChangeParams, Region, detect_changes
 from vsl.demonstration import Demonstration
 from vsl.errors import VslError
 from vsl.fiducials import FiducialLayout
+from vsl.tolerances import DEFAULT, Tolerances
+from vsl.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.geometry import wrap_angle
 from vsl.homography import decompose
-from vsl.matching import one_point_consensus, putative_matches
+from vsl.candidates import one_point_consensus, putative_matches
+from vsl.rectification import Canvas
 from vsl.view import Features, TopView, table_canvas
+
+
+FRAME_MARGIN_PX = 8  # features are looked for this far around a frame, so that none on its edge is lost
 
 
 class LearningError(VslError):
@@ -53,21 +58,18 @@ class LearnParams:
     top_band: float = 0.005  # the top face: within this of the region's highest point (m)
     min_region_ratio: float = 0.25  # a third region this large relative to the second means two objects moved
     place_min_features: int = 20  # a place's smallest frame grows until it holds this many features
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """The perceived top face of an object: centre, long-axis angle, size, height of its top."""
-
-    centre: np.ndarray  # true (x, y), metres
-    yaw: float  # long-axis angle, radians in (-pi/2, pi/2]
-    size: tuple[float, float]  # length (long side), width (m)
-    top: float  # height of the top face above the table (m)
-    polygon: np.ndarray  # (4, 2) corners, true table metres
-
-    def to_dict(self) -> dict:
-        return {"x": float(self.centre[0]), "y": float(self.centre[1]), "theta_deg": math.degrees(self.yaw),
-                "length": self.size[0], "width": self.size[1], "top": self.top}
+    top_percentile: float = 97.0  # a region's highest point, robust to stray pixels
+    depth_change: float = 0.004  # regions whose heights changed by more than this in all tell pick from place (m)
+    match_radius: float = 0.004  # the object's features agree between pick and place within this (m) ...
+    match_angle_deg: float = 15.0  # ... and this in keypoint orientation
+    match_neighbours: int = 2  # each pick feature keeps this many nearest place features
+    min_turn_inliers: int = 4  # so many agreeing features say how the object turned
+    square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
+    min_thickness: float = 0.005  # an object is at least this thick (m)
+    object_margin: float = 1.15  # the object's frame is its longest side times this
+    region_margin_px: int = 2  # a region's features are taken this many pixels beyond it
+    mover_margin_px: int = 4  # objects moved later are left out of a place's context this far beyond them
+    frame_growth: float = 1.25  # a place's frame grows by this factor until it holds enough features
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,13 +137,13 @@ class LearnedTask:
         """Where the calibration's reference points lie on the table (no landmark is there)."""
         return self.calibration.table_points if self.calibration is not None else None
 
-    def picked_from(self, op: LearnedOperation, xy_tol: float = 0.015, z_tol: float = 0.006) -> int | None:
+    def picked_from(self, op: LearnedOperation, tol: Tolerances = DEFAULT) -> int | None:
         """The latest earlier operation that put down the object ``op`` picks up (the same
         object moved again, as the small disk of the tower of Hanoi), or None for an object
         that no earlier operation touched."""
         for earlier in reversed(self.operations[:op.index - 1]):
-            if np.linalg.norm(earlier.place.centre - op.pick.centre) < xy_tol and \
-                    abs(earlier.place.top - op.pick.top) < z_tol:
+            if np.linalg.norm(earlier.place.centre - op.pick.centre) < tol.same_place and \
+                    abs(earlier.place.top - op.pick.top) < tol.same_height:
                 return earlier.index
         return None
 
@@ -177,73 +179,17 @@ class LearnedTask:
                 "seconds": self.seconds}
 
 
-# ------------------------------------------------------------------------- geometry
-
-def _rect_yaw(rect) -> tuple[float, tuple[float, float]]:
-    (_, _), (w, h), ang = rect
-    if w >= h:
-        yaw, size = math.radians(ang), (w, h)
-    else:
-        yaw, size = math.radians(ang + 90.0), (h, w)
-    yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2  # long axis, modulo 180 degrees
-    return yaw, size
-
-
-def top_face(view: TopView, region_mask: np.ndarray, band: float) -> tuple[np.ndarray, float]:
-    """The part of a region that is the top face of what stands there, and its height."""
-    if view.height is None:
-        return region_mask, 0.0
-    h = view.height[region_mask]
-    h = h[np.isfinite(h)]
-    if len(h) < 10:
-        return region_mask, 0.0
-    top = float(np.percentile(h, 97))
-    with np.errstate(invalid="ignore"):
-        face = region_mask & (view.height >= top - band)
-    face8 = cv2.morphologyEx(face.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(face8, connectivity=8)
-    if n <= 1:
-        return region_mask, top
-    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    face = labels == biggest
-    return face, float(np.median(view.height[face][np.isfinite(view.height[face])]))
-
-
-def footprint(view: TopView, region_mask: np.ndarray, band: float) -> Footprint:
-    face, top = top_face(view, region_mask, band)
-    contours, _ = cv2.findContours(face.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
-    # pixel edges, not centres: the contour runs through boundary pixel centres
-    true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
-    rect = cv2.minAreaRect((true * 1000.0).astype(np.float32))
-    yaw, (length, width) = _rect_yaw(rect)
-    res_mm = view.canvas.resolution * 1000.0
-    corners = cv2.boxPoints(rect) / 1000.0
-    centre = np.array(rect[0], float) / 1000.0
-    return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
-
-
-def _dilate(mask: np.ndarray, px: int) -> np.ndarray:
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * px + 1, 2 * px + 1))
-    return cv2.dilate(mask.astype(np.uint8), k) > 0
-
-
-def _features_in(view: TopView, mask: np.ndarray) -> Features:
-    rows, cols = np.nonzero(mask)
-    if len(rows) == 0:
-        return Features.concatenate([])
-    f = view.features_in_pixels(int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
-    return f.subset(_features_mask(view, f, mask)) if len(f) else f
-
-
 def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
-                      ) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
-    a = _features_in(pre, _dilate(pick_mask, 2))
-    b = _features_in(post, _dilate(place_mask, 2))
-    ia, ib = putative_matches(a, b, k=2)
+                      params: LearnParams) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
+    """How the object's features moved from the pick region to the place region: the rigid
+    transform, its number of agreeing features, and their (pick, place) positions."""
+    a = features_in(pre, dilate(pick_mask, params.region_margin_px))
+    b = features_in(post, dilate(place_mask, params.region_margin_px))
+    ia, ib = putative_matches(a, b, k=params.match_neighbours)
     if len(ia) < 3:
         return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], 0.004, math.radians(15))
+    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], params.match_radius,
+                                 math.radians(params.match_angle_deg))
     if t is None:
         return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
     return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
@@ -264,7 +210,7 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
     if len(regions) == 1:
         return regions[0], regions[0]
     r1, r2 = regions[0], regions[1]
-    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > 0.004:
+    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > params.depth_change:
         if r1.height_change < 0 < r2.height_change:
             return r1, r2
         if r2.height_change < 0 < r1.height_change:
@@ -272,24 +218,41 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
         raise LearningError(f"{name}: more than one object moved (both changed regions got "
                             f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
     # without depth: the object's features moved from the pick region to the place region
-    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask)
-    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask)
+    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
+    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
     return (r1, r2) if n12 >= n21 else (r2, r1)
 
 
-def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> dict:
-    """Learn one operation; returns the parts (observations are made once all sizes are known)."""
+@dataclass(frozen=True, eq=False)
+class OperationParts:
+    """What one operation's two images say, before its observations are made (they need every
+    operation's sizes)."""
+
+    index: int
+    pick: Footprint
+    place: Footprint
+    rotation: float
+    thickness: float
+    change: Change
+    pick_region: Region
+    place_region: Region
+    pairs: tuple[np.ndarray, np.ndarray]
+    seconds: float
+
+
+def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
+    """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
     change = detect_changes(pre, post, params.change)
     pick_region, place_region = _split_regions(i, pre, post, change, params)
-    pick = footprint(pre, pick_region.mask, params.top_band)
-    place = footprint(post, place_region.mask, params.top_band)
-    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask)
-    if t is not None and n_inl >= 4:
+    pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
+    place = footprint(post, place_region.mask, params.top_band, params.top_percentile)
+    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask, params)
+    if t is not None and n_inl >= params.min_turn_inliers:
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer
         predicted = pick.yaw + decompose(t).theta
-        period = math.pi / 2 if place.size[0] < 1.15 * place.size[1] else math.pi
+        period = math.pi / 2 if place.size[0] < params.square_aspect * place.size[1] else math.pi
         place_yaw = place.yaw + period * round((predicted - place.yaw) / period)
         rotation = place_yaw - pick.yaw
     else:
@@ -297,40 +260,46 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         place_yaw = place.yaw
     place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
     if pre.height is not None and post.height is not None:
-        below = post.height_at(pick.centre)
-        thickness = max(0.005, pick.top - below)
+        thickness = max(params.min_thickness, pick.top - post.height_at(pick.centre))
     else:
         thickness = params.default_thickness
-    return {"index": i, "pick": pick, "place": place, "rotation": wrap_angle(rotation), "thickness": thickness,
-            "change": change, "pick_region": pick_region, "place_region": place_region, "pairs": pairs,
-            "seconds": time.perf_counter() - t0}
+    return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
+                          time.perf_counter() - t0)
 
 
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
-               limit: float, height: float = 0.0) -> tuple[float, Features]:
-    """The smallest frame around ``anchor`` (growing by 1.25) holding ``need`` features, and those."""
+               limit: float, height: float, growth: float) -> tuple[float, Features]:
+    """The smallest frame around ``anchor`` (growing by ``growth``) holding ``need`` features, and those."""
     while True:
         half = side / 2
         seen = view.plane_xy(np.array([[anchor[0] - half, anchor[1] + half], [anchor[0] + half, anchor[1] - half]]),
                              np.array([height, height]))
         (c0, r0), (c1, r1) = view.to_pixels(seen)
-        feats = view.features_in_pixels(int(c0) - 8, int(r0) - 8, int(c1) + 9, int(r1) + 9)
+        m = FRAME_MARGIN_PX
+        feats = view.features_in_pixels(int(c0) - m, int(r0) - m, int(c1) + m + 1, int(r1) + m + 1)
         if exclude is not None and len(feats):
-            feats = feats.subset(~_features_mask(view, feats, exclude))
+            feats = feats.subset(~features_mask(view, feats, exclude))
         core = feats.within(anchor, half)
         if len(core) >= need or side >= limit:
             return side, core
-        side *= 1.25
+        side *= growth
 
 
-def _features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarray:
-    """Which features are seen inside the canvas ``mask``."""
-    pix = np.round(view.to_pixels(view.plane_xy(feats.xy, feats.height))).astype(int)
-    h, w = mask.shape
-    ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
-    out = np.zeros(len(feats), bool)
-    out[ok] = mask[pix[ok, 1], pix[ok, 0]]
-    return out
+def _with_observations(p: OperationParts, pre: TopView, moved: np.ndarray, biggest: float, world_side: float,
+                       params: LearnParams) -> LearnedOperation:
+    """The operation with its pre-pick observation (the object) and pre-place observation (the
+    place's context before the object arrived, without what is moved later)."""
+    t1 = time.perf_counter()
+    obj_side = max(p.pick.size) * params.object_margin
+    obj_core = features_in(pre, dilate(p.pick_region.mask, params.region_margin_px))
+    pre_obs = Observation(p.index, "pre", pre, p.pick.centre, p.pick.top, biggest, obj_side, obj_core, exclude=None)
+    support = p.place.top - p.thickness
+    side, ctx = _min_frame(pre, p.place.centre, obj_side, moved, params.place_min_features, world_side, support,
+                           params.frame_growth)
+    post_obs = Observation(p.index, "post", pre, p.place.centre, support, params.place_frame_factor * biggest, side,
+                           ctx, exclude=moved)
+    return LearnedOperation(p.index, p.pick, p.place, p.rotation, p.thickness, pre_obs, post_obs, p.change,
+                            p.pick_region, p.place_region, p.pairs, p.seconds + time.perf_counter() - t1)
 
 
 def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask:
@@ -354,31 +323,18 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         pairs.append((pre, post))
         last = (op.post, post)
     parts = [learn_operation(k + 1, pre, post, params) for k, (pre, post) in enumerate(pairs)]
-    biggest = max(max(p["pick"].size) for p in parts)
+    biggest = max(max(p.pick.size) for p in parts)
     world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
-    ops = []
     # Objects that the tutor moves later are not part of any place's context: at
     # operation i each of them still lies in the pick region of its next operation j >= i.
-    later = np.zeros(parts[-1]["pick_region"].mask.shape, bool)
+    later = np.zeros(parts[-1].pick_region.mask.shape, bool)
     movers = []
     for p in reversed(parts):
-        later = later | p["pick_region"].mask
+        later = later | p.pick_region.mask
         movers.append(later)
     movers.reverse()
-    for p, (pre, post), moving in zip(parts, pairs, movers):
-        t1 = time.perf_counter()
-        moved = _dilate(moving, 4)
-        obj_side = max(p["pick"].size) * 1.15
-        obj_core = _features_in(pre, _dilate(p["pick_region"].mask, 2))
-        pre_obs = Observation(p["index"], "pre", pre, p["pick"].centre, p["pick"].top, biggest, obj_side,
-                              obj_core, exclude=None)
-        support = p["place"].top - p["thickness"]
-        side, ctx = _min_frame(pre, p["place"].centre, obj_side, moved, params.place_min_features, world_side, support)
-        post_obs = Observation(p["index"], "post", pre, p["place"].centre, support,
-                               params.place_frame_factor * biggest, side, ctx, exclude=moved)
-        ops.append(LearnedOperation(p["index"], p["pick"], p["place"], p["rotation"], p["thickness"], pre_obs,
-                                    post_obs, p["change"], p["pick_region"], p["place_region"], p["pairs"],
-                                    p["seconds"] + time.perf_counter() - t1))
+    ops = [_with_observations(p, pre, dilate(moving, params.mover_margin_px), biggest, world_side, params)
+           for p, (pre, _), moving in zip(parts, pairs, movers)]
     return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
                        _layout(demo))
 

@@ -1,15 +1,8 @@
 """Finding a learned observation in a world view: ``findBestMatch`` of Algorithm 4.7.
 
-Two matchers sit behind one small interface, :class:`Matcher`:
-
-- :class:`SiftRansacMatcher` (the default, section 4.4.2): SIFT descriptors of the
-  observation are matched to the world's, and RANSAC fits the transform ``T_sift``
-  between their table positions. Repeated look-alike objects (three identical roofs)
-  give several *instances*: RANSAC is run again on what the previous instance did not
-  explain.
-- :class:`TemplateMatcher` (window search): the observation's image patch is slid
-  over the world at a set of rotations and scored by normalised cross-correlation,
-  for objects with too few features.
+The matchers of :mod:`vsl.candidates` (SIFT + RANSAC, or window search) propose candidates;
+each must then look like the observation in the smallest frame (:func:`appearance`:
+grey-level correlation and colour at the height of the matched surface).
 
 :func:`find_best_match` takes the candidates of the smallest feasible frame and, with
 the *adaptive frame* of the roof-placement experiment, grows the frame (1.5x a step,
@@ -21,16 +14,17 @@ All positions are table metres (see :mod:`vsl.view`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Sequence
 
 import cv2
 import numpy as np
 
+from vsl.candidates import Candidate, ObservationLike, get_matcher
 from vsl.errors import VslError
-from vsl.homography import apply, decompose
-from vsl.view import Features, TopView
+from vsl.homography import apply
+from vsl.tolerances import DEFAULT, Tolerances
+from vsl.view import TopView
 
 
 class NotFoundError(VslError):
@@ -40,21 +34,6 @@ class NotFoundError(VslError):
     def __init__(self, message: str, observation: "ObservationLike | None" = None):
         super().__init__(message)
         self.observation = observation
-
-
-@dataclass(frozen=True, eq=False)
-class Candidate:
-    """One place in the world where an observation matches."""
-
-    transform: np.ndarray  # 3x3, demonstration table (x, y) -> world table (x, y)
-    inliers: int
-    score: float
-    method: str
-    pairs: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # matched (demo, world) positions
-
-    @property
-    def theta(self) -> float:
-        return decompose(self.transform).theta
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,271 +52,31 @@ class Match:
         return self.candidate.inliers
 
 
-@dataclass(frozen=True, eq=False)
-class ObservationLike(Protocol):
-    """What matching needs of an observation (see :class:`vsl.learning.Observation`)."""
-
-    kind: str  # "pre": an object; "post": a place's context
-    view: TopView
-    anchor: np.ndarray
-    height: float
-    min_frame: float
-    core: Features
-    exclude: np.ndarray | None
-
-
-class Matcher(Protocol):
-    name: str
-
-    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int) -> list[Candidate]:
-        ...
-
-
-# ----------------------------------------------------------------------------------- SIFT
-
-def putative_matches(a: Features, b: Features, k: int = 4, max_distance: float = 320.0,
-                     spread: float = 1.3) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (ia, ib) of descriptor matches from ``a`` to ``b``.
-
-    Lowe's ratio test would reject every match of an object that has an identical
-    twin in the world, so each feature of ``a`` keeps its ``k`` nearest neighbours in
-    ``b`` that are within ``spread`` times the nearest distance (and ``max_distance``).
-    """
-    if len(a) == 0 or len(b) == 0:
-        return np.zeros(0, int), np.zeros(0, int)
-    k = min(k, len(b))
-    bf = cv2.BFMatcher(cv2.NORM_L2)
-    knn = bf.knnMatch(a.descriptors, b.descriptors, k=k)
-    ia, ib = [], []
-    for row in knn:
-        if not row:
-            continue
-        best = row[0].distance
-        if best > max_distance:
-            continue
-        for m in row:
-            if m.distance <= max(spread * best, 250.0) and m.distance <= max_distance:
-                ia.append(m.queryIdx)
-                ib.append(m.trainIdx)
-    return np.asarray(ia, int), np.asarray(ib, int)
-
-
-def fit_similarity(src: np.ndarray, dst: np.ndarray, threshold: float, model: str = "similarity",
-                   ) -> tuple[np.ndarray | None, np.ndarray]:
-    """RANSAC fit of ``dst ~ T src`` (metres); returns (3x3 T or None, inlier mask)."""
-    if len(src) < 3:
-        return None, np.zeros(len(src), bool)
-    s, d = (src * 1000.0).astype(np.float32), (dst * 1000.0).astype(np.float32)
-    thr = threshold * 1000.0
-    if model == "homography" and len(src) >= 4:
-        h, inl = cv2.findHomography(s, d, cv2.RANSAC, thr, maxIters=2000, confidence=0.995)
-        if h is None:
-            return None, np.zeros(len(src), bool)
-        t = h
-    else:
-        a, inl = cv2.estimateAffinePartial2D(s, d, method=cv2.RANSAC, ransacReprojThreshold=thr,
-                                             maxIters=2000, confidence=0.995, refineIters=10)
-        if a is None:
-            return None, np.zeros(len(src), bool)
-        t = np.vstack([a, [0, 0, 1]])
-    scale = np.diag([1e-3, 1e-3, 1.0])
-    t = scale @ t @ np.linalg.inv(scale)
-    return t, inl.ravel().astype(bool)
-
-
-def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray, dst_angle: np.ndarray,
-                        threshold: float, angle_threshold: float) -> tuple[np.ndarray | None, np.ndarray]:
-    """Rigid transform ``dst ~ R src + t`` with the most consistent matches.
-
-    A SIFT keypoint carries an orientation, so a single match proposes a whole rigid
-    transform of the table plane (rotation from the two orientations, translation from
-    the two positions; both views are in metres, so the scale is 1). Every match is
-    tried as a hypothesis (an exhaustive RANSAC over one-point samples) and scored by
-    the matches that agree in position (``threshold``, m) and orientation
-    (``angle_threshold``, rad); the best one is refined by least squares on its inliers.
-    Returns (3x3 transform or None, inlier mask).
-    """
-    n = len(src)
-    if n == 0:
-        return None, np.zeros(0, bool)
-    theta = np.angle(np.exp(1j * (dst_angle - src_angle)))  # (n,) hypothesis rotations
-    c, s = np.cos(theta), np.sin(theta)
-    tx = dst[:, 0] - (c * src[:, 0] - s * src[:, 1])
-    ty = dst[:, 1] - (s * src[:, 0] + c * src[:, 1])
-    # predicted positions of every match under every hypothesis: (hyp, match)
-    px = c[:, None] * src[None, :, 0] - s[:, None] * src[None, :, 1] + tx[:, None]
-    py = s[:, None] * src[None, :, 0] + c[:, None] * src[None, :, 1] + ty[:, None]
-    err = np.hypot(px - dst[None, :, 0], py - dst[None, :, 1])
-    dang = np.abs(np.angle(np.exp(1j * (theta[None, :] - theta[:, None]))))
-    agree = (err < threshold) & (dang < angle_threshold)
-    counts = agree.sum(1)
-    best = int(np.argmax(counts))
-    inl = agree[best]
-    t = _rigid_fit(src[inl], dst[inl])
-    # one more pass with the refined transform
-    pred = apply(t, src)
-    inl = (np.linalg.norm(pred - dst, axis=1) < threshold) & \
-        (np.abs(np.angle(np.exp(1j * (theta - math.atan2(t[1, 0], t[0, 0]))))) < angle_threshold)
-    if inl.sum() >= 2:
-        t = _rigid_fit(src[inl], dst[inl])
-    return t, inl
-
-
-def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """Least-squares rotation and translation (no scale) taking ``src`` to ``dst`` (Kabsch in 2-D)."""
-    if len(src) == 1:
-        return np.array([[1.0, 0, dst[0, 0] - src[0, 0]], [0, 1.0, dst[0, 1] - src[0, 1]], [0, 0, 1.0]])
-    ms, md = src.mean(0), dst.mean(0)
-    a, b = src - ms, dst - md
-    h = a.T @ b
-    ang = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
-    c, s = math.cos(ang), math.sin(ang)
-    r = np.array([[c, -s], [s, c]])
-    t = md - r @ ms
-    return np.array([[c, -s, t[0]], [s, c, t[1]], [0, 0, 1.0]])
-
-
-@dataclass
-class SiftRansacMatcher:
-    """SIFT + RANSAC (section 4.4.2), several instances for look-alike objects.
-
-    Positions are table metres on both sides, so the transform is rigid; each match's
-    keypoint orientations make one-point hypotheses possible (:func:`one_point_consensus`).
-    With ``model="homography"`` the paper's 8-dof ``T_sift`` is then fitted by RANSAC on
-    the consensus set and decomposed as in eqs. 4.1–4.5.
-    """
-
-    name: str = "sift"
-    threshold: float = 0.004  # position agreement, metres
-    angle_threshold: float = math.radians(15.0)  # keypoint orientation agreement
-    min_inliers: int = 6
-    model: str = "rigid"  # or "homography"
-
-    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
-        core = observation.core
-        wf = world.features()
-        ia, ib = putative_matches(core, wf)
-        out: list[Candidate] = []
-        alive = np.ones(len(ia), bool)
-        radius = max(0.45 * observation.min_frame, 0.015)  # one instance's own neighbourhood
-        while len(out) < max_candidates and alive.sum() >= self.min_inliers:
-            idx = np.flatnonzero(alive)
-            src, dst = core.xy[ia[idx]], wf.xy[ib[idx]]
-            t, inl = one_point_consensus(src, core.angle[ia[idx]], dst, wf.angle[ib[idx]],
-                                         self.threshold, self.angle_threshold)
-            n_unique = 0 if t is None else len(np.unique(ia[idx[inl]]))
-            if t is None or n_unique < self.min_inliers:
-                break
-            if self.model == "homography" and inl.sum() >= 8:
-                h, _ = fit_similarity(src[inl], dst[inl], self.threshold, "homography")
-                if h is not None:
-                    t = h
-            out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl])))
-            # remove everything this instance explains
-            centre = apply(t, observation.anchor)
-            near = np.linalg.norm(wf.xy[ib] - centre, axis=1) < radius
-            alive &= ~near
-            alive[idx[inl]] = False
-        out.sort(key=lambda c: -c.score)
-        return out
-
-
-# ------------------------------------------------------------------------------ template
-
-@dataclass
-class TemplateMatcher:
-    """Window search: rotated templates of the observation scored by normalised cross-correlation."""
-
-    name: str = "template"
-    angle_step_deg: float = 10.0
-    min_score: float = 0.6
-    downsample: int = 2
-
-    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
-        demo = observation.view
-        half = observation.min_frame / 2
-        patch, pmask = _patch(demo, observation.anchor, half, observation.exclude)
-        if patch is None:
-            return []
-        f = self.downsample
-        wimg = cv2.resize(world.gray, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
-        tpl0 = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
-        msk0 = cv2.resize(pmask.astype(np.uint8) * 255, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
-        res = demo.canvas.resolution * f
-        found: list[tuple[float, float, float, float]] = []  # score, col, row, theta
-        for ang in np.arange(-180.0, 180.0, self.angle_step_deg):
-            rot = cv2.getRotationMatrix2D(((tpl0.shape[1] - 1) / 2, (tpl0.shape[0] - 1) / 2), ang, 1.0)
-            tpl = cv2.warpAffine(tpl0, rot, tpl0.shape[::-1], flags=cv2.INTER_LINEAR)
-            msk = cv2.warpAffine(msk0, rot, msk0.shape[::-1], flags=cv2.INTER_NEAREST)
-            if msk.sum() < 255 * 20 or tpl.shape[0] >= wimg.shape[0] or tpl.shape[1] >= wimg.shape[1]:
-                continue
-            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCOEFF_NORMED, mask=msk)
-            r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
-            for _ in range(max_candidates):
-                _, mx, _, loc = cv2.minMaxLoc(r)
-                if mx < self.min_score:
-                    break
-                found.append((float(mx), loc[0] + (tpl.shape[1] - 1) / 2, loc[1] + (tpl.shape[0] - 1) / 2,
-                              math.radians(ang)))
-                rad = max(2, int(0.5 * min(tpl.shape)))
-                cv2.circle(r, loc, rad, 0.0, -1)
-        found.sort(key=lambda x: -x[0])
-        out: list[Candidate] = []
-        for score, col, row, ang in found:
-            # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
-            theta = ang
-            centre = world.to_table(np.array([col * f, row * f]))
-            if any(np.linalg.norm(apply(c.transform, observation.anchor) - centre) < half for c in out):
-                continue
-            c, s = math.cos(theta), math.sin(theta)
-            a = observation.anchor
-            t = np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
-                          [0, 0, 1.0]])
-            out.append(Candidate(t, 0, score, self.name))
-            if len(out) >= max_candidates:
-                break
-        del res
-        return out
-
-
-def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
-           ) -> tuple[np.ndarray | None, np.ndarray]:
-    c0, r0 = view.to_pixels(centre - np.array([half, -half]))
-    c1, r1 = view.to_pixels(centre + np.array([half, -half]))
-    c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
-    c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
-    if c1 - c0 < 4 or r1 - r0 < 4:
-        return None, np.zeros((0, 0), bool)
-    patch = view.gray[r0:r1, c0:c1]
-    mask = view.valid[r0:r1, c0:c1].copy()
-    if exclude is not None:
-        mask &= ~exclude[r0:r1, c0:c1]
-    return patch, mask
-
-
 # ------------------------------------------------------------------------- context score
 
-def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray) -> float:
+def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray,
+                     params: "MatchParams | None" = None) -> float:
     """Height of the matched surface in the world: where its matched features lie, else at the anchor."""
     if world.height is None:
         return 0.0
     if len(candidate.pairs[1]):
-        return surface_level(world.heights_at(candidate.pairs[1], iterations=3))
+        p = params or MatchParams()
+        return surface_level(world.heights_at(candidate.pairs[1], iterations=3), p.surface_gap, p.surface_share)
     return world.height_at(apply(candidate.transform, anchor))
 
 
-def surface_level(heights: np.ndarray, gap: float = 0.004) -> float:
+def surface_level(heights: np.ndarray, gap: float = 0.004, share: float = 0.25) -> float:
     """The height of the surface that matched features lie on.
 
     Features at an object's edge often see the lower surface around it; the object's top
     is the highest group of feature heights (groups split where heights jump by more than
-    ``gap``) that holds at least two features and a quarter of them.
+    ``gap``) that holds at least two features and ``share`` of them.
     """
     h = np.sort(np.asarray(heights, float))
     if len(h) == 0:
         return 0.0
     groups = np.split(h, np.flatnonzero(np.diff(h) > gap) + 1)
-    need = max(2, int(np.ceil(0.25 * len(h))))
+    need = max(2, int(np.ceil(share * len(h))))
     for g in reversed(groups):
         if len(g) >= min(need, len(h)):
             return float(np.median(g))
@@ -353,7 +92,7 @@ def _seen_at(view: TopView, height: float) -> np.ndarray:
     return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
 
 
-def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int = 3) -> float:
+def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int, cell_share: float) -> float:
     """How differently coloured two aligned patches are: the distance of their mean (a*, b*)
     colours, cell by cell on a coarse grid, the median over the cells. A two-coloured tile and
     another in two other colours can have the same mean colour; they differ cell by cell."""
@@ -363,7 +102,7 @@ def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, ce
     for i in range(cells):
         for j in range(cells):
             m = valid[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
-            if m.sum() < max(4, 0.1 * m.size):
+            if m.sum() < max(4, cell_share * m.size):
                 continue
             d = dlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
             w = wlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
@@ -385,33 +124,36 @@ def frame_centre(observation: ObservationLike) -> np.ndarray:
 
 
 def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
-                  centre: np.ndarray | None = None) -> float:
+                  centre: np.ndarray | None = None, params: "MatchParams | None" = None,
+                  tol: Tolerances = DEFAULT) -> float:
     """Normalised cross-correlation of the observation's frame of side ``side`` with the world
     seen through ``candidate`` (the world warped into the demonstration's frame).
 
     Both images are compared at the height of the observed surface (the object's top, or
     the support at the place), so that parallax does not shift one against the other.
     """
-    return appearance(observation, world, candidate, side, centre)[0]
+    return appearance(observation, world, candidate, side, centre, params, tol)[0]
 
 
 def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
-               centre: np.ndarray | None = None) -> tuple[float, float]:
+               centre: np.ndarray | None = None, params: "MatchParams | None" = None,
+               tol: Tolerances = DEFAULT) -> tuple[float, float]:
     """(grey-level NCC, mean chroma difference) of the frame of ``side`` against the world through
     ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
     which a change in light intensity leaves nearly alone."""
+    p = params or MatchParams()
     demo = observation.view
     half = side / 2
     res = demo.canvas.resolution
     n = max(8, int(round(side / res)))
     a = observation.anchor if centre is None else centre
-    world_height = candidate_height(world, candidate, observation.anchor)
+    world_height = candidate_height(world, candidate, observation.anchor, p)
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
     # align both at the level of the matched surface (the object's top, or the reference's)
     demo_height = observation.height
     if getattr(observation, "kind", "pre") != "pre" and len(observation.core):
-        demo_height = surface_level(observation.core.height)
+        demo_height = surface_level(observation.core.height, p.surface_gap, p.surface_share)
     m_demo = demo.canvas.affine() @ _seen_at(demo, demo_height) @ frame_to_demo
     m_world = world.canvas.affine() @ _seen_at(world, world_height) @ candidate.transform @ frame_to_demo
     dpatch = cv2.warpPerspective(demo.gray, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
@@ -424,46 +166,35 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         ex = cv2.warpPerspective(observation.exclude.astype(np.uint8), m_demo, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
         valid &= ~ex
-    if observation.kind == "pre" and world.height is not None and side <= 1.2 * observation.min_frame:
+    if observation.kind == "pre" and world.height is not None and side <= p.top_frame_ratio * observation.min_frame:
         # an object is compared where its top is seen, not where something else lies on it
         wh = cv2.warpPerspective(np.nan_to_num(world.height, nan=-1.0), m_world, (n, n),
                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
-        visible = np.abs(wh - world_height) < 0.006
+        visible = np.abs(wh - world_height) < tol.same_height
         # enough of its top must show of what showed in the demonstration (over a third of it),
         # whatever share of the square frame a long thin object covers
         own = valid.sum()
         if demo.height is not None:
             dh = cv2.warpPerspective(np.nan_to_num(demo.height, nan=-1.0), m_demo, (n, n),
                                      flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
-            own = (np.abs(dh - demo_height) < 0.006)[valid].sum()
-        if (visible & valid).sum() < 0.35 * max(own, 1) or (visible & valid).sum() < 16:
+            own = (np.abs(dh - demo_height) < tol.same_height)[valid].sum()
+        if (visible & valid).sum() < p.visible_share * max(own, 1) or (visible & valid).sum() < p.min_pixels:
             return 0.0, 0.0
         valid &= visible
-    if valid.sum() < 16:
+    if valid.sum() < p.min_pixels:
         return 0.0, 0.0
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
     drgb = cv2.warpPerspective(demo.rgb, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
     wrgb = cv2.warpPerspective(world.rgb, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid)
+    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
+                                p.colour_cells, p.cell_share)
     x -= x.mean()
     y -= y.mean()
     den = float(np.sqrt((x * x).sum() * (y * y).sum()))
     if den < 1e-6:
-        return (1.0 if float(np.abs(x - y).mean()) < 8 else 0.0), chroma
+        return (1.0 if float(np.abs(x - y).mean()) < p.flat_difference else 0.0), chroma
     return float((x * y).sum() / den), chroma
-
-
-# ---------------------------------------------------------------------------- best match
-
-MATCHERS: dict[str, type] = {"sift": SiftRansacMatcher, "template": TemplateMatcher}
-
-
-def get_matcher(name: str) -> Matcher:
-    try:
-        return MATCHERS[name]()
-    except KeyError:
-        raise VslError(f"unknown matcher {name!r} (known: {', '.join(sorted(MATCHERS))}, auto)") from None
 
 
 @dataclass(frozen=True)
@@ -478,8 +209,18 @@ class MatchParams:
     use_colour: bool = True
     grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
     place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
-    min_features: int = 8
+    min_features: int = 8  # an observation with fewer features is searched by window ("auto")
     max_candidates: int = 6
+    object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
+    avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)
+    surface_gap: float = 0.004  # feature heights split into surfaces where they jump by more than this (m)
+    surface_share: float = 0.25  # the top surface holds at least this share of the features
+    top_frame_ratio: float = 1.2  # in frames up to this many times the smallest, an object is compared where its top shows
+    visible_share: float = 0.35  # ... and enough of it must show: this share of what showed in the demonstration
+    min_pixels: int = 16  # a comparison needs at least this many pixels
+    flat_difference: float = 8.0  # two textureless patches this close in mean grey level look alike
+    colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
+    cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
 
 
 def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchParams,
@@ -496,35 +237,35 @@ def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchP
 
 
 def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate], params: MatchParams,
-           ) -> list[tuple[Candidate, float, float, bool]]:
+           tol: Tolerances = DEFAULT) -> list[tuple[Candidate, float, float, bool]]:
     """Each candidate with its appearance (correlation, colour difference) in the smallest frame and
     whether it passes: it must look like the observation, not merely share a few features, and an
     object must also keep its colour (a place's context is its reference plus whatever lies around)."""
     colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
     out = []
     for c in cands:
-        ncc, chroma = appearance(observation, world, c, observation.min_frame)
+        ncc, chroma = appearance(observation, world, c, observation.min_frame, params=params, tol=tol)
         out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
     return out
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-             ) -> list[Candidate]:
+             tol: Tolerances = DEFAULT) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
     for counting and telling apart look-alike objects."""
     params = params or MatchParams()
     _, cands = _raw_candidates(world, observation, params, fallback=False)
-    return [c for c, _, _, ok in _looks(world, observation, cands, params) if ok]
+    return [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok]
 
 
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
-                    avoid_radius: float = 0.02) -> Match:
+                    tol: Tolerances = DEFAULT) -> Match:
     """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
 
     Without the adaptive frame the candidate with the most support in the smallest
     frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
-    ``what`` when nothing matches. Candidates whose anchor lies within ``avoid_radius`` of
+    ``what`` when nothing matches. Candidates whose anchor lies within ``params.avoid_radius`` of
     a point in ``avoid`` (objects the robot has put in place itself, as (x, y) or (x, y,
     top height); with a height only at that height) are not considered.
     """
@@ -534,7 +275,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
-    looks = _looks(world, observation, cands, params)
+    looks = _looks(world, observation, cands, params, tol)
     verified = [c for c, _, _, ok in looks if ok]
     if not verified:
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
@@ -545,13 +286,13 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
 
         def put_there(c: Candidate) -> bool:
-            near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < avoid_radius
+            near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < params.avoid_radius
             if not near.any():
                 return False
             tops = pts[near, 2]
             if np.isnan(tops).any() or world.height is None:
                 return True
-            return bool(np.any(np.abs(tops - candidate_height(world, c, observation.anchor)) < 0.006))
+            return bool(np.any(np.abs(tops - candidate_height(world, c, observation.anchor, params)) < tol.same_height))
 
         free = [c for c in verified if not put_there(c)]
         if not free:
@@ -569,12 +310,14 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
             # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
             # of unrelated things, which a new world does not repeat
             captured = getattr(observation, "frame", world_side)
-            world_side = min(world_side, captured * (2.5 if getattr(observation, "kind", "pre") == "pre" else params.place_frame_growth))
+            growth = params.object_frame_growth if getattr(observation, "kind", "pre") == "pre" \
+                else params.place_frame_growth
+            world_side = min(world_side, captured * growth)
             world_side = max(world_side, side)
         best_split: tuple[float, Candidate] | None = None
         centre = frame_centre(observation)
         while True:
-            scores = [context_score(observation, world, c, side, centre) for c in alive]
+            scores = [context_score(observation, world, c, side, centre, params, tol) for c in alive]
             history.append((side, tuple(scores)))
             order = np.argsort(scores)[::-1]
             split = scores[order[0]] - scores[order[1]]

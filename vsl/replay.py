@@ -24,11 +24,11 @@ from typing import Iterable
 import numpy as np
 
 from vsl.executive import Act, Decision, Done, Intent, Stuck, xy
-from vsl.grounding import GraspParams, GroundedAction, ground
+from vsl.grounding import GroundedAction, ground
 from vsl.homography import apply
 from vsl.learning import LearnedOperation, LearnedTask
-from vsl.matching import Match, MatchParams, NotFoundError, candidate_height, find_all, find_best_match
-from vsl.tolerances import Tolerances
+from vsl.matching import Match, NotFoundError, candidate_height, find_all, find_best_match
+from vsl.settings import Settings
 from vsl.view import TopView
 from vsl.world import ExecutionReport
 
@@ -38,14 +38,13 @@ class DirectReplay:
     """Replay ``learned`` operation by operation (see the module docstring)."""
 
     learned: LearnedTask
-    match: MatchParams = field(default_factory=MatchParams)
-    grasp: GraspParams = field(default_factory=GraspParams)
-    tolerances: Tolerances = field(default_factory=Tolerances)
-    classify: bool = False
+    settings: Settings = field(default_factory=Settings)
+    classify: bool = False  # take the pending operation whose object the view shows best, not the next one
     mode: str = "direct"
 
     def __post_init__(self) -> None:
-        self.canvas = self.learned.views[0].canvas
+        self.canvas = self.learned.canvas
+        self.match, self.grasp, self.tolerances = self.settings.match, self.settings.grasp, self.settings.tolerances
         self._pending: list[LearnedOperation] = list(self.learned.operations)
         self._placed: dict[int, np.ndarray] = {}  # operation -> where the robot put its object (x, y, top)
         self._tutor_ops: list[int] = []
@@ -78,7 +77,7 @@ class DirectReplay:
         else:
             op = self._pending[0]
         self._pending.remove(op)
-        again = self.learned.picked_from(op, self.tolerances.same_place, self.tolerances.same_height)
+        again = self.learned.picked_from(op, self.tolerances)
         if again is not None:
             self._placed.pop(again, None)
         try:

@@ -19,6 +19,7 @@ from vsl.errors import VslError
 from vsl.executive import ExecutiveParams
 from vsl.grounding import GraspParams
 from vsl.interaction import WaitParams
+from vsl.landmarks import LandmarkParams
 from vsl.learning import LearnParams
 from vsl.matching import MatchParams
 from vsl.tolerances import Tolerances
@@ -41,17 +42,56 @@ class RelationParams:
     xy_tol: float = 0.02  # ... and its centre this close to where the relation puts it (m)
     yaw_tol: float = math.radians(15.0)  # ... and turned this close to it
     size_margin: float = 0.9  # a support must be at least this share of its load's size
+    support_below: float = 0.003  # a support's top is at least this far below its load's top (m)
+    support_margin: float = 0.005  # a load's centre lies within its support's outline grown by this (m)
+    slot_overlap: float = 0.01  # something overlapping a slot by more than this takes it (m)
+
+
+@dataclass(frozen=True)
+class TypingParams:
+    """How learned objects and landmarks get their types and names (:mod:`symbolic.instances`)."""
+
+    object_size_tol: float = 0.008  # two objects of one type differ in length and width by at most this (m)
+    landmark_size_tol: float = 0.015  # ... two landmarks of one type
+    pad_length: float = 0.11  # a landmark at least this long is a "pad", else a "marker" (m)
+    bar_aspect: float = 1.35  # an object this many times longer than wide is a "bar", else a "block"
+
+
+@dataclass(frozen=True)
+class PerceptionParams:
+    """How the symbolic state is perceived in a view (:mod:`symbolic.perceive`, :mod:`symbolic.unseen`)."""
+
+    duplicate_ratio: float = 0.6  # two finds of one type closer than this share of its width are one thing
+    known_length_tol: float = 0.012  # what shows under others is a learned object this close in length (m) ...
+    known_width_tol: float = 0.01  # ... and in width (m)
+    max_rounds: int = 12  # at most this many things found under others, one a round
+    unseen_min_area: float = 1.2e-4  # unexplained surface smaller than this is noise (m^2)
+    unseen_level_tol: float = 0.003  # points this close in height are one level (m)
+    level_step: float = 0.002  # levels are looked at in steps of this (m)
+    explained_margin: float = 0.004  # a perceived thing explains the surface this far beyond its outline and top (m)
+    piece_ratio: float = 0.15  # pieces smaller than this share of the noise area are dropped
+    longest_factor: float = 1.3  # an unseen object is at most this many times the longest learned one
+    min_width: float = 0.02  # ... and at least this wide (m)
+    resting_gap: float = 0.005  # a thing whose bottom is this close to a level rests on it (m)
+    cover_ratio: float = 0.2  # ... if at least this share of the level's points lie under it
+    next_level_radius: float = 0.02  # one object seen at the next level down lies this close (m)
+    unseen_size_tol: float = 0.01  # an unseen object keeps its name from before if this close in size (m)
+    family_width_tol: float = 0.008  # an unseen object joins a stack of members this close in width (m)
+    flat_landmark: float = 0.0015  # a landmark at least this high can be inferred under what rests on it (m)
 
 
 @dataclass(frozen=True)
 class Settings:
     match: MatchParams = field(default_factory=MatchParams)
     learn: LearnParams = field(default_factory=LearnParams)
+    landmarks: LandmarkParams = field(default_factory=LandmarkParams)
     grasp: GraspParams = field(default_factory=GraspParams)
     wait: WaitParams = field(default_factory=WaitParams)
     executive: ExecutiveParams = field(default_factory=ExecutiveParams)
     planning: PlanningParams = field(default_factory=PlanningParams)
     relations: RelationParams = field(default_factory=RelationParams)
+    typing: TypingParams = field(default_factory=TypingParams)
+    perception: PerceptionParams = field(default_factory=PerceptionParams)
     tolerances: Tolerances = field(default_factory=Tolerances)
 
     def to_dict(self) -> dict:
@@ -97,5 +137,5 @@ def _build(kind: type, data: Any, where: str):
     return kind(**values)
 
 
-__all__ = ["ChangeParams", "ExecutiveParams", "GraspParams", "LearnParams", "MatchParams", "PlanningParams",
-           "RelationParams", "Settings", "Tolerances", "WaitParams"]
+__all__ = ["ChangeParams", "ExecutiveParams", "GraspParams", "LandmarkParams", "LearnParams", "MatchParams", "PerceptionParams", "PlanningParams",
+           "RelationParams", "Settings", "Tolerances", "TypingParams", "WaitParams"]

@@ -16,7 +16,8 @@ from typing import Callable
 import numpy as np
 
 from sim.experiments.episode import EpisodeConfig, demonstrate, reproduce
-from sim.taskspec import ObjectSpec, Sample, TaskSpec, load_task
+from sim.taskfile import load_task
+from sim.taskspec import ObjectSpec, Sample, TaskSpec
 from sim.textures import Look
 from vsl.learning import learn
 

@@ -1,6 +1,6 @@
 """The study's charts: success rate by task, variant and mode with 95 % intervals, and the
 trajectory of one pick-and-place cycle (like Fig. 4.4), drawn with OpenCV as RGB ``uint8``
-with the text helpers of :mod:`vsl.overlay`."""
+with the text helpers of :mod:`vsl.drawing`."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from vsl.geometry import Pose
-from vsl.overlay import put_text, text_width
+from vsl.drawing import put_text, text_width
 
 
 def _distinct(values) -> list:
@@ -161,7 +161,7 @@ EXAMPLE_PLACE = Pose(0.0, 0.02, 0.05, math.radians(95.0))
 
 
 def _rest_pose() -> Pose:
-    from sim.robot import ArmConfig
+    from sim.arm import ArmConfig
 
     return Pose(*ArmConfig().rest_position, 0.0)
 

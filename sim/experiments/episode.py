@@ -177,16 +177,14 @@ def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interac
     """The policy of ``config.mode``, and the symbolic model it plans on (None in direct mode)."""
     s = config.settings
     if config.mode == "direct":
-        return DirectReplay(learned, s.match, s.grasp, s.tolerances,
-                            classify=config.classify or interaction.classify), None
+        return DirectReplay(learned, s, classify=config.classify or interaction.classify), None
     if config.mode != "symbolic":
         raise VslError(f"unknown mode {config.mode!r} (known: {', '.join(MODES)})")
     from symbolic.learn import build_model
     from symbolic.policy import PlannedPolicy
 
-    model = build_model(learned, s.match, s.relations)
-    return PlannedPolicy(model, params=s.planning, folder=folder, problem_file=config.problem_file,
-                         match=s.match, grasp=s.grasp), model
+    model = build_model(learned, s)
+    return PlannedPolicy(model, settings=s, folder=folder, problem_file=config.problem_file), model
 
 
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,

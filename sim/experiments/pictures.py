@@ -21,7 +21,8 @@ def episode_pictures(episode: "Episode") -> dict[str, np.ndarray]:
     place matches in what the robot saw (``stepNN_pick.png``, ``stepNN_place.png``); per step
     whose observation was not found, why (``stepNN_not_found.png``); and the before/after strip
     (``before_after.png``)."""
-    from vsl.overlay import match_overlay, not_found_overlay, strip
+    from vsl.drawing import strip
+    from vsl.overlay import match_overlay, not_found_overlay
 
     out: dict[str, np.ndarray] = {}
     learned, run = episode.learned, episode.run
@@ -84,7 +85,7 @@ def slug(name: str) -> str:
 def rerun_pictures(task: str, episode: dict) -> dict[str, np.ndarray]:
     """Re-run ``episode`` in this process (the study's workers return no images) and draw it."""
     from sim.experiments.episode import EpisodeConfig, run_episode
-    from sim.taskspec import load_task
+    from sim.taskfile import load_task
 
     again = run_episode(load_task(task), EpisodeConfig(mode=episode["mode"], seed=episode["seed"],
                                                        variant=episode["variant"]))

@@ -15,7 +15,7 @@
   ``TASK-match.png`` from one episode re-run in this process for its images
   (:func:`episode_pictures`, the pictures of ``vsl run --pictures``).
 
-Pictures are drawn with OpenCV, RGB ``uint8``, with the text helpers of :mod:`vsl.overlay`.
+Pictures are drawn with OpenCV, RGB ``uint8``, with the text helpers of :mod:`vsl.drawing`.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def exercised(episode: dict, capabilities: dict[str, Sequence[str]] | None = Non
     caps = (capabilities or {}).get(episode["task"])
     if caps is None:
         try:
-            from sim.taskspec import load_task
+            from sim.taskfile import load_task
 
             caps = load_task(episode["task"]).capabilities
         except VslError:

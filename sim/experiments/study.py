@@ -16,7 +16,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Callable, Sequence, TextIO
 
 from sim.experiments.episode import MODES, EpisodeConfig, run_episode
-from sim.taskspec import TaskSpec, load_task
+from sim.taskfile import load_task
+from sim.taskspec import TaskSpec
 from sim.experiments.variants import VARIANTS
 from vsl.errors import VslError
 

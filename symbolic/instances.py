@@ -1,0 +1,176 @@
+"""Symbolic objects B: the instances a demonstration shows, typed and named by appearance.
+
+Operations are chained into object instances (:func:`track`): an operation that picks
+where an earlier one placed moves the same object. Instances and the landmarks of
+:func:`vsl.landmarks.detect_landmarks` are typed by appearance (:func:`typed_instances`):
+two that match each other's features and colour and have the same size share a type, as
+the three roofs do; distinct ones get their own. A type is named by colour and shape
+(``blue-bars``), an instance after its type (``blue-bar``, or ``roof1``, ``roof2`` ... for
+look-alikes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from vsl.homography import apply
+from vsl.landmarks import Landmark
+from vsl.footprints import Footprint
+from vsl.learning import LearnedOperation, LearnedTask, Observation
+from vsl.matching import MatchParams, find_all
+from vsl.settings import TypingParams
+from vsl.tolerances import Tolerances
+from vsl.view import TopView
+
+COLOURS = (("red", 0), ("orange", 20), ("yellow", 35), ("green", 70), ("teal", 90), ("blue", 112),
+           ("purple", 145), ("pink", 165), ("red", 180))
+DARK_VALUE, GREY_SATURATION, WHITE_VALUE = 70, 50, 180  # HSV levels (0-255) of dark, grey and white
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """One symbolic object B: a thing the tutor moved (or a landmark), and how it looks."""
+
+    name: str
+    type: str
+    kind: str  # "object" or "landmark"
+    observation: Observation  # its appearance, for finding it in a new world
+    size: tuple[float, float]
+    thickness: float
+    operations: tuple[int, ...] = ()
+    observation_yaw: float = 0.0  # its frame angle where its observation was taken
+    polygon: np.ndarray | None = None  # its footprint there (table metres)
+    top: float = 0.0  # the height of its top there
+
+
+@dataclass
+class Track:
+    """One moved object through the demonstration: where it was before each of its operations and after the last."""
+
+    first: LearnedOperation
+    poses: list[Footprint]
+    operations: list[LearnedOperation] = field(default_factory=list)
+
+
+def track(learned: LearnedTask, tol: Tolerances) -> list[Track]:
+    """Chain operations into moved instances: who was where, and when."""
+    tracks: list[Track] = []
+    for op in learned.operations:
+        here = None
+        for t in tracks:
+            last = t.poses[-1]
+            if np.linalg.norm(last.centre - op.pick.centre) < tol.same_place and \
+                    abs(last.top - op.pick.top) < tol.same_height:
+                here = t
+        if here is None:
+            here = Track(op, [op.pick])
+            tracks.append(here)
+        yaw = here.poses[-1].yaw if len(here.poses) > 1 else op.pick.yaw
+        here.poses.append(Footprint(op.place.centre, yaw + op.rotation, op.place.size, op.place.top, op.place.polygon))
+        here.operations.append(op)
+    return tracks
+
+
+def colour_name(view: TopView, polygon_xy: np.ndarray) -> str:
+    """The name of the colour of what ``view`` shows inside the table polygon."""
+    mask = np.zeros(view.gray.shape, np.uint8)
+    cv2.fillPoly(mask, [np.round(view.to_pixels(polygon_xy)).astype(np.int32)], 1)
+    hsv = cv2.cvtColor(view.rgb, cv2.COLOR_RGB2HSV)[mask.astype(bool)]
+    if len(hsv) == 0:
+        return "plain"
+    sat, val = np.median(hsv[:, 1]), np.median(hsv[:, 2])
+    if val < DARK_VALUE:
+        return "dark"
+    if sat < GREY_SATURATION:
+        return "grey" if val < WHITE_VALUE else "white"
+    hue = float(np.median(hsv[:, 0]))
+    return min(COLOURS, key=lambda c: abs(c[1] - hue))[0]
+
+
+@dataclass(frozen=True, eq=False)
+class _Entry:
+    """A landmark or moved object before it is typed and named."""
+
+    kind: str  # "object" or "landmark"
+    observation: Observation
+    size: tuple[float, float]
+    thickness: float
+    colour: str
+    yaw: float
+    operations: tuple[int, ...]
+    polygon: np.ndarray
+    top: float
+
+
+def _entries(landmarks: list[Landmark], tracks: list[Track]) -> list[_Entry]:
+    out = [_Entry("landmark", lm.observation, lm.size, max(lm.top, 0.001), colour_name(lm.observation.view, lm.polygon),
+                  lm.yaw, (), lm.polygon, lm.top) for lm in landmarks]
+    for t in tracks:
+        op = t.first
+        out.append(_Entry("object", op.pre_observation, op.pick.size, op.thickness,
+                          colour_name(op.pre_observation.view, op.pick.polygon), op.pick.yaw,
+                          tuple(o.index for o in t.operations), op.pick.polygon, op.pick.top))
+    return out
+
+
+def _same_look(a: _Entry, b: _Entry, match: MatchParams, size_tol: float, tol: Tolerances) -> bool:
+    """Whether ``a`` is found in ``b``'s view right where ``b`` is, and both have one size."""
+    if abs(a.size[0] - b.size[0]) > size_tol or abs(a.size[1] - b.size[1]) > size_tol:
+        return False
+    return any(np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place
+               for c in find_all(b.observation.view, a.observation, match))
+
+
+def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams, tol: Tolerances) -> tuple[list[int], list[int]]:
+    """Each entry's type number, and the representative entry of each type."""
+    type_of: list[int] = []
+    reps: list[int] = []
+    for k, e in enumerate(entries):
+        size_tol = typing.object_size_tol if e.kind == "object" else typing.landmark_size_tol
+        for r in reps:
+            f = entries[r]
+            if f.kind == e.kind and (_same_look(e, f, match, size_tol, tol) or _same_look(f, e, match, size_tol, tol)):
+                type_of.append(type_of[r])
+                break
+        else:
+            type_of.append(len(reps))
+            reps.append(k)
+    return type_of, reps
+
+
+def _type_name(e: _Entry, typing: TypingParams) -> str:
+    if e.kind == "landmark":
+        shape = "pad" if e.size[0] > typing.pad_length else "marker"
+    else:
+        shape = "bar" if e.size[0] > typing.bar_aspect * e.size[1] else "block"
+    return f"{e.colour}-{shape}"
+
+
+def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, typing: TypingParams,
+                    tol: Tolerances) -> list[Instance]:
+    """The landmarks, then the moved objects, as typed and named instances (see the module docstring)."""
+    entries = _entries(landmarks, tracks)
+    type_of, reps = _group(entries, match, typing, tol)
+    type_names: list[str] = []
+    for r in reps:
+        base = _type_name(entries[r], typing)
+        name, n = base, 2
+        while name + "s" in type_names:
+            name, n = f"{base}-{n}", n + 1
+        type_names.append(name + "s")  # a type is plural: the blue-bar is one of the blue-bars
+    counts = {t: type_of.count(k) for k, t in enumerate(type_names)}
+    seen: dict[str, int] = {}
+    out = []
+    for e, t in zip(entries, type_of):
+        tname = type_names[t]
+        seen[tname] = seen.get(tname, 0) + 1
+        name = tname[:-1] if counts[tname] == 1 else f"{tname[:-1]}{seen[tname]}"
+        out.append(Instance(name, tname, e.kind, e.observation, e.size, e.thickness, e.operations,
+                            observation_yaw=e.yaw, polygon=e.polygon, top=e.top))
+    return out
+
+
+__all__ = ["COLOURS", "Instance", "Track", "colour_name", "track", "typed_instances"]
