@@ -16,6 +16,8 @@ what rests on them.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -99,11 +101,22 @@ def _rectangle(allpts: np.ndarray, level: float, things: dict[str, Thing], p: Pe
     return (cx, cy), (w, l), ang
 
 
+@dataclass(frozen=True, eq=False)
+class _Blob:
+    """An object found in the height map: the level of its top, its points and its rectangle."""
+
+    level: float
+    points: np.ndarray
+    centre: tuple[float, float]
+    size: tuple[float, float]  # the rectangle's sides, as cv2.minAreaRect gives them
+    angle_deg: float
+
+
 def _level_objects(xy: np.ndarray, heights: np.ndarray, view: TopView, things: dict[str, Thing], longest: float,
-                   p: PerceptionParams, tol: Tolerances) -> list[tuple]:
-    """(level, points, centre, size, angle) of each object found level by level, highest first."""
+                   p: PerceptionParams, tol: Tolerances) -> list[_Blob]:
+    """Each object found level by level, highest first."""
     res = view.canvas.resolution
-    found: list[tuple] = []
+    found: list[_Blob] = []
     levels = np.round(heights / p.level_step) * p.level_step
     for level in sorted(set(levels.tolist()), reverse=True):
         sel = np.abs(heights - level) < p.unseen_level_tol
@@ -121,10 +134,10 @@ def _level_objects(xy: np.ndarray, heights: np.ndarray, view: TopView, things: d
             (cx, cy), (w, l), ang = _rectangle(allpts, level, things, p, tol)
             if min(w, l) < p.min_width or max(w, l) > longest:
                 continue
-            if any(abs(f[0] - level) < 2 * p.unseen_level_tol and
-                   np.linalg.norm(np.subtract(f[2], (cx, cy))) < p.next_level_radius for f in found):
+            if any(abs(f.level - level) < 2 * p.unseen_level_tol and
+                   np.linalg.norm(np.subtract(f.centre, (cx, cy))) < p.next_level_radius for f in found):
                 continue  # the same object, seen at the next level
-            found.append((level, allpts, (cx, cy), (w, l), ang))
+            found.append(_Blob(level, allpts, (cx, cy), (w, l), ang))
     return found
 
 
@@ -143,9 +156,10 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
     longest = max((max(i.size) for i in model.instances if i.kind == "object"), default=0.1) * p.longest_factor
     found = _level_objects(xy, heights, view, things, longest, p, tol)
     out = []
-    for k, (level, pts, (cx, cy), (w, l), ang) in enumerate(sorted(found, key=lambda f: -f[3][0] * f[3][1])):
+    for k, blob in enumerate(sorted(found, key=lambda f: -f.size[0] * f.size[1])):
+        level, (w, l), ang = blob.level, blob.size, blob.angle_deg
         yaw = np.radians(ang) if w >= l else np.radians(ang + 90)
-        centre = np.array([cx, cy])
+        centre = np.array(blob.centre)
         below = [t.top for t in things.values() if t.top < level - p.resting_gap and inside(centre, t.polygon)]
         thickness = level - max(below, default=0.0)
         if chain is not None:

@@ -66,3 +66,16 @@ def test_only_the_harness_and_the_command_line_wire_the_packages_together():
 
 def test_only_the_simulator_imports_pybullet():
     assert all(p.parts[0] == "sim" for p in modules() if "pybullet" in imported(p))
+
+
+def test_modules_and_functions_stay_small():
+    """DESIGN.md: a file does one thing; no module over 400 lines, no function of 80 lines or more."""
+    big, long = [], []
+    for path in modules():
+        text = (ROOT / path).read_text(encoding="utf-8")
+        if len(text.splitlines()) > 400:
+            big.append(f"{path}: {len(text.splitlines())} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno + 1 >= 80:
+                long.append(f"{path}:{node.lineno} {node.name} ({node.end_lineno - node.lineno + 1} lines)")
+    assert not big and not long, big + long

@@ -13,7 +13,7 @@ import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Callable, Sequence, TextIO
+from typing import Callable, NamedTuple, Sequence, TextIO
 
 from sim.experiments.episode import MODES, EpisodeConfig, run_episode
 from sim.taskfile import load_task
@@ -21,23 +21,29 @@ from sim.taskspec import TaskSpec
 from sim.experiments.variants import VARIANTS
 from vsl.errors import VslError
 
-Job = tuple[str, str, int, str]  # task (name or path), mode, seed, variant
+class Job(NamedTuple):
+    """One episode of a study."""
+
+    task: str  # a built-in task's name or a task file's path
+    mode: str
+    seed: int
+    variant: str
 
 
 def _episode(job: Job) -> dict:
-    task, mode, seed, variant = job
-    name = task
+    job = Job(*job)
+    name = job.task
     try:
-        spec = load_task(task)
+        spec = load_task(job.task)
         name = spec.name
-        return run_episode(spec, EpisodeConfig(mode=mode, seed=seed, variant=variant)).to_dict(with_learned=False)
+        config = EpisodeConfig(mode=job.mode, seed=job.seed, variant=job.variant)
+        return run_episode(spec, config).to_dict(with_learned=False)
     except Exception as e:  # an episode that breaks is a failed episode, not a failed study
         return _broken(job, name, e)
 
 
 def _broken(job: Job, name: str, error: BaseException) -> dict:
-    task, mode, seed, variant = job
-    return {"task": name, "mode": mode, "seed": seed, "variant": variant, "success": False,
+    return {"task": name, "mode": job.mode, "seed": job.seed, "variant": job.variant, "success": False,
             "error": f"{type(error).__name__}: {error}", "operations": [], "timings": {}, "reproduction": {}}
 
 
@@ -168,7 +174,7 @@ def jobs_for(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: S
     """Every episode of a study, task by task, then variant, seed and mode (so that the two
     modes of one seed run side by side); with ``specs`` a task runs only the variants it knows."""
     specs = list(specs) if specs is not None else [None] * len(tasks)
-    return [(task, mode, seed, variant) for task, spec in zip(tasks, specs) for variant in variants
+    return [Job(task, mode, seed, variant) for task, spec in zip(tasks, specs) for variant in variants
             if spec is None or knows_variant(spec, variant) for seed in range(seeds) for mode in modes]
 
 
@@ -217,7 +223,7 @@ def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("s
             try:
                 episodes[k] = future.result()
             except Exception as e:  # the worker process itself died (BrokenProcessPool): still a failed episode
-                episodes[k] = _broken(jobs[k], name_of[jobs[k][0]], e)
+                episodes[k] = _broken(jobs[k], name_of[jobs[k].task], e)
             if progress is not None:
                 progress(done, len(jobs))
     return {"summary": summarise(episodes), "episodes": episodes,
