@@ -35,7 +35,9 @@ def test_intervention_is_noticed_and_the_robot_replans():
     r = episode("tower-of-hanoi", mode="symbolic", seed=2, variant="intervention")
     assert r["success"], r["score"]
     assert r["reproduction"]["replans"] >= 1
-    assert not r["operations"][0]["believed"]  # the tutor undid it, and the robot saw that
+    # the tutor undid it: it failed on ground truth, and the robot saw that
+    assert not r["operations"][0]["succeeded"] and not r["operations"][0]["believed"]
+    assert all(o["succeeded"] and o["believed"] for o in r["operations"][1:])
 
 
 def test_from_midway_the_plan_is_the_optimal_rest_and_from_the_goal_it_is_empty():

@@ -144,7 +144,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         why = st.get("truth_reason") or st["reason"]
         print(f"  step {st['step']}: {'ok  ' if st['succeeded'] else 'FAIL'} {st['label']}: "
               f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
-              + (f", {err:.1f} mm off" if err is not None else "") + (f" ({why})" if why else "")
+              + (f", {err:.1f} mm off" if err is not None and st["succeeded"] else "") + (f" ({why})" if why else "")
               + ("  [after replanning]" if st["replanned_after"] else "") + belief)
     for t in result.get("tutor", []):
         print(f"  the tutor, after the robot's turn {t['after']}: moved {t['object']} onto {t['support']}")
