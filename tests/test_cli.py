@@ -126,3 +126,24 @@ def test_pddl_then_plan_from_a_world_image(hanoi_demo, tmp_path):
     assert "unknown planner 'magic'" in line and "fast-downward" in line
     line = one_line_error(run("plan", str(out / "domain.pddl"), str(tmp_path / "nope.pddl")))
     assert "nope.pddl: no such PDDL file" in line
+
+
+def test_demo_records_the_demonstration_that_run_learns_from(tmp_path):
+    import numpy as np
+
+    from sim.experiments.episode import EpisodeConfig, demonstrate
+    from sim.taskfile import load_task
+    from vsl.demonstration import load_demonstration
+
+    r = run("demo", "alphabet-ordering", "--out", str(tmp_path / "d"), "--seed", "4")
+    assert r.returncode == 0, r.stderr
+    saved = load_demonstration(tmp_path / "d")
+    recorded = demonstrate(load_task("alphabet-ordering"), EpisodeConfig(seed=4))
+    assert saved.source["seed"] == 4 and saved.source["fiducials"] == recorded.source["fiducials"]
+    assert len(saved.source["fiducials"]["markers"]) >= 4
+    for a, b in zip(saved.operations, recorded.operations):
+        assert np.array_equal(a.pre.rgb, b.pre.rgb) and np.array_equal(a.post.rgb, b.post.rgb)
+    # a learned task from the folder can recalibrate a moved camera from those fiducials
+    import vsl
+
+    assert vsl.learn_folder(tmp_path / "d").fiducials is not None
