@@ -210,6 +210,8 @@ def _interaction(r: TaskReader, names: set[str], movable: set[str]) -> Interacti
         moves.append(TutorMove(after, placement))
     hidden = r.get("hidden", list, [])
     for n in hidden:
+        if not isinstance(n, str):
+            raise r.fail(f"expected object names, got {n!r}", "hidden")
         if n not in movable:
             raise r.fail(f"unknown object {n!r}", "hidden")
     return Interaction(turns, tuple(moves), tuple(hidden), r.get("classify", bool, False))
@@ -242,6 +244,9 @@ def load_task_file(path: str | Path) -> TaskSpec:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise TaskFileError(f"{path}: cannot read task file: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise TaskFileError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start:e.start + 1]!r}); "
+                            "save the task file as UTF-8") from None
     return parse_task(text, str(path))
 
 

@@ -16,6 +16,16 @@ from sim.textures import PATTERNS, Look
 from vsl.errors import TaskFileError
 
 
+def _finite_number(v: Any) -> bool:
+    """A number that is not a boolean, finite, and small enough to be a float."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer of hundreds of digits
+        return False
+
+
 class TaskReader:
     """Walks a parsed TOML tree, naming the file and key path in every complaint."""
 
@@ -51,7 +61,12 @@ class TaskReader:
         value = self.data[key]
         kinds = kind if isinstance(kind, tuple) else (kind,)
         if float in kinds and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:
+                raise self.fail(f"the number {str(value)[:12]}... is too large", key) from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise self.fail(f"expected a finite number, got {value!r}", key)
         if not isinstance(value, kinds) or isinstance(value, bool) and bool not in kinds:
             names = " or ".join(k.__name__ for k in kinds)
             raise self.fail(f"expected {names}, got {value!r}", key)
@@ -62,7 +77,7 @@ class TaskReader:
         value = self.get(key, list, default)
         if value is default and default is not ...:
             return default
-        ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        ok = all(_finite_number(v) for v in value)
         if ok and positive:
             ok = all(v > 0 for v in value)
         if not ok or (n is not None and len(value) != n):
@@ -139,6 +154,8 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
         r.unknown_keys({"sample", "region", "yaw", "gap"})
         listed = r.get("sample", list)
         for n in listed:
+            if not isinstance(n, str):
+                raise r.fail(f"expected body names, got {n!r}", "sample")
             if n not in names:
                 raise r.fail(f"unknown body {n!r}", "sample")
         region = r.numbers("region", 4, unit="x0, y0, x1, y1 metres")

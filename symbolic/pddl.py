@@ -33,7 +33,7 @@ from symbolic.model import (
     Schema,
     check_problem,
 )
-from vsl.io import atomic_write_text
+from vsl.io import atomic_write_texts
 
 PathLike = str | os.PathLike[str]
 
@@ -190,13 +190,12 @@ def write_pddl(
     domain_template: PathLike | None = None,
     problem_template: PathLike | None = None,
 ) -> tuple[Path, Path]:
-    """Write ``folder/domain.pddl`` and ``folder/problem.pddl`` atomically; return both paths."""
+    """Write ``folder/domain.pddl`` and ``folder/problem.pddl`` together, atomically; return both paths."""
     check_problem(domain, problem)
     folder = Path(folder)
     texts = (domain_text(domain, domain_template), problem_text(problem, problem_template))
     paths = (folder / "domain.pddl", folder / "problem.pddl")
-    for path, text in zip(paths, texts):
-        atomic_write_text(path, text)
+    atomic_write_texts(dict(zip(paths, texts)))  # both or neither: never a new domain beside an old problem
     return paths
 
 
@@ -219,6 +218,10 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     for path in (domain_path, problem_path):
         if not Path(path).is_file():
             raise PddlError(f"{path}: PDDL file is missing")
+    named = _problem_domain_of(problem_path)
+    if named is not None and named != domain_name_of(domain_path):
+        raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines "
+                        f"{domain_name_of(domain_path)!r}")
     reader = PDDLReader()
     try:
         return reader.parse_problem(str(domain_path), str(problem_path))
@@ -233,12 +236,27 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
 
 def domain_name_of(domain_path: PathLike) -> str:
     """The name in ``(define (domain NAME) ...)`` of a PDDL domain file, lower-cased."""
-    text = Path(domain_path).read_text(encoding="utf-8-sig")
+    try:
+        text = Path(domain_path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise PddlError(f"{domain_path}: not UTF-8 text (byte {e.start})") from None
+    except OSError as e:
+        raise PddlError(f"{domain_path}: cannot read it: {e.strerror}") from None
     text = re.sub(r";[^\n]*", "", text)
     match = re.search(r"\(\s*define\s*\(\s*domain\s+([^\s()]+)", text, re.IGNORECASE)
     if match is None:
         raise PddlError(f"{domain_path}: no '(define (domain NAME)' found")
     return match[1].lower()
+
+
+def _problem_domain_of(problem_path: PathLike) -> str | None:
+    """The name in a problem file's ``(:domain NAME)``, lower-cased (None if it names none)."""
+    try:
+        text = Path(problem_path).read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError):
+        return None  # the reader says what is wrong with the file
+    match = re.search(r"\(\s*:domain\s+([^\s()]+)", re.sub(r";[^\n]*", "", text), re.IGNORECASE)
+    return match[1].lower() if match else None
 
 
 def read_model(domain_path: PathLike, problem_path: PathLike) -> tuple[Domain, Problem]:

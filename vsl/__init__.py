@@ -25,7 +25,12 @@ from vsl.replay import DirectReplay
 from vsl.settings import Settings
 from vsl.world import ExecutionReport, Intrinsics, Snapshot, World
 
-__version__ = "0.1.0"
+try:  # the one version, pyproject.toml's, as installed
+    from importlib.metadata import PackageNotFoundError, version as _version
+
+    __version__ = _version("vsl")
+except PackageNotFoundError:  # run from a source tree that was never installed
+    __version__ = "0+unknown"
 
 
 def learn_folder(path: str | os.PathLike, settings: Settings | None = None) -> LearnedTask:

@@ -1,6 +1,8 @@
 """The ``vsl`` command line; the composition root, the only module that wires ``sim`` in.
 
-Errors the user can cause print one line, ``vsl: error: ...``, and exit with status 1.
+Errors the user can cause print one line, ``vsl: error: ...``, and exit with status 1; usage
+errors exit with 2 and a task that ran but was not achieved with 3 (:mod:`vsl.cli_checks`).
+Output paths are checked before any work starts.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from vsl import cli_checks as check
 from vsl.errors import VslError
 
 
@@ -51,6 +54,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from sim.taskfile import load_task
     from vsl.demonstration import save_demonstration
 
+    check.output_folder(args.out, "--out")
     task = load_task(args.task)
     camera = CameraSpec()
     if args.resolution:
@@ -68,6 +72,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _write_json(path: Path, data: dict) -> None:
+    """Write ``data`` as JSON to ``path`` (atomically), or to standard output for ``-``."""
+    if path == check.STDOUT:
+        import json
+
+        print(json.dumps(data, indent=2))
+        return
     from vsl.io import atomic_write_json
 
     atomic_write_json(path, data)
@@ -78,9 +88,11 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.io import write_png
     from vsl.learning import LearningError, learn
 
-    demo = load_demonstration(args.demo)
     out = args.json or (args.demo / "learned.json")
-    pictures = out.parent / f"{out.stem}_overlays"
+    check.output_file(out, "--json")
+    check.output_folder(args.save, "--save")
+    demo = load_demonstration(args.demo)
+    pictures = (args.demo / "learned_overlays") if out == check.STDOUT else out.parent / f"{out.stem}_overlays"
     try:
         learned = learn(demo)
     except LearningError as e:
@@ -117,6 +129,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from vsl.matching import MatchParams
     from vsl.settings import PlanningParams, Settings
 
+    check.output_file(args.json, "--json")
+    check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl"))
+    check.output_folder(args.pictures, "--pictures")
     task = load_task(args.task)
     settings = Settings(match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
                         planning=PlanningParams(planner=args.planner))
@@ -162,7 +177,7 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"({'; '.join(extra)})" + (f"; {rep['message']}" if rep["message"] else ""))
     if rep.get("pddl"):
         print(f"  PDDL: {' '.join(rep['pddl'])}")
-    return 0 if result["success"] else 2
+    return 0 if result["success"] else check.EXIT_NOT_ACHIEVED
 
 
 def _run_pictures(folder: Path, episode) -> None:
@@ -192,6 +207,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
     from vsl.io import read_depth_mm, read_rgb, write_png
 
+    check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     model = build_model(_learned(args.demo))
     rgb = read_rgb(args.world)
     depth = read_depth_mm(args.world_depth) if args.world_depth else None
@@ -242,11 +258,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise VslError("name tasks or give --all, not both")
     tasks = list(catalogue()) if args.all else list(dict.fromkeys(args.tasks))
     variants, modes = list(dict.fromkeys(_names(args.variants))), list(dict.fromkeys(_names(args.modes)))
-    if args.workers < 0:
-        raise VslError(f"--workers must be 0 (all cores) or more, got {args.workers}")
     specs = check_study(tasks, args.seeds, variants, modes)  # every complaint before anything runs or is written
-    if args.out is not None and args.out.exists() and not args.out.is_dir():
-        raise VslError(f"{args.out}: exists and is not a folder")
+    check.output_file(args.json, "--json")
+    check.output_folder(args.out, "--out")
     n = len(jobs_for(tasks, args.seeds, variants, modes, specs))
     workers = args.workers or os.cpu_count() or 1
     label = tasks[0] if len(tasks) == 1 else f"{len(tasks)} tasks"
@@ -269,6 +283,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     import sim.experiments.bench as bench
 
+    check.output_file(args.json, "--json")
     t0 = time.perf_counter()
     if args.what == "perception":
         result = bench.perception(seeds=args.seeds)
@@ -281,8 +296,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
-                                     "task from one watched demonstration and reproduce it.")
+    import vsl
+
+    parser = check.Parser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
+                          "task from one watched demonstration and reproduce it.")
+    parser.add_argument("--version", action="version", version=f"vsl {vsl.__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("tasks", help="list the built-in tasks")
@@ -291,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="record a demonstration of a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=_resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
 
@@ -302,6 +320,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)
 
+    _experiment_verbs(sub)
+    return parser
+
+
+def _experiment_verbs(sub) -> None:
+    """The verbs that reproduce, plan and compare."""
     p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
@@ -309,7 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode")
     p.add_argument("--problem", type=Path, help="symbolic mode: execute this (edited) problem file")
     p.add_argument("--out", type=Path, help="symbolic mode: write domain.pddl and problem.pddl here")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--json", type=Path, help="write the episode result here")
     p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")
     p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
@@ -332,18 +356,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", type=Path)
     p.add_argument("--planner", default="fast-downward",
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds (default 10)")
+    p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("compare", help="run symbolic and direct reproduction on the same seeds and compare")
     p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
     p.add_argument("--all", action="store_true", help="every built-in task")
-    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
+    p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
     p.add_argument("--variants", default="standard", metavar="V1,V2,...",
                    help="comma-separated variants (default standard; see vsl run --variant)")
     p.add_argument("--modes", default="symbolic,direct", metavar="M1,M2",
                    help="comma-separated modes (default symbolic,direct)")
-    p.add_argument("--workers", type=int, default=0, help="parallel episodes (default: all cores)")
+    p.add_argument("--workers", type=check.workers, default=0, help="parallel episodes (default: all cores)")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="write results.md/.csv, capabilities.md/.csv, episodes.json and pictures here")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
@@ -351,12 +375,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="rerunnable benchmarks: the arm, or perception speed")
     p.add_argument("what", choices=["arm", "perception"])
-    p.add_argument("--trials", type=int, default=50, help="arm: pick-and-place trials (default 50)")
-    p.add_argument("--seeds", type=int, default=5, help="perception: seeds per task and world size (default 5)")
-    p.add_argument("--seed", type=int, default=0, help="arm: random seed (default 0)")
+    p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
+    p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
+    p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed (default 0)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -366,10 +389,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
-        return 1
+        return check.EXIT_ERROR
     except KeyboardInterrupt:
         print("vsl: interrupted", file=sys.stderr)
-        return 130
+        return check.EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +37,7 @@ import numpy as np
 
 from vsl.calibration import Calibration
 from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import atomic_write_json, depth_to_mm_png, read_depth_mm, folder_in_place, read_rgb, write_png
+from vsl.io import atomic_write_json, depth_to_mm_png, folder_in_place, read_depth_mm, read_rgb, write_png
 from vsl.world import Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -69,27 +71,60 @@ def _op_names(i: int) -> dict[str, str]:
             "pre_depth": f"{stem}_pre_depth.png", "post_depth": f"{stem}_post_depth.png"}
 
 
-def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
-    """Write ``demo`` to ``folder`` atomically; an existing demonstration there is replaced.
+def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
+    """The demonstration's images and manifest in ``tmp``; returns the images' names."""
+    ops, names_written = [], set()
+    for i, op in enumerate(demo.operations):
+        names = _op_names(i)
+        entry = {"pre": names["pre"], "post": names["post"]}
+        write_png(tmp / names["pre"], op.pre.rgb)
+        write_png(tmp / names["post"], op.post.rgb)
+        for key, snap in (("pre_depth", op.pre), ("post_depth", op.post)):
+            if snap.depth is not None:
+                write_png(tmp / names[key], depth_to_mm_png(snap.depth))
+                entry[key] = names[key]
+        ops.append(entry)
+        names_written.update(v for k, v in entry.items())
+    manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
+                "operations": ops, "source": demo.source}
+    atomic_write_json(tmp / MANIFEST, manifest)
+    return names_written
 
-    A non-empty ``folder`` that is not a demonstration is left alone and reported.
+
+def _listed_images(folder: Path) -> set[str]:
+    """The image names an existing manifest lists (none if it cannot be read)."""
+    try:
+        manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        return {v for op in manifest["operations"] for k, v in op.items()
+                if k in ("pre", "post", "pre_depth", "post_depth") and isinstance(v, str) and Path(v).name == v}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
+        return set()
+
+
+def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
+    """Write ``demo`` to ``folder``; an existing demonstration there is replaced.
+
+    A new folder is written whole and renamed into place. In an existing demonstration
+    folder only the demonstration's own files are replaced (images first, the manifest
+    last): what else is there (what was learned, overlays, a user's notes) is kept. A
+    non-empty ``folder`` that is not a demonstration is left alone and reported.
     """
     folder = Path(folder)
-    with folder_in_place(folder, MANIFEST, DemonstrationError) as tmp:
-        ops = []
-        for i, op in enumerate(demo.operations):
-            names = _op_names(i)
-            entry = {"pre": names["pre"], "post": names["post"]}
-            write_png(tmp / names["pre"], op.pre.rgb)
-            write_png(tmp / names["post"], op.post.rgb)
-            for key, snap in (("pre_depth", op.pre), ("post_depth", op.post)):
-                if snap.depth is not None:
-                    write_png(tmp / names[key], depth_to_mm_png(snap.depth))
-                    entry[key] = names[key]
-            ops.append(entry)
-        manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
-                    "operations": ops, "source": demo.source}
-        atomic_write_json(tmp / MANIFEST, manifest)
+    if not (folder / MANIFEST).is_file():
+        with folder_in_place(folder, MANIFEST, DemonstrationError) as tmp:
+            _write_files(tmp, demo)
+        return folder
+    stale = _listed_images(folder)
+    tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
+    try:
+        written = _write_files(tmp, demo)
+        for name in sorted(written):
+            os.replace(tmp / name, folder / name)
+        for name in stale - written:
+            (folder / name).unlink(missing_ok=True)
+        os.replace(tmp / MANIFEST, folder / MANIFEST)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     return folder
 
 

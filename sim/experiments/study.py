@@ -194,6 +194,12 @@ def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes
     if not variants:
         raise VslError("no variant to run")
     specs = [load_task(t) for t in tasks]
+    named: dict[str, str] = {}
+    for t, spec in zip(tasks, specs):
+        if spec.name in named:
+            raise VslError(f"{t} and {named[spec.name]} are both named {spec.name!r}; a study tells tasks apart "
+                           "by name (rename one)")
+        named[spec.name] = t
     for v in variants:
         if not any(knows_variant(spec, v) for spec in specs):
             own = [tv.name for spec in specs for tv in getattr(spec, "variants", ())]

@@ -1,0 +1,143 @@
+"""Bad input, as a user gives it to the installed ``vsl``: one line on stderr, ``vsl: error: ...``,
+the documented exit status, no traceback, and nothing of the user's lost or half-written."""
+
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+VSL = shutil.which("vsl", path=str(Path(sys.executable).parent)) or shutil.which("vsl")
+TASKS = Path(__file__).resolve().parents[1] / "sim" / "tasks"
+
+
+def vsl(*args, cwd=None, stdin=None):
+    return subprocess.run([VSL, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600,
+                          stdin=subprocess.DEVNULL)
+
+
+def refused(r, status=1, says=""):
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == status, (r.returncode, r.stderr[-2000:])
+    assert len(lines) == 1 and lines[0].startswith("vsl: error: "), r.stderr[-2000:]
+    assert "Traceback" not in r.stderr
+    assert says in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bad") / "demo"
+    r = vsl("demo", "alphabet-ordering", "--out", folder, "--seed", 0)
+    assert r.returncode == 0, r.stderr
+    return folder
+
+
+def test_the_version_and_usage_errors():
+    r = vsl("--version")
+    assert r.returncode == 0 and r.stdout.startswith("vsl ") and r.stdout.split()[1][0].isdigit()
+    refused(vsl("run", "tower-of-hanoi", "--seed", "-1"), 2, "--seed")
+    refused(vsl("demo", "tower-of-hanoi", "--out", "x", "--seed", "two"), 2, "--seed")
+    refused(vsl("plan", "d.pddl", "p.pddl", "--timeout", "nan"), 2, "--timeout")
+    refused(vsl("plan", "d.pddl", "p.pddl", "--timeout", "0"), 2, "--timeout")
+    refused(vsl("bench", "arm", "--trials", "0"), 2, "--trials")
+    refused(vsl("bench", "perception", "--seeds", "0"), 2, "--seeds")
+    refused(vsl("compare", "tower-of-hanoi", "--seeds", "0"), 2, "--seeds")
+    refused(vsl("compare", "tower-of-hanoi", "--workers", "-3"), 2, "--workers")
+    refused(vsl("frobnicate"), 2)
+
+
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, demo):
+    folder = tmp_path / "a-folder"
+    folder.mkdir()
+    afile = tmp_path / "a-file"
+    afile.write_text("mine")
+    refused(vsl("run", "tower-of-hanoi", "--json", folder), 1, "is a folder")
+    refused(vsl("compare", "tower-of-hanoi", "--seeds", 1, "--json", folder), 1, "is a folder")
+    refused(vsl("learn", demo, "--json", folder), 1, "is a folder")
+    refused(vsl("bench", "arm", "--json", folder), 1, "is a folder")
+    refused(vsl("run", "tower-of-hanoi", "--out", afile), 1, "not a folder")
+    refused(vsl("pddl", demo, "--world", demo / "op01_pre.png", "--out", afile), 1, "not a folder")
+    refused(vsl("demo", "tower-of-hanoi", "--out", afile), 1, "not a folder")
+    assert afile.read_text() == "mine"
+    if os.geteuid() != 0:  # root may write anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        refused(vsl("compare", "tower-of-hanoi", "--seeds", 1, "--out", locked / "study"), 1, "permission denied")
+
+
+def test_pddl_never_leaves_a_new_domain_beside_an_old_problem(tmp_path, demo):
+    out = tmp_path / "pddl"
+    out.mkdir()
+    (out / "domain.pddl").write_text("old domain")
+    (out / "problem.pddl").mkdir()
+    refused(vsl("pddl", demo, "--world", demo / "op01_pre.png", "--world-depth", demo / "op01_pre_depth.png",
+                "--out", out), 1, "problem.pddl is a folder")
+    assert (out / "domain.pddl").read_text() == "old domain"
+
+
+def test_task_files_with_bad_text_or_numbers(tmp_path):
+    base = (TASKS / "alphabet-ordering.toml").read_text()
+    cases = {
+        "latin1.toml": ('name = "caf\xe9"\n'.encode("latin-1"), "not UTF-8"),
+        "nan.toml": ((base + "\n[scoring]\nxy_tol = nan\n").encode(), "expected a finite number"),
+        "inf.toml": (base.replace("pose = [-0.24, -0.05, 0]", "pose = [-0.24, inf, 0]").encode(), "pose"),
+        "huge.toml": (base.replace("pose = [-0.24, -0.05, 0]", "pose = [-0.24, 1" + "0" * 400 + ", 0]").encode(),
+                      "pose"),
+        "hidden.toml": ((base.replace("[reproduction]", "[reproduction]\nhidden = [[1]]")).encode(), "hidden"),
+        "sample.toml": (base.replace('{ sample = ["A", "B", "C", "D"], region = [-0.19',
+                                     '{ sample = [["A"], "B", "C", "D"], region = [-0.19').encode(), "sample"),
+    }
+    for name, (data, says) in cases.items():
+        (tmp_path / name).write_bytes(data)
+        refused(vsl("run", tmp_path / name), 1, says)
+
+
+def test_two_task_files_of_one_name_are_not_merged_into_one_row(tmp_path):
+    for copy in ("one.toml", "two.toml"):
+        shutil.copy(TASKS / "alphabet-ordering.toml", tmp_path / copy)
+    refused(vsl("compare", tmp_path / "one.toml", tmp_path / "two.toml", "--seeds", 1), 1, "both named")
+
+
+def test_a_problem_for_another_domain_is_refused(tmp_path):
+    (tmp_path / "d.pddl").write_text("(define (domain one) (:predicates (p)) "
+                                     "(:action a :parameters () :precondition (p) :effect (not (p))))")
+    (tmp_path / "p.pddl").write_text("(define (problem x) (:domain two) (:init (p)) (:goal (not (p))))")
+    refused(vsl("plan", tmp_path / "d.pddl", tmp_path / "p.pddl"), 1, "for domain 'two'")
+
+
+def test_a_new_demonstration_keeps_what_else_is_in_the_folder(tmp_path):
+    folder = tmp_path / "demo"
+    assert vsl("demo", "tower-of-hanoi", "--out", folder, "--seed", 1).returncode == 0
+    assert vsl("learn", folder).returncode == 0
+    (folder / "notes.txt").write_text("my notes")
+    r = vsl("demo", "alphabet-ordering", "--out", ".", "--seed", 0, cwd=folder)  # from inside it
+    assert r.returncode == 0, r.stderr
+    assert (folder / "notes.txt").read_text() == "my notes" and (folder / "learned.json").is_file()
+    manifest = json.loads((folder / "demo.json").read_text())
+    assert len(manifest["operations"]) == 4
+    assert not (folder / "op05_pre.png").exists()  # the longer demonstration's own images are gone
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")] and \
+        not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def test_written_files_get_the_permissions_of_an_ordinary_write(tmp_path, demo):
+    out = tmp_path / "learned.json"
+    r = vsl("learn", demo, "--json", out, "--save", tmp_path / "saved")
+    assert r.returncode == 0, r.stderr
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+    assert stat.S_IMODE((tmp_path / "saved").stat().st_mode) == 0o777 & ~umask
+
+
+def test_json_to_standard_output(demo):
+    r = vsl("learn", demo, "--json", "-")
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout[:r.stdout.rindex("}") + 1])
+    assert data["format"] == "vsl-learned/1" and len(data["operations"]) == 4
+    assert not Path("-").exists()

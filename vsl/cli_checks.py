@@ -1,0 +1,104 @@
+"""What the command line checks at its boundary, before any work starts: numbers in their
+range, output paths that can be written, and usage errors on one line.
+
+Exit statuses: 0 done, 1 an error the input caused (``vsl: error: ...``), 2 a usage error
+(a bad option or value), 3 the task ran but was not achieved (``vsl run``), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+from vsl.errors import VslError
+
+EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED = 1, 2, 3, 130
+STDOUT = Path("-")  # an output path of "-" is standard output
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, ``vsl: error: ...``, exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"vsl: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def _integer(text: str, low: int, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < low or value >= 2 ** 32:
+        raise argparse.ArgumentTypeError(f"{what} must be from {low} to {2 ** 32 - 1}, got {text}")
+    return value
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number from 0."""
+    return _integer(text, 0, "a seed")
+
+
+def count(text: str) -> int:
+    """How many (seeds, trials): a whole number from 1."""
+    return _integer(text, 1, "the count")
+
+
+def workers(text: str) -> int:
+    """How many worker processes: 0 (all cores) or more."""
+    return _integer(text, 0, "the number of workers")
+
+
+def seconds(text: str) -> float:
+    """A time limit: a finite number of seconds above 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"a time limit must be a finite number of seconds above 0, got {text}")
+    return value
+
+
+def _writable_ancestor(path: Path, what: str) -> None:
+    """The nearest folder that exists on the way to ``path`` must be a folder we may write in."""
+    probe = path.absolute().parent
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise VslError(f"{what} {path}: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise VslError(f"{what} {path}: cannot write in {probe} (permission denied)")
+
+
+def output_file(path: Path | None, what: str) -> None:
+    """Refuse, before any work, an output file that cannot be written (``-`` is standard output)."""
+    if path is None or path == STDOUT:
+        return
+    if path.is_dir():
+        raise VslError(f"{what} {path}: is a folder; name a file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise VslError(f"{what} {path}: cannot be overwritten (permission denied)")
+    _writable_ancestor(path, what)
+
+
+def output_folder(path: Path | None, what: str, files: tuple[str, ...] = ()) -> None:
+    """Refuse, before any work, an output folder that cannot be written, or whose ``files`` are folders."""
+    if path is None:
+        return
+    if path.exists() and not path.is_dir():
+        raise VslError(f"{what} {path}: exists and is not a folder")
+    if path.is_dir() and not os.access(path, os.W_OK | os.X_OK):
+        raise VslError(f"{what} {path}: cannot write in it (permission denied)")
+    _writable_ancestor(path if not path.exists() else path / "x", what)
+    for name in files:
+        if (path / name).is_dir():
+            raise VslError(f"{what} {path}: {path / name} is a folder, not a file that can be replaced")
+
+
+__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "count",
+           "output_file", "output_folder", "seconds", "seed", "workers"]
