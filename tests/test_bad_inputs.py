@@ -141,3 +141,54 @@ def test_json_to_standard_output(demo):
     data = json.loads(r.stdout[:r.stdout.rindex("}") + 1])
     assert data["format"] == "vsl-learned/1" and len(data["operations"]) == 4
     assert not Path("-").exists()
+
+
+def test_images_that_are_not_camera_frames(tmp_path, demo):
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    huge = tmp_path / "huge.png"  # a header claiming 60000x60000 pixels: refused before decoding
+    huge.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 60000, 60000, 8, 2, 0, 0, 0)))
+    refused(vsl("pddl", demo, "--world", huge, "--out", tmp_path / "o"), 1, "60000x60000")
+    refused(vsl("pddl", demo, "--world", tmp_path, "--out", tmp_path / "o"), 1, "is a folder")
+
+
+def test_a_demonstration_whose_images_do_not_fit_its_calibration(tmp_path, demo):
+    import cv2
+
+    copy = tmp_path / "demo"
+    shutil.copytree(demo, copy)
+    small = cv2.resize(cv2.imread(str(copy / "op02_pre.png")), (640, 480))
+    for name in ("op02_pre.png", "op02_post.png"):
+        cv2.imwrite(str(copy / name), small)
+    for name in ("op02_pre_depth.png", "op02_post_depth.png"):
+        (copy / name).unlink()
+    manifest = json.loads((copy / "demo.json").read_text())
+    for key in ("pre_depth", "post_depth"):
+        manifest["operations"][1].pop(key, None)
+    (copy / "demo.json").write_text(json.dumps(manifest))
+    refused(vsl("learn", copy), 1, "640x480")
+    deep = tmp_path / "deep"
+    deep.mkdir()
+    (deep / "demo.json").write_text("[" * 100000 + "]" * 100000)
+    refused(vsl("learn", deep), 1, "demo.json")
+
+
+def test_a_swapped_calibration_pair_is_refused():
+    import numpy as np
+
+    from vsl.calibration import Calibration
+    from vsl.errors import CalibrationError
+
+    table = np.array([[x, y] for x in (-0.3, -0.1, 0.1, 0.3) for y in (-0.2, -0.07, 0.07, 0.2)])
+    image = 600 + 1500 * table * np.array([1, -1])
+    Calibration(image, table)  # consistent pairs are accepted
+    swapped = image.copy()
+    swapped[[5, 6]] = swapped[[6, 5]]  # two fiducials' pairs mixed up: the 14 others outvote them
+    with pytest.raises(CalibrationError, match=r"point pair [56] .* mm off"):
+        Calibration(swapped, table)
+    with pytest.raises(CalibrationError, match="millimetres"):
+        Calibration(image, table * 1000)

@@ -214,6 +214,12 @@ def map_points(h: np.ndarray, points: Any) -> np.ndarray:
 
 # --------------------------------------------------------------------------- calibration
 
+MAX_PIXEL = 1e5  # image coordinates beyond this are no camera's
+MAX_TABLE_M = 20.0  # table coordinates are metres; beyond this they are not
+MAX_RESIDUAL_MM = 20.0  # a pair this far (mm) off the fitted homography ...
+RESIDUAL_SPREAD = 10.0  # ... and this many times the median residual is a mistaken pair
+
+
 @dataclass(frozen=True, eq=False)
 class Calibration:
     """Corresponding image and table points, and the homographies they determine.
@@ -237,11 +243,23 @@ class Calibration:
             raise CalibrationError(f"intrinsics must be an Intrinsics, got {type(self.intrinsics).__name__}")
         image = _as_points(self.image_points, "image points")
         table = _as_points(self.table_points, "table points")
+        if image.size and np.isfinite(image).all() and np.abs(image).max() > MAX_PIXEL:
+            raise CalibrationError(f"image points reach {np.abs(image).max():.3g} pixels; no camera image is that large")
+        if table.size and np.isfinite(table).all() and np.abs(table).max() > MAX_TABLE_M:
+            raise CalibrationError(f"table points reach {np.abs(table).max():.3g}; they are in metres and a table "
+                                   f"is at most {MAX_TABLE_M:.0f} m across (millimetres given?)")
         h = fit_homography(image, table, labels=("image", "table"))
         inv = _scaled(np.linalg.inv(h))
         for name, arr in (("image_points", image), ("table_points", table), ("homography", h), ("inverse", inv)):
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
+        res = self.residuals_mm()
+        worst = int(np.argmax(res))
+        if len(res) > 4 and res[worst] > max(MAX_RESIDUAL_MM, RESIDUAL_SPREAD * float(np.median(res))):
+            raise CalibrationError(
+                f"point pair {worst} (image {image[worst].round(1).tolist()}, table {table[worst].tolist()}) is "
+                f"{res[worst]:.0f} mm off the homography that the others give (median {float(np.median(res)):.1f} mm):"
+                " a swapped or mistyped pair?")
 
     def image_to_table(self, points: Any) -> np.ndarray:
         """Table (x, y) of image pixels (u, v); (2,) or (N, 2) in, same shape out."""

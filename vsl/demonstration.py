@@ -151,6 +151,8 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
         data = json.loads(manifest.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise DemonstrationError(f"{manifest}: not valid JSON: {e}") from None
+    except RecursionError:
+        raise DemonstrationError(f"{manifest}: nested too deeply to be a demonstration") from None
     if not isinstance(data, dict):
         raise DemonstrationError(f"{manifest}: expected a JSON object at the top level")
     fmt = data.get("format")
@@ -188,6 +190,15 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
             snaps.append(Snapshot(rgb, depth, calibration.intrinsics))
         if snaps[0].rgb.shape != snaps[1].rgb.shape:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
+        size = (snaps[0].rgb.shape[1], snaps[0].rgb.shape[0])
+        if ops and size != (ops[0].pre.rgb.shape[1], ops[0].pre.rgb.shape[0]):
+            raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the first operation's images "
+                                     f"are {ops[0].pre.rgb.shape[1]}x{ops[0].pre.rgb.shape[0]}; one camera takes "
+                                     "them all")
+        k = calibration.intrinsics
+        if k is not None and size != (k.width, k.height):
+            raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the calibration's camera "
+                                     f"takes {k.width}x{k.height} images")
         ops.append(Operation(snaps[0], snaps[1], entry["pre"], entry["post"]))
     source = data.get("source", {})
     return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder)

@@ -128,11 +128,31 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     atomic_write_bytes(path, encode_png(image))
 
 
+MAX_IMAGE_PIXELS = 100_000_000  # an image larger than this is not a camera frame
+
+
+def _png_size(path: Path) -> tuple[int, int] | None:
+    """Width and height from a PNG file's header, before anything is decoded (None if not a PNG)."""
+    with open(path, "rb") as f:
+        head = f.read(24)
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
 def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.ndarray]:
     """The image at ``path``; ``kind`` ("image", "depth") names it in the errors."""
     path = Path(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise VslError(f"{path}: is a folder, not {'an image' if kind == 'image' else 'a ' + kind} file")
+    if not path.exists():
         raise VslError(f"{path}: {kind} file is missing")
+    if not path.is_file():
+        raise VslError(f"{path}: not a regular file (a pipe or device?)")
+    size = _png_size(path)
+    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
+        raise VslError(f"{path}: a PNG of {size[0]}x{size[1]} pixels is beyond what this reads "
+                       f"({MAX_IMAGE_PIXELS // 1_000_000} megapixels)")
     img = cv2.imread(str(path), flags)
     if img is None:
         image = "image" if kind == "image" else f"{kind} image"
