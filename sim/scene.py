@@ -118,11 +118,15 @@ class Scene:
         """A scene with the task's landmarks and objects, objects parked off the workspace."""
         scene = cls(client, camera, fiducials)
         scene.task = task
-        for lm in task.landmarks:
-            scene.add_landmark(lm)
-        for obj in task.objects:
-            scene.add_object(obj)
-        scene.reset_layout()
+        try:
+            for lm in task.landmarks:
+                scene.add_landmark(lm)
+            for obj in task.objects:
+                scene.add_object(obj)
+            scene.reset_layout()
+        except BaseException:  # nothing of a scene that could not be built stays in the temporary folder
+            scene.close()
+            raise
         return scene
 
     def reset_layout(self) -> None:

@@ -39,7 +39,11 @@ class SimWorld:
     @classmethod
     def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
         client = p.connect(p.DIRECT)
-        scene = Scene.for_task(client, task, camera)
+        try:
+            scene = Scene.for_task(client, task, camera)
+        except BaseException:
+            p.disconnect(client)
+            raise
         robot = None
         if with_robot:
             from sim.arm import ArmConfig

@@ -192,3 +192,26 @@ def test_a_swapped_calibration_pair_is_refused():
         Calibration(swapped, table)
     with pytest.raises(CalibrationError, match="millimetres"):
         Calibration(image, table * 1000)
+
+
+def test_a_link_out_of_the_demonstration_folder_is_refused(tmp_path, demo):
+    copy = tmp_path / "demo"
+    shutil.copytree(demo, copy)
+    outside = tmp_path / "elsewhere.png"
+    shutil.copy(copy / "op01_pre.png", outside)
+    (copy / "op01_pre.png").unlink()
+    (copy / "op01_pre.png").symlink_to(outside)
+    refused(vsl("learn", copy), 1, "outside the demonstration folder")
+
+
+def test_a_layout_that_cannot_be_made_leaves_nothing_in_the_temporary_folder(tmp_path):
+    base = (TASKS / "alphabet-ordering.toml").read_text()
+    cramped = base.replace('region = [-0.19, 0.05, 0.28, 0.22]', 'region = [0.0, 0.1, 0.05, 0.15]')
+    assert cramped != base
+    (tmp_path / "cramped.toml").write_text(cramped)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    r = subprocess.run([VSL, "run", str(tmp_path / "cramped.toml")], capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "TMPDIR": str(scratch)}, stdin=subprocess.DEVNULL)
+    refused(r, 1)
+    assert not list(scratch.iterdir()), list(scratch.iterdir())

@@ -17,25 +17,6 @@ from vsl import cli_checks as check
 from vsl.errors import VslError
 
 
-def _resolution(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 1280x960, got {text!r}") from None
-    if not (64 <= w <= 4096 and 48 <= h <= 4096):
-        raise argparse.ArgumentTypeError(f"resolution {w}x{h} is out of range (64..4096 x 48..4096)")
-    return w, h
-
-
-def _progress(label: str):
-    def report(done: int, total: int) -> None:
-        if sys.stderr.isatty() or done == total:
-            bar = "#" * (20 * done // total)
-            print(f"\r{label} [{bar:<20}] {done}/{total}", end="\n" if done == total else "",
-                  file=sys.stderr, flush=True)
-    return report
-
-
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
@@ -58,11 +39,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     task = load_task(args.task)
     camera = CameraSpec()
     if args.resolution:
-        camera = camera.with_resolution(*args.resolution)
+        camera = camera.withcheck.resolution(*args.resolution)
     t0 = time.perf_counter()
     # the demonstration `vsl run TASK --seed N` learns from, fiducials included
     demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
-                       progress=_progress(f"{task.name}: recording"))
+                       progress=check.progress(f"{task.name}: recording"))
     out = save_demonstration(args.out, demo)
     res = demo.calibration.residuals_mm()
     print(f"wrote {out}/demo.json: {len(demo)} operations, {2 * len(demo)} images; "
@@ -137,7 +118,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                         planning=PlanningParams(planner=args.planner))
     config = EpisodeConfig(mode=args.mode, seed=args.seed, settings=settings, classify=args.classify,
                            variant=args.variant, problem_file=args.problem, out=args.out)
-    episode = run_episode(task, config, progress=lambda d, n, what: _progress(f"{task.name}: reproducing")(d, n))
+    episode = run_episode(task, config, progress=lambda d, n, what: check.progress(f"{task.name}: reproducing")(d, n))
     result = episode.to_dict()
     steps = episode.run.steps
     missing = next((st for st in steps if st.missing is not None), None)
@@ -310,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
-    p.add_argument("--resolution", type=_resolution, help="camera resolution WxH (default 1280x960)")
+    p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("learn", help="learn a demonstration folder (simulated or real photographs)")
@@ -326,6 +307,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _experiment_verbs(sub) -> None:
     """The verbs that reproduce, plan and compare."""
+    from sim.experiments.variants import VARIANTS
+
     p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
@@ -339,7 +322,7 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
     p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
     p.add_argument("--variant", default="standard",
-                   help="perturbation of the reproduction: standard, camera-moved, lighting, noise")
+                   help=f"perturbation of the reproduction: {', '.join(VARIANTS)}, or one the task file defines")
     p.add_argument("--classify", action="store_true",
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)

@@ -64,6 +64,27 @@ def seconds(text: str) -> float:
     return value
 
 
+def resolution(text: str) -> tuple[int, int]:
+    """A camera resolution WIDTHxHEIGHT."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 1280x960, got {text!r}") from None
+    if not (64 <= w <= 4096 and 48 <= h <= 4096):
+        raise argparse.ArgumentTypeError(f"resolution {w}x{h} is out of range (64..4096 x 48..4096)")
+    return w, h
+
+
+def progress(label: str):
+    """A progress bar on stderr for (done, total) calls: redrawn on a terminal, else once at the end."""
+    def report(done: int, total: int) -> None:
+        if sys.stderr.isatty() or done == total:
+            bar = "#" * (20 * done // total)
+            print(f"\r{label} [{bar:<20}] {done}/{total}", end="\n" if done == total else "",
+                  file=sys.stderr, flush=True)
+    return report
+
+
 def _writable_ancestor(path: Path, what: str) -> None:
     """The nearest folder that exists on the way to ``path`` must be a folder we may write in."""
     probe = path.absolute().parent
@@ -101,4 +122,4 @@ def output_folder(path: Path | None, what: str, files: tuple[str, ...] = ()) -> 
 
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "count",
-           "output_file", "output_folder", "seconds", "seed", "workers"]
+           "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "workers"]

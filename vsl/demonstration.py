@@ -136,7 +136,10 @@ def _image_name(entry: dict, key: str, where: str, folder: Path, required: bool)
     name = entry[key]
     if not isinstance(name, str) or not name or os.path.isabs(name) or ".." in Path(name).parts:
         raise DemonstrationError(f"{folder / MANIFEST}: {where}.{key}: expected a file name inside the folder, got {name!r}")
-    return folder / name
+    path = folder / name
+    if path.is_symlink() and not path.resolve().is_relative_to(folder.resolve()):
+        raise DemonstrationError(f"{path}: a link to {path.resolve()}, outside the demonstration folder")
+    return path
 
 
 def load_demonstration(folder: str | os.PathLike) -> Demonstration:

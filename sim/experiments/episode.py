@@ -131,10 +131,21 @@ def exercised(task: TaskSpec, config: EpisodeConfig) -> list[str]:
 
 
 def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
-    rng = np.random.default_rng([config.seed, 2])
+    """The reproduction world of ``config``: laid out anew, with the variant's perturbations."""
     _, variant, interaction = resolve(task, config.variant)
     camera = variant.camera(config.reproduction_camera or config.camera)
     world = SimWorld.create(task, camera, with_robot=True)
+    try:
+        _lay_out(world, task, config, variant, interaction)
+    except BaseException:  # a failed layout or an interrupt leaves nothing behind
+        world.close()
+        raise
+    return world
+
+
+def _lay_out(world: SimWorld, task: TaskSpec, config: EpisodeConfig, variant: Variant,
+             interaction: Interaction) -> None:
+    rng = np.random.default_rng([config.seed, 2])
     world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
     world.lay_out_reproduction(rng, interaction.hidden)
     if variant.distractors:
@@ -148,7 +159,6 @@ def _world(task: TaskSpec, config: EpisodeConfig) -> SimWorld:
     for placement in task.demo_operations[:done]:
         world.scene.apply(placement)
     world.undo_after = variant.undo_after
-    return world
 
 
 class _JudgedWorld:
