@@ -310,8 +310,13 @@ class Calibration:
 
 
 def is_finite_number(value: Any) -> bool:
-    """A real number (not a bool) that is neither NaN nor infinite."""
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A real number (not a bool) that is neither NaN nor infinite, nor too large to be a float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer of hundreds of digits
+        return False
 
 
 def _pairs(d: dict, key: str, shape: str, source: str) -> np.ndarray:
