@@ -138,9 +138,11 @@ def test_written_files_get_the_permissions_of_an_ordinary_write(tmp_path, demo):
 def test_json_to_standard_output(demo):
     r = vsl("learn", demo, "--json", "-")
     assert r.returncode == 0, r.stderr
-    data = json.loads(r.stdout[:r.stdout.rindex("}") + 1])
+    data = json.loads(r.stdout)  # standard output holds the JSON alone; the other lines went to stderr
     assert data["format"] == "vsl-learned/1" and len(data["operations"]) == 4
-    assert not Path("-").exists()
+    assert "learned 4 operations" in r.stderr and not Path("-").exists()
+    tasks = json.loads(vsl("tasks", "--json", "-").stdout)
+    assert {"tower-of-hanoi", "domino"} <= {t["name"] for t in tasks}
 
 
 def test_images_that_are_not_camera_frames(tmp_path, demo):

@@ -20,10 +20,13 @@ from vsl.errors import VslError
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
+    check.output_file(args.json, "--json")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
         print(f"{name:<{width}}  {desc}")
+    if args.json:
+        _write_json(args.json, [{"name": n, "description": d} for n, d in cat.items()], args)
     return 0
 
 
@@ -39,7 +42,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     task = load_task(args.task)
     camera = CameraSpec()
     if args.resolution:
-        camera = camera.withcheck.resolution(*args.resolution)
+        camera = camera.with_resolution(*args.resolution)
     t0 = time.perf_counter()
     # the demonstration `vsl run TASK --seed N` learns from, fiducials included
     demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
@@ -52,12 +55,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_json(path: Path, data: dict) -> None:
-    """Write ``data`` as JSON to ``path`` (atomically), or to standard output for ``-``."""
+def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
+    """Write ``data`` as JSON to ``path`` (atomically), or to standard output for ``-`` (where the
+    command's other lines then go to stderr, see :func:`main`)."""
     if path == check.STDOUT:
         import json
 
-        print(json.dumps(data, indent=2))
+        print(json.dumps(data, indent=2), file=args.stdout)
         return
     from vsl.io import atomic_write_json
 
@@ -90,7 +94,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
-    _write_json(out, data)
+    _write_json(out, data, args)
     if args.save is not None:
         learned.save(args.save)
         print(f"saved what was learned in {args.save}/ (vsl pddl {args.save} --world IMAGE reads it)")
@@ -123,7 +127,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     steps = episode.run.steps
     missing = next((st for st in steps if st.missing is not None), None)
     if args.json:
-        _write_json(args.json, result)
+        _write_json(args.json, result, args)
     folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
     if args.pictures or missing is not None:
         _run_pictures(folder, episode)
@@ -213,6 +217,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     from symbolic.planning import PlanStatus, plan
 
+    check.output_file(args.json, "--json")
     for path in (args.domain, args.problem):
         if not path.is_file():
             raise VslError(f"{path}: no such PDDL file")
@@ -221,6 +226,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise VslError(result.message)
     for label in result.labels:
         print(label)
+    if args.json:
+        _write_json(args.json, {"planner": result.planner, "length": result.length, "seconds": result.seconds,
+                                "actions": list(result.labels), "message": result.message}, args)
     print(f";; {result.message}; {result.seconds:.2f} s", file=sys.stderr)
     return 0
 
@@ -252,7 +260,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                     progress=ProgressBar(f"{label}: episodes"))
     print(format_table(study["summary"]))
     if args.json:
-        _write_json(args.json, study)
+        _write_json(args.json, study, args)
     if args.out is not None:
         from sim.experiments.report import write_report
 
@@ -272,7 +280,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result = bench.arm(trials=args.trials, seed=args.seed)
     print(f"bench {args.what}: {time.perf_counter() - t0:.0f} s of wall time")
     if args.json:
-        _write_json(args.json, result)
+        _write_json(args.json, result, args)
     return 0
 
 
@@ -284,17 +292,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"vsl {vsl.__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("tasks", help="list the built-in tasks")
+    p = check.verb(sub, "tasks", "list the built-in tasks")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
     p.set_defaults(func=cmd_tasks)
 
-    p = sub.add_parser("demo", help="record a demonstration of a task in the simulator")
+    p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("learn", help="learn a demonstration folder (simulated or real photographs)")
+    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
     p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
     p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
     p.add_argument("--save", type=Path, metavar="DIR",
@@ -309,7 +318,7 @@ def _experiment_verbs(sub) -> None:
     """The verbs that reproduce, plan and compare."""
     from sim.experiments.variants import VARIANTS
 
-    p = sub.add_parser("run", help="demonstrate, learn, reproduce and score a task in the simulator")
+    p = check.verb(sub, "run", "demonstrate, learn, reproduce and score a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
                    help="symbolic (plan with PDDL, default) or direct (replay the demonstration)")
@@ -327,22 +336,23 @@ def _experiment_verbs(sub) -> None:
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("pddl", help="write domain.pddl and problem.pddl for a demonstration and a world image")
+    p = check.verb(sub, "pddl", "write domain.pddl and problem.pddl for a demonstration and a world image")
     p.add_argument("demo", type=Path, help="demonstration folder, or a learned task saved by vsl learn --save")
     p.add_argument("--world", type=Path, required=True, help="image of the world to plan in (RGB PNG)")
     p.add_argument("--world-depth", type=Path, help="its depth, 16-bit PNG in millimetres (optional)")
     p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
     p.set_defaults(func=cmd_pddl)
 
-    p = sub.add_parser("plan", help="plan for a PDDL domain and problem and validate the plan")
+    p = check.verb(sub, "plan", "plan for a PDDL domain and problem and validate the plan")
     p.add_argument("domain", type=Path)
     p.add_argument("problem", type=Path)
     p.add_argument("--planner", default="fast-downward",
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
     p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the plan here (- for standard output)")
     p.set_defaults(func=cmd_plan)
 
-    p = sub.add_parser("compare", help="run symbolic and direct reproduction on the same seeds and compare")
+    p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
     p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
     p.add_argument("--all", action="store_true", help="every built-in task")
     p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
@@ -356,7 +366,7 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser("bench", help="rerunnable benchmarks: the arm, or perception speed")
+    p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, or perception speed")
     p.add_argument("what", choices=["arm", "perception"])
     p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
     p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
@@ -368,7 +378,13 @@ def _experiment_verbs(sub) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.stdout = sys.stdout
     try:
+        if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
+            from contextlib import redirect_stdout
+
+            with redirect_stdout(sys.stderr):
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)

@@ -28,6 +28,42 @@ class Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
+#: Per verb: what it does, at more length than its one-line help, and an example.
+VERBS: dict[str, tuple[str, str]] = {
+    "tasks": ("The built-in tasks (sim/tasks/*.toml), one a line with what each shows.", "vsl tasks --json tasks.json"),
+    "demo": ("The simulated tutor performs the task's demonstration while the camera records it: a folder of "
+             "images, depth and demo.json with the calibration and the fiducial layout (the demonstration that "
+             "vsl run TASK --seed N learns from).", "vsl demo tower-of-hanoi --out hanoi-demo --seed 0"),
+    "learn": ("Learns every operation of a demonstration folder from its images alone (a folder of photographs "
+              "works) and writes the poses as JSON and an overlay picture per operation; --save keeps everything "
+              "learned, for vsl pddl without learning again.", "vsl learn hanoi-demo --save hanoi-learned"),
+    "run": ("One episode in the simulator: demonstrate, learn, lay the world out anew, reproduce (symbolic: plan "
+            "on the learned model; direct: replay the demonstration), and judge every step and the end on ground "
+            "truth. Exit status 0 achieved, 3 not achieved.",
+            "vsl run tower-of-hanoi --seed 2 --variant intervention --pictures hanoi-pictures"),
+    "pddl": ("The learned domain and the problem perceived in one world image (and its depth, if any): what the "
+             "robot sees there is the initial state, the demonstrated goal the goal.",
+             "vsl pddl hanoi-learned --world hanoi-demo/op01_pre.png --world-depth hanoi-demo/op01_pre_depth.png"
+             " --out hanoi-pddl"),
+    "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
+             "project's own STRIPS core; prints one action a line.",
+             "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
+    "compare": ("Symbolic against direct reproduction on the same seeds and variants, in a pool of worker "
+                "processes: the success rates with 95 % intervals, failed operations on ground truth, belief "
+                "against truth, and the study's files and pictures with --out.",
+                "vsl compare --all --seeds 20 --variants standard,user-intervention --out study"),
+    "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
+              "vsl bench arm --trials 50 --json arm.json"),
+}
+
+
+def verb(sub, name: str, summary: str) -> argparse.ArgumentParser:
+    """The sub-command ``name``: its one-line ``summary``, its description and an example."""
+    description, example = VERBS[name]
+    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
+                          epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def _integer(text: str, low: int, what: str) -> int:
     try:
         value = int(text)
@@ -122,4 +158,4 @@ def output_folder(path: Path | None, what: str, files: tuple[str, ...] = ()) -> 
 
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "count",
-           "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "workers"]
+           "VERBS", "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "verb", "workers"]

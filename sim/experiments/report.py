@@ -251,6 +251,10 @@ def write_report(out: Path, study: dict, pictures: bool = True, log: TextIO | No
     written = write_tables(out, study) + write_charts(out, study)
     if pictures:
         written += write_episode_pictures(out, study, log)
+    # an earlier study's pictures of other tasks would pass for this one's
+    for pattern in ("*-before_after.png", "*-steps.png", "*-match.png"):
+        for stale in set(Path(out).glob(pattern)) - set(written):
+            stale.unlink()
     return written
 
 
