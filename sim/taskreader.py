@@ -13,17 +13,8 @@ import numpy as np
 from sim.meshes import rectangle
 from sim.taskspec import Placement, Sample, Shape
 from sim.textures import PATTERNS, Look
+from vsl.calibration import is_finite_number
 from vsl.errors import TaskFileError
-
-
-def _finite_number(v: Any) -> bool:
-    """A number that is not a boolean, finite, and small enough to be a float."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer of hundreds of digits
-        return False
 
 
 class TaskReader:
@@ -77,7 +68,7 @@ class TaskReader:
         value = self.get(key, list, default)
         if value is default and default is not ...:
             return default
-        ok = all(_finite_number(v) for v in value)
+        ok = all(is_finite_number(v) for v in value)
         if ok and positive:
             ok = all(v > 0 for v in value)
         if not ok or (n is not None and len(value) != n):
