@@ -217,3 +217,19 @@ def test_a_layout_that_cannot_be_made_leaves_nothing_in_the_temporary_folder(tmp
                        env={**os.environ, "TMPDIR": str(scratch)}, stdin=subprocess.DEVNULL)
     refused(r, 1)
     assert not list(scratch.iterdir()), list(scratch.iterdir())
+
+
+def test_swapped_pre_and_post_images_are_warned_of(tmp_path, demo):
+    copy = tmp_path / "demo"
+    shutil.copytree(demo, copy)
+    manifest = json.loads((copy / "demo.json").read_text())
+    op = manifest["operations"][1]
+    op["pre"], op["post"] = op["post"], op["pre"]
+    op["pre_depth"], op["post_depth"] = op["post_depth"], op["pre_depth"]
+    (copy / "demo.json").write_text(json.dumps(manifest))
+    r = vsl("learn", copy)
+    warnings = [line for line in r.stderr.splitlines() if line.startswith("vsl: warning: ")]
+    assert r.returncode == 0 and warnings and all("swapped" in w for w in warnings), r.stderr
+    assert "operation 2's pre-action image" in warnings[0]
+    clean = vsl("learn", demo, "--json", tmp_path / "clean.json")
+    assert "warning" not in clean.stderr

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 from vsl import cli_checks as check
+from vsl.cli_text import run_summary
 from vsl.errors import VslError
 
 
@@ -92,6 +93,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
     for op in learned.operations:
         write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
+    for warning in learned.warnings:
+        print(f"vsl: warning: {args.demo}: {warning}", file=sys.stderr)
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
     _write_json(out, data, args)
@@ -133,35 +136,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         _run_pictures(folder, episode)
     if missing is not None:
         raise VslError(f"{missing.reason} (see {folder / f'step{missing.index:02d}_not_found.png'})")
-    rep = result["reproduction"]
-    for p in rep.get("plans", []):
-        print(f"  plan ({p['planner']}, {p['length']} steps, {p['seconds']:.2f} s): " + " ".join(p["actions"]))
-    for st in result["operations"]:
-        truth = st.get("truth") or {}
-        err = truth.get("position_error_mm")
-        belief = "" if st["believed"] == st["succeeded"] else \
-            ("  [the robot believed it done]" if st["believed"] else "  [the robot doubted it]")
-        why = st.get("truth_reason") or st["reason"]
-        print(f"  step {st['step']}: {'ok  ' if st['succeeded'] else 'FAIL'} {st['label']}: "
-              f"moved {truth.get('moved', '-')} onto {truth.get('support', '-')}"
-              + (f", {err:.1f} mm off" if err is not None and st["succeeded"] else "") + (f" ({why})" if why else "")
-              + ("  [after replanning]" if st["replanned_after"] else "") + belief)
-    for t in result.get("tutor", []):
-        print(f"  the tutor, after the robot's turn {t['after']}: moved {t['object']} onto {t['support']}")
-    ops = result["operations"]
-    extra = [f"{sum(o['succeeded'] for o in ops)}/{len(ops)} robot steps succeeded"]
-    if "replans" in rep:
-        extra.append(f"{rep['replans']} replans; planning {rep['planning_s']:.2f} s")
-    if rep.get("waits"):
-        extra.append(f"{rep['waits']} waits")
-    if rep.get("tutor_operations"):
-        extra.append(f"the robot saw the tutor do operation(s) {', '.join(map(str, rep['tutor_operations']))}")
-    t = result["timings"]
-    extra.append(f"learning {t['learning_s']:.2f} s, reproduction {t['reproduction_s']:.1f} s")
-    print(f"{task.name} {args.mode} seed {args.seed} ({args.variant}): {'SUCCESS' if result['success'] else 'FAILURE'} "
-          f"({'; '.join(extra)})" + (f"; {rep['message']}" if rep["message"] else ""))
-    if rep.get("pddl"):
-        print(f"  PDDL: {' '.join(rep['pddl'])}")
+    print(run_summary(result, f"{task.name} {args.mode} seed {args.seed} ({args.variant})"))
     return 0 if result["success"] else check.EXIT_NOT_ACHIEVED
 
 
@@ -193,6 +168,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     from vsl.io import read_depth_mm, read_rgb, write_png
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
+    check.output_file(args.json, "--json")
     model = build_model(_learned(args.demo))
     rgb = read_rgb(args.world)
     depth = read_depth_mm(args.world_depth) if args.world_depth else None
@@ -211,6 +187,10 @@ def cmd_pddl(args: argparse.Namespace) -> int:
         print(f"not seen in the world: {', '.join(seen.missing)}")
     if seen.inferred:
         print(f"inferred (hidden under others): {', '.join(seen.inferred)}")
+    if args.json:
+        _write_json(args.json, {"domain": str(domain_path), "problem": str(problem_path), "missing": list(seen.missing),
+                                "inferred": list(seen.inferred), "init": sorted(" ".join(a) for a in problem.init),
+                                "goal": sorted(" ".join(a) for a in problem.goal)}, args)
     return 0
 
 
@@ -322,7 +302,8 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("task", help="built-in task name or path to a task file")
     p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
                    help="symbolic (plan with PDDL, default) or direct (replay the demonstration)")
-    p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode")
+    p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode (default "
+                   "fast-downward-opt, optimal plans; also fast-downward, pyperplan, pyperplan-opt, bfs)")
     p.add_argument("--problem", type=Path, help="symbolic mode: execute this (edited) problem file")
     p.add_argument("--out", type=Path, help="symbolic mode: write domain.pddl and problem.pddl here")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
@@ -341,6 +322,7 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("--world", type=Path, required=True, help="image of the world to plan in (RGB PNG)")
     p.add_argument("--world-depth", type=Path, help="its depth, 16-bit PNG in millimetres (optional)")
     p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write what was perceived here (- for standard output)")
     p.set_defaults(func=cmd_pddl)
 
     p = check.verb(sub, "plan", "plan for a PDDL domain and problem and validate the plan")

@@ -111,6 +111,7 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
         manifest = {"format": FORMAT, "biggest_object": learned.biggest_object, "seconds": learned.seconds,
                     "calibration": learned.calibration.to_dict() if learned.calibration is not None else None,
                     "fiducials": learned.fiducials.to_dict() if learned.fiducials is not None else None,
+                    "warnings": list(learned.warnings),
                     "views": views, "operations": ops, "summary": learned.to_dict()}
         atomic_write_json(tmp / MANIFEST, manifest)
     return folder
@@ -224,7 +225,8 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
     return LearnedTask(tuple(ops), r.number(m, "biggest_object", "learned"), tuple(views),
                        r.number(m, "seconds", "learned"),
                        None if calibration is None else Calibration.from_dict(calibration, f"{manifest_path}: calibration"),
-                       None if fiducials is None else FiducialLayout.from_dict(fiducials, f"{manifest_path}: fiducials"))
+                       None if fiducials is None else FiducialLayout.from_dict(fiducials, f"{manifest_path}: fiducials"),
+                       tuple(str(w) for w in m.get("warnings") or ()))
 
 
 __all__ = ["FORMAT", "load_learned", "save_learned"]

@@ -115,6 +115,7 @@ class LearnedTask:
     seconds: float
     calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
     fiducials: FiducialLayout | None = None  # the markers it was computed from, to recalibrate a moved camera
+    warnings: tuple[str, ...] = ()  # what looked wrong in the demonstration but did not stop learning
 
     @property
     def canvas(self) -> Canvas:
@@ -312,12 +313,16 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     views: list[TopView] = []
     pairs = []
     last = None  # (snapshot, view) of the previous post-action image
-    for op in demo.operations:
+    warnings = []
+    for k, op in enumerate(demo.operations):
         if last is not None and (op.pre is last[0] or np.array_equal(op.pre.rgb, last[0].rgb)):
             pre = last[1]
         else:
             pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
             views.append(pre)
+            if last is not None and detect_changes(last[1], pre, params.change).regions:
+                warnings.append(f"operation {k + 1}'s pre-action image differs from operation {k}'s post-action "
+                                "image: something moved between the two operations, or pre and post are swapped")
         post = TopView.from_snapshot(op.post, demo.calibration, canvas)
         views.append(post)
         pairs.append((pre, post))
@@ -336,7 +341,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     ops = [_with_observations(p, pre, dilate(moving, params.mover_margin_px), biggest, world_side, params)
            for p, (pre, _), moving in zip(parts, pairs, movers)]
     return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
-                       _layout(demo))
+                       _layout(demo), tuple(warnings))
 
 
 def _layout(demo: Demonstration) -> FiducialLayout | None:
