@@ -233,3 +233,13 @@ def test_swapped_pre_and_post_images_are_warned_of(tmp_path, demo):
     assert "operation 2's pre-action image" in warnings[0]
     clean = vsl("learn", demo, "--json", tmp_path / "clean.json")
     assert "warning" not in clean.stderr
+
+
+def test_a_mirrored_calibration_names_the_demonstration(tmp_path, demo):
+    copy = tmp_path / "demo"
+    shutil.copytree(demo, copy)
+    manifest = json.loads((copy / "demo.json").read_text())
+    manifest["calibration"]["table_points"] = [[y, x] for x, y in manifest["calibration"]["table_points"]]
+    (copy / "demo.json").write_text(json.dumps(manifest))
+    line = refused(vsl("learn", copy), 1, "below the table")
+    assert str(copy / "demo.json") in line

@@ -25,7 +25,7 @@ import numpy as np
 from vsl.calibration import Calibration
 from vsl.change import Change, ChangeParams, Region, detect_changes
 from vsl.demonstration import Demonstration
-from vsl.errors import VslError
+from vsl.errors import CalibrationError, VslError
 from vsl.fiducials import FiducialLayout
 from vsl.tolerances import DEFAULT, Tolerances
 from vsl.footprints import Footprint, dilate, features_in, features_mask, footprint
@@ -308,6 +308,12 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     params = params or LearnParams()
     t0 = time.perf_counter()
     canvas = table_canvas(demo.calibration, params.resolution)
+    if demo.calibration.intrinsics is not None:
+        try:  # a calibration the camera's intrinsics cannot explain is the demonstration's fault: say whose
+            demo.calibration.camera_pose()
+        except CalibrationError as e:
+            where = demo.root / "demo.json" if demo.root is not None else "the demonstration"
+            raise CalibrationError(f"{where}: calibration: {e}") from None
     # each operation's pre and post views; an operation whose pre-action image is the one
     # after the previous operation shares that view
     views: list[TopView] = []
