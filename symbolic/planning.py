@@ -311,19 +311,25 @@ def plan(
     *,
     planners: Mapping[str, Planner] = PLANNERS,
 ) -> PlanResult:
-    """Plan with ``planner`` for at most ``timeout`` seconds and validate the plan twice.
+    """Plan with ``planner`` and validate the plan twice, within ``timeout`` seconds for reading,
+    grounding and search together (the search gets what reading the problem left of it).
 
     ``planners`` defaults to :data:`PLANNERS`; pass another mapping to add a planner.
     """
     if planner not in planners:
         raise PlanningError(f"unknown planner {planner!r}; known planners: {', '.join(planners)}")
     start = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="vsl-plan-") as scratch:
-        task = _task_of(source, scratch)
-        outcome = planners[planner](task, timeout)
 
     def result(status: PlanStatus, message: str, steps: tuple[PlanStep, ...] = ()) -> PlanResult:
         return PlanResult(status, planner, steps, time.perf_counter() - start, message)
+
+    with tempfile.TemporaryDirectory(prefix="vsl-plan-") as scratch:
+        task = _task_of(source, scratch)
+        # reading the files counts against the limit: the search gets what is left of it
+        left = timeout - (time.perf_counter() - start)
+        if left <= 0:
+            return result(PlanStatus.TIMEOUT, f"{planner} found no plan within {timeout:g} s (reading the problem took all of it)")
+        outcome = planners[planner](task, left)
 
     if outcome.status is PlanStatus.TIMEOUT:
         return result(PlanStatus.TIMEOUT, f"{planner} found no plan within {timeout:g} s")

@@ -103,7 +103,7 @@ def test_tiny_timeout_on_ten_disks_is_a_clean_result():
     # a machine fast enough to solve 10 disks in 50 ms may do so, but must say it cleanly
     assert result.status in (PlanStatus.TIMEOUT, PlanStatus.SOLVED), result.message
     if result.status is PlanStatus.TIMEOUT:
-        assert result.message == "fast-downward found no plan within 0.05 s"
+        assert result.message.startswith("fast-downward found no plan within 0.05 s")
         assert result.actions == ()
         with pytest.raises(PlanningTimeout):
             result.require()
