@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from symbolic.instances import Instance, Track, track, typed_instances
-from symbolic.model import Domain, Predicate, Schema
+from symbolic.model import Domain, ModelError, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, Thing, relations, schema_name
 from vsl.calibration import Calibration
 from vsl.fiducials import FiducialLayout
@@ -150,6 +150,10 @@ def _schema(relation: str, uses: list, types: dict[str, str], instances: dict[st
                       if not (travels(a) or (a[0].startswith("free-") and a[0] != f"free-{relation}")))
     add_l = frozenset(a for a in frozenset.intersection(*add_sets) if not travels(a))
     del_l = frozenset(a for a in frozenset.intersection(*del_sets) if not travels(a))
+    if not add_l and not del_l:
+        moved = ", ".join(sorted({name for name, *_ in uses}))
+        raise ModelError(f"the demonstrated placement {relation!r} of {moved} changes no relation the robot can "
+                         "see (was its reference out of view, or hidden under what was put there?)")
     schema_params = tuple((v, _common_type(ts, instances)) for v, ts in zip(("?o", "?from", "?to"), binding_types)
                           if any(v in a for a in pre_l | add_l | del_l))
     return Schema(schema_name(relation), schema_params, pre_l, add_l, del_l)

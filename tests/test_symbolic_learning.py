@@ -111,3 +111,14 @@ def test_scene_graph_orders_references_before_what_rests_on_them(hanoi_model):
     assert all(any(u == s.name for u, _ in edges) for s in stack)
     picture = draw_scene_graph(g, first, "scene")
     assert picture.ndim == 3 and picture.shape[1] > first.rgb.shape[1]
+
+
+def test_a_placement_that_changes_no_seen_relation_is_a_clear_error():
+    import pytest
+
+    from symbolic.learn import _schema
+    from symbolic.model import ModelError
+
+    same = frozenset({("on", "cup", "table"), ("clear", "cup")})
+    with pytest.raises(ModelError, match="'at1' of cup changes no relation the robot can see"):
+        _schema("at1", [("cup", "table", "tray", same, same)], {"cup": "cups", "table": "surface", "tray": "trays"}, {})
