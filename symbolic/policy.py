@@ -169,8 +169,11 @@ class PlannedPolicy:
         known = {i.name: i for i in self.model.instances}
         ops = known[obj].operations if obj in known else ()
         shown = next((k + 1 for k, step in enumerate(self.model.demo_plan) if step == (action.name, action.args)), 0)
-        ref_xy = xy(perceived.things[ref].centre) if ref in perceived.things else None
-        return Intent(obj, xy(perceived.things[obj].centre), kind, ref, ref_xy, tuple(ops), shown)
+        seen = perceived.things.get(ref)
+        ref_xy = xy(seen.centre) if seen is not None else None
+        ref_kind = "table" if ref == TABLE else seen.kind if seen is not None else "landmark"
+        ref_ops = tuple(known[ref].operations) if ref in known else ()
+        return Intent(obj, xy(perceived.things[obj].centre), kind, ref, ref_xy, tuple(ops), shown, ref_kind, ref_ops)
 
     def believe(self, act: Act, report: ExecutionReport, view: TopView) -> tuple[bool, str]:
         action: core.GroundAction = act.grounding

@@ -72,3 +72,17 @@ def test_nothing_executed_or_nothing_moved_is_a_failure(hanoi):
     assert not judge_step(scene, task, stuck, None, {}).succeeded
     verdict = judge_step(scene, task, step(intent), {"moved": None}, poses(scene))
     assert not verdict.succeeded and verdict.reason == "nothing moved"
+
+
+def test_an_object_reference_is_the_object_not_the_base_under_it(hanoi):
+    task, scene = hanoi
+    for placement in task.demo_operations[:3]:  # the small disk ends on the medium one, which is on a base
+        before = poses(scene)
+        scene.apply(placement)
+    third = task.demo_operations[2]
+    medium = before[third.on]
+    ops = tuple(k + 1 for k, p in enumerate(task.demo_operations) if p.object == third.on)
+    intent = Intent("blue-bar", (0.0, 0.0), "on", "green-bar", (medium.x, medium.y), (1,), 0, "object", ops)
+    verdict = judge_step(scene, task, step(intent), {"moved": third.object}, before)
+    assert verdict.succeeded, verdict
+    assert verdict.expected["reference"] == third.on

@@ -49,11 +49,14 @@ class Intent:
     reference_xy: tuple[float, float] | None = None
     object_operations: tuple[int, ...] = ()
     operation: int = 0
+    reference_kind: str = "landmark"  # what the reference is: "object", "landmark" or "table"
+    reference_operations: tuple[int, ...] = ()  # for a learned object, the demonstrated operations that moved it
 
     def to_dict(self) -> dict:
         return {"object": self.object, "object_xy": list(self.object_xy), "relation": self.relation,
                 "reference": self.reference,
                 "reference_xy": list(self.reference_xy) if self.reference_xy is not None else None,
+                "reference_kind": self.reference_kind, "reference_operations": list(self.reference_operations),
                 "object_operations": list(self.object_operations), "operation": self.operation}
 
 

@@ -62,6 +62,29 @@ def _nearest(poses: dict[str, Pose], xy: tuple[float, float] | None, names) -> s
     return min(names, key=lambda n: math.hypot(poses[n].x - xy[0], poses[n].y - xy[1]))
 
 
+def _groups(task: TaskSpec, operations) -> set[str]:
+    """The bodies (with their look-alikes) that the demonstrated ``operations`` moved."""
+    out: set[str] = set()
+    for k in operations:
+        if 1 <= k <= len(task.demo_operations):
+            out.update(task.group_of(task.demo_operations[k - 1].object))
+    return out
+
+
+def _reference(scene: Scene, task: TaskSpec, intent, before: dict[str, Pose], moved: str) -> tuple[str, ...]:
+    """The bodies that count as the reference the robot meant: the learned object it names (and its
+    look-alikes), else the body of the reference's kind nearest to where the robot saw it."""
+    if intent.reference_kind == "table" or intent.reference == "table":
+        return ("table",)
+    named = _groups(task, intent.reference_operations)
+    if named:
+        return tuple(sorted(named))
+    kind = "object" if intent.reference_kind == "object" else "landmark"
+    bodies = [n for n in before if n != moved and scene.bodies[n].kind == kind]
+    near = _nearest(before, intent.reference_xy, bodies)
+    return task.group_of(near) if near else ()
+
+
 def judge_step(scene: Scene, task: TaskSpec, step: Step, truth: dict | None, before: dict[str, Pose]) -> Verdict:
     """The verdict on ``step`` right after it; ``truth`` is the world's ground-truth log entry of
     its command (None if nothing was executed), ``before`` every body's pose before it."""
@@ -69,10 +92,7 @@ def judge_step(scene: Scene, task: TaskSpec, step: Step, truth: dict | None, bef
     if intent is None or truth is None:
         return Verdict(False, step.reason or "nothing was executed", {})
     objects = [o.name for o in task.objects]
-    group: set[str] = set()
-    for k in intent.object_operations:
-        if 1 <= k <= len(task.demo_operations):
-            group.update(task.group_of(task.demo_operations[k - 1].object))
+    group = _groups(task, intent.object_operations)
     if not group:  # an object the demonstration never had: the one where the robot saw it
         nearest = _nearest(before, intent.object_xy, objects)
         group.update(task.group_of(nearest) if nearest else ())
@@ -91,12 +111,7 @@ def judge_step(scene: Scene, task: TaskSpec, step: Step, truth: dict | None, bef
         expected["reference"] = placement.on or placement.near or "table"
         return Verdict(check.holds, check.why if not check.holds else "", check=check, **base)
     if intent.relation == "on":
-        if intent.reference == "table":
-            want = ("table",)
-        else:
-            bodies = [n for n in before if n != moved]
-            near = _nearest(before, intent.reference_xy, bodies)
-            want = task.group_of(near) if near else ()
+        want = _reference(scene, task, intent, before, moved)
         expected["reference"] = " or ".join(want) if want else intent.reference
         holds = support in want
         return Verdict(holds, "" if holds else f"{moved} rests on {support}, not on {expected['reference']}", **base)
