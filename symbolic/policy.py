@@ -57,9 +57,14 @@ class PlannedPolicy:
         self.canvas = model.canvas
         self._scratch = tempfile.TemporaryDirectory(prefix="vsl-pddl-") if folder is None else None
         self.folder = Path(folder) if folder is not None else Path(self._scratch.name)
-        self._goal: frozenset[Atom] | None = (user_goal(model, self.folder, Path(problem_file))
-                                              if problem_file is not None else None)
-        self._turns = "none"
+        self._user_goal: frozenset[Atom] | None = (user_goal(model, self.folder, Path(problem_file))
+                                                   if problem_file is not None else None)
+        self._reset("none")
+
+    def _reset(self, turns: str) -> None:
+        """Forget everything of an earlier run."""
+        self._goal = self._user_goal
+        self._turns = turns
         self._previous: Perceived | None = None
         self._plans: list[PlanResult] = []
         self._actions: list[core.GroundAction] | None = None  # the current plan, None before the first
@@ -78,7 +83,10 @@ class PlannedPolicy:
 
     # -- the policy -------------------------------------------------------------------------
     def start(self, view: TopView, turns: str) -> None:
-        self._turns = turns
+        self._reset(turns)
+        if self._scratch is not None and not self.folder.is_dir():  # an earlier run removed its PDDL folder
+            self._scratch = tempfile.TemporaryDirectory(prefix="vsl-pddl-")
+            self.folder = Path(self._scratch.name)
         self._perceive(view)
 
     def turn(self, before: TopView, after: TopView) -> None:
@@ -139,7 +147,7 @@ class PlannedPolicy:
             self._message = f"no plan at turn {len(self._plans)}: {result.message}"
             return Idle(self._message)
         self._actions = [core.instantiate(domain.schema(result.actions[0][0]), result.actions[0][1])]
-        self._next = 0
+        self._next, self._message = 0, ""
         return self._step(perceived, replanned=False)
 
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:

@@ -141,3 +141,53 @@ def test_a_failed_grasp_stops_replay_and_makes_the_planner_replan(hanoi_demo):
     # the world did not change at the failed step: the robot sees that, replans from what it sees, and goes on
     assert planned.believed_done and planned.record["replans"] == 1
     assert len(planned.steps) == 8 and not planned.steps[1].believed and planned.steps[2].replanned
+
+
+def test_a_learned_task_is_never_saved_over_a_demonstration(hanoi_demo, tmp_path):
+    import shutil
+
+    import vsl
+
+    copy = tmp_path / "demo"
+    shutil.copytree(hanoi_demo, copy)
+    (copy / "learned.json").write_text('{"format": "vsl-learned/1"}')  # the summary vsl learn writes there
+    learned = vsl.learn_folder(copy)
+    with pytest.raises(vsl.VslError, match="demonstration folder"):
+        learned.save(copy)
+    assert (copy / "demo.json").is_file() and (copy / "op01_pre.png").is_file()
+
+
+def test_a_policy_can_drive_a_second_run_and_a_missing_last_operation_is_not_done(hanoi_demo):
+    import vsl
+    import symbolic
+
+    demo = vsl.load_demonstration(hanoi_demo)
+    learned = vsl.learn(demo)
+    for policy in (vsl.DirectReplay(learned), symbolic.PlannedPolicy(symbolic.build_model(learned),
+                                                                     planner="fast-downward")):
+        first = vsl.reproduce(RecordedWorld(demo), policy, learned.calibrator())
+        again = vsl.reproduce(RecordedWorld(demo), policy, learned.calibrator())
+        assert first.believed_done and again.believed_done and len(again.steps) == len(first.steps) == 7
+
+    class Blank(RecordedWorld):  # the world after six steps shows nothing that looks like the table any more
+        def observe(self):
+            snap = super().observe()
+            if self.shown < 6:
+                return snap
+            return vsl.Snapshot(np.zeros_like(snap.rgb), snap.depth, snap.intrinsics)
+
+    run = vsl.reproduce(Blank(demo), vsl.DirectReplay(learned), learned.calibrator())
+    assert not run.believed_done and len(run.steps) == 7 and not run.steps[-1].executed
+    assert run.message
+
+
+def test_settings_round_trip_and_refuse_what_is_not_a_setting():
+    import vsl
+
+    s = vsl.Settings()
+    assert vsl.Settings.from_dict(s.to_dict()) == s
+    assert vsl.Settings.from_dict({"tolerances": {"same_place": 0.02}}).tolerances.same_place == 0.02
+    for bad, says in (({"executive": {"max_steps": 2.5}}, "whole number"), ({"match": {"min_ncc": float("nan")}},
+                      "finite"), ({"nope": {}}, "unknown setting"), ({"planning": {"planner": 3}}, "a name")):
+        with pytest.raises(vsl.VslError, match=says):
+            vsl.Settings.from_dict(bad)

@@ -315,7 +315,7 @@ def reproduce(world: World, policy: Policy, calibrator: Calibrator, *, turns: st
         break
     # the last view is the world as it is now: after the robot's last step, or a look that saw no change
     reached, message = policy.concluded(run.view)
-    if done is not None and done.message and not message:
+    if done is not None and done.message and not message and not reached:
         message = done.message
     return Run(policy.mode, tuple(run.steps), reached, message, time.perf_counter() - t0, run.waits,
                policy.record(), run.first, run.view)

@@ -69,9 +69,25 @@ def _footprint(f: Footprint) -> dict:
             "polygon": f.polygon.tolist()}
 
 
+def _check_replaceable(folder: Path) -> None:
+    """Only a folder that holds a saved learned task may be replaced by one (not a demonstration
+    folder, whose summary ``vsl learn`` also calls learned.json)."""
+    if not (folder / MANIFEST).is_file():
+        return
+    if (folder / "demo.json").exists():
+        raise VslError(f"{folder}: a demonstration folder; save what was learned in a folder of its own")
+    try:
+        found = json.loads((folder / MANIFEST).read_text(encoding="utf-8")).get("format")
+    except (OSError, ValueError, AttributeError, RecursionError):
+        found = None
+    if found != FORMAT:
+        raise VslError(f"{folder}: its {MANIFEST} is not a saved learned task ({FORMAT}); not overwriting it")
+
+
 def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
     """Write ``learned`` to ``folder`` (see the module docstring)."""
     folder = Path(folder)
+    _check_replaceable(folder)
     w = _Writer()
     view_index = {id(v): k for k, v in enumerate(learned.views)}
     views = []

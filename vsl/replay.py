@@ -45,14 +45,15 @@ class DirectReplay:
     def __post_init__(self) -> None:
         self.canvas = self.learned.canvas
         self.match, self.grasp, self.tolerances = self.settings.match, self.settings.grasp, self.settings.tolerances
+        self.start(None, "none")
+
+    # -- the policy -------------------------------------------------------------------------
+    def start(self, view: TopView | None, turns: str) -> None:
+        """A new run: every learned operation pending again."""
         self._pending: list[LearnedOperation] = list(self.learned.operations)
         self._placed: dict[int, np.ndarray] = {}  # operation -> where the robot put its object (x, y, top)
         self._tutor_ops: list[int] = []
         self._stopped = ""
-        self._turns = "none"
-
-    # -- the policy -------------------------------------------------------------------------
-    def start(self, view: TopView, turns: str) -> None:
         self._turns = turns
 
     def turn(self, before: TopView, after: TopView) -> None:
@@ -83,6 +84,8 @@ class DirectReplay:
         try:
             g = ground(op, view, self.match, self.grasp, pick_match=pick, placed=tuple(self._placed.values()))
         except NotFoundError as e:
+            self._pending.insert(0, op)  # not done: the run ends with it pending
+            self._stopped = str(e)
             return Stuck(op.name, str(e), final=True, operation=op.index, missing=e.observation)
         intent = Intent(f"the object of operation {op.index}", xy(g.pick_match.point), "place", "table",
                         xy(g.place_match.point), (op.index,), op.index)
@@ -115,7 +118,7 @@ class DirectReplay:
     def _seen_at(self, view: TopView, op: LearnedOperation, target: np.ndarray) -> bool:
         """Whether something that looks like ``op``'s object lies at ``target`` (x, y, top) in ``view``."""
         tol = self.tolerances
-        for c in find_all(view, op.pre_observation, self.match):
+        for c in find_all(view, op.pre_observation, self.match, self.tolerances):
             if np.linalg.norm(apply(c.transform, op.pre_observation.anchor) - target[:2]) >= tol.same_place:
                 continue
             if view.height is None or abs(candidate_height(view, c, op.pre_observation.anchor) - target[2]) \
@@ -127,8 +130,9 @@ class DirectReplay:
         """Whether ``op``'s object is already at its place in ``view`` (someone else did it)."""
         try:
             obj = find_best_match(view, op.pre_observation, self.match, what=f"{op.name}: the object",
-                                  avoid=tuple(self._placed.values()))
-            place = find_best_match(view, op.post_observation, self.match, what=f"{op.name}: the place")
+                                  avoid=tuple(self._placed.values()), tol=self.tolerances)
+            place = find_best_match(view, op.post_observation, self.match, what=f"{op.name}: the place",
+                                    tol=self.tolerances)
         except NotFoundError:
             return False
         return bool(np.linalg.norm(obj.point - place.point) < self.tolerances.same_place)
@@ -139,7 +143,7 @@ class DirectReplay:
         for op in self._pending:
             try:
                 m = find_best_match(view, op.pre_observation, self.match, what=f"{op.name}: the object to pick",
-                                    avoid=tuple(placed))
+                                    avoid=tuple(placed), tol=self.tolerances)
             except NotFoundError:
                 continue
             if best is None or m.candidate.score > best[0]:

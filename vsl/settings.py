@@ -124,10 +124,14 @@ def _build(kind: type, data: Any, where: str):
             if not isinstance(value, bool):
                 raise VslError(f"{here}: expected true or false, got {value!r}")
             values[name] = value
-        elif isinstance(current, (int, float)):
+        elif isinstance(current, int):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise VslError(f"{here}: expected a whole number of at least 0, got {value!r}")
+            values[name] = value
+        elif isinstance(current, float):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise VslError(f"{here}: expected a finite number, got {value!r}")
-            values[name] = type(current)(value) if isinstance(current, float) or float(value).is_integer() else value
+            values[name] = float(value)
         elif isinstance(current, str):
             if not isinstance(value, str):
                 raise VslError(f"{here}: expected a name, got {value!r}")

@@ -169,6 +169,7 @@ class _JudgedWorld:
         self.world, self.task = world, task
         self.before: dict = {}
         self.verdicts: list[Verdict] = []
+        self._logged = 0  # ground-truth log entries before the last command
 
     def observe(self):
         return self.world.observe()
@@ -176,10 +177,13 @@ class _JudgedWorld:
     def execute(self, command):
         scene = self.world.scene
         self.before = {n: scene.pose(n) for n, b in scene.bodies.items() if b.kind != "fiducial"}
+        self._logged = len(self.world.truth_log)
         return self.world.execute(command)
 
     def judge(self, step: Step) -> None:
-        truth = self.world.truth_log[-1] if step.executed and self.world.truth_log else None
+        # the ground truth of this step's command, if the world logged one for it
+        grew = step.executed and len(self.world.truth_log) > self._logged
+        truth = self.world.truth_log[-1] if grew else None
         self.verdicts.append(judge_step(self.world.scene, self.task, step, truth, self.before))
 
 
@@ -200,9 +204,9 @@ def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interac
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
               progress: Progress | None = None) -> Episode:
     """Lay the world out anew, reproduce with the policy of ``config.mode``, and judge."""
-    t0 = time.perf_counter()
     judged, _, interaction = resolve(task, config.variant)
     with _world(judged, config) as world:
+        t0 = time.perf_counter()
         policy, model = policy_for(learned, config, interaction, config.out)
         modelling = time.perf_counter() - t0
         scored = _JudgedWorld(world, judged)
