@@ -243,3 +243,13 @@ def test_a_mirrored_calibration_names_the_demonstration(tmp_path, demo):
     (copy / "demo.json").write_text(json.dumps(manifest))
     line = refused(vsl("learn", copy), 1, "below the table")
     assert str(copy / "demo.json") in line
+
+
+def test_depth_without_intrinsics_names_the_demonstration(tmp_path, demo):
+    copy = tmp_path / "demo"
+    shutil.copytree(demo, copy)
+    manifest = json.loads((copy / "demo.json").read_text())
+    del manifest["calibration"]["intrinsics"]
+    (copy / "demo.json").write_text(json.dumps(manifest))
+    line = refused(vsl("learn", copy), 1, "depth needs the camera's intrinsics")
+    assert str(copy / "demo.json") in line

@@ -185,6 +185,9 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
             rgb = read_rgb(rgb_path)
             depth = None
             if depth_path is not None:
+                if calibration.intrinsics is None:
+                    raise DemonstrationError(f"{manifest}: {where}.{key}_depth: depth needs the camera's intrinsics "
+                                             "(calibration.intrinsics) to become heights; give them or leave depth out")
                 depth = read_depth_mm(depth_path)
                 if depth.shape != rgb.shape[:2]:
                     raise DemonstrationError(f"{depth_path}: depth is {depth.shape[1]}x{depth.shape[0]}, "
