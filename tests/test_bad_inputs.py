@@ -253,3 +253,18 @@ def test_depth_without_intrinsics_names_the_demonstration(tmp_path, demo):
     (copy / "demo.json").write_text(json.dumps(manifest))
     line = refused(vsl("learn", copy), 1, "depth needs the camera's intrinsics")
     assert str(copy / "demo.json") in line
+
+
+def test_a_demonstration_folder_is_read_image_by_image(demo):
+    import tracemalloc
+
+    from vsl.demonstration import load_demonstration
+
+    tracemalloc.start()
+    loaded = load_demonstration(demo)
+    held = tracemalloc.get_traced_memory()[0]
+    tracemalloc.stop()
+    # four operations of 1280x960 colour and depth would be 90 MB decoded; loading checks their
+    # headers only, and each image is read when it is used
+    assert held < 5e6, held
+    assert loaded.operations[0].pre.rgb.shape == (960, 1280, 3)

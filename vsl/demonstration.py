@@ -37,19 +37,50 @@ import numpy as np
 
 from vsl.calibration import Calibration
 from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import atomic_write_json, depth_to_mm_png, folder_in_place, read_depth_mm, read_rgb, write_png
-from vsl.world import Snapshot
+from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
+                    write_png)
+from vsl.world import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
 MANIFEST = "demo.json"
+
+
+@dataclass(frozen=True, eq=False)
+class StoredSnapshot:
+    """A camera frame of a demonstration folder, read from its files each time it is asked for
+    and not kept, so that a long demonstration never sits in memory whole."""
+
+    rgb_path: Path
+    depth_path: Path | None
+    intrinsics: Intrinsics | None
+    size: tuple[int, int]  # width, height, as checked when the folder was loaded
+
+    @property
+    def rgb(self) -> np.ndarray:
+        rgb = read_rgb(self.rgb_path)
+        if (rgb.shape[1], rgb.shape[0]) != self.size:
+            raise DemonstrationError(f"{self.rgb_path}: {rgb.shape[1]}x{rgb.shape[0]}, its header said "
+                                     f"{self.size[0]}x{self.size[1]}")
+        return rgb
+
+    @property
+    def depth(self) -> np.ndarray | None:
+        if self.depth_path is None:
+            return None
+        depth = read_depth_mm(self.depth_path)
+        if (depth.shape[1], depth.shape[0]) != self.size:
+            raise DemonstrationError(f"{self.depth_path}: depth is {depth.shape[1]}x{depth.shape[0]}, "
+                                     f"image is {self.size[0]}x{self.size[1]}")
+        depth[depth == 0] = np.nan
+        return depth
 
 
 @dataclass(frozen=True)
 class Operation:
     """The pre-action and post-action images of one demonstrated operation."""
 
-    pre: Snapshot
-    post: Snapshot
+    pre: Snapshot | StoredSnapshot
+    post: Snapshot | StoredSnapshot
     pre_file: str = ""
     post_file: str = ""
 
@@ -182,25 +213,22 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
         for key in ("pre", "post"):
             rgb_path = _image_name(entry, key, where, folder, True)
             depth_path = _image_name(entry, f"{key}_depth", where, folder, False)
-            rgb = read_rgb(rgb_path)
-            depth = None
+            size = image_size(rgb_path)
             if depth_path is not None:
                 if calibration.intrinsics is None:
                     raise DemonstrationError(f"{manifest}: {where}.{key}_depth: depth needs the camera's intrinsics "
                                              "(calibration.intrinsics) to become heights; give them or leave depth out")
-                depth = read_depth_mm(depth_path)
-                if depth.shape != rgb.shape[:2]:
-                    raise DemonstrationError(f"{depth_path}: depth is {depth.shape[1]}x{depth.shape[0]}, "
-                                             f"image is {rgb.shape[1]}x{rgb.shape[0]}")
-                depth[depth == 0] = np.nan
-            snaps.append(Snapshot(rgb, depth, calibration.intrinsics))
-        if snaps[0].rgb.shape != snaps[1].rgb.shape:
+                depth_size = image_size(depth_path, "depth")
+                if depth_size != size:
+                    raise DemonstrationError(f"{depth_path}: depth is {depth_size[0]}x{depth_size[1]}, "
+                                             f"image is {size[0]}x{size[1]}")
+            snaps.append(StoredSnapshot(rgb_path, depth_path, calibration.intrinsics, size))
+        if snaps[0].size != snaps[1].size:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
-        size = (snaps[0].rgb.shape[1], snaps[0].rgb.shape[0])
-        if ops and size != (ops[0].pre.rgb.shape[1], ops[0].pre.rgb.shape[0]):
+        size = snaps[0].size
+        if ops and size != ops[0].pre.size:
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the first operation's images "
-                                     f"are {ops[0].pre.rgb.shape[1]}x{ops[0].pre.rgb.shape[0]}; one camera takes "
-                                     "them all")
+                                     f"are {ops[0].pre.size[0]}x{ops[0].pre.size[1]}; one camera takes them all")
         k = calibration.intrinsics
         if k is not None and size != (k.width, k.height):
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the calibration's camera "

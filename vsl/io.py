@@ -140,9 +140,8 @@ def _png_size(path: Path) -> tuple[int, int] | None:
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
-def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.ndarray]:
-    """The image at ``path``; ``kind`` ("image", "depth") names it in the errors."""
-    path = Path(path)
+def _check_image_file(path: Path, kind: str) -> tuple[int, int] | None:
+    """Refuse what cannot be an image file; the size its PNG header gives (None if not a PNG)."""
     if path.is_dir():
         raise VslError(f"{path}: is a folder, not {'an image' if kind == 'image' else 'a ' + kind} file")
     if not path.exists():
@@ -153,6 +152,24 @@ def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.nd
     if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
         raise VslError(f"{path}: a PNG of {size[0]}x{size[1]} pixels is beyond what this reads "
                        f"({MAX_IMAGE_PIXELS // 1_000_000} megapixels)")
+    return size
+
+
+def image_size(path: str | os.PathLike, kind: str = "image") -> tuple[int, int]:
+    """Width and height of the image at ``path``: from a PNG's header without decoding it, else by
+    decoding it; what cannot be read is a :class:`VslError`."""
+    path = Path(path)
+    size = _check_image_file(path, kind)
+    if size is not None:
+        return size
+    img = _imread(path, cv2.IMREAD_UNCHANGED, kind)[1]
+    return img.shape[1], img.shape[0]
+
+
+def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.ndarray]:
+    """The image at ``path``; ``kind`` ("image", "depth") names it in the errors."""
+    path = Path(path)
+    _check_image_file(path, kind)
     img = cv2.imread(str(path), flags)
     if img is None:
         image = "image" if kind == "image" else f"{kind} image"

@@ -321,7 +321,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     last = None  # (snapshot, view) of the previous post-action image
     warnings = []
     for k, op in enumerate(demo.operations):
-        if last is not None and (op.pre is last[0] or np.array_equal(op.pre.rgb, last[0].rgb)):
+        if last is not None and _same_frame(op.pre, last[0]):
             pre = last[1]
         else:
             pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
@@ -348,6 +348,16 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
            for p, (pre, _), moving in zip(parts, pairs, movers)]
     return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
                        _layout(demo), tuple(warnings))
+
+
+def _same_frame(a, b) -> bool:
+    """Whether two snapshots are one camera frame: the same object, the same file, or equal images."""
+    if a is b:
+        return True
+    pa, pb = getattr(a, "rgb_path", None), getattr(b, "rgb_path", None)
+    if pa is not None and pa == pb:
+        return True
+    return bool(np.array_equal(a.rgb, b.rgb))
 
 
 def _layout(demo: Demonstration) -> FiducialLayout | None:
