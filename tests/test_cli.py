@@ -122,6 +122,16 @@ def test_pddl_then_plan_from_a_world_image(hanoi_demo, tmp_path):
     assert r.returncode == 0, r.stderr
     actions = r.stdout.strip().splitlines()
     assert len(actions) == 5 and all(a.startswith("(put-on ") for a in actions)  # two of seven already done
+    r = run("plan", str(out / "domain.pddl"), str(out / "problem.pddl"), "--out", str(tmp_path / "plan.txt"))
+    assert r.returncode == 0, r.stderr
+    lines = (tmp_path / "plan.txt").read_text().splitlines()
+    assert len(lines) == 6 and lines[-1].startswith("; cost = 5") and all(a.startswith("(put-on ") for a in lines[:5])
+    from symbolic import core
+    from symbolic.pddl import read_model
+
+    domain, problem = read_model(out / "domain.pddl", out / "problem.pddl")
+    steps = [(a.strip("()").split()[0], tuple(a.strip("()").split()[1:])) for a in lines[:5]]
+    assert core.check_plan(domain, problem, steps).valid  # the plan file reads back as a valid plan
     line = one_line_error(run("plan", str(out / "domain.pddl"), str(out / "problem.pddl"), "--planner", "magic"))
     assert "unknown planner 'magic'" in line and "fast-downward" in line
     line = one_line_error(run("plan", str(out / "domain.pddl"), str(tmp_path / "nope.pddl")))

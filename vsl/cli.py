@@ -198,6 +198,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from symbolic.planning import PlanStatus, plan
 
     check.output_file(args.json, "--json")
+    check.output_file(args.out, "--out")
     for path in (args.domain, args.problem):
         if not path.is_file():
             raise VslError(f"{path}: no such PDDL file")
@@ -206,6 +207,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise VslError(result.message)
     for label in result.labels:
         print(label)
+    if args.out is not None:  # the plan-file format other tools (VAL among them) read
+        from vsl.io import atomic_write_text
+
+        atomic_write_text(args.out, "".join(f"{label}\n" for label in result.labels) + f"; cost = {result.length}"
+                          " (unit cost)\n")
     if args.json:
         _write_json(args.json, {"planner": result.planner, "length": result.length, "seconds": result.seconds,
                                 "actions": list(result.labels), "message": result.message}, args)
@@ -332,6 +338,8 @@ def _experiment_verbs(sub) -> None:
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
     p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the plan here (- for standard output)")
+    p.add_argument("--out", type=Path, metavar="FILE", help="write the plan as a plan file: an action a line, then "
+                   "'; cost = N'")
     p.set_defaults(func=cmd_plan)
 
     p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
