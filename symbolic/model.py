@@ -33,14 +33,17 @@ ROOT_TYPE = "object"
 
 _NAME = re.compile(r"^[a-z][a-z0-9_-]*$")
 _VARIABLE = re.compile(r"^\?[a-z][a-z0-9_-]*$")
-# Words that would change the meaning of a PDDL file if used as a name.
-RESERVED = frozenset(
+# Words that would change the meaning of a PDDL file if used as a name: no model may use them.
+SYNTAX = frozenset(
     {
         "and", "or", "not", "imply", "exists", "forall", "when", "either",
-        "define", "domain", "problem", "object", "increase", "decrease",
-        "assign", "at", "over", "start", "end", "all", "total-cost",
+        "define", "domain", "problem", "object",
     }
 )
+# Words of richer PDDL (durative actions, numbers, costs): an ordinary STRIPS file may use them
+# as names (``at`` is the commonest predicate of the benchmark sets), but the names the bridge
+# makes (:func:`pddl_name`) keep clear of them.
+RESERVED = SYNTAX | frozenset({"increase", "decrease", "assign", "at", "over", "start", "end", "all", "total-cost"})
 
 
 class ModelError(VslError):
@@ -89,7 +92,7 @@ def check_name(name: object, what: str) -> str:
             f"{what} {name!r} is not a PDDL name: use lower case letters, digits, '-' or '_', "
             f"starting with a letter{hint}"
         )
-    if name in RESERVED:
+    if name in SYNTAX:
         raise ModelError(f"{what} {name!r} is a PDDL keyword and cannot be used as a name")
     return name
 
@@ -338,16 +341,16 @@ class Problem:
 def check_problem(domain: Domain, problem: Problem) -> None:
     """Raise a :class:`ModelError` unless ``problem`` is a problem of ``domain``.
 
-    Checks the domain name, that every object has a declared type (not the bare root
-    ``object``) and no name shared with a type, predicate or action, and that every
-    init and goal atom fits its predicate.
+    Checks the domain name, that every object has a declared type (or the root ``object``,
+    as in an untyped domain) and no name shared with a type, predicate or action, and that
+    every init and goal atom fits its predicate.
     """
     if problem.domain != domain.name:
         raise ModelError(f"problem {problem.name} is for domain {problem.domain!r}, not {domain.name!r}")
     types = dict(domain.types)
     taken = set(types) | {p.name for p in domain.predicates} | {s.name for s in domain.schemas}
     for obj, typ in problem.objects:
-        if typ not in types:
+        if typ not in types and typ != ROOT_TYPE:  # an untyped domain's objects are of type object
             known = ", ".join(types) or "none"
             raise ModelError(f"problem {problem.name}: object {obj} has unknown type {typ!r} (types: {known})")
         if obj in taken:

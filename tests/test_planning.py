@@ -171,3 +171,18 @@ def test_benchmark_model_is_the_hand_written_one_and_runs():
     rows = run(sizes=[3], planners=["bfs"], say=lines.append)
     assert [(r.disks, r.results[0].status, r.results[0].length) for r in rows] == [(3, PlanStatus.SOLVED, 7)]
     assert any(line.split()[:3] == ["3", f"{rows[0].emit_seconds * 1000:.2f}", "ms"] for line in lines)
+
+
+def test_an_untyped_domain_with_an_at_predicate_plans_and_validates_twice():
+    """STRIPS as the benchmark sets write it: no types (objects are of type object) and the
+    predicate name ``at``, which the bridge itself never emits (pddl_name keeps clear of it)."""
+    from pathlib import Path
+
+    from symbolic.model import pddl_name
+
+    data = Path(__file__).parent / "data"
+    result = plan((data / "gripper-untyped-domain.pddl", data / "gripper-untyped-problem.pddl"), "fast-downward-opt",
+                  timeout=60)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.length == 5 and "validator and check_plan" in result.message
+    assert pddl_name("at") == "at-x" and pddl_name("and") == "and-x"
