@@ -218,6 +218,8 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     for path in (domain_path, problem_path):
         if not Path(path).is_file():
             raise PddlError(f"{path}: PDDL file is missing")
+    for path in (domain_path, problem_path):
+        _refuse_unsupported(Path(path))
     named = _problem_domain_of(problem_path)
     if named is not None and named != domain_name_of(domain_path):
         raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines "
@@ -232,6 +234,33 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
         except Exception as domain_exc:
             culprit, exc = domain_path, domain_exc
         raise PddlError(f"{culprit}: unified-planning cannot read it: {_one_line(exc)}") from exc
+
+
+#: PDDL beyond STRIPS with typing that this project cannot plan or check, as (pattern, what it is).
+UNSUPPORTED = (
+    (r"\(\s*either\b", "'either' types"),
+    (r"\(\s*when\b", "conditional effects ('when')"),
+    (r":functions\b", "numeric fluents (':functions')"),
+    (r"\(\s*(increase|decrease|assign|scale-up|scale-down)\b", "numeric effects"),
+    (r":durative-action\b", "durative actions"),
+    (r":derived\b", "derived predicates"),
+    (r"\(\s*(forall|exists)\b", "quantified conditions ('forall', 'exists')"),
+    (r"\(\s*(or|imply)\b", "disjunctive conditions ('or', 'imply')"),
+    (r":(constraints|preferences)\b", "constraints and preferences"),
+)
+
+
+def _refuse_unsupported(path: Path) -> None:
+    """One line naming the first construct beyond typed STRIPS in ``path``, with its line."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError):
+        return  # the reader says what is wrong with the file
+    for number, line in enumerate(text.splitlines(), 1):
+        code = line.split(";", 1)[0].lower()
+        for pattern, what in UNSUPPORTED:
+            if re.search(pattern, code):
+                raise PddlError(f"{path}:{number}: {what} are not supported (only STRIPS, typed or untyped)")
 
 
 def domain_name_of(domain_path: PathLike) -> str:

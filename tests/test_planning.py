@@ -186,3 +186,21 @@ def test_an_untyped_domain_with_an_at_predicate_plans_and_validates_twice():
     assert result.status is PlanStatus.SOLVED, result.message
     assert result.length == 5 and "validator and check_plan" in result.message
     assert pddl_name("at") == "at-x" and pddl_name("and") == "and-x"
+
+
+@pytest.mark.parametrize("construct,line,says", [
+    ("(:types person aircraft - object)\n (:predicates (in ?x - (either person aircraft)))", 4, "'either' types"),
+    ("(:predicates (p) (q))\n (:action a :parameters () :precondition (p) :effect (when (p) (q))))", 4,
+     "conditional effects"),
+    ("(:predicates (p))\n (:functions (fuel))", 4, "numeric fluents"),
+    ("(:predicates (p))\n (:durative-action a :parameters () :duration (= ?duration 1))", 4, "durative actions"),
+])
+def test_constructs_beyond_strips_are_one_line_naming_file_and_line(tmp_path, construct, line, says):
+    domain = tmp_path / "d.pddl"
+    domain.write_text("(define (domain d)\n (:requirements :strips)\n " + construct + ")\n")  # construct: lines 3-4
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain d) (:init) (:goal (and)))\n")
+    from symbolic.model import PddlError
+
+    with pytest.raises(PddlError, match=rf"d\.pddl:{line}: {says}"):
+        plan((domain, problem), "fast-downward", timeout=10)
