@@ -220,10 +220,9 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
             raise PddlError(f"{path}: PDDL file is missing")
     for path in (domain_path, problem_path):
         _refuse_unsupported(Path(path))
-    named = _problem_domain_of(problem_path)
-    if named is not None and named != domain_name_of(domain_path):
-        raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines "
-                        f"{domain_name_of(domain_path)!r}")
+    named, defined = _problem_domain_of(problem_path), domain_name_of(domain_path)
+    if named is not None and named != defined:
+        raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines {defined!r}")
     reader = PDDLReader()
     try:
         return reader.parse_problem(str(domain_path), str(problem_path))

@@ -73,7 +73,6 @@ class PlannedPolicy:
         self._replans = 0
         self._pddl: tuple[Path, Path] | None = None
         self._message = ""
-        self._executed = 0
 
     # -- perception ---------------------------------------------------------------------------
     def _perceive(self, view: TopView) -> Perceived:
@@ -187,7 +186,6 @@ class PlannedPolicy:
         action: core.GroundAction = act.grounding
         perceived = self._perceive(view)
         self._next += 1
-        self._executed += 1
         missing = sorted(a for a in action.add if a not in perceived.atoms)
         lingering = sorted(a for a in action.delete if a in perceived.atoms)
         ok = report.ok and not missing and not lingering

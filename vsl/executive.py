@@ -21,15 +21,13 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Union
 
-from vsl.calibration import Calibration
 from vsl.errors import VslError
 from vsl.geometry import PickPlace
-from vsl.interaction import WaitParams, look, wait_for_change
+from vsl.interaction import Calibrator, WaitParams, look, wait_for_change
 from vsl.rectification import Canvas
 from vsl.view import TopView
-from vsl.world import ExecutionReport, Snapshot, World
+from vsl.world import ExecutionReport, World
 
-Calibrator = Callable[[Snapshot], Calibration]
 Progress = Callable[[int, int, str], None]
 TURNS = ("none", "tutor-first", "alternate")
 

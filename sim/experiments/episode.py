@@ -14,7 +14,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -28,12 +27,11 @@ from sim.world import SimWorld
 from vsl.calibrators import FiducialCalibrator
 from vsl.demonstration import Demonstration
 from vsl.errors import VslError
-from vsl.executive import Run, Step, reproduce as run_policy
+from vsl.executive import Progress, Run, Step, reproduce as run_policy
 from vsl.learning import LearnedTask, learn
 from vsl.replay import DirectReplay
 from vsl.settings import Settings
 
-Progress = Callable[[int, int, str], None]
 MODES = ("symbolic", "direct")
 
 
