@@ -1,4 +1,5 @@
-"""Benchmarks that anyone can rerun: ``vsl bench perception`` and ``vsl bench arm``.
+"""Benchmarks that anyone can rerun: ``vsl bench perception``, ``vsl bench arm`` and
+``python -m sim.experiments.bench episode`` (where one episode's time goes).
 
 Each prints what it measured and returns it as a dict (the command line can write it
 as JSON). Timings are wall-clock seconds on the machine that runs them.
@@ -6,12 +7,17 @@ as JSON). Timings are wall-clock seconds on the machine that runs them.
 
 from __future__ import annotations
 
+import importlib
+import json
 import math
 import statistics
 import string
+import subprocess
+import sys
 import time
+from contextlib import ExitStack, contextmanager
 from dataclasses import replace
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -143,3 +149,149 @@ def arm(trials: int = 50, seed: int = 0, say: Say = print) -> dict:
         f"{statistics.median(xy):.2f} mm, max {max(xy):.2f} mm; angle error median {statistics.median(yaw):.2f} deg, "
         f"max {max(yaw):.2f} deg; wall time per operation median {statistics.median(walls):.2f} s")
     return {"trials": results, "successes": len(good)}
+
+
+# -- where one episode's time goes ------------------------------------------------------------
+#: Timed calls, by the part of an episode they belong to: (module, attribute path). Each part's
+#: time is exclusive: a timed call inside another (physics inside the arm's execution, rendering
+#: inside a look) counts for the inner part only. Names missing in a version are skipped.
+PARTS: dict[str, tuple[tuple[str, str], ...]] = {
+    "render": (("sim.scene", "Scene.observe"),),
+    "physics": (("pybullet", "stepSimulation"),),
+    "arm planning": (("sim.command_planner", "CommandPlanner.plan_command"),
+                     ("sim.command_planner", "CommandPlanner.key_configuration"),
+                     ("sim.motion", "MotionPlanner.plan_vertical"), ("sim.motion", "MotionPlanner.plan_segment"),
+                     ("sim.motion", "MotionPlanner.retrace"), ("sim.motion", "MotionPlanner.shortened")),
+    "arm driving": (("sim.robot", "Panda.execute"),),
+    "perception": (("vsl.executive", "look"), ("vsl.executive", "wait_for_change"), ("sim.tutor", "calibrate"),
+                   ("vsl.replay", "DirectReplay.decide"), ("vsl.replay", "DirectReplay.believe"),
+                   ("symbolic.policy", "PlannedPolicy.decide"), ("symbolic.policy", "PlannedPolicy.believe")),
+    "learning": (("sim.experiments.episode", "learn"), ("symbolic.learn", "build_model")),
+    "symbolic planning": (("symbolic.policy", "PlannedPolicy._plan"),),
+    "world setup": (("sim.world", "SimWorld.create"), ("sim.world", "SimWorld.lay_out_demonstration"),
+                    ("sim.experiments.episode", "_lay_out"), ("sim.tutor", "record_demonstration")),
+}
+#: Calls counted, not timed: (label, module, attribute path).
+COUNTED = (("camera images rendered", "pybullet", "getCameraImage"),
+           ("frames observed", "sim.scene", "Scene.observe"),
+           ("physics steps", "pybullet", "stepSimulation"),
+           ("IK solves", "sim.kinematics", "PandaKinematics.solve"),
+           ("commands planned", "sim.command_planner", "CommandPlanner.plan_command"))
+
+
+class _Clock:
+    """Exclusive time per part: a stack of running timed calls, each subtracting its children."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+        self._stack: list[list[float]] = []  # per running call: [start, time spent in timed children]
+
+    def timed(self, part: str, fn: Callable) -> Callable:
+        def wrapper(*args, **kwargs):
+            frame = [time.perf_counter(), 0.0]
+            self._stack.append(frame)
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self._stack.pop()
+                spent = time.perf_counter() - frame[0]
+                self.seconds[part] = self.seconds.get(part, 0.0) + spent - frame[1]
+                if self._stack:
+                    self._stack[-1][1] += spent
+        return wrapper
+
+    def counted(self, label: str, fn: Callable) -> Callable:
+        def wrapper(*args, **kwargs):
+            self.counts[label] = self.counts.get(label, 0) + 1
+            return fn(*args, **kwargs)
+        return wrapper
+
+
+@contextmanager
+def _patched(module: str, path: str, wrap: Callable[[Callable], Callable]) -> Iterator[None]:
+    owner = importlib.import_module(module)
+    *outer, name = path.split(".")
+    for part in outer:
+        owner = getattr(owner, part, None)
+    original = owner.__dict__.get(name) if owner is not None and hasattr(owner, "__dict__") else None
+    if original is None:
+        yield  # not in this version of the code
+        return
+    kind = type(original) if isinstance(original, (classmethod, staticmethod)) else None
+    setattr(owner, name, kind(wrap(original.__func__)) if kind else wrap(original))
+    try:
+        yield
+    finally:
+        setattr(owner, name, original)
+
+
+def _episode_once(task_name: str, mode: str, seed: int) -> dict:
+    """One episode in this process, with every part of it timed; the imports come first, untimed."""
+    from sim.experiments.episode import run_episode
+
+    t0 = time.perf_counter()
+    for module in ("symbolic.policy", "symbolic.learn", "symbolic.planning", "unified_planning.io"):
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            pass
+    imports = time.perf_counter() - t0
+    task = load_task(task_name)
+    clock = _Clock()
+    with ExitStack() as stack:
+        for label, module, path in COUNTED:
+            stack.enter_context(_patched(module, path, lambda fn, label=label: clock.counted(label, fn)))
+        for part, calls in PARTS.items():
+            for module, path in calls:
+                stack.enter_context(_patched(module, path, lambda fn, part=part: clock.timed(part, fn)))
+        t0 = time.perf_counter()
+        episode = run_episode(task, EpisodeConfig(mode=mode, seed=seed))
+        wall = time.perf_counter() - t0
+    parts = dict(clock.seconds)
+    parts["other"] = wall - sum(parts.values())
+    return {"task": task_name, "mode": mode, "seed": seed, "success": episode.success,
+            "steps": len(episode.run.steps), "wall_s": wall, "imports_s": imports, "parts_s": parts,
+            "counts": clock.counts, "code": str(importlib.import_module("sim").__file__)}
+
+
+def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] = ("direct", "symbolic"),
+            repeats: int = 1, say: Say = print) -> dict:
+    """One episode of ``task`` per mode, each in a fresh process (nothing cached from an
+    earlier episode; imports done before the clock starts): wall time and where it goes."""
+    runs = []
+    for k in range(repeats):
+        for mode in modes:
+            out = subprocess.run([sys.executable, "-m", "sim.experiments.bench", "episode-once", task, mode,
+                                  str(seed)], capture_output=True, text=True)
+            if out.returncode:
+                raise RuntimeError(f"the {mode} episode failed:\n{out.stderr[-3000:]}")
+            run = json.loads(out.stdout.strip().splitlines()[-1])
+            runs.append(run)
+            parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_s"].items(), key=lambda kv: -kv[1]))
+            counts = ", ".join(f"{n} {label}" for label, n in run["counts"].items())
+            say(f"{task} seed {seed} {mode}: {run['wall_s']:.2f} s ({'success' if run['success'] else 'failure'}, "
+                f"{run['steps']} steps); {parts}; {counts}")
+    return {"runs": runs}
+
+
+if __name__ == "__main__":
+    if sys.argv[1:2] == ["episode-once"]:
+        print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]))))
+    elif sys.argv[1:2] == ["episode"]:
+        import argparse
+
+        parser = argparse.ArgumentParser(prog="python -m sim.experiments.bench episode")
+        parser.add_argument("--task", default="tower-of-hanoi")
+        parser.add_argument("--seed", type=int, default=0)
+        parser.add_argument("--modes", default="direct,symbolic")
+        parser.add_argument("--repeats", type=int, default=1)
+        parser.add_argument("--json", help="write the measurements here")
+        a = parser.parse_args(sys.argv[2:])
+        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats)
+        if a.json:
+            with open(a.json, "w", encoding="utf-8") as f:
+                json.dump(result, f, indent=1)
+    else:
+        sys.exit("usage: python -m sim.experiments.bench episode [--task T] [--seed N] [--modes direct,symbolic] "
+                 "[--repeats N] [--json FILE]")
