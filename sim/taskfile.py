@@ -238,16 +238,18 @@ def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> l
     return success
 
 
-def load_task_file(path: str | Path) -> TaskSpec:
-    path = Path(path)
+def _read_task_file(path: Path) -> str:
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as e:
         raise TaskFileError(f"{path}: cannot read task file: {e.strerror}") from None
     except UnicodeDecodeError as e:
         raise TaskFileError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start:e.start + 1]!r}); "
                             "save the task file as UTF-8") from None
-    return parse_task(text, str(path))
+
+
+def load_task_file(path: str | Path) -> TaskSpec:
+    return parse_task(_read_task_file(Path(path)), str(path))
 
 
 def catalogue() -> dict[str, str]:
@@ -260,12 +262,18 @@ def catalogue() -> dict[str, str]:
     return out
 
 
-def load_task(name_or_path: str) -> TaskSpec:
-    """Load a built-in task by name, or a task file by path."""
+def task_text(name_or_path: str) -> tuple[str, str]:
+    """The TOML text of a built-in task (by name) or of a task file (by path), and what names it
+    in errors (the file's name or path)."""
     if name_or_path.endswith(".toml") or "/" in name_or_path:
-        return load_task_file(name_or_path)
+        return _read_task_file(Path(name_or_path)), str(name_or_path)
     entry = resources.files("sim.tasks").joinpath(f"{name_or_path}.toml")
     if not entry.is_file():
         known = ", ".join(catalogue())
         raise TaskFileError(f"unknown task {name_or_path!r} (built-in tasks: {known})")
-    return parse_task(entry.read_text(encoding="utf-8"), entry.name)
+    return entry.read_text(encoding="utf-8"), entry.name
+
+
+def load_task(name_or_path: str) -> TaskSpec:
+    """Load a built-in task by name, or a task file by path."""
+    return parse_task(*task_text(name_or_path))

@@ -9,10 +9,11 @@ import sys
 import cv2
 import pytest
 
-from sim.experiments.charts import chart_size, representative_pick_place, success_chart
+from sim.experiments.charts import representative_pick_place
 from sim.experiments.report import (CSV_COLUMNS, capabilities_csv, capability_matrix, paper_lines, paper_table_4_1,
                                     results_csv, results_markdown, write_charts, write_tables)
-from sim.experiments.study import ProgressBar, _episode, differences, jobs_for, knows_variant, summarise, wilson
+from sim.experiments.study import Job, ProgressBar, StudyTask, jobs_for, knows_variant, run_job
+from sim.experiments.summary import differences, pivot_table, summarise, wilson
 
 HANOI_CAPS = ["relative-positioning", "absolute-positioning", "turn-taking", "user-intervention"]
 CAPS = {"tower-of-hanoi": HANOI_CAPS, "alphabet-ordering": ["relative-positioning", "absolute-positioning"],
@@ -104,8 +105,9 @@ def test_results_csv_has_one_row_per_task_mode_and_variant():
 
 
 def test_a_broken_episode_is_a_failed_episode():
-    r = _episode(("no-such-task", "direct", 0, "standard"))
-    assert r["success"] is False and "unknown task 'no-such-task'" in r["error"]
+    r = run_job(Job("nonsense", "nonsense.toml", "name = [", "direct", 0, "standard"))
+    assert r["success"] is False and "nonsense.toml: not valid TOML" in r["error"]
+    assert r["task"] == "nonsense" and r["key"] == Job("nonsense", "x", "name = [", "direct", 0, "standard").key
     assert summarise([r])[0]["successes"] == 0
 
 
@@ -129,13 +131,37 @@ def test_progress_bar_in_place_on_a_terminal_and_by_tenths_otherwise():
 def test_jobs_pair_the_modes_of_a_seed_and_a_task_runs_only_variants_it_knows():
     from types import SimpleNamespace
 
-    plain = SimpleNamespace(variant=lambda name: None, variants=())
-    own = SimpleNamespace(variant=lambda name: object() if name == "turns" else None)
+    plain = SimpleNamespace(variant=lambda name: None, variants=(), name="a")
+    own = SimpleNamespace(variant=lambda name: object() if name == "turns" else None, name="b")
     assert knows_variant(plain, "noise") and not knows_variant(plain, "turns") and knows_variant(own, "turns")
-    jobs = jobs_for(["a", "b"], 2, ["standard", "turns"], ["symbolic", "direct"], [plain, own])
-    assert jobs[:4] == [("a", "symbolic", 0, "standard"), ("a", "direct", 0, "standard"),
-                        ("a", "symbolic", 1, "standard"), ("a", "direct", 1, "standard")]
-    assert {j[3] for j in jobs if j[0] == "a"} == {"standard"} and len([j for j in jobs if j[0] == "b"]) == 8
+    tasks = [StudyTask("a", "text a", plain), StudyTask("b.toml", "text b", own)]
+    jobs = jobs_for(tasks, 2, ["standard", "turns"], ["symbolic", "direct"])
+    arm = lambda j: (j.task, j.mode, j.seed, j.variant)  # noqa: E731
+    assert [arm(j) for j in jobs[:4]] == [("a", "symbolic", 0, "standard"), ("a", "direct", 0, "standard"),
+                                          ("a", "symbolic", 1, "standard"), ("a", "direct", 1, "standard")]
+    assert {j.variant for j in jobs if j.task == "a"} == {"standard"} and len([j for j in jobs if j.task == "b"]) == 8
+    assert jobs[0].text == "text a" and jobs[0].planner == "fast-downward-opt" and jobs[1].planner == ""
+    # each job's key is its own, and stays the same for the same job
+    assert len({j.key for j in jobs}) == len(jobs) and jobs[0].key == jobs_for(tasks, 1, ["standard"], ["symbolic"])[0].key
+
+
+def test_planners_are_columns_and_direct_replay_runs_once():
+    from types import SimpleNamespace
+
+    task = StudyTask("a", "text", SimpleNamespace(variant=lambda name: None, variants=(), name="a"))
+    jobs = jobs_for([task], 1, ["standard"], ["symbolic", "direct"], ["pyperplan", "fast-downward"])
+    assert [(j.mode, j.planner) for j in jobs] == [("symbolic", "pyperplan"), ("symbolic", "fast-downward"),
+                                                  ("direct", "")]
+    episodes = [ep(planner="pyperplan"), ep(planner="fast-downward", success=False), ep(mode="direct"),
+                ep(seed=1, planner="pyperplan"), ep(seed=1, planner="fast-downward"), ep(seed=1, mode="direct")]
+    rows = summarise(episodes)
+    assert [(r["mode"], r["planner"], r["successes"]) for r in rows] == [
+        ("symbolic", "pyperplan", 2), ("symbolic", "fast-downward", 1), ("direct", "", 2)]
+    assert [d["difference_pp"] for d in differences(rows)] == [0.0, -50.0]
+    pivot = pivot_table(rows).splitlines()
+    assert pivot[0] == ("| task | symbolic (pyperplan) · standard | symbolic (fast-downward) · standard | "
+                        "direct · standard |")
+    assert pivot[2] == "| tower-of-hanoi | 2/2 | 1/2 | 2/2 |"
 
 
 # ============================================================================ capabilities
@@ -191,23 +217,38 @@ def test_tables_and_charts_are_written(tmp_path):
     written = write_tables(out, study) + write_charts(out, study)
     names = {p.name for p in written}
     assert names == {"results.md", "results.csv", "capabilities.md", "capabilities.csv", "episodes.json",
-                     "success_by_mode.png", "trajectory.png"}
+                     "success_by_mode.png", "trajectory.png", "success_by_mode.svg", "trajectory.svg"}
     assert all((out / n).is_file() for n in names)
     assert json.loads((out / "episodes.json").read_text()) == episodes
     cap = (out / "capabilities.md").read_text()
     assert "| relative-positioning | ✓ | ✓ |" in cap and "- tower-of-hanoi: matches the paper's Table 4.1" in cap
     assert "symbolic − direct" in (out / "results.md").read_text()
     chart = cv2.imread(str(out / "success_by_mode.png"))
-    assert chart.shape == (560, 720, 3) == (*chart_size(2, 2)[::-1], 3)
+    assert chart.shape[0] == 480 and chart.shape[1] >= 720 and chart.std() > 10  # drawn, not blank
     assert cv2.imread(str(out / "trajectory.png")).shape == (720, 1000, 3)
+    svg = (out / "success_by_mode.svg").read_text()
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg and "tower-of-hanoi" in svg
     # written again over the old files: nothing refused
     write_tables(out, study)
 
 
+def test_without_the_plotting_library_the_charts_are_left_out_and_said_so(tmp_path, monkeypatch):
+    import sim.experiments.report as report
+
+    monkeypatch.setattr(report, "plots_missing", lambda: "matplotlib is not installed (pip install -e '.[plots]')")
+    log = io.StringIO()
+    assert report.write_charts(tmp_path, study_of([ep()]), log) == []
+    assert "left out success_by_mode and trajectory: matplotlib is not installed" in log.getvalue()
+    assert not list(tmp_path.iterdir())
+
+
 def test_bar_chart_grows_with_the_groups():
-    rows = summarise([ep(f"t{k}", m) for k in range(5) for m in ("symbolic", "direct")])
-    assert success_chart(rows).shape == (560, 90 + 30 + 5 * 200, 3)
-    assert chart_size(1, 3) == (720, 560)
+    from sim.experiments.charts import success_chart
+
+    narrow = success_chart(summarise([ep("t0", m) for m in ("symbolic", "direct")]))
+    wide = success_chart(summarise([ep(f"t{k}", m) for k in range(8) for m in ("symbolic", "direct")]))
+    assert wide.get_figwidth() > narrow.get_figwidth()
+    assert len(wide.axes[0].patches) == 16  # a bar per task and mode
 
 
 def test_the_trajectory_comes_from_an_episode_if_it_has_poses():
@@ -249,7 +290,8 @@ def test_compare_writes_its_folder(tmp_path):
     assert r.stdout.startswith("| task | mode | variant |") and r.stdout.count("| roof-placement |") == 2
     out = tmp_path / "tmp"
     for name in ("results.md", "results.csv", "capabilities.md", "capabilities.csv", "episodes.json",
-                 "success_by_mode.png", "trajectory.png", "roof-placement-before_after.png",
+                 "episodes.jsonl", "study.json", "success_by_mode.png", "success_by_mode.svg", "trajectory.png",
+                 "trajectory.svg", "roof-placement-before_after.png",
                  "roof-placement-match.png"):
         assert (out / name).is_file(), name
     assert (out / "roof-placement-steps.png").is_file()  # the first episode shown is a symbolic one

@@ -57,16 +57,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
-    """Write ``data`` as JSON to ``path`` (atomically), or to standard output for ``-`` (where the
-    command's other lines then go to stderr, see :func:`main`)."""
-    if path == check.STDOUT:
-        import json
-
-        print(json.dumps(data, indent=2), file=args.stdout)
-        return
-    from vsl.io import atomic_write_json
-
-    atomic_write_json(path, data)
+    check.write_json(path, data, args.stdout)
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
@@ -219,42 +210,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _names(text: str) -> list[str]:
-    return [v.strip() for v in text.split(",") if v.strip()]
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    import os
-
-    from sim.experiments.study import ProgressBar, check_study, compare, format_table, jobs_for
-    from sim.taskfile import catalogue
-
-    if args.all and args.tasks:
-        raise VslError("name tasks or give --all, not both")
-    tasks = list(catalogue()) if args.all else list(dict.fromkeys(args.tasks))
-    variants, modes = list(dict.fromkeys(_names(args.variants))), list(dict.fromkeys(_names(args.modes)))
-    specs = check_study(tasks, args.seeds, variants, modes)  # every complaint before anything runs or is written
-    check.output_file(args.json, "--json")
-    check.output_folder(args.out, "--out")
-    n = len(jobs_for(tasks, args.seeds, variants, modes, specs))
-    workers = args.workers or os.cpu_count() or 1
-    label = tasks[0] if len(tasks) == 1 else f"{len(tasks)} tasks"
-    seeds = f"{args.seeds} seed" + ("s" if args.seeds != 1 else "")
-    print(f"vsl compare: {n} episodes ({', '.join(tasks)}; {', '.join(modes)}; {', '.join(variants)}; {seeds}) "
-          f"on {min(workers, n)} workers", file=sys.stderr, flush=True)
-    study = compare(tasks, args.seeds, variants=variants, workers=args.workers, modes=modes,
-                    progress=ProgressBar(f"{label}: episodes"))
-    print(format_table(study["summary"]))
-    if args.json:
-        _write_json(args.json, study, args)
-    if args.out is not None:
-        from sim.experiments.report import write_report
-
-        written = write_report(args.out, study)
-        print(f"wrote {len(written)} files in {args.out}/", file=sys.stderr)
-    return 0
-
-
 def cmd_bench(args: argparse.Namespace) -> int:
     import sim.experiments.bench as bench
 
@@ -342,19 +297,9 @@ def _experiment_verbs(sub) -> None:
                    "'; cost = N'")
     p.set_defaults(func=cmd_plan)
 
-    p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
-    p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
-    p.add_argument("--all", action="store_true", help="every built-in task")
-    p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
-    p.add_argument("--variants", default="standard", metavar="V1,V2,...",
-                   help="comma-separated variants (default standard; see vsl run --variant)")
-    p.add_argument("--modes", default="symbolic,direct", metavar="M1,M2",
-                   help="comma-separated modes (default symbolic,direct)")
-    p.add_argument("--workers", type=check.workers, default=0, help="parallel episodes (default: all cores)")
-    p.add_argument("--out", type=Path, metavar="DIR",
-                   help="write results.md/.csv, capabilities.md/.csv, episodes.json and pictures here")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
-    p.set_defaults(func=cmd_compare)
+    from sim.experiments.study_cli import add_study_verbs
+
+    add_study_verbs(sub)
 
     p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, or perception speed")
     p.add_argument("what", choices=["arm", "perception"])
@@ -369,6 +314,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     args.stdout = sys.stdout
+    args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:
         if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
             from contextlib import redirect_stdout

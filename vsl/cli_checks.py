@@ -12,7 +12,7 @@ import math
 import os
 import sys
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn, TextIO
 
 from vsl.errors import VslError
 
@@ -48,10 +48,14 @@ VERBS: dict[str, tuple[str, str]] = {
     "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
              "project's own STRIPS core; prints one action a line.",
              "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
-    "compare": ("Symbolic against direct reproduction on the same seeds and variants, in a pool of worker "
-                "processes: the success rates with 95 % intervals, failed operations on ground truth, belief "
-                "against truth, and the study's files and pictures with --out.",
+    "compare": ("Symbolic against direct reproduction on the same seeds, variants and planners, on local worker "
+                "processes or Ray: the success rates with 95 % intervals, failed operations on ground truth, belief "
+                "against truth. With --out each finished episode is kept in DIR/episodes.jsonl at once, Ctrl-C "
+                "stops the study and keeps what finished, and --resume carries it on.",
                 "vsl compare --all --seeds 20 --variants standard,user-intervention --out study"),
+    "report": ("The tables, charts and pictures of a study folder (vsl compare --out DIR), made again from its "
+               "episodes.jsonl without running any episode (the pictures re-run one episode per task).",
+               "vsl report study --no-pictures"),
     "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
               "vsl bench arm --trials 50 --json arm.json"),
 }
@@ -157,5 +161,18 @@ def output_folder(path: Path | None, what: str, files: tuple[str, ...] = ()) -> 
             raise VslError(f"{what} {path}: {path / name} is a folder, not a file that can be replaced")
 
 
+def write_json(path: Path, data: Any, stdout: TextIO) -> None:
+    """Write ``data`` as JSON to ``path`` (atomically), or to ``stdout`` for ``-`` (where the
+    command's other lines then go to stderr)."""
+    if path == STDOUT:
+        import json
+
+        print(json.dumps(data, indent=2), file=stdout)
+        return
+    from vsl.io import atomic_write_json
+
+    atomic_write_json(path, data)
+
+
 __all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "count",
-           "VERBS", "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "verb", "workers"]
+           "VERBS", "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "verb", "workers", "write_json"]

@@ -4,6 +4,7 @@ its steps on (or why nothing matched), and the demonstration and reproduction be
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
@@ -13,6 +14,7 @@ from vsl.grounding import GroundedAction
 
 if TYPE_CHECKING:
     from sim.experiments.episode import Episode
+    from sim.taskspec import TaskSpec
 
 
 def episode_pictures(episode: "Episode") -> dict[str, np.ndarray]:
@@ -82,13 +84,25 @@ def slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "task"
 
 
-def rerun_pictures(task: str, episode: dict) -> dict[str, np.ndarray]:
-    """Re-run ``episode`` in this process (the study's workers return no images) and draw it."""
-    from sim.experiments.episode import EpisodeConfig, run_episode
-    from sim.taskfile import load_task
+@dataclass(frozen=True)
+class PictureJob:
+    """The re-run of one episode of a study for its pictures (the study's workers return no
+    images): self-contained like an episode's job, with the task file's text."""
 
-    again = run_episode(load_task(task), EpisodeConfig(mode=episode["mode"], seed=episode["seed"],
-                                                       variant=episode["variant"]))
+    task: str
+    source: str  # a built-in task's name or a task file's path
+    text: str | None  # the task file's text (None: read ``source``)
+    episode: dict = field(repr=False)
+
+
+def rerun_pictures(task: "TaskSpec", episode: dict) -> dict[str, np.ndarray]:
+    """Re-run ``episode`` (its mode, seed, variant and settings) in this process and draw it."""
+    from sim.experiments.episode import EpisodeConfig, run_episode
+    from vsl.settings import Settings
+
+    settings = Settings.from_dict(episode["settings"]) if episode.get("settings") else Settings()
+    again = run_episode(task, EpisodeConfig(mode=episode["mode"], seed=episode["seed"], variant=episode["variant"],
+                                            settings=settings))
     pictures = episode_pictures(again)
     out = {name: pictures[name] for name in ("before_after.png", "steps.png") if name in pictures}
     match = match_picture(again, pictures)
@@ -97,4 +111,16 @@ def rerun_pictures(task: str, episode: dict) -> dict[str, np.ndarray]:
     return out
 
 
-__all__ = ["episode_pictures", "match_picture", "picture_episode", "rerun_pictures", "slug"]
+def run_picture_job(job: PictureJob) -> dict[str, np.ndarray] | str:
+    """The pictures of a :class:`PictureJob` by file name, or why they could not be made."""
+    from sim.taskfile import load_task, parse_task
+
+    try:
+        spec = parse_task(job.text, job.source) if job.text is not None else load_task(job.source)
+        return rerun_pictures(spec, job.episode)
+    except Exception as err:
+        return f"{type(err).__name__}: {err}"
+
+
+__all__ = ["PictureJob", "episode_pictures", "match_picture", "picture_episode", "rerun_pictures",
+           "run_picture_job", "slug"]

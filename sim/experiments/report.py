@@ -26,9 +26,9 @@ import sys
 from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
-from sim.experiments.charts import representative_pick_place, success_chart, trajectory_plot
-from sim.experiments.pictures import picture_episode, rerun_pictures, slug
-from sim.experiments.study import differences, format_table
+from sim.experiments.charts import plots_missing, representative_pick_place, save_figure, success_chart, trajectory_plot
+from sim.experiments.pictures import PictureJob, picture_episode, run_picture_job, slug
+from sim.experiments.summary import arm_of, differences, format_table, pivot_table
 from sim.taskspec import CAPABILITIES
 from vsl.errors import VslError
 from vsl.io import atomic_write_json, atomic_write_text, write_png
@@ -46,7 +46,7 @@ paper_table_4_1: dict[str, dict[str, bool]] = {
         "domino":              (True,  False, False, True,  True),
     }.items()}
 
-CSV_COLUMNS = ("task", "mode", "variant", "episodes", "successes", "success_rate", "ci95_low", "ci95_high",
+CSV_COLUMNS = ("task", "mode", "planner", "variant", "episodes", "successes", "success_rate", "ci95_low", "ci95_high",
                "operations_failed", "believed_but_failed", "doubted_but_held", "operations_total", "mean_operations", "planning_s", "wall_s", "broken")
 
 
@@ -62,7 +62,7 @@ def results_csv(rows: Sequence[dict]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_COLUMNS)
     for r in rows:
-        w.writerow([r["task"], r["mode"], r["variant"], r["episodes"], r["successes"], f"{r['success_rate']:.4f}",
+        w.writerow([r["task"], r["mode"], r.get("planner", ""), r["variant"], r["episodes"], r["successes"], f"{r['success_rate']:.4f}",
                     f"{r['ci95'][0]:.4f}", f"{r['ci95'][1]:.4f}", r["operations_failed"], r.get("believed_but_failed", 0),
                     r.get("doubted_but_held", 0), r["operations_total"],
                     f"{r['mean_operations']:.2f}", f"{r['planning_s']:.3f}", f"{r['wall_s']:.2f}",
@@ -77,7 +77,8 @@ def comparison_table(rows: Sequence[dict]) -> str:
         return ""
     lines = ["| task | variant | symbolic | direct | symbolic − direct |", "|---|---|---|---|---|"]
     for d in diffs:
-        lines.append(f"| {d['task']} | {d['variant']} | {100 * d['symbolic']:.0f} % | {100 * d['direct']:.0f} % | "
+        variant = f"{d['variant']} ({d['planner']})" if d.get("planners_compared") else d["variant"]
+        lines.append(f"| {d['task']} | {variant} | {100 * d['symbolic']:.0f} % | {100 * d['direct']:.0f} % | "
                      f"{d['difference_pp']:+.0f} pp |")
     return "\n".join(lines)
 
@@ -99,6 +100,9 @@ def results_markdown(study: dict) -> str:
              "modes alike; belief ≠ truth counts the steps the robot believed done that failed on ground truth, "
              "plus those it doubted that held.", "",
              format_table(rows), ""]
+    pivot = pivot_table(rows)
+    if pivot:
+        parts += ["## Successes by variant and mode", "", pivot, ""]
     comparison = comparison_table(rows)
     if comparison:
         parts += ["## Symbolic against direct", "",
@@ -107,7 +111,8 @@ def results_markdown(study: dict) -> str:
     broken = [e for e in episodes if "error" in e]
     if broken:
         parts += ["## Episodes that broke (counted as failures)", ""]
-        parts += [f"- {e['task']} {e['mode']} seed {e['seed']} ({e['variant']}): {e['error']}" for e in broken]
+        parts += [f"- {e['task']} {e['mode']}{' ' + e['planner'] if e.get('planner') else ''} seed {e['seed']} "
+                  f"({e['variant']}): {e['error']}" for e in broken]
         parts.append("")
     return "\n".join(parts)
 
@@ -215,42 +220,63 @@ def write_tables(out: Path, study: dict) -> list[Path]:
     return written
 
 
-def write_charts(out: Path, study: dict) -> list[Path]:
-    """success_by_mode.png and trajectory.png in ``out``."""
+def write_charts(out: Path, study: dict, log: TextIO | None = None) -> list[Path]:
+    """success_by_mode.png/.svg and trajectory.png/.svg in ``out``; without the plotting library,
+    none, and ``log`` says which were left out and why."""
+    missing = plots_missing()
+    if missing:
+        print(f"charts: left out success_by_mode and trajectory: {missing}", file=log or sys.stderr, flush=True)
+        return []
     out = Path(out)
-    write_png(out / "success_by_mode.png", success_chart(study["summary"]))
+    written = save_figure(success_chart(study["summary"]), out / "success_by_mode.png")
     pick, place, source = representative_pick_place(study["episodes"])
-    write_png(out / "trajectory.png", trajectory_plot(pick, place, source=source))
-    return [out / "success_by_mode.png", out / "trajectory.png"]
+    return written + save_figure(trajectory_plot(pick, place, source=source), out / "trajectory.png")
 
 
-def write_episode_pictures(out: Path, study: dict, log: TextIO | None = None) -> list[Path]:
-    """Per task, TASK-before_after.png and TASK-match.png of one episode, re-run here."""
-    log = log if log is not None else sys.stderr
-    out = Path(out)
-    sources = study.get("task_sources") or {}
-    written = []
+def picture_jobs(study: dict) -> list[PictureJob]:
+    """One picture re-run per task of the study: its first successful symbolic episode, else its first."""
+    texts, sources = study.get("task_texts") or {}, study.get("task_sources") or {}
+    jobs = []
     for task in _in_order(e["task"] for e in study["episodes"]):
         e = picture_episode(study["episodes"], task)
-        print(f"pictures: re-running {task} {e['mode']} seed {e['seed']} ({e['variant']})", file=log, flush=True)
-        try:
-            pictures = rerun_pictures(sources.get(task, task), e)
-        except Exception as err:  # a picture that cannot be made does not spoil the study's files
-            print(f"pictures: {task}: {type(err).__name__}: {err}", file=log, flush=True)
-            continue
-        for name, image in pictures.items():
-            path = out / f"{slug(task)}-{name}"
+        jobs.append(PictureJob(task, sources.get(task, task), texts.get(task), e))
+    return jobs
+
+
+def write_episode_pictures(out: Path, study: dict, log: TextIO | None = None, backend=None) -> list[Path]:
+    """Per task, TASK-before_after.png, TASK-steps.png and TASK-match.png of one episode,
+    re-run as jobs on ``backend`` (default: in this process, one after the other)."""
+    log = log if log is not None else sys.stderr
+    out = Path(out)
+    jobs = picture_jobs(study)
+    written: list[Path] = []
+    for job in jobs:
+        e = job.episode
+        print(f"pictures: re-running {job.task} {arm_of(e)} seed {e['seed']} ({e['variant']})", file=log, flush=True)
+
+    def on_done(k: int, result) -> None:
+        if not isinstance(result, dict):  # a picture that cannot be made does not spoil the study's files
+            print(f"pictures: {jobs[k].task}: {result}", file=log, flush=True)
+            return
+        for name, image in result.items():
+            path = out / f"{slug(jobs[k].task)}-{name}"
             write_png(path, image)
             written.append(path)
+
+    if backend is None:
+        for k, job in enumerate(jobs):
+            on_done(k, run_picture_job(job))
+    else:
+        backend.run(run_picture_job, jobs, on_done)
     return written
 
 
-def write_report(out: Path, study: dict, pictures: bool = True, log: TextIO | None = None) -> list[Path]:
+def write_report(out: Path, study: dict, pictures: bool = True, log: TextIO | None = None, backend=None) -> list[Path]:
     """Everything of the module docstring in ``out``; ``pictures=False`` leaves out the episode
     re-runs (tables and charts only). Returns the files written."""
-    written = write_tables(out, study) + write_charts(out, study)
+    written = write_tables(out, study) + write_charts(out, study, log)
     if pictures:
-        written += write_episode_pictures(out, study, log)
+        written += write_episode_pictures(out, study, log, backend)
     # an earlier study's pictures of other tasks would pass for this one's
     for pattern in ("*-before_after.png", "*-steps.png", "*-match.png"):
         for stale in set(Path(out).glob(pattern)) - set(written):
@@ -259,4 +285,5 @@ def write_report(out: Path, study: dict, pictures: bool = True, log: TextIO | No
 
 
 __all__ = ["paper_table_4_1", "capability_matrix", "paper_lines", "results_csv", "results_markdown",
-           "capabilities_markdown", "capabilities_csv", "comparison_table", "write_report", "write_tables", "write_charts", "write_episode_pictures"]
+           "capabilities_markdown", "capabilities_csv", "comparison_table", "write_report", "write_tables", "write_charts", "write_episode_pictures",
+           "picture_jobs"]

@@ -1,126 +1,98 @@
-"""Symbolic against direct reproduction on the same seeds: the episodes and the summary table.
+"""Symbolic against direct reproduction on the same seeds: the jobs of a study, running them
+on a backend, and keeping every finished episode.
 
-:func:`compare` runs every (task, mode, seed, variant) episode in one process pool;
-:func:`summarise` turns the episodes into one row per task, mode and variant and
-:func:`format_table` into Markdown. Files and pictures of a study are in :mod:`sim.experiments.report`.
+:func:`compare` runs every (task, mode, planner, seed, variant) episode on a backend
+(:mod:`sim.experiments.backends`: local processes or Ray). With an ``out`` folder each
+finished episode is appended at once to ``episodes.jsonl`` (:mod:`sim.experiments.journal`),
+so that an interrupted study keeps what finished and ``resume=True`` runs only the rest.
+:func:`study_from_folder` makes the study of a folder again, without running anything (what
+``vsl report DIR`` reads). The numbers are in :mod:`sim.experiments.summary`, the files and
+pictures in :mod:`sim.experiments.report`.
 """
 
 from __future__ import annotations
 
-import math
-import os
-import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Callable, NamedTuple, Sequence, TextIO
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable, Sequence, TextIO
 
+from sim.experiments.backends import JobLost, PoolBackend, StudyInterrupted
 from sim.experiments.episode import MODES, EpisodeConfig, run_episode
-from sim.taskfile import load_task
-from sim.taskspec import TaskSpec
+from sim.experiments.journal import (EPISODES, EpisodeLog, episode_key, merge_manifests, read_episodes,
+                                     read_manifest, write_manifest)
+from sim.experiments.summary import summarise
 from sim.experiments.variants import VARIANTS
+from sim.taskfile import parse_task, task_text
+from sim.taskspec import TaskSpec
 from vsl.errors import VslError
-
-class Job(NamedTuple):
-    """One episode of a study."""
-
-    task: str  # a built-in task's name or a task file's path
-    mode: str
-    seed: int
-    variant: str
+from vsl.settings import Settings
 
 
-def _episode(job: Job) -> dict:
-    job = Job(*job)
-    name = job.task
-    try:
-        spec = load_task(job.task)
-        name = spec.name
-        config = EpisodeConfig(mode=job.mode, seed=job.seed, variant=job.variant)
-        return run_episode(spec, config).to_dict(with_learned=False)
-    except Exception as e:  # an episode that breaks is a failed episode, not a failed study
-        return _broken(job, name, e)
+@dataclass(frozen=True)
+class StudyTask:
+    """A task of a study: what was given (a built-in task's name or a task file's path), the task
+    file's text (what the workers get: no shared file system needed) and its specification."""
+
+    source: str
+    text: str
+    spec: TaskSpec
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
 
 
-def _broken(job: Job, name: str, error: BaseException) -> dict:
-    return {"task": name, "mode": job.mode, "seed": job.seed, "variant": job.variant, "success": False,
-            "error": f"{type(error).__name__}: {error}", "operations": [], "timings": {}, "reproduction": {}}
+@dataclass(frozen=True)
+class Job:
+    """One episode of a study, self-contained: it carries the task file's text and the settings."""
+
+    task: str  # the task's name
+    source: str  # a built-in task's name or a task file's path (for messages)
+    text: str = field(repr=False)  # the task file's text
+    mode: str = "direct"
+    seed: int = 0
+    variant: str = "standard"
+    planner: str = ""  # symbolic mode: the planner; "" for direct replay
+    settings: dict[str, Any] = field(default_factory=dict, repr=False, hash=False)
+
+    @property
+    def key(self) -> str:
+        """What identifies the episode in ``episodes.jsonl`` (:func:`~sim.experiments.journal.episode_key`)."""
+        return episode_key(self.text, self.mode, self.variant, self.seed, self.planner or None, self.settings)
 
 
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, c - h), min(1.0, c + h)
-
-
-def _in_order(values) -> list:
-    """The distinct values in the order they first appear."""
-    return list(dict.fromkeys(values))
-
-
-def summarise(episodes: list[dict]) -> list[dict]:
-    """One row per task, mode and variant: tasks, then variants, then modes in the order the
-    episodes first show them (the order they were asked for)."""
-    rows = []
-    tasks = _in_order(e["task"] for e in episodes)
-    variants = _in_order(e["variant"] for e in episodes)
-    modes = _in_order(e["mode"] for e in episodes)
-    groups: dict[tuple[str, str, str], list[dict]] = {}
-    for e in episodes:
-        groups.setdefault((e["task"], e["mode"], e["variant"]), []).append(e)
-    keys = sorted(groups, key=lambda k: (tasks.index(k[0]), variants.index(k[2]), modes.index(k[1])))
-    for task, mode, variant in keys:
-        es = groups[(task, mode, variant)]
-        wins = sum(bool(e["success"]) for e in es)
-        ops = [len(e.get("operations") or []) for e in es]
-        steps = [o for e in es for o in e.get("operations") or []]
-        failed = sum(not o.get("succeeded", False) for o in steps)
-        # the robot's belief against ground truth: it believed a step that failed, or doubted one that held
-        believed_failed = sum(bool(o.get("believed")) and not o.get("succeeded", False) for o in steps)
-        doubted_held = sum(not o.get("believed") and bool(o.get("succeeded", False)) for o in steps)
-        planning = [(e.get("reproduction") or {}).get("planning_s", 0.0) for e in es]
-        wall = [e["timings"].get("wall_s", 0.0) for e in es if e.get("timings")]
-        lo, hi = wilson(wins, len(es))
-        rows.append({"task": task, "mode": mode, "variant": variant, "episodes": len(es), "successes": wins,
-                     "success_rate": wins / len(es), "ci95": [lo, hi], "operations_failed": failed,
-                     "believed_but_failed": believed_failed, "doubted_but_held": doubted_held,
-                     "operations_total": sum(ops), "mean_operations": statistics.mean(ops) if ops else 0.0,
-                     "planning_s": statistics.mean(planning) if planning else 0.0,
-                     "wall_s": statistics.mean(wall) if wall else 0.0,
-                     "broken": sum("error" in e for e in es)})
-    return rows
-
-
-def differences(rows: list[dict], a: str = "symbolic", b: str = "direct") -> list[dict]:
-    """Per task and variant with both modes: mode ``a``'s success rate minus mode ``b``'s, in
-    percentage points."""
-    by = {(r["task"], r["variant"], r["mode"]): r for r in rows}
+def load_study_tasks(tasks: Sequence[str]) -> list[StudyTask]:
+    """Each task given (built-in name or task file path) read once, its text kept."""
     out = []
-    for task, variant in _in_order((r["task"], r["variant"]) for r in rows):
-        ra, rb = by.get((task, variant, a)), by.get((task, variant, b))
-        if ra is None or rb is None:
-            continue
-        out.append({"task": task, "variant": variant, a: ra["success_rate"], b: rb["success_rate"],
-                    "difference_pp": 100.0 * (ra["success_rate"] - rb["success_rate"])})
+    for t in tasks:
+        text, where = task_text(t)
+        out.append(StudyTask(t, text, parse_task(text, where)))
     return out
 
 
-def format_table(rows: list[dict]) -> str:
-    head = ("| task | mode | variant | success | 95 % interval | failed ops | belief ≠ truth | mean ops | "
-            "planning s | wall s |")
-    lines = [head, "|" + "---|" * 10]
-    for r in rows:
-        lines.append(f"| {r['task']} | {r['mode']} | {r['variant']} | {r['successes']}/{r['episodes']} | "
-                     f"{100 * r['ci95'][0]:.0f}-{100 * r['ci95'][1]:.0f} % | "
-                     f"{r['operations_failed']}/{r['operations_total']} | "
-                     f"{r.get('believed_but_failed', 0)} + {r.get('doubted_but_held', 0)} | {r['mean_operations']:.1f} | "
-                     f"{r['planning_s']:.2f} | {r['wall_s']:.1f} |")
-    return "\n".join(lines)
+def run_job(job: Job) -> dict:
+    """One episode in this process, as a dict (what ``vsl run --json`` writes, without what was
+    learned), with the job's ``key`` and ``planner``. An episode that breaks is a failed
+    episode, not a failed study."""
+    try:
+        spec = parse_task(job.text, job.source)
+        settings = Settings.from_dict(job.settings) if job.settings else Settings()
+        if job.planner:
+            settings = settings.replace(planning=replace(settings.planning, planner=job.planner))
+        config = EpisodeConfig(mode=job.mode, seed=job.seed, variant=job.variant, settings=settings)
+        out = run_episode(spec, config).to_dict(with_learned=False)
+    except Exception as e:
+        out = broken(job, e)
+    return {**out, "task": job.task, "key": job.key, "planner": job.planner}
+
+
+def broken(job: Job, error: BaseException) -> dict:
+    """The record of an episode that broke (or whose worker died)."""
+    return {"task": job.task, "mode": job.mode, "seed": job.seed, "variant": job.variant, "planner": job.planner,
+            "key": job.key, "success": False, "error": f"{type(error).__name__}: {error}", "operations": [],
+            "timings": {}, "reproduction": {}}
 
 
 def _format_seconds(s: float) -> str:
@@ -169,19 +141,33 @@ def knows_variant(spec: TaskSpec, name: str) -> bool:
     return name in VARIANTS or (own is not None and own(name) is not None)
 
 
-def jobs_for(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str],
-             specs: Sequence[TaskSpec] | None = None) -> list[Job]:
-    """Every episode of a study, task by task, then variant, seed and mode (so that the two
-    modes of one seed run side by side); with ``specs`` a task runs only the variants it knows."""
-    specs = list(specs) if specs is not None else [None] * len(tasks)
-    return [Job(task, mode, seed, variant) for task, spec in zip(tasks, specs) for variant in variants
-            if spec is None or knows_variant(spec, variant) for seed in range(seeds) for mode in modes]
 
 
-def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str]) -> list[TaskSpec]:
-    """Fail early, before anything runs, on a bad task, variant, mode or count; returns the
-    tasks' specifications. A variant must be known to at least one of the tasks (a variant
-    that a task file defines runs on that task only)."""
+def jobs_for(tasks: Sequence[StudyTask], seeds: int, variants: Sequence[str], modes: Sequence[str],
+             planners: Sequence[str] = (), settings: Settings | None = None) -> list[Job]:
+    """Every episode of a study, task by task, then variant, seed, mode and planner (so that the
+    modes of one seed run side by side); a task runs only the variants it knows. Direct replay
+    does not plan: it runs once whatever the planners."""
+    settings = settings if settings is not None else Settings()
+    planners = list(planners) or [settings.planning.planner]
+    data = settings.to_dict()
+    jobs = []
+    for t in tasks:
+        for variant in variants:
+            if not knows_variant(t.spec, variant):
+                continue
+            for seed in range(seeds):
+                for mode in modes:
+                    for planner in (planners if mode == "symbolic" else [""]):
+                        jobs.append(Job(t.name, t.source, t.text, mode, seed, variant, planner, data))
+    return jobs
+
+
+def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes: Sequence[str],
+                planners: Sequence[str] = ()) -> list[StudyTask]:
+    """Fail early, before anything runs, on a bad task, variant, mode, planner or count; returns
+    the study's tasks. A variant must be known to at least one of the tasks (a variant that a
+    task file defines runs on that task only)."""
     if not tasks:
         raise VslError("no task to compare (name one or more tasks, or --all)")
     if seeds < 1:
@@ -193,45 +179,134 @@ def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes
             raise VslError(f"unknown mode {m!r} (known: {', '.join(MODES)})")
     if not variants:
         raise VslError("no variant to run")
-    specs = [load_task(t) for t in tasks]
+    if planners:
+        from symbolic.planning import PLANNERS
+
+        for p in planners:
+            if p not in PLANNERS:
+                raise VslError(f"unknown planner {p!r} (known: {', '.join(PLANNERS)})")
+    study_tasks = load_study_tasks(tasks)
     named: dict[str, str] = {}
-    for t, spec in zip(tasks, specs):
-        if spec.name in named:
-            raise VslError(f"{t} and {named[spec.name]} are both named {spec.name!r}; a study tells tasks apart "
+    for t in study_tasks:
+        if t.name in named:
+            raise VslError(f"{t.source} and {named[t.name]} are both named {t.name!r}; a study tells tasks apart "
                            "by name (rename one)")
-        named[spec.name] = t
+        named[t.name] = t.source
     for v in variants:
-        if not any(knows_variant(spec, v) for spec in specs):
-            own = [tv.name for spec in specs for tv in getattr(spec, "variants", ())]
+        if not any(knows_variant(t.spec, v) for t in study_tasks):
+            own = [tv.name for t in study_tasks for tv in getattr(t.spec, "variants", ())]
             raise VslError(f"unknown variant {v!r} (known: {', '.join(dict.fromkeys([*VARIANTS, *own]))})")
-    return specs
+    return study_tasks
+
+
+def check_out(out: Path | None, resume: bool) -> None:
+    """A study folder that already holds episodes is carried on only when asked (``resume``)."""
+    if out is not None and not resume and read_episodes(out):
+        raise VslError(f"{out}/{EPISODES} already holds episodes of a study: add --resume to carry it on, "
+                       "or give another --out")
+
+
+def _manifest(tasks: Sequence[StudyTask], seeds: int, variants: Sequence[str], modes: Sequence[str],
+              planners: Sequence[str], settings: Settings) -> dict:
+    return {"tasks": {t.name: {"source": t.source, "text": t.text, "capabilities": list(t.spec.capabilities)}
+                      for t in tasks},
+            "seeds": seeds, "variants": list(variants), "modes": list(modes), "planners": list(planners),
+            "settings": settings.to_dict()}
+
+
+def _study(manifest: dict, episodes: list[dict], wall_s: float) -> dict:
+    tasks = manifest["tasks"]
+    return {"summary": summarise(episodes), "episodes": episodes,
+            "tasks": {name: list(t["capabilities"]) for name, t in tasks.items()},
+            "task_sources": {name: t["source"] for name, t in tasks.items()},
+            "task_texts": {name: t["text"] for name, t in tasks.items()},
+            "seeds": manifest["seeds"], "variants": list(manifest["variants"]), "modes": list(manifest["modes"]),
+            "planners": list(manifest.get("planners", [])), "wall_s": wall_s}
+
+
+def order_episodes(episodes: list[dict], manifest: dict) -> list[dict]:
+    """Episodes in the order of a study's jobs: task, variant, seed, mode, planner."""
+    def rank(values: Sequence, value) -> int:
+        values = list(values)
+        return values.index(value) if value in values else len(values)
+
+    return sorted(episodes, key=lambda e: (rank(manifest["tasks"], e["task"]), rank(manifest["variants"], e["variant"]),
+                                           int(e.get("seed", 0)), rank(manifest["modes"], e["mode"]),
+                                           rank(manifest.get("planners", []), e.get("planner", ""))))
+
+
+def study_from_folder(folder: Path) -> dict:
+    """The study of a folder that ``compare(out=...)`` wrote, from its manifest and every episode
+    in its ``episodes.jsonl``, without running anything."""
+    manifest = read_manifest(folder)
+    episodes = order_episodes(read_episodes(folder), manifest)
+    if not episodes:
+        raise VslError(f"{folder}/{EPISODES}: no finished episode yet")
+    return _study(manifest, episodes, sum((e.get("timings") or {}).get("wall_s", 0.0) for e in episodes))
 
 
 def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("standard",), workers: int = 0,
-            progress: Callable[[int, int], None] | None = None, modes: Sequence[str] = MODES) -> dict:
-    """Run ``modes`` on seeds ``0 .. seeds-1`` and ``variants`` of one task or several, in one
-    pool of ``workers`` processes (0: all cores). Returns the summary rows, the episodes in
-    job order, the study's tasks (name: capabilities from the task file; name: what was
-    given, a name or a path), seeds, variants, modes and wall time."""
+            progress: Callable[[int, int], None] | None = None, modes: Sequence[str] = MODES, *,
+            planners: Sequence[str] = (), settings: Settings | None = None, backend=None,
+            out: Path | None = None, resume: bool = False, log: TextIO | None = None) -> dict:
+    """Run ``modes`` (symbolic with each of ``planners``, default the settings' planner) on seeds
+    ``0 .. seeds-1`` and ``variants`` of one task or several, on ``backend`` (default: a pool of
+    ``workers`` processes, 0: every usable core). With ``out``, each finished episode is
+    appended to ``out/episodes.jsonl`` at once and ``resume`` skips those already there.
+
+    Returns the summary rows, this study's episodes in job order, its tasks (name:
+    capabilities; name: what was given; name: the task file's text), seeds, variants, modes,
+    planners, wall time and how many episodes were resumed. Ctrl-C raises
+    :class:`~sim.experiments.backends.StudyInterrupted`, whose message says what was kept."""
     t0 = time.perf_counter()
-    tasks = [task] if isinstance(task, str) else _in_order(task)
-    variants, modes = tuple(_in_order(variants)), tuple(_in_order(modes))
-    specs = check_study(tasks, seeds, variants, modes)
-    name_of = {t: spec.name for t, spec in zip(tasks, specs)}
-    name_of_source = {spec.name: t for t, spec in zip(tasks, specs)}  # to load a task again by its name
-    jobs = jobs_for(tasks, seeds, variants, modes, specs)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    episodes: list[dict | None] = [None] * len(jobs)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_episode, job): k for k, job in enumerate(jobs)}
-        for done, future in enumerate(as_completed(futures), 1):
-            k = futures[future]
-            try:
-                episodes[k] = future.result()
-            except Exception as e:  # the worker process itself died (BrokenProcessPool): still a failed episode
-                episodes[k] = _broken(jobs[k], name_of[jobs[k].task], e)
-            if progress is not None:
-                progress(done, len(jobs))
-    return {"summary": summarise(episodes), "episodes": episodes,
-            "tasks": {spec.name: list(spec.capabilities) for spec in specs}, "task_sources": name_of_source,
-            "seeds": seeds, "variants": list(variants), "modes": list(modes), "wall_s": time.perf_counter() - t0}
+    settings = settings if settings is not None else Settings()
+    tasks = [task] if isinstance(task, str) else list(dict.fromkeys(task))
+    variants, modes = tuple(dict.fromkeys(variants)), tuple(dict.fromkeys(modes))
+    planners = tuple(dict.fromkeys(planners)) or (settings.planning.planner,)
+    study_tasks = check_study(tasks, seeds, variants, modes, planners)
+    check_out(out, resume)
+    jobs = jobs_for(study_tasks, seeds, variants, modes, planners, settings)
+    manifest = _manifest(study_tasks, seeds, variants, modes, planners, settings)
+    done_before = {e["key"]: e for e in read_episodes(out)} if out is not None else {}
+    todo = [j for j in jobs if j.key not in done_before]
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        try:
+            manifest = merge_manifests(read_manifest(out), manifest) if done_before else manifest
+        except VslError:
+            pass
+        write_manifest(out, manifest)
+    if resume and log is not None:
+        print(f"resuming: {len(jobs) - len(todo)} of {len(jobs)} episodes already in {out}/{EPISODES}", file=log)
+    finished: dict[str, dict] = {}
+    journal = EpisodeLog(out) if out is not None else None
+
+    def on_done(k: int, result: Any) -> None:
+        job = todo[k]
+        episode = broken(job, result) if isinstance(result, (JobLost, BaseException)) else result
+        if journal is not None:
+            journal.append(episode)
+        finished[job.key] = episode
+        if progress is not None:
+            progress(len(finished), len(todo))
+
+    backend = backend if backend is not None else PoolBackend(workers)
+    try:
+        backend.run(run_job, todo, on_done)
+    except StudyInterrupted:
+        kept = (f"{len(done_before) + len(finished)} of {len(jobs)} episodes are in {out}/{EPISODES}; "
+                "the same command with --resume runs the rest") if out is not None else \
+            f"{len(finished)} of {len(jobs)} episodes had finished (with --out they are kept)"
+        raise StudyInterrupted(f"interrupted: {kept}") from None
+    finally:
+        if journal is not None:
+            journal.close()
+    episodes = [finished.get(j.key) or done_before[j.key] for j in jobs]
+    study = _study(_manifest(study_tasks, seeds, variants, modes, planners, settings), episodes,
+                   time.perf_counter() - t0)
+    study["resumed"] = len(jobs) - len(todo)
+    return study
+
+
+__all__ = ["Job", "StudyTask", "ProgressBar", "check_out", "check_study", "compare", "jobs_for", "knows_variant",
+           "load_study_tasks", "order_episodes", "run_job", "study_from_folder"]
