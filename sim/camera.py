@@ -78,6 +78,11 @@ class CameraSpec:
 
 def render(spec: CameraSpec, client: int) -> Snapshot:
     """Render RGB and metric depth from ``spec`` in the PyBullet ``client``."""
+    return snapshot(spec, *camera_image(spec, client))
+
+
+def camera_image(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]:
+    """The renderer's colour image (H, W, 3) uint8 and its depth buffer (H, W) in [0, 1]."""
     view = p.computeViewMatrix(spec.eye.tolist(), list(spec.target), spec.up.tolist(), physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(spec.fov_deg, spec.width / spec.height, spec.near, spec.far,
                                         physicsClientId=client)
@@ -87,7 +92,12 @@ def render(spec: CameraSpec, client: int) -> Snapshot:
         lightAmbientCoeff=spec.ambient, lightDiffuseCoeff=spec.diffuse, lightSpecularCoeff=spec.specular,
         flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
     rgb = np.asarray(rgba, np.uint8).reshape(spec.height, spec.width, 4)[:, :, :3].copy()
-    z = np.asarray(zbuf, np.float32).reshape(spec.height, spec.width)
+    return rgb, np.asarray(zbuf, np.float32).reshape(spec.height, spec.width)
+
+
+def snapshot(spec: CameraSpec, rgb: np.ndarray, z: np.ndarray) -> Snapshot:
+    """The frame of a colour image and depth buffer from ``spec``: depth in metres along the
+    optical axis (0 where nothing was hit)."""
     n, f = spec.near, spec.far
     depth = (f * n / (f - (f - n) * z)).astype(np.float32)
     depth[z >= 1.0] = 0.0

@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from sim.camera import CameraSpec, render
-from sim.meshes import rectangle, write_prism
+from sim.camera import CameraSpec
+from sim.meshes import MeshFiles, rectangle, write_prism
+from sim.rendering import LayeredCamera, file_digest
 from sim.taskspec import LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
 from sim.textures import Look
 from vsl.errors import VslError
@@ -37,6 +38,7 @@ class Body:
     kind: str  # "object", "landmark" or "fiducial"
     shape: Shape
     symmetry: float = 2 * math.pi
+    look: str = ""  # a digest of the files its visual shape is made of
 
 
 def _yaw_quat(yaw: float) -> list[float]:
@@ -59,6 +61,8 @@ class Scene:
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA, physicsClientId=client)
         self.table = p.createMultiBody(0, col, vis, [0, 0, -0.025], physicsClientId=client)
+        self._table_look = f"table {half} {TABLE_RGBA}"
+        self._camera: LayeredCamera | None = None
         p.changeDynamics(self.table, -1, lateralFriction=OBJECT_FRICTION, physicsClientId=client)
         self._add_fiducials()
 
@@ -73,7 +77,7 @@ class Scene:
             files = write_prism(self._scratch, name, shape.polygon, shape.height, Look(), top_image=img)
             bid = self._create(files, shape, mass=0.0, solid=False,
                                pose=Pose(m.x, m.y, PAINT_THICKNESS / 2, 0.0))
-            self.bodies[name] = Body(name, bid, "fiducial", shape)
+            self.bodies[name] = Body(name, bid, "fiducial", shape, look=_look(files))
 
     def _create(self, files, shape: Shape, mass: float, solid: bool, pose: Pose) -> int:
         c = self.client
@@ -100,7 +104,7 @@ class Scene:
         files = write_prism(self._scratch, spec.name, shape.polygon, shape.height, spec.look)
         x, y, yaw = spec.pose
         bid = self._create(files, shape, 0.0, spec.solid, Pose(x, y, height / 2, yaw))
-        body = Body(spec.name, bid, "landmark", shape)
+        body = Body(spec.name, bid, "landmark", shape, look=_look(files))
         self.bodies[spec.name] = body
         return body
 
@@ -247,7 +251,13 @@ class Scene:
 
     # -- sensing ------------------------------------------------------------------
     def observe(self) -> Snapshot:
-        return render(self.camera, self.client)
+        """The camera's image (:mod:`sim.rendering`: the same pixels as one full render, for less)."""
+        if self._camera is None:
+            # the table, the fiducials and the landmarks move only when the tutor moves them
+            static = [(self.table, self._table_look)] + [(b.id, b.look) for b in self.bodies.values()
+                                                         if b.kind in ("fiducial", "landmark")]
+            self._camera = LayeredCamera(self.client, static)
+        return self._camera.render(self.camera)
 
     def save(self) -> int:
         return p.saveState(physicsClientId=self.client)
@@ -257,6 +267,10 @@ class Scene:
 
     def close(self) -> None:
         shutil.rmtree(self._scratch, ignore_errors=True)
+
+
+def _look(files: MeshFiles) -> str:
+    return file_digest([files.obj, files.obj.with_suffix(".mtl"), files.texture])
 
 
 def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:

@@ -1,0 +1,159 @@
+"""The scene's camera images, rendered for less and pixel for pixel the same.
+
+PyBullet's software renderer spends most of a frame on the table: two triangles whose
+bounding boxes cover the whole image. What does not move (the table, the fiducials, the
+landmarks where they lie) is rendered once as the *static layer* and kept, with its depth;
+each frame then renders only what moves (objects, the arm) over an empty background,
+the *moving layer*, and takes per pixel whichever layer is nearer. That is exact because
+the renderer draws every triangle on its own against the depth buffer (no shadows, no
+blending, no transparency), so each pixel shows the nearest fragment of all bodies, which
+is the nearer of the two layers' nearest fragments; where the layers' depths tie and their
+colours differ, which fragment won is not known here, and that frame (about one in ten,
+for a pixel or two) is rendered whole. A body is left out of a layer by giving it zero
+alpha, which the renderer skips, and is put back exactly as it was. And a frame of a world
+in which nothing has moved since the last one is that frame again, not a new render.
+
+The static layer is kept by what it shows (the camera, and each static body's mesh, texture
+and pose), so the demonstration's world and the reproduction's share it when their tables
+look the same. Pure sensing: nothing here moves a body or steps the physics.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+import pybullet as p
+
+from sim.camera import CameraSpec, camera_image, snapshot
+from vsl.world import Snapshot
+
+#: Static layers kept in this process, by what they show (each about 8 MB at 1280x960).
+STATIC_LAYERS_KEPT = 4
+_static_layers: OrderedDict = OrderedDict()
+
+
+def file_digest(paths: Iterable[Path]) -> str:
+    """What a body looks like, as a digest of the files its visual shape is made of."""
+    h = hashlib.sha1()
+    for path in paths:
+        h.update(path.name.encode())
+        h.update(path.read_bytes() if path.exists() else b"-")
+    return h.hexdigest()
+
+
+def _pose_of(client: int, body: int) -> tuple:
+    pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
+    return tuple(pos) + tuple(orn)
+
+
+def _joints_of(client: int, body: int) -> tuple:
+    n = p.getNumJoints(body, physicsClientId=client)
+    if n == 0:
+        return ()
+    return tuple(s[0] for s in p.getJointStates(body, list(range(n)), physicsClientId=client))
+
+
+class _Hidden:
+    """Zero alpha on every visual shape of ``bodies`` while inside; their own colours back after."""
+
+    def __init__(self, client: int, bodies: Iterable[int]):
+        self.client = client
+        self.shapes = []
+        for body in bodies:
+            seen: dict[int, int] = {}
+            for shape in p.getVisualShapeData(body, physicsClientId=client):
+                link = shape[1]
+                index = seen.get(link, 0)
+                seen[link] = index + 1
+                self.shapes.append((body, link, index, list(shape[7])))
+
+    def _paint(self, keep_alpha: bool) -> None:
+        for body, link, index, rgba in self.shapes:
+            colour = rgba if keep_alpha else rgba[:3] + [0.0]
+            p.changeVisualShape(body, link, shapeIndex=index, rgbaColor=colour, physicsClientId=self.client)
+
+    def __enter__(self) -> "_Hidden":
+        self._paint(False)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._paint(True)
+
+
+class LayeredCamera:
+    """Renders ``spec``'s images of PyBullet ``client``; ``static`` gives, for each body that
+    only the tutor ever moves (in the order they were created), its id and a digest of how it
+    looks. Every other body of the client is moving."""
+
+    def __init__(self, client: int, static: Sequence[tuple[int, str]]):
+        self.client = client
+        self.static = list(static)
+        self._last: tuple | None = None  # (state, snapshot) of the last frame
+
+    def _moving(self) -> list[int]:
+        static = {body for body, _ in self.static}
+        ids = (p.getBodyUniqueId(i, physicsClientId=self.client) for i in range(p.getNumBodies(physicsClientId=self.client)))
+        return [b for b in ids if b not in static]
+
+    def _static_key(self, spec: CameraSpec) -> tuple:
+        return (spec,) + tuple((digest, _pose_of(self.client, body)) for body, digest in self.static)
+
+    def _state(self, spec: CameraSpec, moving: list[int]) -> tuple:
+        return (self._static_key(spec),) + tuple((b, _pose_of(self.client, b), _joints_of(self.client, b))
+                                                for b in moving)
+
+    def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        layer = _static_layers.get(key)
+        if layer is None:
+            with _Hidden(self.client, moving):
+                layer = camera_image(spec, self.client)
+            _static_layers[key] = layer
+            while len(_static_layers) > STATIC_LAYERS_KEPT:
+                _static_layers.popitem(last=False)
+        _static_layers.move_to_end(key)
+        return layer
+
+    def render(self, spec: CameraSpec) -> Snapshot:
+        moving = self._moving()
+        state = self._state(spec, moving)
+        if self._last is not None and self._last[0] == state:
+            return _copy(self._last[1])
+        static = [body for body, _ in self.static]
+        snap = None
+        if not (moving and static and max(static) > min(moving)):
+            rgb_s, z_s = self._static_layer(spec, state[0], moving)
+            with _Hidden(self.client, static):
+                rgb_m, z_m = camera_image(spec, self.client)
+            if not _ambiguous(rgb_s, z_s, rgb_m, z_m):
+                nearer = z_m < z_s
+                snap = snapshot(spec, np.where(nearer[:, :, None], rgb_m, rgb_s), np.where(nearer, z_m, z_s))
+        if snap is None:
+            snap = snapshot(spec, *camera_image(spec, self.client))
+        self._last = (state, snap)
+        return _copy(snap)
+
+
+def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.ndarray) -> bool:
+    """Whether some pixel's two layers differ in colour at the same depth buffer value.
+
+    The depth buffer holds the renderer's own depths rounded, in an order-keeping way, to
+    floats in [0, 1]: a nearer value is a nearer fragment, but two fragments a hair apart
+    (an object's edge on the table) can round to the same value, and then which one the
+    full render kept is not known here. Such a frame is rendered whole.
+    """
+    ys, xs = np.nonzero(z_m == z_s)
+    return bool(len(ys)) and bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
+
+
+def _copy(snap: Snapshot) -> Snapshot:
+    """A frame of its own (whoever gets it may write into it)."""
+    return Snapshot(snap.rgb.copy(), None if snap.depth is None else snap.depth.copy(), snap.intrinsics)
+
+
+def forget_static_layers() -> None:
+    """Drop the static layers kept in this process (tests; memory)."""
+    _static_layers.clear()

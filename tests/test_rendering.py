@@ -1,0 +1,91 @@
+"""The layered camera (sim.rendering): every frame is pixel for pixel one full render of the
+world as it is (colour and depth), with the arm in view or not; a world in which nothing moved
+gives its last frame again without rendering; the static layer is shared by worlds whose
+tables look the same; and the bodies a layer leaves out look as before afterwards."""
+
+import numpy as np
+import pybullet as p
+import pytest
+
+import sim.rendering as rendering
+from sim.camera import render
+from sim.world import SimWorld
+from vsl.geometry import Pose
+
+
+@pytest.fixture()
+def counted(monkeypatch):
+    """How many images the renderer was asked for."""
+    calls = []
+    original = rendering.camera_image
+
+    def counting(spec, client):
+        calls.append(spec)
+        return original(spec, client)
+    monkeypatch.setattr(rendering, "camera_image", counting)
+    rendering.forget_static_layers()
+    yield calls
+    rendering.forget_static_layers()
+
+
+def _same(a, b) -> bool:
+    return np.array_equal(a.rgb, b.rgb) and np.array_equal(a.depth, b.depth)
+
+
+def _arm_to(world: SimWorld, pose: Pose) -> None:
+    q = world.robot.configuration_for(pose)
+    for j, v in enumerate(q):
+        p.resetJointState(world.robot.body, j, v, physicsClientId=world.client)
+
+
+def test_layered_frames_are_full_renders(hanoi_task, counted):
+    with SimWorld.create(hanoi_task, with_robot=True) as world:
+        world.lay_out_reproduction(np.random.default_rng(3))
+        for k, pose in enumerate([None, Pose(0.0, 0.0, 0.10, 0.3), Pose(-0.12, 0.05, 0.06, 1.2)]):
+            if pose is not None:
+                _arm_to(world, pose)  # the arm in view, over the disks
+                world.scene.apply(hanoi_task.demo_operations[k - 1])
+            frame = world.observe()
+            assert _same(frame, render(world.scene.camera, world.client)), f"frame {k}"
+        # the static layer was rendered once; each frame's moving layer, once
+        assert len(counted) <= 1 + 3 + 1  # (+1: a frame whose layers tie is rendered whole)
+
+
+def test_a_world_in_which_nothing_moved_is_not_rendered_again(hanoi_task, counted):
+    with SimWorld.create(hanoi_task, with_robot=True) as world:
+        world.lay_out_reproduction(np.random.default_rng(0))
+        first = world.observe()
+        n = len(counted)
+        first.rgb[:] = 0  # whoever got a frame may write into it
+        again = world.observe()
+        assert len(counted) == n
+        assert _same(again, render(world.scene.camera, world.client))
+        world.scene.set_pose("small", Pose(0.1, 0.12, 0.02, 0.5))  # the tutor's hand
+        moved = world.observe()
+        assert len(counted) > n and not np.array_equal(moved.rgb, again.rgb)
+        assert _same(moved, render(world.scene.camera, world.client))
+
+
+def test_worlds_whose_tables_look_the_same_share_the_static_layer(hanoi_task, counted):
+    frames = []
+    for _ in range(2):
+        with SimWorld.create(hanoi_task, with_robot=False) as world:
+            world.lay_out_demonstration(np.random.default_rng(0))
+            frames.append(world.observe())
+            assert _same(frames[-1], render(world.scene.camera, world.client))
+    assert _same(frames[0], frames[1])
+    assert len(counted) == 3  # one static layer, two moving layers
+
+
+def test_the_bodies_a_layer_leaves_out_look_as_before(hanoi_task, counted):
+    with SimWorld.create(hanoi_task, with_robot=True) as world:
+        world.lay_out_reproduction(np.random.default_rng(1))
+        _arm_to(world, Pose(0.05, 0.0, 0.08, 0.0))
+        before = [p.getVisualShapeData(b, physicsClientId=world.client)
+                  for b in range(p.getNumBodies(physicsClientId=world.client))]
+        full = render(world.scene.camera, world.client)
+        world.observe()
+        after = [p.getVisualShapeData(b, physicsClientId=world.client)
+                 for b in range(p.getNumBodies(physicsClientId=world.client))]
+        assert before == after
+        assert _same(full, render(world.scene.camera, world.client))
