@@ -61,6 +61,7 @@ A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -106,11 +107,21 @@ def parse_task(text: str, source: str) -> TaskSpec:
                     interaction, variants)
 
 
+def _body_name(r: TaskReader) -> str:
+    """A landmark's or object's name: a word of letters, digits, ``-`` and ``_`` (it names the body
+    in messages, results and pictures' file names)."""
+    name = r.get("name", str)
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
+        raise r.fail(f"expected a name of letters, digits, '-' and '_' (starting with a letter or digit), "
+                     f"got {name!r}", "name")
+    return name
+
+
 def _landmarks(r: TaskReader) -> list[LandmarkSpec]:
     landmarks = []
     for lr in r.items("landmarks", []):
         lr.unknown_keys({"name", "shape", "look", "pose", "solid", "dynamic"})
-        landmarks.append(LandmarkSpec(lr.get("name", str), read_shape(lr.sub("shape")), read_look(lr.sub("look")),
+        landmarks.append(LandmarkSpec(_body_name(lr), read_shape(lr.sub("shape")), read_look(lr.sub("look")),
                                       read_pose(lr, "pose"), lr.get("solid", bool, True),
                                       lr.get("dynamic", bool, False)))
     return landmarks
@@ -126,7 +137,7 @@ def _objects(r: TaskReader) -> list[ObjectSpec]:
         sym = orr.get("symmetry_deg", float, 360.0)
         if sym <= 0 or sym > 360:
             raise orr.fail("expected a yaw period in (0, 360] degrees", "symmetry_deg")
-        objects.append(ObjectSpec(orr.get("name", str), read_shape(orr.sub("shape")), read_look(orr.sub("look")),
+        objects.append(ObjectSpec(_body_name(orr), read_shape(orr.sub("shape")), read_look(orr.sub("look")),
                                   mass, math.radians(sym)))
     if not objects:
         raise r.fail("a task needs at least one object", "objects")

@@ -69,6 +69,9 @@ def test_minimal_parses_with_defaults():
     ('pose = [0, 0, 0]', 'pose = [0, 0]', "landmarks[0].pose: expected 3 numbers"),
     ('description = "d"', 'description = "d"\ncolour = 3', "colour: unknown key"),
     ('description = "d"', '', "description: missing"),
+    ('name = "a"', 'name = ""', "objects[0].name: expected a name of letters, digits, '-' and '_'"),
+    ('name = "pad"', 'name = "two words"', "landmarks[0].name: expected a name of letters, digits"),
+    ('name = "a"', 'name = "a(b)"', "objects[0].name: expected a name of letters, digits"),
 ])
 def test_malformed_file_names_file_key_and_reason(old, new, expect):
     assert old in MINIMAL
