@@ -295,14 +295,14 @@ class Calibration:
         unknown = sorted(set(d) - allowed)
         if unknown:
             raise CalibrationError(f"{source}.{unknown[0]}: unknown key (expected {', '.join(sorted(allowed))})")
-        image = _pairs(d, "image_points", "[u, v]", source)
-        table = _pairs(d, "table_points", "[x, y]", source)
+        image = pairs_from_dict(d, "image_points", "[u, v]", source)
+        table = pairs_from_dict(d, "table_points", "[x, y]", source)
         if len(image) != len(table):
             raise CalibrationError(
                 f"{source}: {len(image)} image_points but {len(table)} table_points; they must pair up")
         intrinsics = None
         if "intrinsics" in d:
-            intrinsics = _intrinsics(d["intrinsics"], f"{source}.intrinsics")
+            intrinsics = intrinsics_from_dict(d["intrinsics"], f"{source}.intrinsics")
         try:
             return cls(image, table, intrinsics)
         except CalibrationError as e:
@@ -319,7 +319,8 @@ def is_finite_number(value: Any) -> bool:
         return False
 
 
-def _pairs(d: dict, key: str, shape: str, source: str) -> np.ndarray:
+def pairs_from_dict(d: dict, key: str, shape: str, source: str) -> np.ndarray:
+    """``d[key]``, a list of (N) pairs of finite numbers, as an (N, 2) array; errors name ``source.key``."""
     if key not in d:
         raise CalibrationError(f"{source}.{key}: missing")
     value = d[key]
@@ -329,9 +330,21 @@ def _pairs(d: dict, key: str, shape: str, source: str) -> np.ndarray:
     return np.array(value, dtype=float).reshape(-1, 2)
 
 
-def _intrinsics(value: Any, where: str) -> Intrinsics:
+def intrinsics_from_dict(value: Any, where: str) -> Intrinsics:
+    """Validated pinhole intrinsics from a mapping; errors name ``where`` and the key.
+
+    Lens distortion is not a calibration's: a calibration is of undistorted images, and a
+    demonstration's ``demo.json`` gives the distortion beside the intrinsics, which
+    :func:`vsl.lens.read_calibration` undoes when the folder is loaded."""
     if not isinstance(value, dict):
         raise CalibrationError(f"{where}: expected a mapping with fx, fy, cx, cy, width, height")
+    if "distortion" in value:
+        raise CalibrationError(f"{where}.distortion: this calibration is of undistorted images; lens distortion is "
+                               "given in a demonstration's demo.json, whose loader undoes it")
+    unknown = sorted(set(value) - {"fx", "fy", "cx", "cy", "width", "height"})
+    if unknown:
+        raise CalibrationError(f"{where}.{unknown[0]}: unknown key (expected fx, fy, cx, cy, width, height"
+                               " and, in a demo.json, distortion)")
     for key in ("fx", "fy", "cx", "cy", "width", "height"):
         if key not in value:
             raise CalibrationError(f"{where}.{key}: missing")

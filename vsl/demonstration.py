@@ -11,7 +11,8 @@ Layout::
 
     {"format": "vsl-demonstration/1",
      "calibration": {"image_points": [[u, v], ...], "table_points": [[x, y], ...],
-                     "intrinsics": {"fx": ..., "fy": ..., "cx": ..., "cy": ..., "width": W, "height": H}},
+                     "intrinsics": {"fx": ..., "fy": ..., "cx": ..., "cy": ..., "width": W, "height": H,
+                                    "distortion": [k1, k2, p1, p2, k3]}},
      "depth_unit": "mm",
      "operations": [{"pre": "op01_pre.png", "post": "op01_post.png",
                      "pre_depth": "op01_pre_depth.png", "post_depth": "op01_post_depth.png"}, ...],
@@ -20,7 +21,12 @@ Layout::
 Images are RGB PNGs; depth (optional) is a 16-bit PNG in millimetres, 0 = unknown.
 Table points are metres on the table plane. ``intrinsics``, depth and ``source`` are
 optional, so a folder of photographs from a real camera with hand-clicked point pairs
-loads the same way. The whole folder is written into a temporary sibling folder and
+loads the same way. ``distortion`` (optional, needs ``intrinsics``) are the lens's
+coefficients in OpenCV's model, ``[k1, k2, p1, p2]`` or ``[k1, k2, p1, p2, k3]`` (or a
+mapping with those keys): every image is then undistorted as it is read, keeping the
+camera matrix (:mod:`vsl.lens`), and ``image_points``, which are pixels of the images as
+stored, are undistorted likewise. A loaded demonstration is of undistorted images; saved
+again, it is written as one, without ``distortion``. The whole folder is written into a temporary sibling folder and
 renamed into place, so a crash never leaves half a demonstration.
 """
 
@@ -39,6 +45,7 @@ from vsl.calibration import Calibration
 from vsl.errors import CalibrationError, DemonstrationError
 from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
                     write_png)
+from vsl.lens import Lens, read_calibration
 from vsl.world import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -48,12 +55,14 @@ MANIFEST = "demo.json"
 @dataclass(frozen=True, eq=False)
 class StoredSnapshot:
     """A camera frame of a demonstration folder, read from its files each time it is asked for
-    and not kept, so that a long demonstration never sits in memory whole."""
+    and not kept, so that a long demonstration never sits in memory whole; with a ``lens``,
+    undistorted as it is read, before anything else sees it."""
 
     rgb_path: Path
     depth_path: Path | None
     intrinsics: Intrinsics | None
     size: tuple[int, int]  # width, height, as checked when the folder was loaded
+    lens: Lens | None = None
 
     @property
     def rgb(self) -> np.ndarray:
@@ -61,7 +70,7 @@ class StoredSnapshot:
         if (rgb.shape[1], rgb.shape[0]) != self.size:
             raise DemonstrationError(f"{self.rgb_path}: {rgb.shape[1]}x{rgb.shape[0]}, its header said "
                                      f"{self.size[0]}x{self.size[1]}")
-        return rgb
+        return rgb if self.lens is None else self.lens.undistort_rgb(rgb, str(self.rgb_path))
 
     @property
     def depth(self) -> np.ndarray | None:
@@ -71,6 +80,8 @@ class StoredSnapshot:
         if (depth.shape[1], depth.shape[0]) != self.size:
             raise DemonstrationError(f"{self.depth_path}: depth is {depth.shape[1]}x{depth.shape[0]}, "
                                      f"image is {self.size[0]}x{self.size[1]}")
+        if self.lens is not None:
+            depth = self.lens.undistort_depth(depth, str(self.depth_path))
         depth[depth == 0] = np.nan
         return depth
 
@@ -91,6 +102,7 @@ class Demonstration:
     operations: tuple[Operation, ...]
     source: dict = field(default_factory=dict)
     root: Path | None = None
+    lens: Lens | None = None  # the lens its images were undistorted for (as read, they are undistorted)
 
     def __len__(self) -> int:
         return len(self.operations)
@@ -195,7 +207,7 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     if "calibration" not in data:
         raise DemonstrationError(f"{manifest}: missing 'calibration'")
     try:
-        calibration = Calibration.from_dict(data["calibration"], source=f"{manifest}: calibration")
+        calibration, lens = read_calibration(data["calibration"], f"{manifest}: calibration")
     except CalibrationError as e:
         raise DemonstrationError(str(e)) from None
     unit = data.get("depth_unit", "mm")
@@ -222,7 +234,7 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
                 if depth_size != size:
                     raise DemonstrationError(f"{depth_path}: depth is {depth_size[0]}x{depth_size[1]}, "
                                              f"image is {size[0]}x{size[1]}")
-            snaps.append(StoredSnapshot(rgb_path, depth_path, calibration.intrinsics, size))
+            snaps.append(StoredSnapshot(rgb_path, depth_path, calibration.intrinsics, size, lens))
         if snaps[0].size != snaps[1].size:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
         size = snaps[0].size
@@ -235,4 +247,4 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
                                      f"takes {k.width}x{k.height} images")
         ops.append(Operation(snaps[0], snaps[1], entry["pre"], entry["post"]))
     source = data.get("source", {})
-    return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder)
+    return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder, lens)
