@@ -156,15 +156,13 @@ def _learned(folder: Path):
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
-    from vsl.io import read_depth_mm, read_rgb, write_png
+    from vsl.io import write_png
+    from vsl.lens import read_world
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     check.output_file(args.json, "--json")
     model = build_model(_learned(args.demo))
-    rgb = read_rgb(args.world)
-    depth = read_depth_mm(args.world_depth) if args.world_depth else None
-    if depth is not None and depth.shape != rgb.shape[:2]:
-        raise VslError(f"{args.world_depth}: depth and image sizes differ")
+    rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
     texts = pddl_for_image(model, rgb, depth)
     domain_path, problem_path = texts.write(args.out)
     seen = texts.perceived
