@@ -245,13 +245,13 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
         for part, calls in PARTS.items():
             for module, path in calls:
                 stack.enter_context(_patched(module, path, lambda fn, part=part: clock.timed(part, fn)))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         episode = run_episode(task, EpisodeConfig(mode=mode, seed=seed))
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     parts = dict(clock.seconds)
     parts["other"] = wall - sum(parts.values())
     return {"task": task_name, "mode": mode, "seed": seed, "success": episode.success,
-            "steps": len(episode.run.steps), "wall_s": wall, "imports_s": imports, "parts_s": parts,
+            "steps": len(episode.run.steps), "wall_s": wall, "cpu_s": cpu, "imports_s": imports, "parts_s": parts,
             "counts": clock.counts, "code": str(importlib.import_module("sim").__file__)}
 
 
@@ -270,7 +270,7 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
             runs.append(run)
             parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_s"].items(), key=lambda kv: -kv[1]))
             counts = ", ".join(f"{n} {label}" for label, n in run["counts"].items())
-            say(f"{task} seed {seed} {mode}: {run['wall_s']:.2f} s ({'success' if run['success'] else 'failure'}, "
+            say(f"{task} seed {seed} {mode}: {run['wall_s']:.2f} s, {run['cpu_s']:.2f} s of CPU ({'success' if run['success'] else 'failure'}, "
                 f"{run['steps']} steps); {parts}; {counts}")
     return {"runs": runs}
 
