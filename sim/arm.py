@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -28,9 +29,18 @@ _HAND_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 
 
 def hand_rotation(yaw: float) -> np.ndarray:
-    """Rotation matrix of the hand pointing down with closing direction ``(cos yaw, sin yaw)``."""
+    """Rotation matrix of the hand pointing down with closing direction ``(cos yaw, sin yaw)``
+    (read-only: the planner asks for the same yaw all along a vertical move, and gets it kept)."""
+    yaw = float(yaw)
+    return _hand_rotation(yaw, math.copysign(1.0, yaw))  # (-0.0 and 0.0 are kept apart)
+
+
+@lru_cache(maxsize=4096)
+def _hand_rotation(yaw: float, sign: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ _HAND_DOWN
+    out = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ _HAND_DOWN
+    out.setflags(write=False)
+    return out
 
 
 def gripper_yaw_for_box(object_yaw: float, size_x: float, size_y: float) -> float:

@@ -79,18 +79,34 @@ class CommandPlanner:
     def key_configurations(self, pose: Pose, prefer: np.ndarray | None = None,
                            count: int = 3) -> list[np.ndarray]:
         """Up to ``count`` distinct joint configurations reaching ``pose``, best first (multi-start IK)."""
-        position = np.array([pose.x, pose.y, pose.z])
-        q, pos_err, rot_err = self.kinematics.solve_many(position, hand_rotation(pose.yaw),
-                                                         np.array(self.seeds(pose)))
-        good = [q[i] for i in range(len(q)) if pos_err[i] < 1e-5 and rot_err[i] < 1e-5]
-        good.sort(key=lambda v: self.configuration_cost(v, prefer))
-        out: list[np.ndarray] = []
-        for v in good:
-            if all(np.max(np.abs(v - w)) > 0.1 for w in out):
-                out.append(v)
-            if len(out) == count:
-                break
-        return out
+        return self.key_configurations_many([pose], [prefer], count)[0]
+
+    def key_configurations_many(self, poses: list[Pose], prefers: list[np.ndarray | None],
+                                count: int = 3) -> list[list[np.ndarray]]:
+        """:meth:`key_configurations` of each pose (with its ``prefer``), the multi-start IK of
+        all of them in one batch (each row solved as it is alone)."""
+        if not poses:
+            return []
+        seeds = [np.array(self.seeds(pose)) for pose in poses]
+        positions = np.concatenate([np.repeat([[pose.x, pose.y, pose.z]], len(s), axis=0)
+                                    for pose, s in zip(poses, seeds)])
+        rotations = np.concatenate([np.repeat(hand_rotation(pose.yaw)[None], len(s), axis=0)
+                                    for pose, s in zip(poses, seeds)])
+        q, pos_err, rot_err = self.kinematics.solve_many(positions, rotations, np.concatenate(seeds))
+        found, first = [], 0
+        for s, prefer in zip(seeds, prefers):
+            rows = range(first, first + len(s))
+            first += len(s)
+            good = [q[i] for i in rows if pos_err[i] < 1e-5 and rot_err[i] < 1e-5]
+            good.sort(key=lambda v: self.configuration_cost(v, prefer))
+            out: list[np.ndarray] = []
+            for v in good:
+                if all(np.max(np.abs(v - w)) > 0.1 for w in out):
+                    out.append(v)
+                if len(out) == count:
+                    break
+            found.append(out)
+        return found
 
     def key_configuration(self, pose: Pose, prefer: np.ndarray | None = None) -> np.ndarray | None:
         """The most comfortable joint configuration reaching ``pose``, or None."""
@@ -117,15 +133,12 @@ class CommandPlanner:
         rest = np.array(rest_joints)
 
         def candidates(low: Pose, prefer: np.ndarray) -> list[tuple[float, float, Plan]]:
-            out = []
-            for k in range(-2, 3):
-                a = low.yaw + k * math.pi
-                if abs(a) > math.pi + 0.5:
-                    continue
-                at = Pose(low.x, low.y, low.z, a)
-                for lift in self.vertical_plans(at, low.z + cfg.hover_height, prefer):
-                    out.append((a, self.configuration_cost(lift.q[-1], prefer), lift))
-            return out
+            yaws = [low.yaw + k * math.pi for k in range(-2, 3)]
+            yaws = [a for a in yaws if abs(a) <= math.pi + 0.5]
+            ats = [Pose(low.x, low.y, low.z, a) for a in yaws]
+            lifts = self.vertical_plans_many(ats, low.z + cfg.hover_height, prefer)
+            return [(a, self.configuration_cost(lift.q[-1], prefer), lift) for a, found in zip(yaws, lifts)
+                    for lift in found]
 
         picks = candidates(pick, rest)
         if not picks:
@@ -194,23 +207,40 @@ class CommandPlanner:
         if no configuration at ``low`` lifts cleanly, descents from the top ones are
         tried instead (the lift is then that path backwards).
         """
-        up = low.with_z(z_up)
-        lows = self.key_configurations(low, prefer)
-        ups = self.key_configurations(up, prefer if not lows else lows[0])
-        plans: list[Plan] = []
-        for q in lows:
-            goal = min(ups, key=lambda v: float(np.sum((v - q) ** 2))) if ups else None
-            for target in (None, goal):
+        return self.vertical_plans_many([low], z_up, prefer)[0]
+
+    def vertical_plans_many(self, lows: list[Pose], z_up: float, prefer: np.ndarray | None) -> list[list[Plan]]:
+        """:meth:`vertical_plans` for each of ``lows``, exactly, with the lifts of all of them
+        planned together (:meth:`sim.motion.MotionPlanner.plan_verticals`): first each free,
+        then, for those that did not plan, each steered towards its goal."""
+        founds = self.key_configurations_many(lows, [prefer] * len(lows))
+        lifts: list[Plan | Abort] = self.motion.plan_verticals(
+            "lift", [(lows[i], z_up, q, None) for i, found in enumerate(founds) for q in found])
+        tries = [(i, q) for i, found in enumerate(founds) for q in found]
+        # the top configurations, needed only where a lift did not plan free (or none was found)
+        stuck = sorted({i for (i, _), lift in zip(tries, lifts) if isinstance(lift, Abort)} |
+                       {i for i, found in enumerate(founds) if not found})
+        tops: dict[int, list[np.ndarray]] = dict(zip(stuck, self.key_configurations_many(
+            [lows[i].with_z(z_up) for i in stuck], [prefer if not founds[i] else founds[i][0] for i in stuck])))
+        again = []
+        for k, ((i, q), lift) in enumerate(zip(tries, lifts)):
+            if isinstance(lift, Abort) and tops[i]:
+                again.append((k, min(tops[i], key=lambda v: float(np.sum((v - q) ** 2)))))
+        steered = self.motion.plan_verticals("lift", [(lows[tries[k][0]], z_up, tries[k][1], goal)
+                                                      for k, goal in again])
+        for (k, _), lift in zip(again, steered):
+            lifts[k] = lift
+        out: list[list[Plan]] = [[] for _ in lows]
+        for (i, _), lift in zip(tries, lifts):
+            if not isinstance(lift, Abort):
+                out[i].append(lift)
+        for i, low in enumerate(lows):
+            if out[i]:
+                continue
+            up = low.with_z(z_up)
+            for q in tops[i]:
                 try:
-                    plans.append(self.motion.plan_vertical("lift", low, z_up, q, target))
-                    break
+                    out[i].append(reversed_plan(self.motion.plan_vertical("descent", up, low.z, q, None), "lift", up))
                 except Abort:
                     continue
-        if plans:
-            return plans
-        for q in ups:
-            try:
-                plans.append(reversed_plan(self.motion.plan_vertical("descent", up, low.z, q, None), "lift", up))
-            except Abort:
-                continue
-        return plans
+        return out

@@ -19,6 +19,9 @@ from sim.kinematics import PandaKinematics
 from sim.motion import Plan
 
 
+_JOINTS = list(ARM_JOINTS)
+
+
 class ArmDrive:
     """Joint position control of the arm ``body`` through PyBullet client ``client``, in control
     steps of ``dt`` seconds, starting from the commanded joints ``q_cmd``.
@@ -61,14 +64,15 @@ class ArmDrive:
     def command(self, targets: np.ndarray, velocities: np.ndarray) -> None:
         cfg = self.config
         p.setJointMotorControlArray(
-            self.body, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=[float(v) for v in targets],
-            targetVelocities=[float(v) for v in velocities], forces=list(cfg.arm_max_forces),
+            self.body, _JOINTS, p.POSITION_CONTROL, targetPositions=np.asarray(targets, dtype=float).tolist(),
+            targetVelocities=np.asarray(velocities, dtype=float).tolist(), forces=list(cfg.arm_max_forces),
             positionGains=[cfg.position_gain] * len(ARM_JOINTS),
             velocityGains=[cfg.velocity_gain] * len(ARM_JOINTS), physicsClientId=self.client)
 
     def drive(self, q: np.ndarray) -> None:
-        velocities = (q - self.q_cmd) / self.dt
-        if float(np.max(np.abs(q - self.q_cmd))) > 1e-9:
+        change = q - self.q_cmd
+        velocities = change / self.dt
+        if float(np.abs(change).max()) > 1e-9:
             self.trail.append(np.array(q, dtype=float))
         self.q_cmd = np.array(q, dtype=float)
         self.command(self.q_cmd, velocities)

@@ -15,6 +15,11 @@ import numpy as np
 from vsl.errors import VslError
 from vsl.geometry import Pose
 
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)
+_EYE6 = np.eye(6)
+
+
 def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
@@ -83,9 +88,17 @@ class PandaKinematics:
         self.lower = np.array(lower)
         self.upper = np.array(upper)
         self.dof = len(origins)
+        self._last_chain: tuple[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        self._last_chain_many: tuple[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        self._limits: dict[float, tuple[np.ndarray, ...]] = {}
 
     def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t = np.eye(4)
+        """Tip transform, joint axes and joint origins at ``q``; the last ones are kept, as
+        the IK asks again for the joints it has just solved (the result is read, never written)."""
+        key = q.tobytes()
+        if self._last_chain is not None and self._last_chain[0] == key:
+            return self._last_chain[1]
+        t = _EYE4
         axes = np.empty((self.dof, 3))
         points = np.empty((self.dof, 3))
         for i, origin in enumerate(self._origins):
@@ -93,10 +106,13 @@ class PandaKinematics:
             axes[i] = t[:3, 2]
             points[i] = t[:3, 3]
             c, s = math.cos(q[i]), math.sin(q[i])
-            x, y = t[:3, 0].copy(), t[:3, 1].copy()
-            t[:3, 0] = c * x + s * y
-            t[:3, 1] = -s * x + c * y
-        return t @ self._tip, axes, points
+            x, y = t[:3, 0], t[:3, 1]
+            x, y = c * x + s * y, -s * x + c * y
+            t[:3, 0] = x
+            t[:3, 1] = y
+        out = (t @ self._tip, axes, points)
+        self._last_chain = (key, out)
+        return out
 
     def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) and rotation matrix (3, 3) of the grasp point at joints ``q``."""
@@ -143,8 +159,12 @@ class PandaKinematics:
         return q, pos_err, rot_err
 
     def _chain_many(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_chain` for each row of ``q`` (N, dof), bit for bit; the last ones kept likewise."""
+        key = q.tobytes()
+        if self._last_chain_many is not None and self._last_chain_many[0] == key:
+            return self._last_chain_many[1]
         n = len(q)
-        t = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+        t = np.broadcast_to(_EYE4, (n, 4, 4))
         axes = np.empty((n, self.dof, 3))
         points = np.empty((n, self.dof, 3))
         c, s = np.cos(q), np.sin(q)
@@ -152,10 +172,13 @@ class PandaKinematics:
             t = t @ origin
             axes[:, i] = t[:, :3, 2]
             points[:, i] = t[:, :3, 3]
-            x, y = t[:, :3, 0].copy(), t[:, :3, 1].copy()
-            t[:, :3, 0] = c[:, i, None] * x + s[:, i, None] * y
-            t[:, :3, 1] = -s[:, i, None] * x + c[:, i, None] * y
-        return t @ self._tip, axes, points
+            x, y = t[:, :3, 0], t[:, :3, 1]
+            x, y = c[:, i, None] * x + s[:, i, None] * y, -s[:, i, None] * x + c[:, i, None] * y
+            t[:, :3, 0] = x
+            t[:, :3, 1] = y
+        out = (t @ self._tip, axes, points)
+        self._last_chain_many = (key, out)
+        return out
 
     @staticmethod
     def _rotation_error_many(current: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -173,8 +196,8 @@ class PandaKinematics:
         them when closer than 0.3 rad.
         """
         q = np.array(q0, dtype=float)
-        lo, hi = self.lower + margin, self.upper - margin
-        damp = damping * damping * np.eye(6)
+        lo, hi, lo_push, hi_push = self._margins(margin)
+        damp = damping * damping * _EYE6
         e = np.empty(6)
         jac = np.empty((6, self.dof))
         for _ in range(iterations):
@@ -191,19 +214,83 @@ class PandaKinematics:
             dq = pinv @ e
             if posture is not None:
                 pull = posture - q
-                pull += np.where(q < lo + 0.3, lo + 0.3 - q, 0.0) + np.where(q > hi - 0.3, hi - 0.3 - q, 0.0)
-                # Exact projector onto the null space of the task Jacobian (from its SVD), so
-                # the posture pull cannot leak into the grasp point's motion.
-                _, sv, vt = np.linalg.svd(jac)
-                rows = vt[: int(np.sum(sv > 1e-6 * sv[0]))]
-                step = posture_gain * (pull - rows.T @ (rows @ pull))
-                size = float(np.max(np.abs(step)))
-                if size > max_posture_step:
-                    step *= max_posture_step / size
-                dq += step
-            q = np.clip(q + dq, lo, hi)
+                pull += np.where(q < lo_push, lo_push - q, 0.0) + np.where(q > hi_push, hi_push - q, 0.0)
+                if pull.any():  # (no pull: no step, and no need to project it)
+                    # Exact projector onto the null space of the task Jacobian (from its SVD), so
+                    # the posture pull cannot leak into the grasp point's motion.
+                    _, sv, vt = np.linalg.svd(jac)
+                    rows = vt[: int(np.sum(sv > 1e-6 * sv[0]))]
+                    step = posture_gain * (pull - rows.T @ (rows @ pull))
+                    size = float(np.max(np.abs(step)))
+                    if size > max_posture_step:
+                        step *= max_posture_step / size
+                    dq += step
+            q = np.minimum(np.maximum(q + dq, lo), hi)
         t, _, _ = self._chain(q)
-        return IkSolution(q, float(np.linalg.norm(position - t[:3, 3])),
-                          float(np.linalg.norm(self._rotation_error(t[:3, :3], rotation))))
+        d = position - t[:3, 3]
+        r = self._rotation_error(t[:3, :3], rotation)
+        # the norms as numpy computes a vector's: sqrt(x . x)
+        return IkSolution(q, math.sqrt(d.dot(d)), math.sqrt(r.dot(r)))
 
+    def _margins(self, margin: float) -> tuple[np.ndarray, ...]:
+        """The joint limits ``margin`` inside, and where the push away from them starts (0.3 rad further in)."""
+        found = self._limits.get(margin)
+        if found is None:
+            lo, hi = self.lower + margin, self.upper - margin
+            found = self._limits[margin] = (lo, hi, lo + 0.3, hi - 0.3)
+        return found
 
+    def solve_batch(self, positions: np.ndarray, rotations: np.ndarray, q0: np.ndarray, iterations: int = 2,
+                    damping: float = 0.01, postures: np.ndarray | None = None, posture_gain: float = 0.5,
+                    margin: float = 0.05, max_posture_step: float = 0.02) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`solve` for many targets at once: positions (N, 3), rotations (N, 3, 3), start
+        joints (N, dof) and postures (N, dof) or None. Row ``i`` of the result is bit for bit what
+        :meth:`solve` gives for row ``i`` alone (the same floating-point operations, batched).
+        Returns the joints (N, dof) and the position and rotation errors (N,)."""
+        q = np.array(q0, dtype=float)
+        n = len(q)
+        lo, hi = self.lower + margin, self.upper - margin
+        damp = damping * damping * np.eye(6)
+        for _ in range(iterations):
+            t, axes, points = self._chain_many(q)
+            tip = t[:, :3, 3]
+            e = np.empty((n, 6))
+            e[:, :3] = positions - tip
+            e[:, 3:] = self._rotation_error_many(t[:, :3, :3], rotations)
+            arm = tip[:, None, :] - points
+            jac = np.empty((n, 6, self.dof))
+            jac[:, 0] = axes[:, :, 1] * arm[:, :, 2] - axes[:, :, 2] * arm[:, :, 1]
+            jac[:, 1] = axes[:, :, 2] * arm[:, :, 0] - axes[:, :, 0] * arm[:, :, 2]
+            jac[:, 2] = axes[:, :, 0] * arm[:, :, 1] - axes[:, :, 1] * arm[:, :, 0]
+            jac[:, 3:] = axes.transpose(0, 2, 1)
+            jt = jac.transpose(0, 2, 1)
+            dq = (jt @ np.linalg.inv(jac @ jt + damp) @ e[:, :, None])[:, :, 0]
+            if postures is not None:
+                dq += self._posture_steps(jac, postures - q, q, lo, hi, posture_gain, max_posture_step)
+            q = np.clip(q + dq, lo, hi)
+        t, _, _ = self._chain_many(q)
+        d = positions - t[:, :3, 3]
+        r = self._rotation_error_many(t[:, :3, :3], rotations)
+        # sqrt(x . x) row by row, as numpy's norm of one vector computes it
+        return q, np.sqrt((d[:, None, :] @ d[:, :, None])[:, 0, 0]), np.sqrt((r[:, None, :] @ r[:, :, None])[:, 0, 0])
+
+    @staticmethod
+    def _posture_steps(jac: np.ndarray, pull: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                       gain: float, max_step: float) -> np.ndarray:
+        """:meth:`solve`'s null-space posture step, for a batch of Jacobians (N, 6, dof)."""
+        pull = pull + np.where(q < lo + 0.3, lo + 0.3 - q, 0.0) + np.where(q > hi - 0.3, hi - 0.3 - q, 0.0)
+        step = np.zeros_like(pull)
+        pulled = np.flatnonzero(pull.any(axis=1))  # (no pull: no step, and no need to project it)
+        if not len(pulled):
+            return step
+        _, sv, vt = np.linalg.svd(jac[pulled])
+        ranks = np.sum(sv > 1e-6 * sv[:, :1], axis=1)
+        for rank in np.unique(ranks):
+            which = pulled[ranks == rank]
+            rows = vt[ranks == rank, :rank]
+            part = pull[which]
+            step[which] = gain * (part - (rows.transpose(0, 2, 1) @ (rows @ part[:, :, None]))[:, :, 0])
+        size = np.max(np.abs(step), axis=1)
+        big = size > max_step
+        step[big] *= (max_step / size[big])[:, None]
+        return step

@@ -35,6 +35,10 @@ def reversed_plan(plan: Plan, name: str, end: Pose) -> Plan:
     return Plan(name, plan.q[-1].copy(), rows, end)
 
 
+def cfg_stride(config: ArmConfig) -> int:
+    return max(1, config.ik_stride)
+
+
 class MotionPlanner:
     """Plans the arm's motions with ``kinematics`` and the tunables ``config``, in control
     steps of ``dt`` seconds (the physics client's time step)."""
@@ -59,10 +63,8 @@ class MotionPlanner:
         """
         cfg = self.config
         kin = self.kinematics
-        n = max(1, int(math.ceil(duration / self.dt)))
-        stride = max(1, cfg.ik_stride)
+        knots = self._knots(duration)
         q = np.array(q_start, dtype=float)
-        knots = sorted(set(range(stride, n, stride)) | {n})
         solved = [q]
         worst = 0.0
         worst_yaw = 0.0
@@ -87,7 +89,7 @@ class MotionPlanner:
                 if float(np.max(np.abs(q - q_end))) < 1e-3:
                     break
                 q = kin.solve(position, rotation, q, iterations=1, damping=cfg.ik_damping, posture=q_end).q
-                knots.append(knots[-1] + stride)
+                knots.append(knots[-1] + cfg_stride(cfg))
                 solved.append(q)
             if float(np.max(np.abs(q - q_end))) > 1e-3:
                 raise Abort(f"IK did not reach the {name}: the arm cannot turn into the planned "
@@ -96,16 +98,79 @@ class MotionPlanner:
         else:
             solved[-1] = kin.solve(position, rotation, q, iterations=6, damping=cfg.ik_damping * 0.1).q
         final = kin.solve(position, rotation, solved[-1], iterations=0)
+        failure = self._failure(name, end, worst, worst_yaw, final.position_error, final.rotation_error, tolerance)
+        if failure is not None:
+            raise failure
+        return self._plan_of(name, q_start, knots, np.array(solved), end)
+
+    def plan_many(self, name: str, targets_at: Callable[[float], list[Pose]], duration: float,
+                  q_starts: np.ndarray, q_ends: np.ndarray | None,
+                  tolerance: float | None = None) -> list[Plan | Abort]:
+        """:meth:`plan` (without ``settle``) for several paths of one ``duration`` at once:
+        ``targets_at(t)`` gives each path's pose at ``t``, ``q_starts`` and ``q_ends`` (or None)
+        one row per path. Each path is planned bit for bit as :meth:`plan` plans it alone (in
+        lockstep, with :meth:`~sim.kinematics.PandaKinematics.solve_batch`); a path that cannot
+        be followed has its :class:`Abort` in its place."""
+        cfg = self.config
+        kin = self.kinematics
+        knots = self._knots(duration)
+        starts = np.array(q_starts, dtype=float)
+        ends = None if q_ends is None else np.array(q_ends, dtype=float)
+        q = starts.copy()
+        solved = [q]
+        worst = np.zeros(len(q))
+        worst_yaw = np.zeros(len(q))
+
+        def aim(t: float) -> tuple[list[Pose], np.ndarray, np.ndarray]:
+            targets = targets_at(t)
+            return (targets, np.array([[g.x, g.y, g.z] for g in targets]),
+                    np.array([hand_rotation(g.yaw) for g in targets]))
+        for k in knots:
+            t = min(k * self.dt, duration)
+            _, positions, rotations = aim(t)
+            postures = q if ends is None else starts + (ends - starts) * float(cubic_time_scaling(t, duration))
+            q, position_error, rotation_error = kin.solve_batch(positions, rotations, q,
+                                                                iterations=cfg.ik_iterations_per_step,
+                                                                damping=cfg.ik_damping, postures=postures)
+            solved.append(q)
+            # max(worst, error), as Python's max keeps the first of equals (and of NaN)
+            worst = np.where(position_error > worst, position_error, worst)
+            worst_yaw = np.where(rotation_error > worst_yaw, rotation_error, worst_yaw)
+        ends_at, positions, rotations = aim(duration)
+        solved[-1], _, _ = kin.solve_batch(positions, rotations, q, iterations=6, damping=cfg.ik_damping * 0.1)
+        _, final_position, final_rotation = kin.solve_batch(positions, rotations, solved[-1], iterations=0)
+        table = np.array(solved)
+        out: list[Plan | Abort] = []
+        for i, end in enumerate(ends_at):
+            failure = self._failure(name, end, float(worst[i]), float(worst_yaw[i]), float(final_position[i]),
+                                    float(final_rotation[i]), tolerance)
+            out.append(failure if failure is not None else self._plan_of(name, starts[i], knots, table[:, i], end))
+        return out
+
+    def _knots(self, duration: float) -> list[int]:
+        """The control steps at which the IK is solved (every ``ik_stride``-th, and the last)."""
+        n = max(1, int(math.ceil(duration / self.dt)))
+        stride = cfg_stride(self.config)
+        return sorted(set(range(stride, n, stride)) | {n})
+
+    def _failure(self, name: str, end: Pose, worst: float, worst_yaw: float, final_position: float,
+                 final_rotation: float, tolerance: float | None) -> Abort | None:
+        """Why a planned path does not do: the IK strayed more than ``tolerance`` (default
+        ``plan_tolerance``; and a 5 rad per metre of it, within 1 to 3 degrees, in orientation)
+        off the path, or misses its end pose; None if it does."""
+        cfg = self.config
         tol = cfg.plan_tolerance if tolerance is None else tolerance
         if (worst > tol or worst_yaw > max(math.radians(1.0), min(math.radians(3.0), 5.0 * tol))
-                or final.position_error > cfg.plan_tolerance or final.rotation_error > math.radians(0.5)):
-            raise Abort(f"IK did not reach the {name} (up to {worst * 1000:.1f} mm, "
-                        f"{math.degrees(worst_yaw):.1f} deg off the path ending at "
-                        f"({end.x:.3f}, {end.y:.3f}, {end.z:.3f}))")
-        # Joint targets for every control step, linear between the solved knots.
+                or final_position > cfg.plan_tolerance or final_rotation > math.radians(0.5)):
+            return Abort(f"IK did not reach the {name} (up to {worst * 1000:.1f} mm, "
+                         f"{math.degrees(worst_yaw):.1f} deg off the path ending at "
+                         f"({end.x:.3f}, {end.y:.3f}, {end.z:.3f}))")
+        return None
+
+    def _plan_of(self, name: str, q_start: np.ndarray, knots: list[int], table: np.ndarray, end: Pose) -> Plan:
+        """Joint targets for every control step, linear between the joints ``table`` solved at the knots."""
         steps = np.arange(1, knots[-1] + 1)
-        table = np.array(solved)
-        rows = np.stack([np.interp(steps, [0] + knots, table[:, j]) for j in range(kin.dof)], axis=1)
+        rows = np.stack([np.interp(steps, [0] + knots, table[:, j]) for j in range(self.kinematics.dof)], axis=1)
         return Plan(name, np.array(q_start, dtype=float), self.slowed(np.asarray(q_start, dtype=float), rows),
                     end)
 
@@ -126,19 +191,49 @@ class MotionPlanner:
                      settle: bool = False) -> Plan:
         label = {"to_pick": "pick approach", "to_place": "place approach", "to_rest": "rest pose"}.get(seg.name,
                                                                                                      seg.name)
+        # the poses at the times the IK is solved, evaluated in one go (the same numbers as one by one)
+        times = [min(k * self.dt, seg.duration) for k in self._knots(seg.duration)] + [seg.duration]
+        table = {t: Pose(float(x), float(y), float(z), float(yaw)) for t, (_, x, y, z, yaw)
+                 in zip(times, seg.sample(np.array(times)).tolist())}
 
         def pose_at(t: float) -> Pose:
-            return seg.at(t).pose()
+            found = table.get(t)
+            return found if found is not None else seg.at(t).pose()
         return self.plan(label, pose_at, seg.duration, q_start, q_end, settle, self.config.transfer_tolerance)
 
     def plan_vertical(self, name: str, start: Pose, z_end: float, q_start: np.ndarray,
                       q_end: np.ndarray | None = None, settle: bool = False) -> Plan:
         dz = z_end - start.z
-        duration = max(0.2, 1.5 * abs(dz) / self.config.vertical_speed)
+        duration = self.vertical_duration(dz)
 
         def pose_at(t: float) -> Pose:
             return start.with_z(start.z + dz * float(cubic_time_scaling(t, duration)))
         return self.plan(name, pose_at, duration, q_start, q_end, settle)
+
+    def vertical_duration(self, dz: float) -> float:
+        return max(0.2, 1.5 * abs(dz) / self.config.vertical_speed)
+
+    def plan_verticals(self, name: str, moves: list[tuple[Pose, float, np.ndarray, np.ndarray | None]]
+                       ) -> list[Plan | Abort]:
+        """:meth:`plan_vertical` (without ``settle``) for each ``(start, z_end, q_start, q_end)``,
+        bit for bit, those of one duration (and all with or all without ``q_end``) planned
+        together by :meth:`plan_many`; a move that cannot be planned has its :class:`Abort`."""
+        out: list[Plan | Abort | None] = [None] * len(moves)
+        groups: dict[tuple[float, bool], list[int]] = {}
+        for i, (start, z_end, _, q_end) in enumerate(moves):
+            groups.setdefault((self.vertical_duration(z_end - start.z), q_end is None), []).append(i)
+        for (duration, free), which in groups.items():
+            starts = [moves[i][0] for i in which]
+            rises = [moves[i][1] - moves[i][0].z for i in which]
+
+            def targets_at(t: float, starts=starts, rises=rises, duration=duration) -> list[Pose]:
+                s = float(cubic_time_scaling(t, duration))
+                return [start.with_z(start.z + dz * s) for start, dz in zip(starts, rises)]
+            ends = None if free else np.array([moves[i][3] for i in which])
+            planned = self.plan_many(name, targets_at, duration, np.array([moves[i][2] for i in which]), ends)
+            for i, result in zip(which, planned):
+                out[i] = result
+        return out  # type: ignore[return-value]
 
     # -- re-timing, retracing, shortening ---------------------------------------------------------
     def resampled(self, name: str, path: np.ndarray, end: Pose) -> Plan:
