@@ -1,8 +1,10 @@
 """Ground STRIPS on frozensets, in the style of pyperplan.
 
 A state is a ``frozenset`` of ground atoms. :func:`ground` instantiates every action
-schema with every type-correct binding of objects (pruning bindings whose static
-preconditions are false in the initial state); :func:`check_plan` replays a plan and
+schema with every type-correct binding of objects (pruning bindings whose equalities,
+or static preconditions, positive or negative, are false in the initial state);
+negative preconditions stay on the ground action (``neg``: atoms that must be false),
+equalities are decided when binding. :func:`check_plan` replays a plan and
 says which step fails and why; :func:`solve` is a small breadth-first planner for
 tests and as a fallback; :func:`relaxed_reachable` is the delete-relaxation fixpoint
 used to explain why a goal cannot be reached.
@@ -16,6 +18,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from symbolic.model import (
+    EQUALS,
     Atom,
     Domain,
     ModelError,
@@ -32,13 +35,14 @@ PlanStep = tuple[str, tuple[str, ...]]
 
 @dataclass(frozen=True)
 class GroundAction:
-    """One action schema with its parameters bound to objects."""
+    """One action schema with its parameters bound to objects; ``neg`` must be false to apply it."""
 
     name: str
     args: tuple[str, ...]
     pre: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    neg: frozenset[Atom] = frozenset()
 
     @property
     def label(self) -> str:
@@ -68,11 +72,30 @@ class PlanCheck:
 
 
 def _substitute(atoms: Iterable[Atom], binding: dict[str, str]) -> frozenset[Atom]:
-    return frozenset((a[0], *(binding[v] for v in a[1:])) for a in atoms)
+    """The atoms with variables bound (constants stay), equality atoms left out."""
+    return frozenset((a[0], *(binding.get(v, v) for v in a[1:])) for a in atoms if a[0] != EQUALS)
+
+
+def _holds(atom: Atom, positive: bool, binding: dict[str, str], state: frozenset[Atom]) -> bool:
+    """Whether ``atom`` (an equality, or a fact of ``state``), bound by ``binding``, is as ``positive`` wants."""
+    args = tuple(binding.get(v, v) for v in atom[1:])
+    return (args[0] == args[1] if atom[0] == EQUALS else (atom[0], *args) in state) == positive
+
+
+def false_equalities(schema: Schema, args: Sequence[str]) -> list[str]:
+    """The equality preconditions of ``schema`` that ``args`` violate, as ground text: ``["(not (= a a))"]``."""
+    binding = dict(zip(schema.variables, args))
+    return [
+        ("(= {} {})" if positive else "(not (= {} {}))").format(*(binding.get(v, v) for v in atom[1:]))
+        for positive, atoms in ((True, schema.pre), (False, schema.neg))
+        for atom in sorted(atoms)
+        if atom[0] == EQUALS and not _holds(atom, positive, binding, frozenset())
+    ]
 
 
 def instantiate(schema: Schema, args: Sequence[str]) -> GroundAction:
-    """Bind ``schema``'s parameters to ``args`` in order (no type check; see :func:`check_plan`)."""
+    """Bind ``schema``'s parameters to ``args`` in order (no type or equality check; see
+    :func:`check_plan` and :func:`false_equalities`)."""
     if len(args) != len(schema.params):
         raise ModelError(f"action {schema.name} takes {len(schema.params)} argument(s), got {len(args)}")
     binding = dict(zip(schema.variables, args))
@@ -82,6 +105,7 @@ def instantiate(schema: Schema, args: Sequence[str]) -> GroundAction:
         _substitute(schema.pre, binding),
         _substitute(schema.add, binding),
         _substitute(schema.delete, binding),
+        _substitute(schema.neg, binding),
     )
 
 
@@ -95,34 +119,31 @@ def objects_by_type(domain: Domain, problem: Problem) -> dict[str, tuple[str, ..
 
 
 def ground(domain: Domain, problem: Problem) -> list[GroundAction]:
-    """Every type-correct ground action whose static preconditions hold in the initial state.
+    """Every type-correct ground action whose equalities and static preconditions hold.
 
     A static predicate is one no schema adds or deletes; its atoms are true in every
     reachable state exactly when they are true initially, so bindings that violate them
-    are dropped while binding (as soon as all variables of such an atom are bound).
+    (or a negative precondition on them, or an equality) are dropped while binding, as
+    soon as all variables of such an atom are bound.
     """
     check_problem(domain, problem)
     candidates = objects_by_type(domain, problem)
-    static = domain.static_predicates
+    static = domain.static_predicates | {EQUALS}
     init = problem.init
     result: list[GroundAction] = []
     for schema in domain.schemas:
         variables = schema.variables
         position = {v: i for i, v in enumerate(variables)}
-        # static precondition atoms checked at the depth where their last variable is bound
-        checks: list[list[Atom]] = [[] for _ in variables]
-        ground_static: list[Atom] = []
-        for atom in schema.pre:
-            if atom[0] not in static:
-                continue
-            if len(atom) == 1:
-                ground_static.append(atom)
-            else:
-                checks[max(position[v] for v in atom[1:])].append(atom)
-        if any(a not in init for a in ground_static):
+        # (atom, positive) checked at the depth where the atom's last variable is bound; -1: no variable
+        checks: dict[int, list[tuple[Atom, bool]]] = {i: [] for i in range(-1, len(variables))}
+        for positive, atoms in ((True, schema.pre), (False, schema.neg)):
+            for atom in atoms:
+                if atom[0] in static:
+                    checks[max((position[v] for v in atom[1:] if v in position), default=-1)].append((atom, positive))
+        binding: dict[str, str] = {}
+        if not all(_holds(a, positive, binding, init) for a, positive in checks[-1]):
             continue
         domains = [candidates[t] for _, t in schema.params]
-        binding: dict[str, str] = {}
 
         def extend(depth: int) -> None:
             if depth == len(variables):
@@ -131,7 +152,7 @@ def ground(domain: Domain, problem: Problem) -> list[GroundAction]:
             var = variables[depth]
             for obj in domains[depth]:
                 binding[var] = obj
-                if all((a[0], *(binding[v] for v in a[1:])) in init for a in checks[depth]):
+                if all(_holds(a, positive, binding, init) for a, positive in checks[depth]):
                     extend(depth + 1)
             binding.pop(var, None)
 
@@ -140,7 +161,7 @@ def ground(domain: Domain, problem: Problem) -> list[GroundAction]:
 
 
 def applicable(state: frozenset[Atom], action: GroundAction) -> bool:
-    return action.pre <= state
+    return action.pre <= state and state.isdisjoint(action.neg)
 
 
 def apply(state: frozenset[Atom], action: GroundAction) -> frozenset[Atom]:
@@ -148,19 +169,15 @@ def apply(state: frozenset[Atom], action: GroundAction) -> frozenset[Atom]:
     return (state - action.delete) | action.add
 
 
-def goal_reached(state: frozenset[Atom], goal: frozenset[Atom]) -> bool:
-    return goal <= state
-
-
-def _atoms_text(atoms: Iterable[Atom]) -> str:
-    return ", ".join(atom_text(a) for a in sorted(atoms))
+def goal_reached(state: frozenset[Atom], goal: frozenset[Atom], neg_goal: frozenset[Atom] = frozenset()) -> bool:
+    return goal <= state and state.isdisjoint(neg_goal)
 
 
 def check_plan(domain: Domain, problem: Problem, plan: Sequence[PlanStep]) -> PlanCheck:
     """Replay ``plan`` (``[(action name, (object, ...)), ...]``) from the initial state.
 
     Each step must name a known action with objects of the right types whose
-    preconditions hold; after the last step the goal must hold.
+    preconditions (positive, negative and equalities) hold; after the last step the goal must hold.
     """
     check_problem(domain, problem)
     schemas = {s.name: s for s in domain.schemas}
@@ -185,22 +202,21 @@ def check_plan(domain: Domain, problem: Problem, plan: Sequence[PlanStep]) -> Pl
             if not domain.is_subtype(have, want):
                 return fail(f"{arg} is a {have}, but {var} must be a {want}")
         action = instantiate(schema, args)
-        missing = action.pre - state
-        if missing:
-            noun = "precondition" if len(missing) == 1 else "preconditions"
-            verb = "is" if len(missing) == 1 else "are"
-            return fail(f"{noun} {_atoms_text(missing)} {verb} false")
+        false = false_equalities(schema, args) + [atom_text(a) for a in sorted(action.pre - state)]
+        false += [f"(not {atom_text(a)})" for a in sorted(action.neg & state)]
+        if false:
+            noun, verb = ("precondition", "is") if len(false) == 1 else ("preconditions", "are")
+            return fail(f"{noun} {', '.join(false)} {verb} false")
         state = apply(state, action)
-    missing = problem.goal - state
-    if missing:
-        return PlanCheck(
-            False, None, f"after {len(plan)} step(s) goal fact(s) {_atoms_text(missing)} are false", state
-        )
+    false = [atom_text(a) for a in sorted(problem.goal - state)]
+    false += [f"(not {atom_text(a)})" for a in sorted(problem.neg_goal & state)]
+    if false:
+        return PlanCheck(False, None, f"after {len(plan)} step(s) goal fact(s) {', '.join(false)} are false", state)
     return PlanCheck(True, None, f"plan of {len(plan)} step(s) reaches the goal", state)
 
 
 def relaxed_reachable(init: frozenset[Atom], actions: Iterable[GroundAction]) -> frozenset[Atom]:
-    """All atoms reachable from ``init`` when delete lists are ignored (a fixpoint).
+    """All atoms reachable from ``init`` when delete lists and negative preconditions are ignored.
 
     A goal fact outside this set can never become true, whatever the plan.
     """
@@ -234,9 +250,9 @@ def solve(
     unsolvable).
     """
     actions = ground(domain, problem)
-    goal = problem.goal
+    goal, neg_goal = problem.goal, problem.neg_goal
     start = problem.init
-    if goal_reached(start, goal):
+    if goal_reached(start, goal, neg_goal):
         return []
     deadline = None if timeout is None else time.perf_counter() + timeout
     parent: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
@@ -250,13 +266,13 @@ def solve(
         if deadline is not None and expanded % 256 == 0 and time.perf_counter() > deadline:
             raise PlanningTimeout(f"bfs found no plan within {timeout:g} s")
         for action in actions:
-            if not action.pre <= state:
+            if not (action.pre <= state and state.isdisjoint(action.neg)):
                 continue
             nxt = (state - action.delete) | action.add
             if nxt in parent:
                 continue
             parent[nxt] = (state, action)
-            if goal <= nxt:
+            if goal <= nxt and nxt.isdisjoint(neg_goal):
                 steps: list[PlanStep] = []
                 cur = nxt
                 while (link := parent[cur]) is not None:

@@ -14,9 +14,10 @@ model that exists is one every PDDL tool downstream can read:
   compatible types.
 
 An :data:`Atom` is a tuple: predicate name, then arguments. Inside a :class:`Schema`
-the arguments are variables such as ``"?d"``; in a :class:`Problem` they are object
-names. ``object`` is the implicit root type; it may be used as a parameter type but
-is never declared.
+the arguments are variables such as ``"?d"`` or the domain's constants; in a
+:class:`Problem` they are object names. ``("=", a, b)`` is equality (in a schema's
+``pre``) and, in its ``neg``, inequality. ``object`` is the implicit root type; it may
+be used as a parameter type but is never declared.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ SYNTAX = frozenset(
 # as names (``at`` is the commonest predicate of the benchmark sets), but the names the bridge
 # makes (:func:`pddl_name`) keep clear of them.
 RESERVED = SYNTAX | frozenset({"increase", "decrease", "assign", "at", "over", "start", "end", "all", "total-cost"})
+EQUALS = "="  # the predicate of equality atoms ("=", a, b): PDDL's built-in, never declared
 
 
 class ModelError(VslError):
@@ -102,8 +104,10 @@ def atom_text(atom: Atom) -> str:
     return "(" + " ".join(atom) + ")"
 
 
-def _unknown_arguments(atoms: object, owner: str, part: str, known) -> Iterable[tuple[Atom, str]]:
-    """Each (atom, argument) of ``atoms`` whose argument is not in ``known``; ``atoms`` must be a
+def _unknown_arguments(atoms: object, owner: str, part: str, known, names_too: bool = False
+                       ) -> Iterable[tuple[Atom, str]]:
+    """Each (atom, argument) of ``atoms`` whose argument is not in ``known`` (with ``names_too``, only
+    variables are looked up: other arguments are constants, checked by the domain); ``atoms`` must be a
     frozenset of atoms (tuples of strings), else a :class:`ModelError` names ``owner`` and ``part``."""
     if not isinstance(atoms, frozenset):
         raise ModelError(f"{owner}: {part} must be a frozenset of atoms")
@@ -111,7 +115,7 @@ def _unknown_arguments(atoms: object, owner: str, part: str, known) -> Iterable[
         if not (isinstance(atom, tuple) and atom and all(isinstance(a, str) for a in atom)):
             raise ModelError(f"{owner}: {part} holds {atom!r}, which is not an atom")
         for arg in atom[1:]:
-            if arg not in known:
+            if arg not in known and not (names_too and not arg.startswith("?")):
                 yield atom, arg
 
 
@@ -154,8 +158,10 @@ class Predicate:
 class Schema:
     """A lifted STRIPS action: typed parameters, precondition, add and delete lists.
 
-    Atoms use the schema's variables (``("on", "?d", "?from")``); every argument must be
-    a parameter. Applying an action removes ``delete`` and then adds ``add``.
+    Atoms use the schema's variables (``("on", "?d", "?from")``) and the domain's constants;
+    every variable must be a parameter. ``neg`` holds the atoms that must be false (negative
+    preconditions); equality atoms ``("=", "?a", "?b")`` may be in ``pre`` (equal) or ``neg``
+    (different). Applying an action removes ``delete`` and then adds ``add``.
     """
 
     name: str
@@ -163,16 +169,19 @@ class Schema:
     pre: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    neg: frozenset[Atom] = frozenset()
 
     def __post_init__(self) -> None:
         check_name(self.name, "action")
         params = _check_params(self.params, f"action {self.name}", None)
-        for part in ("pre", "add", "delete"):
-            for atom, arg in _unknown_arguments(getattr(self, part), f"action {self.name}", part, params):
+        for part in ("pre", "neg", "add", "delete"):
+            for atom, arg in _unknown_arguments(getattr(self, part), f"action {self.name}", part, params, True):
                 raise ModelError(
                     f"action {self.name}: variable {arg} in {part} atom {atom_text(atom)} "
                     f"is not a parameter (parameters: {' '.join(params) or 'none'})"
                 )
+            if part in ("add", "delete") and any(a[0] == EQUALS for a in getattr(self, part)):
+                raise ModelError(f"action {self.name}: an equality cannot be an effect ({part})")
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -184,13 +193,15 @@ class Domain:
     """A typed STRIPS domain.
 
     ``types`` lists ``(type, parent)`` pairs, parents first; ``None`` as parent means the
-    root type ``object``.
+    root type ``object``. ``constants`` are ``(name, type)`` pairs that schemas may name;
+    they are objects of every problem of the domain (a :class:`Problem` lists them too).
     """
 
     name: str
     types: tuple[tuple[str, str | None], ...]
     predicates: tuple[Predicate, ...]
     schemas: tuple[Schema, ...]
+    constants: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         check_name(self.name, "domain")
@@ -223,15 +234,21 @@ class Domain:
                 raise ModelError(f"domain {self.name}: {pred!r} is not a Predicate")
             claim(pred.name, "predicate")
             _check_params(pred.params, f"domain {self.name}: predicate {pred.name}", declared)
+        for item in self.constants:
+            if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[1], str)):
+                raise ModelError(f"domain {self.name}: constant entry {item!r} is not a (name, type) pair")
+            claim(check_name(item[0], f"domain {self.name}: constant"), "constant")
+            if item[1] != ROOT_TYPE and item[1] not in declared:
+                raise ModelError(f"domain {self.name}: constant {item[0]} has unknown type {item[1]!r}")
         for schema in self.schemas:
             if not isinstance(schema, Schema):
                 raise ModelError(f"domain {self.name}: {schema!r} is not a Schema")
             claim(schema.name, "action")
             _check_params(schema.params, f"domain {self.name}: action {schema.name}", declared)
-            env = dict(schema.params)
-            for part in ("pre", "add", "delete"):
+            env = {**dict(self.constants), **dict(schema.params)}
+            for part in ("pre", "neg", "add", "delete"):
                 for atom in sorted(getattr(schema, part)):
-                    self.check_atom(atom, env, f"action {schema.name}: {part}")
+                    self.check_atom(atom, env, f"action {schema.name}: {part}", part in ("pre", "neg"))
 
     # -- queries ------------------------------------------------------------------
 
@@ -264,11 +281,14 @@ class Domain:
         known = ", ".join(s.name for s in self.schemas) or "none"
         raise ModelError(f"domain {self.name} has no action {name!r} (actions: {known})")
 
-    def check_atom(self, atom: Atom, types_of: Mapping[str, str], where: str) -> None:
-        """Raise a :class:`ModelError` unless ``atom`` fits a predicate, given each argument's type."""
+    def check_atom(self, atom: Atom, types_of: Mapping[str, str], where: str, equality: bool = False) -> None:
+        """Raise a :class:`ModelError` unless ``atom`` fits a predicate, given each argument's type
+        (with ``equality``, ``("=", a, b)`` fits too)."""
         if not atom:
             raise ModelError(f"domain {self.name}: {where}: empty atom")
         by_name = {p.name: p for p in self.predicates}
+        if equality:
+            by_name[EQUALS] = Predicate("equals", (("?a", ROOT_TYPE), ("?b", ROOT_TYPE)))
         pred = by_name.get(atom[0])
         if pred is None:
             known = ", ".join(by_name) or "none"
@@ -300,8 +320,10 @@ class Domain:
 
 @dataclass(frozen=True)
 class Problem:
-    """Objects, initial state and goal (a conjunction of atoms) for the domain named ``domain``.
+    """Objects, initial state and goal for the domain named ``domain``.
 
+    The goal is a conjunction: the atoms of ``goal`` true, those of ``neg_goal`` false.
+    ``objects`` include the domain's constants (the PDDL problem file leaves them out).
     The records check what they can on their own (names, atoms over declared objects);
     :func:`check_problem` checks the problem against its :class:`Domain`.
     """
@@ -311,6 +333,7 @@ class Problem:
     objects: tuple[tuple[str, str], ...]
     init: frozenset[Atom]
     goal: frozenset[Atom]
+    neg_goal: frozenset[Atom] = frozenset()
 
     def __post_init__(self) -> None:
         check_name(self.name, "problem")
@@ -326,7 +349,7 @@ class Problem:
             if not isinstance(typ, str):
                 raise ModelError(f"problem {self.name}: object {obj} has type {typ!r}, not a type name")
             seen.add(obj)
-        for part in ("init", "goal"):
+        for part in ("init", "goal", "neg_goal"):
             for atom, arg in _unknown_arguments(getattr(self, part), f"problem {self.name}", part, seen):
                 raise ModelError(
                     f"problem {self.name}: {part} atom {atom_text(atom)} names {arg!r}, "
@@ -342,11 +365,15 @@ def check_problem(domain: Domain, problem: Problem) -> None:
     """Raise a :class:`ModelError` unless ``problem`` is a problem of ``domain``.
 
     Checks the domain name, that every object has a declared type (or the root ``object``,
-    as in an untyped domain) and no name shared with a type, predicate or action, and that
-    every init and goal atom fits its predicate.
+    as in an untyped domain) and no name shared with a type, predicate or action, that the
+    domain's constants are among the objects, and that every init and goal atom fits its predicate.
     """
     if problem.domain != domain.name:
         raise ModelError(f"problem {problem.name} is for domain {problem.domain!r}, not {domain.name!r}")
+    for constant, typ in domain.constants:
+        if problem.object_types.get(constant) != typ:
+            raise ModelError(f"problem {problem.name}: constant {constant} - {typ} of domain {domain.name} "
+                             "is not among its objects (or has another type)")
     types = dict(domain.types)
     taken = set(types) | {p.name for p in domain.predicates} | {s.name for s in domain.schemas}
     for obj, typ in problem.objects:
@@ -359,6 +386,6 @@ def check_problem(domain: Domain, problem: Problem) -> None:
                 f"of domain {domain.name}"
             )
     types_of = problem.object_types
-    for part in ("init", "goal"):
+    for part in ("init", "goal", "neg_goal"):
         for atom in sorted(getattr(problem, part)):
             domain.check_atom(atom, types_of, f"problem {problem.name}: {part}")

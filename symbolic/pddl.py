@@ -1,16 +1,15 @@
 """PDDL text from the model records (through the templates in ``pddl_templates``) and back.
 
 :func:`domain_text` / :func:`problem_text` fill the templates; :func:`write_pddl`
-writes both files atomically; :func:`read_pddl` reads the *files* with
-unified-planning's PDDL reader (what is on disk is what is planned) and
-:func:`to_model` turns the unified-planning problem back into :class:`Domain` and
-:class:`Problem` records, so a round trip can be compared field by field.
+writes both files atomically. Reading the files back (:func:`read_pddl`,
+:func:`read_model`, :func:`to_model`, in :mod:`symbolic.pddl_read`, and importable from
+here) gives the same records, so a round trip can be compared field by field.
 
-Things to know about unified-planning's reading of PDDL: it lower-cases everything,
-drops the ``?`` of variables (:func:`to_model` puts it back), forgets the domain
-name (the problem keeps only the problem name; :func:`read_model` recovers the
-domain name from the file) and, if any parameter is typed ``object``, declares an
-explicit ``object`` type above the root types (:func:`to_model` removes it again).
+The bridge's own models are typed STRIPS and fill the templates as they are. A model
+read from someone else's PDDL may also have constants, equalities and negative
+preconditions or goals: :func:`domain_text` then adds a ``(:constants ...)`` section
+before ``(:predicates`` and the requirements these need to the template's
+``(:requirements ...)``.
 """
 
 from __future__ import annotations
@@ -19,21 +18,16 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
 
 import pddl_templates
-from symbolic.model import (
-    ROOT_TYPE,
-    Atom,
-    Domain,
-    ModelError,
-    PddlError,
-    Predicate,
-    Problem,
-    Schema,
-    check_problem,
-)
+from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, PddlError, Problem, Schema, check_problem
+from symbolic.pddl_read import UNSUPPORTED, blank_comments, domain_name_of, read_model, read_pddl, read_task, to_model
 from vsl.io import atomic_write_texts
+
+__all__ = [
+    "PLACEHOLDERS", "UNSUPPORTED", "check_template", "domain_name_of", "domain_text", "problem_text", "read_model",
+    "read_pddl", "read_task", "to_model", "write_pddl",
+]
 
 PathLike = str | os.PathLike[str]
 
@@ -129,19 +123,19 @@ def _conjunction(atoms: Iterable[Atom], negated: Iterable[Atom] = ()) -> str:
     return "(and " + " ".join(parts) + ")" if parts else "(and)"
 
 
-def _types_block(domain: Domain) -> str:
-    """One line per run of consecutive types with the same parent, in declaration order."""
+def _grouped(pairs: Iterable[tuple[str, str | None]]) -> str:
+    """One line per run of consecutive names of the same type (parent, for types), in order: ``a b - t``."""
     lines: list[str] = []
     run: list[str] = []
-    parent: str | None = None
-    for typ, par in domain.types:
-        if run and par != parent:
-            lines.append(f"{' '.join(run)} - {parent or ROOT_TYPE}")
+    kind: str | None = None
+    for name, of in pairs:
+        if run and of != kind:
+            lines.append(f"{' '.join(run)} - {kind or ROOT_TYPE}")
             run = []
-        run.append(typ)
-        parent = par
+        run.append(name)
+        kind = of
     if run:
-        lines.append(f"{' '.join(run)} - {parent or ROOT_TYPE}")
+        lines.append(f"{' '.join(run)} - {kind or ROOT_TYPE}")
     return "\n".join(lines)
 
 
@@ -150,34 +144,65 @@ def _schema_text(schema: Schema) -> str:
         (
             f"(:action {schema.name}",
             f"  :parameters ({_typed(schema.params)})",
-            f"  :precondition {_conjunction(schema.pre)}",
+            f"  :precondition {_conjunction(schema.pre, schema.neg)}",
             f"  :effect {_conjunction(schema.add, schema.delete)})",
         )
     )
 
 
-def domain_text(domain: Domain, template: PathLike | None = None) -> str:
-    """The PDDL domain for ``domain``, filled into ``pddl_templates/domain.pddl`` (or ``template``)."""
+def _beyond_the_bridge(text: str, domain: Domain, negative_goals: bool, where: str) -> str:
+    """``text`` with the domain's constants and the requirements of its negations and equalities added."""
+    code = blank_comments(text)  # the same offsets as text, comments blanked
+    negated = [a for s in domain.schemas for a in s.neg]
+    needs = [":negative-preconditions"] if negative_goals or any(a[0] != EQUALS for a in negated) else []
+    needs += [":equality"] if any(a[0] == EQUALS for s in domain.schemas for a in s.pre | s.neg) else []
+    found = re.search(r"\(\s*:requirements\b[^()]*\)", code)
+    missing = [r for r in needs if found and r not in found[0].split()]
+    if found and missing:
+        text = text[: found.end() - 1].rstrip() + " " + " ".join(missing) + text[found.end() - 1 :]
+        code = blank_comments(text)
+    if not domain.constants:
+        return text
+    found = re.search(r"\(\s*:predicates\b", code)
+    if found is None:
+        raise PddlError(f"{where}: the domain has constants, but the template has no '(:predicates' to put them before")
+    start = text.rfind("\n", 0, found.start()) + 1
+    indent = text[start : found.start()]
+    if indent.strip():  # text before (:predicates on its line: the constants go on a line of their own
+        text, start, indent = text[: found.start()] + "\n" + text[found.start() :], found.start() + 1, ""
+    block = _grouped(domain.constants).replace("\n", "\n" + indent + "  ")
+    return text[:start] + f"{indent}(:constants\n{indent}  {block})\n" + text[start:]
+
+
+def domain_text(domain: Domain, template: PathLike | None = None, *, negative_goals: bool = False) -> str:
+    """The PDDL domain for ``domain``, filled into ``pddl_templates/domain.pddl`` (or ``template``).
+
+    ``negative_goals`` says that a problem of the domain has negative goals (they need a requirement).
+    """
     values = {
         "domain_name": domain.name,
-        "types": _types_block(domain),
+        "types": _grouped(domain.types),
         "predicates": "\n".join(f"({p.name}{' ' if p.params else ''}{_typed(p.params)})" for p in domain.predicates),
         "actions": "\n\n".join(_schema_text(s) for s in domain.schemas),
     }
-    return _fill("domain.pddl", values, template)
+    text = _fill("domain.pddl", values, template)
+    return _beyond_the_bridge(text, domain, negative_goals, str(template or "the domain template"))
 
 
-def problem_text(problem: Problem, template: PathLike | None = None) -> str:
+def problem_text(problem: Problem, template: PathLike | None = None, domain: Domain | None = None) -> str:
     """The PDDL problem for ``problem``, filled into ``pddl_templates/problem.pddl`` (or ``template``).
 
-    Objects are listed one per line in declaration order, atoms sorted.
+    Objects are listed one per line in declaration order, leaving out ``domain``'s constants
+    (the domain file declares them); atoms are sorted, negative goals after the positive ones.
     """
+    constants = set(domain.constants) if domain is not None else set()
+    goal = [_atom(a) for a in sorted(problem.goal)] + [f"(not {_atom(a)})" for a in sorted(problem.neg_goal)]
     values = {
         "problem_name": problem.name,
         "domain_name": problem.domain,
-        "objects": "\n".join(f"{o} - {t}" for o, t in problem.objects),
+        "objects": "\n".join(f"{o} - {t}" for o, t in problem.objects if (o, t) not in constants),
         "init": "\n".join(_atom(a) for a in sorted(problem.init)),
-        "goal": "\n".join(_atom(a) for a in sorted(problem.goal)),
+        "goal": "\n".join(goal),
     }
     return _fill("problem.pddl", values, template)
 
@@ -193,195 +218,8 @@ def write_pddl(
     """Write ``folder/domain.pddl`` and ``folder/problem.pddl`` together, atomically; return both paths."""
     check_problem(domain, problem)
     folder = Path(folder)
-    texts = (domain_text(domain, domain_template), problem_text(problem, problem_template))
+    texts = (domain_text(domain, domain_template, negative_goals=bool(problem.neg_goal)),
+             problem_text(problem, problem_template, domain))
     paths = (folder / "domain.pddl", folder / "problem.pddl")
     atomic_write_texts(dict(zip(paths, texts)))  # both or neither: never a new domain beside an old problem
     return paths
-
-
-# -- reading -------------------------------------------------------------------------
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
-
-
-def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
-    """Read the two PDDL files with unified-planning's ``PDDLReader``; return its ``Problem``.
-
-    A file that is missing or that unified-planning cannot parse raises
-    :class:`PddlError` naming the file and unified-planning's message on one line.
-    """
-    from unified_planning.io import PDDLReader
-
-    for path in (domain_path, problem_path):
-        if not Path(path).is_file():
-            raise PddlError(f"{path}: PDDL file is missing")
-    for path in (domain_path, problem_path):
-        _refuse_unsupported(Path(path))
-    named, defined = _problem_domain_of(problem_path), domain_name_of(domain_path)
-    if named is not None and named != defined:
-        raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines {defined!r}")
-    reader = PDDLReader()
-    try:
-        return reader.parse_problem(str(domain_path), str(problem_path))
-    except Exception as exc:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
-        culprit = problem_path
-        try:
-            PDDLReader().parse_problem(str(domain_path))
-        except Exception as domain_exc:
-            culprit, exc = domain_path, domain_exc
-        raise PddlError(f"{culprit}: unified-planning cannot read it: {_one_line(exc)}") from exc
-
-
-#: PDDL beyond STRIPS with typing that this project cannot plan or check, as (pattern, what it is).
-UNSUPPORTED = (
-    (r"\(\s*either\b", "'either' types"),
-    (r"\(\s*when\b", "conditional effects ('when')"),
-    (r":functions\b", "numeric fluents (':functions')"),
-    (r"\(\s*(increase|decrease|assign|scale-up|scale-down)\b", "numeric effects"),
-    (r":durative-action\b", "durative actions"),
-    (r":derived\b", "derived predicates"),
-    (r"\(\s*(forall|exists)\b", "quantified conditions ('forall', 'exists')"),
-    (r"\(\s*(or|imply)\b", "disjunctive conditions ('or', 'imply')"),
-    (r":(constraints|preferences)\b", "constraints and preferences"),
-)
-
-
-def _refuse_unsupported(path: Path) -> None:
-    """One line naming the first construct beyond typed STRIPS in ``path``, with its line."""
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError):
-        return  # the reader says what is wrong with the file
-    for number, line in enumerate(text.splitlines(), 1):
-        code = line.split(";", 1)[0].lower()
-        for pattern, what in UNSUPPORTED:
-            if re.search(pattern, code):
-                raise PddlError(f"{path}:{number}: {what} are not supported (only STRIPS, typed or untyped)")
-
-
-def domain_name_of(domain_path: PathLike) -> str:
-    """The name in ``(define (domain NAME) ...)`` of a PDDL domain file, lower-cased."""
-    try:
-        text = Path(domain_path).read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise PddlError(f"{domain_path}: not UTF-8 text (byte {e.start})") from None
-    except OSError as e:
-        raise PddlError(f"{domain_path}: cannot read it: {e.strerror}") from None
-    text = re.sub(r";[^\n]*", "", text)
-    match = re.search(r"\(\s*define\s*\(\s*domain\s+([^\s()]+)", text, re.IGNORECASE)
-    if match is None:
-        raise PddlError(f"{domain_path}: no '(define (domain NAME)' found")
-    return match[1].lower()
-
-
-def _problem_domain_of(problem_path: PathLike) -> str | None:
-    """The name in a problem file's ``(:domain NAME)``, lower-cased (None if it names none)."""
-    try:
-        text = Path(problem_path).read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError):
-        return None  # the reader says what is wrong with the file
-    match = re.search(r"\(\s*:domain\s+([^\s()]+)", re.sub(r";[^\n]*", "", text), re.IGNORECASE)
-    return match[1].lower() if match else None
-
-
-def read_model(domain_path: PathLike, problem_path: PathLike) -> tuple[Domain, Problem]:
-    """:func:`read_pddl` then :func:`to_model`, keeping the domain's name from the file."""
-    return to_model(read_pddl(domain_path, problem_path), domain_name=domain_name_of(domain_path))
-
-
-def _conjuncts(node: Any, where: str) -> list[Any]:
-    if node.is_and():
-        out: list[Any] = []
-        for arg in node.args:
-            out.extend(_conjuncts(arg, where))
-        return out
-    if node.is_true():
-        return []
-    if node.is_fluent_exp():
-        return [node]
-    raise ModelError(f"{where}: {node} is not a conjunction of atoms (only STRIPS is supported)")
-
-
-def _atom_of(node: Any, where: str, *, lifted: bool) -> Atom:
-    args: list[str] = []
-    for arg in node.args:
-        if lifted and arg.is_parameter_exp():
-            args.append("?" + arg.parameter().name)
-        elif not lifted and arg.is_object_exp():
-            args.append(arg.object().name)
-        else:
-            kind = "constant" if arg.is_object_exp() else "expression"
-            raise ModelError(f"{where}: {node} uses the {kind} {arg}; only parameters are supported")
-    return (node.fluent().name, *args)
-
-
-def _type_name(t: Any, where: str) -> str:
-    if not t.is_user_type():
-        raise ModelError(f"{where}: type {t} is not a PDDL object type")
-    return str(t.name)
-
-
-def to_model(up_problem: Any, domain_name: str | None = None) -> tuple[Domain, Problem]:
-    """Convert a unified-planning STRIPS problem with typing back into model records.
-
-    unified-planning does not keep the domain name; pass ``domain_name`` (or use
-    :func:`read_model`), otherwise ``<problem name>-domain`` is used. Anything beyond
-    typed STRIPS (numeric fluents, negative or disjunctive conditions, conditional
-    effects, constants in actions) is a :class:`ModelError`.
-    """
-    from unified_planning.model import InstantaneousAction
-
-    name = up_problem.name
-    types: list[tuple[str, str | None]] = []
-    for t in up_problem.user_types:
-        tname = _type_name(t, f"problem {name}")
-        if tname == ROOT_TYPE:
-            continue
-        father = t.father
-        parent = None if father is None or father.name == ROOT_TYPE else str(father.name)
-        types.append((tname, parent))
-    predicates: list[Predicate] = []
-    for fluent in up_problem.fluents:
-        where = f"predicate {fluent.name}"
-        if not fluent.type.is_bool_type():
-            raise ModelError(f"{where}: only boolean fluents (predicates) are supported")
-        params = tuple(("?" + p.name, _type_name(p.type, where)) for p in fluent.signature)
-        predicates.append(Predicate(fluent.name, params))
-    schemas: list[Schema] = []
-    for action in up_problem.actions:
-        where = f"action {action.name}"
-        if not isinstance(action, InstantaneousAction):
-            raise ModelError(f"{where}: only instantaneous actions are supported")
-        params = tuple(("?" + p.name, _type_name(p.type, where)) for p in action.parameters)
-        pre = frozenset(
-            _atom_of(n, where, lifted=True) for c in action.preconditions for n in _conjuncts(c, where)
-        )
-        add: set[Atom] = set()
-        delete: set[Atom] = set()
-        for effect in action.effects:
-            if effect.is_conditional() or not effect.is_assignment() or not effect.value.is_bool_constant():
-                raise ModelError(f"{where}: effect {effect} is not a plain add or delete")
-            atom = _atom_of(effect.fluent, where, lifted=True)
-            (add if effect.value.bool_constant_value() else delete).add(atom)
-        schemas.append(Schema(action.name, params, pre, frozenset(add), frozenset(delete)))
-    dname = domain_name if domain_name is not None else f"{name}-domain"
-    domain = Domain(dname, tuple(types), tuple(predicates), tuple(schemas))
-
-    objects = tuple((o.name, _type_name(o.type, f"object {o.name}")) for o in up_problem.all_objects)
-    init: set[Atom] = set()
-    for fexp, value in up_problem.explicit_initial_values.items():
-        if not value.is_bool_constant():
-            raise ModelError(f"problem {name}: initial value {fexp} := {value} is not true or false")
-        if value.bool_constant_value():
-            init.add(_atom_of(fexp, f"problem {name}: init", lifted=False))
-    goal = frozenset(
-        _atom_of(n, f"problem {name}: goal", lifted=False)
-        for g in up_problem.goals
-        for n in _conjuncts(g, f"problem {name}: goal")
-    )
-    problem = Problem(name, dname, objects, frozenset(init), goal)
-    check_problem(domain, problem)
-    return domain, problem

@@ -30,7 +30,7 @@ from typing import Any
 
 from symbolic import core
 from symbolic.model import Domain, PlanningError, PlanningTimeout, Problem, Unsolvable, atom_text
-from symbolic.pddl import domain_name_of, read_pddl, to_model, write_pddl
+from symbolic.pddl import read_pddl, read_task, to_model, write_pddl
 
 PlanStep = tuple[str, tuple[str, ...]]
 
@@ -266,6 +266,31 @@ def _up_verdict(up_problem: Any, steps: Sequence[PlanStep]) -> str | None:
     return f"unified-planning's validator rejects the plan: {why}"
 
 
+@dataclass(frozen=True)
+class Verdicts:
+    """Both checks of one plan: unified-planning's validator (``None``: it accepts the plan, else
+    why not) and :func:`symbolic.core.check_plan` on the model records."""
+
+    unified_planning: str | None
+    check_plan: core.PlanCheck
+
+    @property
+    def problems(self) -> list[str]:
+        """What is wrong with the plan, one entry per check that rejects it (empty if both accept it)."""
+        own = [] if self.check_plan.valid else [f"check_plan rejects the plan: {self.check_plan.reason}"]
+        return ([self.unified_planning] if self.unified_planning is not None else []) + own
+
+
+def _verdicts(task: PlanningTask, steps: Sequence[PlanStep]) -> Verdicts:
+    return Verdicts(_up_verdict(task.up_problem, steps), core.check_plan(task.domain, task.problem, steps))
+
+
+def validate(source: Source, steps: Sequence[PlanStep]) -> Verdicts:
+    """Check ``steps`` against ``source`` (as for :func:`plan`) with both validators, independently of any planner."""
+    with tempfile.TemporaryDirectory(prefix="vsl-validate-") as scratch:
+        return _verdicts(_task_of(source, scratch), tuple((name, tuple(args)) for name, args in steps))
+
+
 def unreachable_goals(domain: Domain, problem: Problem) -> frozenset[tuple[str, ...]]:
     """Goal facts not reachable even with delete lists ignored (they can never become true)."""
     reachable = core.relaxed_reachable(problem.init, core.ground(domain, problem))
@@ -292,9 +317,7 @@ def _task_of(source: Source, scratch: str) -> PlanningTask:
             paths = write_pddl(scratch, first, second)
             return PlanningTask(read_pddl(*paths), first, second)
         if isinstance(first, (str, os.PathLike)) and isinstance(second, (str, os.PathLike)):
-            up_problem = read_pddl(first, second)
-            domain, problem = to_model(up_problem, domain_name=domain_name_of(first))
-            return PlanningTask(up_problem, domain, problem)
+            return PlanningTask(*read_task(first, second))
     if hasattr(source, "actions") and hasattr(source, "initial_values"):
         domain, problem = to_model(source)
         return PlanningTask(source, domain, problem)
@@ -338,13 +361,7 @@ def plan(
     if outcome.status is PlanStatus.ERROR:
         return result(PlanStatus.ERROR, f"{planner} failed: {outcome.message or 'no details'}")
     steps = outcome.steps
-    problems = []
-    up_verdict = _up_verdict(task.up_problem, steps)
-    if up_verdict is not None:
-        problems.append(up_verdict)
-    check = core.check_plan(task.domain, task.problem, steps)
-    if not check.valid:
-        problems.append(f"check_plan rejects the plan: {check.reason}")
+    problems = _verdicts(task, steps).problems
     if problems:
         # the rejected plan is not returned: only its diagnosis
         return result(PlanStatus.ERROR, f"{planner} returned an invalid plan: " + "; ".join(problems))

@@ -232,7 +232,8 @@ def test_unparsable_domain_file_is_named(written):
     with pytest.raises(PddlError) as info:
         pddl.read_pddl(dom, prob)
     message = str(info.value)
-    assert message.startswith(f"{dom}: unified-planning cannot read it: ")
+    line = next(n for n, text in enumerate(dom.read_text().splitlines(), 1) if ":parameters ((" in text)
+    assert message.startswith(f"{dom}:{line}: unified-planning cannot read it: ")  # the line pyparsing stopped at
     assert "\n" not in message
     assert isinstance(info.value, VslError)
 
