@@ -98,10 +98,15 @@ def camera_image(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]
 def snapshot(spec: CameraSpec, rgb: np.ndarray, z: np.ndarray) -> Snapshot:
     """The frame of a colour image and depth buffer from ``spec``: depth in metres along the
     optical axis (0 where nothing was hit)."""
+    return Snapshot(rgb=rgb, depth=metric_depth(spec, z), intrinsics=spec.intrinsics())
+
+
+def metric_depth(spec: CameraSpec, z: np.ndarray) -> np.ndarray:
+    """Depth buffer values (any shape) as metres along the optical axis, 0 where nothing was hit."""
     n, f = spec.near, spec.far
     depth = (f * n / (f - (f - n) * z)).astype(np.float32)
     depth[z >= 1.0] = 0.0
-    return Snapshot(rgb=rgb, depth=depth, intrinsics=spec.intrinsics())
+    return depth
 
 
 def project(spec: CameraSpec, points: np.ndarray) -> np.ndarray:

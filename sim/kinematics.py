@@ -99,18 +99,14 @@ class PandaKinematics:
         if self._last_chain is not None and self._last_chain[0] == key:
             return self._last_chain[1]
         t = _EYE4
-        axes = np.empty((self.dof, 3))
-        points = np.empty((self.dof, 3))
+        frames = np.empty((self.dof, 3, 2))  # each joint's axis and origin
+        turns = np.array([[(c := math.cos(v)), -(s := math.sin(v)), s, c] for v in q.tolist()])
         for i, origin in enumerate(self._origins):
             t = t @ origin
-            axes[i] = t[:3, 2]
-            points[i] = t[:3, 3]
-            c, s = math.cos(q[i]), math.sin(q[i])
-            x, y = t[:3, 0], t[:3, 1]
-            x, y = c * x + s * y, -s * x + c * y
-            t[:3, 0] = x
-            t[:3, 1] = y
-        out = (t @ self._tip, axes, points)
+            frames[i] = t[:3, 2:]
+            # the joint's turn about its z axis: x, y <- c x + s y, -s x + c y
+            t[:3, :2] = t[:3, :1] * turns[i, :2] + t[:3, 1:2] * turns[i, 2:]
+        out = (t @ self._tip, frames[:, :, 0], frames[:, :, 1])
         self._last_chain = (key, out)
         return out
 
@@ -165,18 +161,14 @@ class PandaKinematics:
             return self._last_chain_many[1]
         n = len(q)
         t = np.broadcast_to(_EYE4, (n, 4, 4))
-        axes = np.empty((n, self.dof, 3))
-        points = np.empty((n, self.dof, 3))
+        frames = np.empty((n, self.dof, 3, 2))
         c, s = np.cos(q), np.sin(q)
+        cos_sin, sin_cos = np.stack([c, -s], axis=-1)[:, :, None, :], np.stack([s, c], axis=-1)[:, :, None, :]
         for i, origin in enumerate(self._origins):
             t = t @ origin
-            axes[:, i] = t[:, :3, 2]
-            points[:, i] = t[:, :3, 3]
-            x, y = t[:, :3, 0], t[:, :3, 1]
-            x, y = c[:, i, None] * x + s[:, i, None] * y, -s[:, i, None] * x + c[:, i, None] * y
-            t[:, :3, 0] = x
-            t[:, :3, 1] = y
-        out = (t @ self._tip, axes, points)
+            frames[:, i] = t[:, :3, 2:]
+            t[:, :3, :2] = t[:, :3, :1] * cos_sin[:, i] + t[:, :3, 1:2] * sin_cos[:, i]
+        out = (t @ self._tip, frames[..., 0], frames[..., 1])
         self._last_chain_many = (key, out)
         return out
 

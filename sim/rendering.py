@@ -28,7 +28,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import pybullet as p
 
-from sim.camera import CameraSpec, camera_image, snapshot
+from sim.camera import CameraSpec, camera_image, metric_depth, snapshot
 from vsl.world import Snapshot
 
 #: Static layers kept in this process, by what they show (each about 8 MB at 1280x960).
@@ -106,12 +106,13 @@ class LayeredCamera:
         return (self._static_key(spec),) + tuple((b, _pose_of(self.client, b), _joints_of(self.client, b))
                                                 for b in moving)
 
-    def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, ...]:
+        """The static layer's colours, depth buffer and depths in metres."""
         layer = _static_layers.get(key)
         if layer is None:
             with _Hidden(self.client, moving):
-                layer = camera_image(spec, self.client)
-            _static_layers[key] = layer
+                rgb, z = camera_image(spec, self.client)
+            layer = _static_layers[key] = (rgb, z, metric_depth(spec, z))
             while len(_static_layers) > STATIC_LAYERS_KEPT:
                 _static_layers.popitem(last=False)
         _static_layers.move_to_end(key)
@@ -125,12 +126,15 @@ class LayeredCamera:
         static = [body for body, _ in self.static]
         snap = None
         if not (moving and static and max(static) > min(moving)):
-            rgb_s, z_s = self._static_layer(spec, state[0], moving)
+            rgb_s, z_s, depth_s = self._static_layer(spec, state[0], moving)
             with _Hidden(self.client, static):
                 rgb_m, z_m = camera_image(spec, self.client)
             if not _ambiguous(rgb_s, z_s, rgb_m, z_m):
                 nearer = z_m < z_s
-                snap = snapshot(spec, np.where(nearer[:, :, None], rgb_m, rgb_s), np.where(nearer, z_m, z_s))
+                rgb, depth = rgb_s.copy(), depth_s.copy()
+                rgb[nearer] = rgb_m[nearer]
+                depth[nearer] = metric_depth(spec, z_m[nearer])  # (pixel by pixel: as of the whole buffer)
+                snap = Snapshot(rgb, depth, spec.intrinsics())
         if snap is None:
             snap = snapshot(spec, *camera_image(spec, self.client))
         self._last = (state, snap)
