@@ -10,8 +10,10 @@ blending, no transparency), so each pixel shows the nearest fragment of all bodi
 is the nearer of the two layers' nearest fragments; where the layers' depths tie and their
 colours differ, which fragment won is not known here, and that frame (about one in ten,
 for a pixel or two) is rendered whole. A body is left out of a layer by giving it zero
-alpha, which the renderer skips, and is put back exactly as it was. And a frame of a world
-in which nothing has moved since the last one is that frame again, not a new render.
+alpha, which the renderer skips, and is put back exactly as it was; a moving body that
+provably projects off the image (the arm at rest) is left out of the moving layer too. And a
+frame of a world in which nothing has moved since the last one is that frame again, not a
+new render.
 
 The static layer is kept by what it shows (the camera, and each static body's mesh, texture
 and pose), so the demonstration's world and the reproduction's share it when their tables
@@ -28,7 +30,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import pybullet as p
 
-from sim.camera import CameraSpec, camera_image, metric_depth, snapshot
+from sim.camera import CameraSpec, camera_image, metric_depth, project, snapshot
 from vsl.world import Snapshot
 
 #: Static layers kept in this process, by what they show (each about 8 MB at 1280x960).
@@ -127,7 +129,8 @@ class LayeredCamera:
         snap = None
         if not (moving and static and max(static) > min(moving)):
             rgb_s, z_s, depth_s = self._static_layer(spec, state[0], moving)
-            with _Hidden(self.client, static):
+            unseen = [b for b in moving if out_of_view(self.client, b, spec)]  # (the arm at rest, parked objects)
+            with _Hidden(self.client, static + unseen):
                 rgb_m, z_m = camera_image(spec, self.client)
             if not _ambiguous(rgb_s, z_s, rgb_m, z_m):
                 nearer = z_m < z_s
@@ -151,6 +154,63 @@ def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.nd
     """
     ys, xs = np.nonzero(z_m == z_s)
     return bool(len(ys)) and bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
+
+
+#: A body counts as out of view when each of its meshes' boxes projects this many pixels off the image.
+OUT_OF_VIEW_MARGIN_PX = 8.0
+_mesh_boxes: dict[str, np.ndarray | None] = {}
+
+
+def _mesh_box(path: str) -> np.ndarray | None:
+    """The 8 corners of the box around an OBJ file's vertices (None if it cannot be read)."""
+    if path not in _mesh_boxes:
+        try:
+            with open(path, encoding="utf-8", errors="replace") as f:
+                v = np.array([line.split()[1:4] for line in f if line.startswith("v ")], dtype=float)
+        except (OSError, ValueError):
+            v = np.empty((0, 3))
+        if len(v) == 0:
+            _mesh_boxes[path] = None
+        else:
+            lo, hi = v.min(0), v.max(0)
+            _mesh_boxes[path] = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                          for z in (lo[2], hi[2])])
+    return _mesh_boxes[path]
+
+
+def out_of_view(client: int, body: int, spec: CameraSpec) -> bool:
+    """Whether the camera provably sees nothing of ``body``: for every visual shape (each a mesh),
+    the corners of the box around it lie in front of the camera and all beyond one edge of the
+    image, by a margin. The mesh lies in the box and the projection keeps it inside the corners'
+    hull, so every triangle of it falls off the image and the renderer draws no pixel of it."""
+    shapes = p.getVisualShapeData(body, physicsClientId=client)
+    if not shapes:
+        return False
+    eye = spec.eye
+    fwd = np.asarray(spec.target, float) - eye
+    fwd /= np.linalg.norm(fwd)
+    for shape in shapes:
+        link, geometry, scale, path = shape[1], shape[2], np.asarray(shape[3], float), shape[4]
+        box = _mesh_box(path.decode() if isinstance(path, bytes) else str(path)) if geometry == p.GEOM_MESH else None
+        if box is None:
+            return False
+        if link == -1:
+            com_pos, com_orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
+            inertial = p.getDynamicsInfo(body, -1, physicsClientId=client)[3:5]
+            frame = p.multiplyTransforms(com_pos, com_orn, *p.invertTransform(*inertial))
+        else:
+            state = p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=client)
+            frame = (state[4], state[5])
+        pos, orn = p.multiplyTransforms(*frame, shape[5], shape[6])
+        rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        corners = (box * scale) @ rot.T + np.asarray(pos)
+        if np.any((corners - eye) @ fwd <= spec.near * 1.5):
+            return False
+        u, v = project(spec, corners).T
+        m = OUT_OF_VIEW_MARGIN_PX
+        if not (np.all(u < -m) or np.all(v < -m) or np.all(u > spec.width - 1 + m) or np.all(v > spec.height - 1 + m)):
+            return False
+    return True
 
 
 def _copy(snap: Snapshot) -> Snapshot:

@@ -8,7 +8,7 @@ import pybullet as p
 import pytest
 
 import sim.rendering as rendering
-from sim.camera import render
+from sim.camera import project, render
 from sim.world import SimWorld
 from vsl.geometry import Pose
 
@@ -89,3 +89,55 @@ def test_the_bodies_a_layer_leaves_out_look_as_before(hanoi_task, counted):
                  for b in range(p.getNumBodies(physicsClientId=world.client))]
         assert before == after
         assert _same(full, render(world.scene.camera, world.client))
+
+
+def _link_boxes(world: SimWorld) -> list[tuple[float, float, float, float]]:
+    """Each arm link's mesh box as projected into the image (the rectangle around its corners)."""
+    c, body, spec = world.client, world.robot.body, world.scene.camera
+    out = []
+    for shape in p.getVisualShapeData(body, physicsClientId=c):
+        link, box = shape[1], rendering._mesh_box(shape[4].decode())
+        if link == -1:
+            com = p.getBasePositionAndOrientation(body, physicsClientId=c)
+            frame = p.multiplyTransforms(*com, *p.invertTransform(*p.getDynamicsInfo(body, -1, physicsClientId=c)[3:5]))
+        else:
+            state = p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=c)
+            frame = (state[4], state[5])
+        pos, orn = p.multiplyTransforms(*frame, shape[5], shape[6])
+        rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        uv = project(spec, box @ rot.T + np.asarray(pos))
+        out.append((uv[:, 0].min(), uv[:, 0].max(), uv[:, 1].min(), uv[:, 1].max()))
+    return out
+
+
+def test_what_is_out_of_view_draws_no_pixel_and_the_arm_is_where_its_boxes_say(hanoi_task):
+    with SimWorld.create(hanoi_task, with_robot=True) as world:
+        c, arm, spec = world.client, world.robot.body, world.scene.camera
+        others = [b for b in range(p.getNumBodies(physicsClientId=c)) if b != arm]
+        assert rendering.out_of_view(c, arm, spec)  # at rest, behind the bottom edge of the image
+        rng = np.random.default_rng(2)
+        seen = unseen = 0
+        for k in range(24):
+            if k % 2:
+                q = rng.uniform(world.robot.kinematics.lower, world.robot.kinematics.upper)
+            else:
+                q = world.robot.configuration_for(Pose(float(rng.uniform(-0.25, 0.25)), float(rng.uniform(-0.15, 0.2)),
+                                                       float(rng.uniform(0.02, 0.3)), float(rng.uniform(-3, 3))))
+                if q is None:
+                    continue
+            for j, v in enumerate(q):
+                p.resetJointState(arm, j, v, physicsClientId=c)
+            with rendering._Hidden(c, others):
+                _, z = rendering.camera_image(spec, c)
+            ys, xs = np.nonzero(z < z.max())
+            if rendering.out_of_view(c, arm, spec):
+                unseen += 1
+                assert len(xs) == 0, f"configuration {k}: out of view, yet {len(xs)} pixels"
+            else:
+                seen += 1
+            # every pixel of the arm lies in the boxes the test projects (so their frames are right)
+            inside = np.zeros(len(xs), bool)
+            for u0, u1, v0, v1 in _link_boxes(world):
+                inside |= (xs >= u0) & (xs <= u1) & (ys >= v0) & (ys <= v1)
+            assert inside.all(), f"configuration {k}"
+        assert seen and unseen
