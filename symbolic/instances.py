@@ -4,18 +4,23 @@ Operations are chained into object instances (:func:`track`): an operation that 
 where an earlier one placed moves the same object. Instances and the landmarks of
 :func:`vsl.landmarks.detect_landmarks` are typed by appearance (:func:`typed_instances`):
 two that match each other's features and colour and have the same size share a type, as
-the three roofs do; distinct ones get their own. A type is named by colour and shape
-(``blue-bars``), an instance after its type (``blue-bar``, or ``roof1``, ``roof2`` ... for
-look-alikes).
+the three roofs do; distinct ones get their own. Moved objects must look alike over their
+whole top face too (:func:`vsl.faces.face_likeness`), about as alike as each looks to
+itself before and after the tutor moved it: cards of one size and one frame share the
+frame's features whatever is printed inside. Each instance says why it has its type
+(``Instance.typing``). A type is named by colour and shape (``blue-bars``), an instance
+after its type (``blue-bar``, or ``roof1``, ``roof2`` ... for look-alikes).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
+from vsl.faces import FaceLikeness, face_likeness, moved
 from vsl.homography import apply
 from vsl.landmarks import Landmark
 from vsl.footprints import Footprint
@@ -44,6 +49,7 @@ class Instance:
     observation_yaw: float = 0.0  # its frame angle where its observation was taken
     polygon: np.ndarray | None = None  # its footprint there (table metres)
     top: float = 0.0  # the height of its top there
+    typing: str = ""  # why it has its type: what it looked like, or unlike
 
 
 @dataclass
@@ -53,6 +59,7 @@ class Track:
     first: LearnedOperation
     poses: list[Footprint]
     operations: list[LearnedOperation] = field(default_factory=list)
+    placed_view: TopView | None = None  # the view right after its first operation (the object at its place)
 
 
 def track(learned: LearnedTask, tol: Tolerances) -> list[Track]:
@@ -66,12 +73,21 @@ def track(learned: LearnedTask, tol: Tolerances) -> list[Track]:
                     abs(last.top - op.pick.top) < tol.same_height:
                 here = t
         if here is None:
-            here = Track(op, [op.pick])
+            here = Track(op, [op.pick], placed_view=_post_view(learned, op))
             tracks.append(here)
         yaw = here.poses[-1].yaw if len(here.poses) > 1 else op.pick.yaw
         here.poses.append(Footprint(op.place.centre, yaw + op.rotation, op.place.size, op.place.top, op.place.polygon))
         here.operations.append(op)
     return tracks
+
+
+def _post_view(learned: LearnedTask, op: LearnedOperation) -> TopView | None:
+    """The view after ``op``: the views are each operation's pre-action view (unless it is the
+    previous one's post-action view) followed by its post-action view."""
+    for k, v in enumerate(learned.views[:-1]):
+        if v is op.pre_observation.view:
+            return learned.views[k + 1]
+    return None
 
 
 def colour_name(view: TopView, polygon_xy: np.ndarray) -> str:
@@ -103,42 +119,83 @@ class _Entry:
     operations: tuple[int, ...]
     polygon: np.ndarray
     top: float
+    itself: FaceLikeness | None = None  # how alike it looks to itself after it was moved (objects)
 
 
-def _entries(landmarks: list[Landmark], tracks: list[Track]) -> list[_Entry]:
+def _self_likeness(t: Track, match: MatchParams, tol: Tolerances) -> FaceLikeness | None:
+    """How alike the object looks to itself: its face before its first operation against the view
+    right after it, through the transform that finds it there (as another object is compared)."""
+    op = t.first
+    if t.placed_view is None or op.pick.polygon is None or op.place.polygon is None:
+        return None
+    found = [c for c in find_all(t.placed_view, op.pre_observation, match)
+             if np.linalg.norm(apply(c.transform, op.pick.centre) - op.place.centre) < tol.same_place]
+    motion = found[0].transform if found else moved(op.pick.centre, op.place.centre, op.rotation)
+    return face_likeness(op.pre_observation.view, op.pick.polygon, op.pick.top, t.placed_view, op.place.polygon,
+                         motion, op.place.top)
+
+
+def _entries(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, tol: Tolerances) -> list[_Entry]:
     out = [_Entry("landmark", lm.observation, lm.size, max(lm.top, 0.001), colour_name(lm.observation.view, lm.polygon),
                   lm.yaw, (), lm.polygon, lm.top) for lm in landmarks]
     for t in tracks:
         op = t.first
         out.append(_Entry("object", op.pre_observation, op.pick.size, op.thickness,
                           colour_name(op.pre_observation.view, op.pick.polygon), op.pick.yaw,
-                          tuple(o.index for o in t.operations), op.pick.polygon, op.pick.top))
+                          tuple(o.index for o in t.operations), op.pick.polygon, op.pick.top, _self_likeness(t, match, tol)))
     return out
 
 
-def _same_look(a: _Entry, b: _Entry, match: MatchParams, size_tol: float, tol: Tolerances) -> bool:
-    """Whether ``a`` is found in ``b``'s view right where ``b`` is, and both have one size."""
+def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, size_tol: float,
+               tol: Tolerances) -> tuple[bool, str]:
+    """Whether ``a`` is found in ``b``'s view right where ``b`` is, both have one size, and (for
+    moved objects) their whole faces look about as alike as each looks to itself; and why."""
     if abs(a.size[0] - b.size[0]) > size_tol or abs(a.size[1] - b.size[1]) > size_tol:
-        return False
-    return any(np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place
-               for c in find_all(b.observation.view, a.observation, match))
+        return False, "another size"
+    near = [c for c in find_all(b.observation.view, a.observation, match)
+            if np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place]
+    if not near:
+        return False, "its features are not found there"
+    if a.kind != "object":
+        return True, "its features and colour are found there"
+    likes = [face_likeness(a.observation.view, a.polygon, a.top, b.observation.view, b.polygon, c.transform, b.top)
+             for c in near]
+    best = max(likes, key=lambda f: f.share)
+    selves = [e.itself for e in (a, b) if e.itself is not None and e.itself.features]
+    if best.features < typing.face_features or not selves:
+        return best.chroma <= match.max_chroma, f"too plain to tell apart by pattern; colour difference {best.chroma:.0f}"
+    itself = min(f.share for f in selves)
+    why = (f"{100 * best.share:.0f} % of the features of both faces match each other in place ({100 * itself:.0f} % "
+           f"with itself after it was moved), colour difference {best.chroma:.0f}")
+    return best.share >= typing.face_ratio * itself and best.chroma <= match.max_chroma, why
 
 
-def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams, tol: Tolerances) -> tuple[list[int], list[int]]:
-    """Each entry's type number, and the representative entry of each type."""
+def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams,
+           tol: Tolerances) -> tuple[list[int], list[int], list[str]]:
+    """Each entry's type number, the representative entry of each type, and why each entry has its type."""
     type_of: list[int] = []
     reps: list[int] = []
+    why: list[str] = []
     for k, e in enumerate(entries):
         size_tol = typing.object_size_tol if e.kind == "object" else typing.landmark_size_tol
+        unlike = []
         for r in reps:
             f = entries[r]
-            if f.kind == e.kind and (_same_look(e, f, match, size_tol, tol) or _same_look(f, e, match, size_tol, tol)):
+            if f.kind != e.kind:
+                continue
+            same, reason = _same_look(e, f, match, typing, size_tol, tol)
+            if not same:
+                same, reason = _same_look(f, e, match, typing, size_tol, tol)
+            if same:
                 type_of.append(type_of[r])
+                why.append(f"looks like #{r}: {reason}")
                 break
+            unlike.append(f"#{r}: {reason}")
         else:
             type_of.append(len(reps))
             reps.append(k)
-    return type_of, reps
+            why.append("unlike " + "; ".join(unlike) if unlike else "the first of its kind")
+    return type_of, reps, why
 
 
 def _type_name(e: _Entry, typing: TypingParams) -> str:
@@ -152,8 +209,8 @@ def _type_name(e: _Entry, typing: TypingParams) -> str:
 def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, typing: TypingParams,
                     tol: Tolerances) -> list[Instance]:
     """The landmarks, then the moved objects, as typed and named instances (see the module docstring)."""
-    entries = _entries(landmarks, tracks)
-    type_of, reps = _group(entries, match, typing, tol)
+    entries = _entries(landmarks, tracks, match, tol)
+    type_of, reps, why = _group(entries, match, typing, tol)
     type_names: list[str] = []
     for r in reps:
         base = _type_name(entries[r], typing)
@@ -163,14 +220,17 @@ def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: Match
         type_names.append(name + "s")  # a type is plural: the blue-bar is one of the blue-bars
     counts = {t: type_of.count(k) for k, t in enumerate(type_names)}
     seen: dict[str, int] = {}
-    out = []
-    for e, t in zip(entries, type_of):
+    names = []
+    for t in type_of:
         tname = type_names[t]
         seen[tname] = seen.get(tname, 0) + 1
-        name = tname[:-1] if counts[tname] == 1 else f"{tname[:-1]}{seen[tname]}"
-        out.append(Instance(name, tname, e.kind, e.observation, e.size, e.thickness, e.operations,
-                            observation_yaw=e.yaw, polygon=e.polygon, top=e.top))
-    return out
+        names.append(tname[:-1] if counts[tname] == 1 else f"{tname[:-1]}{seen[tname]}")
+    # "#k" in the reasons becomes the name of entry k
+    pattern = re.compile(r"#(\d+)")
+    return [Instance(name, type_names[t], e.kind, e.observation, e.size, e.thickness, e.operations,
+                     observation_yaw=e.yaw, polygon=e.polygon, top=e.top,
+                     typing=pattern.sub(lambda m: names[int(m.group(1))], reason))
+            for e, t, name, reason in zip(entries, type_of, names, why)]
 
 
 __all__ = ["COLOURS", "Instance", "Track", "colour_name", "track", "typed_instances"]

@@ -121,8 +121,10 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
         yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2
         size = (max(w, h) / 1000.0, min(w, h) / 1000.0)
         core = features_in(view, region & ~hidden)
+        # the landmark is compared on what does not come and go: not where something stood on it,
+        # nor, around it, where the tutor picked or placed
         obs = Observation(0, "pre", view, np.array(rect[0], float) / 1000.0, top, max(size), max(size) * params.frame_margin,
-                          core, exclude=hidden)
+                          core, exclude=hidden | (touched & ~region))
         found.append(Landmark(0, outline, np.array(rect[0], float) / 1000.0, yaw, size, top, obs))
     found.sort(key=lambda lm: -lm.area)
     return [Landmark(k + 1, lm.polygon, lm.centre, lm.yaw, lm.size, lm.top, lm.observation)

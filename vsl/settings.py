@@ -55,6 +55,9 @@ class TypingParams:
     landmark_size_tol: float = 0.015  # ... two landmarks of one type
     pad_length: float = 0.11  # a landmark at least this long is a "pad", else a "marker" (m)
     bar_aspect: float = 1.35  # an object this many times longer than wide is a "bar", else a "block"
+    face_ratio: float = 0.6  # two moved objects are look-alikes if the features of their faces match each other in
+    #                          place at least this share as often as each face's match itself after it was moved
+    face_features: int = 8  # faces with fewer features than this are too plain to tell apart by pattern
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,51 @@
+"""Photo-like demonstrations from tests/photos.py, outside the simulator: distinct cards of one
+size and one style, a perspective camera, changing light, blur, noise and a lens."""
+
+import numpy as np
+import pytest
+
+from photos import BARREL, card_demonstration, score_set
+from vsl.change import match_exposure
+
+
+@pytest.mark.parametrize("seed,lens", [(0, None), (3, BARREL)], ids=["pinhole", "barrel-lens"])
+def test_distinct_cards_of_one_size_are_learned_typed_apart_and_planned_for(tmp_path, seed, lens):
+    r = score_set(tmp_path / "set", seed, 4, distortion=lens)
+    assert r["worst_mm"] <= 5.0 and r["worst_deg"] <= 3.0, r
+    assert r["objects"] == r["types"] == 4, r  # four cards, four types: none taken for another
+    assert r["solved"] == "SOLVED" and r["plan"] == r["remaining"], r  # the moves that remain, no more
+
+
+@pytest.mark.slow
+def test_twenty_generated_sets():
+    from photos import main
+
+    assert main(["--sets", "20"]) == 0
+
+
+def test_the_typing_says_why_cards_are_told_apart(tmp_path):
+    import vsl
+    from symbolic.learn import build_model
+
+    card_demonstration(tmp_path / "set", 0)
+    model = build_model(vsl.learn_folder(tmp_path / "set"))
+    reasons = [i.typing for i in model.instances if i.kind == "object"]
+    assert reasons[0] == "the first of its kind"
+    assert all(r.startswith("unlike ") for r in reasons[1:]), reasons
+    assert any("% of the features of both faces match each other in place" in r for r in reasons[1:]), reasons
+
+
+def test_exposure_is_matched_before_subtraction():
+    rng = np.random.default_rng(0)
+    ref = np.clip(rng.normal(150, 30, (200, 300, 3)), 0, 255).astype(np.uint8)
+    yy, xx = np.mgrid[0:200, 0:300]
+    gain = 0.9 * (1 + 0.08 * (xx / 299 - 0.5) - 0.05 * (yy / 199 - 0.5))
+    darker = np.clip(ref * gain[:, :, None], 0, 255).astype(np.uint8)
+    darker[50:90, 100:160] = 255  # something that changed: left out of the fit
+    back = match_exposure(ref, darker, np.ones((200, 300), bool))
+    same = np.ones((200, 300), bool)
+    same[50:90, 100:160] = False
+    assert np.abs(back.astype(int) - ref.astype(int))[same].mean() < 1.5
+    assert np.abs(darker.astype(int) - ref.astype(int))[same].mean() > 10
+    # an image as bright as the reference is left alone
+    assert match_exposure(ref, ref, same) is ref
