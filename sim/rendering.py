@@ -33,7 +33,7 @@ import pybullet as p
 from sim.camera import CameraSpec, camera_image, metric_depth, project, snapshot
 from vsl.world import Snapshot
 
-#: Static layers kept in this process, by what they show (each about 8 MB at 1280x960).
+#: Static layers kept in this process, by what they show (each about 13 MB at 1280x960).
 STATIC_LAYERS_KEPT = 4
 _static_layers: OrderedDict = OrderedDict()
 
@@ -89,11 +89,14 @@ class _Hidden:
 class LayeredCamera:
     """Renders ``spec``'s images of PyBullet ``client``; ``static`` gives, for each body that
     only the tutor ever moves (in the order they were created), its id and a digest of how it
-    looks. Every other body of the client is moving."""
+    looks, the first ``fixed`` of them never moved at all (the table, the fiducials: their layer
+    is kept apart, so that a world whose landmarks lie elsewhere renders only its landmarks
+    anew). Every other body of the client is moving."""
 
-    def __init__(self, client: int, static: Sequence[tuple[int, str]]):
+    def __init__(self, client: int, static: Sequence[tuple[int, str]], fixed: int = 0):
         self.client = client
         self.static = list(static)
+        self.fixed = fixed
         self._last: tuple | None = None  # (state, snapshot) of the last frame
 
     def _moving(self) -> list[int]:
@@ -101,24 +104,48 @@ class LayeredCamera:
         ids = (p.getBodyUniqueId(i, physicsClientId=self.client) for i in range(p.getNumBodies(physicsClientId=self.client)))
         return [b for b in ids if b not in static]
 
-    def _static_key(self, spec: CameraSpec) -> tuple:
-        return (spec,) + tuple((digest, _pose_of(self.client, body)) for body, digest in self.static)
+    def _static_key(self, spec: CameraSpec, bodies: Sequence[tuple[int, str]] | None = None) -> tuple:
+        return (spec,) + tuple((digest, _pose_of(self.client, body)) for body, digest in
+                               (self.static if bodies is None else bodies))
 
     def _state(self, spec: CameraSpec, moving: list[int]) -> tuple:
         return (self._static_key(spec),) + tuple((b, _pose_of(self.client, b), _joints_of(self.client, b))
                                                 for b in moving)
 
-    def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, ...]:
-        """The static layer's colours, depth buffer and depths in metres."""
+    def _layer(self, spec: CameraSpec, key: tuple, shown: Sequence[int]) -> tuple[np.ndarray, ...]:
+        """The colours, depth buffer and depths in metres of the bodies ``shown`` alone (kept by ``key``)."""
         layer = _static_layers.get(key)
         if layer is None:
-            with _Hidden(self.client, moving):
+            shown_ids = set(shown)
+            with _Hidden(self.client, [b for b in self._all() if b not in shown_ids]):
                 rgb, z = camera_image(spec, self.client)
-            layer = _static_layers[key] = (rgb, z, metric_depth(spec, z))
-            while len(_static_layers) > STATIC_LAYERS_KEPT:
-                _static_layers.popitem(last=False)
+            layer = _keep(key, (rgb, z, metric_depth(spec, z)))
         _static_layers.move_to_end(key)
         return layer
+
+    def _all(self) -> list[int]:
+        return [p.getBodyUniqueId(i, physicsClientId=self.client) for i in range(p.getNumBodies(physicsClientId=self.client))]
+
+    def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, ...]:
+        """The static layer's colours, depth buffer and depths in metres: the fixed bodies' layer
+        (kept) with the landmarks' composited over it, or, where those tie, rendered whole."""
+        layer = _static_layers.get(key)
+        if layer is not None:
+            _static_layers.move_to_end(key)
+            return layer
+        ids = [body for body, _ in self.static]
+        fixed, landmarks = ids[: self.fixed], ids[self.fixed:]
+        if fixed and landmarks and max(fixed) < min(landmarks):
+            rgb_f, z_f, depth_f = self._layer(spec, self._static_key(spec, self.static[: self.fixed]), fixed)
+            with _Hidden(self.client, fixed + moving):
+                rgb_l, z_l = camera_image(spec, self.client)
+            if not _ambiguous(rgb_f, z_f, rgb_l, z_l):
+                nearer = z_l < z_f
+                rgb, z, depth = rgb_f.copy(), z_f.copy(), depth_f.copy()
+                rgb[nearer], z[nearer] = rgb_l[nearer], z_l[nearer]
+                depth[nearer] = metric_depth(spec, z_l[nearer])
+                return _keep(key, (rgb, z, depth))
+        return self._layer(spec, key, ids)
 
     def render(self, spec: CameraSpec) -> Snapshot:
         moving = self._moving()
@@ -142,6 +169,13 @@ class LayeredCamera:
             snap = snapshot(spec, *camera_image(spec, self.client))
         self._last = (state, snap)
         return _copy(snap)
+
+
+def _keep(key: tuple, layer: tuple) -> tuple:
+    _static_layers[key] = layer
+    while len(_static_layers) > STATIC_LAYERS_KEPT:
+        _static_layers.popitem(last=False)
+    return layer
 
 
 def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.ndarray) -> bool:

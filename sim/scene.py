@@ -253,10 +253,11 @@ class Scene:
     def observe(self) -> Snapshot:
         """The camera's image (:mod:`sim.rendering`: the same pixels as one full render, for less)."""
         if self._camera is None:
-            # the table, the fiducials and the landmarks move only when the tutor moves them
-            static = [(self.table, self._table_look)] + [(b.id, b.look) for b in self.bodies.values()
-                                                         if b.kind in ("fiducial", "landmark")]
-            self._camera = LayeredCamera(self.client, static)
+            # the table and the fiducials never move, the landmarks only when the tutor moves them
+            fixed = [(self.table, self._table_look)] + [(b.id, b.look) for b in self.bodies.values()
+                                                        if b.kind == "fiducial"]
+            landmarks = [(b.id, b.look) for b in self.bodies.values() if b.kind == "landmark"]
+            self._camera = LayeredCamera(self.client, fixed + landmarks, fixed=len(fixed))
         return self._camera.render(self.camera)
 
     def save(self) -> int:

@@ -74,7 +74,11 @@ def test_worlds_whose_tables_look_the_same_share_the_static_layer(hanoi_task, co
             frames.append(world.observe())
             assert _same(frames[-1], render(world.scene.camera, world.client))
     assert _same(frames[0], frames[1])
-    assert len(counted) == 3  # one static layer, two moving layers
+    assert len(counted) == 4  # the table's and fiducials' layer, the landmarks' layer, two moving layers
+    with SimWorld.create(hanoi_task, with_robot=False) as world:
+        world.lay_out_reproduction(np.random.default_rng(0))  # the bases elsewhere: only they are rendered anew
+        assert _same(world.observe(), render(world.scene.camera, world.client))
+    assert len(counted) <= 4 + 2 + 1  # (+1: landmark and table layers that tie are rendered whole)
 
 
 def test_the_bodies_a_layer_leaves_out_look_as_before(hanoi_task, counted):
