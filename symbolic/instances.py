@@ -26,6 +26,7 @@ from vsl.landmarks import Landmark
 from vsl.footprints import Footprint
 from vsl.learning import LearnedOperation, LearnedTask, Observation
 from vsl.matching import MatchParams, find_all
+from vsl.overlay import post_view
 from vsl.settings import TypingParams
 from vsl.tolerances import Tolerances
 from vsl.view import TopView
@@ -82,12 +83,10 @@ def track(learned: LearnedTask, tol: Tolerances) -> list[Track]:
 
 
 def _post_view(learned: LearnedTask, op: LearnedOperation) -> TopView | None:
-    """The view after ``op``: the views are each operation's pre-action view (unless it is the
-    previous one's post-action view) followed by its post-action view."""
-    for k, v in enumerate(learned.views[:-1]):
-        if v is op.pre_observation.view:
-            return learned.views[k + 1]
-    return None
+    try:
+        return post_view(learned, op)
+    except ValueError:
+        return None
 
 
 def colour_name(view: TopView, polygon_xy: np.ndarray) -> str:
@@ -233,4 +232,17 @@ def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: Match
             for e, t, name, reason in zip(entries, type_of, names, why)]
 
 
-__all__ = ["COLOURS", "Instance", "Track", "colour_name", "track", "typed_instances"]
+def typing_report(learned: LearnedTask, settings=None) -> list[dict]:
+    """The moved objects of ``learned`` as the symbolic model will name and type them, each with
+    why it has its type (what ``vsl learn`` prints)."""
+    from vsl.landmarks import detect_landmarks
+    from vsl.settings import Settings
+
+    s = settings if settings is not None else Settings()
+    landmarks = detect_landmarks(learned, learned.fiducial_points, s.landmarks)
+    instances = typed_instances(landmarks, track(learned, s.tolerances), s.match, s.typing, s.tolerances)
+    return [{"name": i.name, "type": i.type, "operations": list(i.operations), "why": i.typing}
+            for i in instances if i.kind == "object"]
+
+
+__all__ = ["COLOURS", "Instance", "Track", "colour_name", "track", "typed_instances", "typing_report"]

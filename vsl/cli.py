@@ -86,8 +86,11 @@ def cmd_learn(args: argparse.Namespace) -> int:
         write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     for warning in learned.warnings:
         print(f"vsl: warning: {args.demo}: {warning}", file=sys.stderr)
+    from symbolic.instances import typing_report
+
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
+    data["objects"] = typing_report(learned)
     _write_json(out, data, args)
     if args.save is not None:
         learned.save(args.save)
@@ -97,6 +100,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
         print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
               f"{pk['theta_deg']:.1f} deg -> place ({1000 * pl['x']:.1f}, {1000 * pl['y']:.1f}) mm "
               f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches")
+    for o in data["objects"]:
+        print(f"{o['name']} ({o['type']}, operations {', '.join(map(str, o['operations']))}): {o['why']}")
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
