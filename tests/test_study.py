@@ -297,3 +297,18 @@ def test_compare_writes_its_folder(tmp_path):
     assert (out / "roof-placement-steps.png").is_file()  # the first episode shown is a symbolic one
     assert len(json.loads((out / "episodes.json").read_text())) == 2
     assert "roof-placement: not in the paper's Table 4.1" in (out / "capabilities.md").read_text()
+
+
+def test_the_colour_only_camera_gives_no_depth_in_the_demonstration_or_in_reproduction():
+    from sim.experiments.episode import EpisodeConfig, _JudgedWorld, demonstrate
+    from sim.taskfile import load_task
+    from sim.world import SimWorld
+
+    task = load_task("roof-placement")
+    demo = demonstrate(task, EpisodeConfig(variant="colour-only"))
+    assert all(s.depth is None and s.rgb.shape == (960, 1280, 3) for op in demo.operations for s in (op.pre, op.post))
+    assert all(op.pre.depth is not None for op in demonstrate(task, EpisodeConfig()).operations)
+    with SimWorld.create(task, with_robot=False) as world:
+        world.lay_out_demonstration(__import__("numpy").random.default_rng(0))
+        seen = _JudgedWorld(world, task, depth=False).observe()
+        assert seen.depth is None and seen.rgb.any()

@@ -31,6 +31,7 @@ from vsl.executive import Progress, Run, Step, reproduce as run_policy
 from vsl.learning import LearnedTask, learn
 from vsl.replay import DirectReplay
 from vsl.settings import Settings
+from vsl.world import Snapshot
 
 MODES = ("symbolic", "direct")
 
@@ -99,7 +100,15 @@ def demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
         world.lay_out_demonstration(rng)
         demo = record_demonstration(world.scene, task, progress=progress)
         fiducials = world.scene.fiducials.to_dict()
+    if not resolve(task, config.variant)[1].depth:
+        demo = replace(demo, operations=tuple(replace(op, pre=_colour(op.pre), post=_colour(op.post))
+                                              for op in demo.operations))
     return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials})
+
+
+def _colour(snapshot: Snapshot) -> Snapshot:
+    """What a colour camera gives of a frame: no depth."""
+    return Snapshot(snapshot.rgb, None, snapshot.intrinsics)
 
 
 def resolve(task: TaskSpec, variant_name: str) -> tuple[TaskSpec, Variant, Interaction]:
@@ -163,14 +172,15 @@ class _JudgedWorld:
     """The world as the robot sees it; before each command it notes where everything is, so
     that the step can be judged on ground truth as soon as it is recorded."""
 
-    def __init__(self, world: SimWorld, task: TaskSpec):
-        self.world, self.task = world, task
+    def __init__(self, world: SimWorld, task: TaskSpec, depth: bool = True):
+        self.world, self.task, self.depth = world, task, depth
         self.before: dict = {}
         self.verdicts: list[Verdict] = []
         self._logged = 0  # ground-truth log entries before the last command
 
     def observe(self):
-        return self.world.observe()
+        seen = self.world.observe()
+        return seen if self.depth else _colour(seen)
 
     def execute(self, command):
         scene = self.world.scene
@@ -202,12 +212,12 @@ def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interac
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
               progress: Progress | None = None) -> Episode:
     """Lay the world out anew, reproduce with the policy of ``config.mode``, and judge."""
-    judged, _, interaction = resolve(task, config.variant)
+    judged, variant, interaction = resolve(task, config.variant)
     with _world(judged, config) as world:
         t0 = time.perf_counter()
         policy, model = policy_for(learned, config, interaction, config.out)
         modelling = time.perf_counter() - t0
-        scored = _JudgedWorld(world, judged)
+        scored = _JudgedWorld(world, judged, variant.depth)
         run = run_policy(scored, policy, FiducialCalibrator(world.scene.fiducials), turns=interaction.turns,
                          params=config.settings.executive, wait=config.settings.wait, progress=progress,
                          on_step=scored.judge)

@@ -2,6 +2,8 @@
 
 A variant changes what the robot meets in reproduction, never what it was shown:
 the camera moved (and recalibrated from the fiducials), other lighting, sensor noise.
+One changes the sensor itself: ``colour-only``, a camera without depth (as the paper's),
+for the demonstration as for the reproduction.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ class Variant:
     solved_operations: int = 0  # the tutor first performs this many demonstrated operations (-1: all, -2: half)
     undo_after: int = 0  # after the robot's step with this number the tutor puts the moved object back
     distractors: int = 0  # objects the task does not know, laid out at random on the free table
+    depth: bool = True  # False: the camera gives colour only, in the demonstration and in reproduction
 
     def camera(self, base: CameraSpec) -> CameraSpec:
         cam = base
@@ -56,6 +59,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("distractors", "three objects the demonstration never had lie about the table", distractors=3),
     Variant("object-missing", "the object of the first operation is not in the world (bad input)",
             hide_first_object=True),
+    Variant("colour-only", "a colour camera without depth, in the demonstration and in reproduction", depth=False),
 )}
 
 
