@@ -312,3 +312,13 @@ def test_the_colour_only_camera_gives_no_depth_in_the_demonstration_or_in_reprod
         world.lay_out_demonstration(__import__("numpy").random.default_rng(0))
         seen = _JudgedWorld(world, task, depth=False).observe()
         assert seen.depth is None and seen.rgb.any()
+
+
+def test_a_report_without_pictures_keeps_the_studys_pictures_and_drops_other_tasks(tmp_path):
+    from sim.experiments.report import write_report
+
+    for name in ("tower-of-hanoi-steps.png", "domino-steps.png", "domino-match.png"):
+        (tmp_path / name).write_bytes(b"x")
+    write_report(tmp_path, study_of([ep(), ep(mode="direct")]), pictures=False, log=io.StringIO())
+    assert (tmp_path / "tower-of-hanoi-steps.png").exists()
+    assert not (tmp_path / "domino-steps.png").exists() and not (tmp_path / "domino-match.png").exists()

@@ -156,7 +156,7 @@ def test_ctrl_c_stops_the_study_at_once_keeps_what_finished_and_resume_finishes_
     assert "resuming: 1 of 2 episodes already in" in r.stderr
     assert same_episodes(read_episodes(out), pool_study)
     # the tables again, from the folder alone
-    r = vsl("report", str(out), "--no-pictures", "--json", "-")
+    r = vsl("report", str(out), "--json", "-")
     assert r.returncode == 0 and len(json.loads(r.stdout)["episodes"]) == 2
 
 

@@ -53,9 +53,9 @@ VERBS: dict[str, tuple[str, str]] = {
                 "against truth. With --out each finished episode is kept in DIR/episodes.jsonl at once, Ctrl-C "
                 "stops the study and keeps what finished, and --resume carries it on.",
                 "vsl compare --all --seeds 20 --variants standard,user-intervention --out study"),
-    "report": ("The tables, charts and pictures of a study folder (vsl compare --out DIR), made again from its "
-               "episodes.jsonl without running any episode (the pictures re-run one episode per task).",
-               "vsl report study --no-pictures"),
+    "report": ("The tables and charts of a study folder (vsl compare --out DIR), made again from its "
+               "episodes.jsonl without running any episode; with --pictures also the pictures, for which one "
+               "episode per task is re-run.", "vsl report study"),
     "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
               "vsl bench arm --trials 50 --json arm.json"),
 }

@@ -277,10 +277,13 @@ def write_report(out: Path, study: dict, pictures: bool = True, log: TextIO | No
     written = write_tables(out, study) + write_charts(out, study, log)
     if pictures:
         written += write_episode_pictures(out, study, log, backend)
-    # an earlier study's pictures of other tasks would pass for this one's
+    # an earlier study's pictures of other tasks would pass for this one's (without pictures made
+    # now, those of this study's tasks stay: vsl report leaves vsl compare's pictures alone)
+    ours = {slug(t) for t in _in_order(e["task"] for e in study["episodes"])}
     for pattern in ("*-before_after.png", "*-steps.png", "*-match.png"):
         for stale in set(Path(out).glob(pattern)) - set(written):
-            stale.unlink()
+            if pictures or stale.name.rsplit("-", 1)[0] not in ours:
+                stale.unlink()
     return written
 
 

@@ -46,7 +46,8 @@ def add_study_verbs(sub) -> None:
 
     p = check.verb(sub, "report", "write a study folder's tables, charts and pictures from its episodes")
     p.add_argument("folder", type=Path, metavar="DIR", help="a study folder written by vsl compare --out")
-    p.add_argument("--no-pictures", action="store_true", help="leave out the pictures' episode re-runs")
+    p.add_argument("--pictures", action="store_true", help="also re-run one episode per task for its pictures "
+                   "(TASK-before_after.png, TASK-steps.png, TASK-match.png)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
     p.set_defaults(func=cmd_report)
 
@@ -98,7 +99,8 @@ def _report(args: argparse.Namespace, study: dict, backend=None) -> int:
     if folder is not None:
         from sim.experiments.report import write_report
 
-        written = write_report(folder, study, pictures=not args.no_pictures, log=sys.stderr, backend=backend)
+        pictures = args.pictures if hasattr(args, "pictures") else not args.no_pictures
+        written = write_report(folder, study, pictures=pictures, log=sys.stderr, backend=backend)
         print(f"wrote {len(written)} files in {folder}/", file=sys.stderr)
     return 0
 
