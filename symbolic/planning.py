@@ -130,6 +130,19 @@ def _oneshot(engine: str, up_problem: Any) -> Any:
         ) from exc
 
 
+def _check_supported(engine: str, planner: Any, up_problem: Any) -> None:
+    """One line, before planning, when ``engine`` cannot take this kind of problem (pyperplan and
+    negative preconditions or equality), instead of the engine's page-long complaint."""
+    try:
+        missing = sorted(set(up_problem.kind.features) - set(planner.supported_kind().features))
+    except AttributeError:  # an engine without a declared kind: let it try
+        return
+    if missing:
+        others = ", ".join(n for n in PLANNERS if n.split("-")[0] != engine.split("-")[0])
+        raise PlanningError(f"{engine} cannot plan for this problem: it does not support "
+                            f"{', '.join(m.lower().replace('_', ' ') for m in missing)} (try {others})")
+
+
 def _steps_of(up_plan: Any) -> tuple[PlanStep, ...]:
     if up_plan is None:
         return ()
@@ -161,6 +174,7 @@ def _outcome_of(result: Any) -> PlannerOutcome:
 def _run_engine(engine: str, task: PlanningTask, timeout: float) -> PlannerOutcome:
     """A unified-planning engine that honours ``timeout`` itself (Fast Downward: a killed subprocess)."""
     with _oneshot(engine, task.up_problem) as planner:
+        _check_supported(engine, planner, task.up_problem)
         return _outcome_of(planner.solve(task.up_problem, timeout=timeout))
 
 
@@ -179,8 +193,8 @@ def _child(engine: str, up_problem: Any, conn: Any) -> None:
 
 def _run_engine_in_child(engine: str, task: PlanningTask, timeout: float) -> PlannerOutcome:
     """An in-process engine that ignores timeouts (pyperplan), run in a forked child killed at ``timeout``."""
-    with _oneshot(engine, task.up_problem):  # fail here, in the parent, if it is not installed
-        pass
+    with _oneshot(engine, task.up_problem) as planner:  # fail here, in the parent, if it is not installed
+        _check_supported(engine, planner, task.up_problem)  # ... or cannot take this problem
     ctx = multiprocessing.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_child, args=(engine, task.up_problem, send), daemon=True)

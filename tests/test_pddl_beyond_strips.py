@@ -214,3 +214,14 @@ def test_the_ipc_domains_with_constants_round_trip(tmp_path):
         assert domain.constants, folder
         assert pddl.read_model(*pddl.write_pddl(tmp_path / folder, domain, problem)) == (domain, problem)
     assert isinstance(problem, Problem)
+
+
+@pytest.mark.parametrize("planner", ["pyperplan", "pyperplan-opt"])
+def test_a_planner_that_cannot_take_negative_preconditions_says_so_in_one_line(files, planner):
+    from symbolic.model import PlanningError
+
+    with pytest.raises(PlanningError) as e:
+        plan(files, planner, 30.0)
+    assert "\n" not in str(e.value)
+    assert str(e.value) == (f"{planner} cannot plan for this problem: it does not support equalities, negative "
+                            "conditions (try fast-downward, fast-downward-opt, bfs)")
