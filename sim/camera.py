@@ -83,6 +83,12 @@ def render(spec: CameraSpec, client: int) -> Snapshot:
 
 def camera_image(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]:
     """The renderer's colour image (H, W, 3) uint8 and its depth buffer (H, W) in [0, 1]."""
+    rgba, z = camera_buffers(spec, client)
+    return rgba[:, :, :3].copy(), z
+
+
+def camera_buffers(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]:
+    """The renderer's own buffers: colour with alpha (H, W, 4) uint8 and depth (H, W) in [0, 1]."""
     view = p.computeViewMatrix(spec.eye.tolist(), list(spec.target), spec.up.tolist(), physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(spec.fov_deg, spec.width / spec.height, spec.near, spec.far,
                                         physicsClientId=client)
@@ -91,8 +97,8 @@ def camera_image(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]
         lightDirection=list(spec.light_direction), lightColor=list(spec.light_color),
         lightAmbientCoeff=spec.ambient, lightDiffuseCoeff=spec.diffuse, lightSpecularCoeff=spec.specular,
         flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
-    rgb = np.asarray(rgba, np.uint8).reshape(spec.height, spec.width, 4)[:, :, :3].copy()
-    return rgb, np.asarray(zbuf, np.float32).reshape(spec.height, spec.width)
+    return (np.asarray(rgba, np.uint8).reshape(spec.height, spec.width, 4),
+            np.asarray(zbuf, np.float32).reshape(spec.height, spec.width))
 
 
 def snapshot(spec: CameraSpec, rgb: np.ndarray, z: np.ndarray) -> Snapshot:

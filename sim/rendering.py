@@ -25,12 +25,12 @@ from __future__ import annotations
 import hashlib
 from collections import OrderedDict
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pybullet as p
 
-from sim.camera import CameraSpec, camera_image, metric_depth, project, snapshot
+from sim.camera import CameraSpec, camera_buffers, camera_image, metric_depth
 from vsl.world import Snapshot
 
 #: Static layers kept in this process, by what they show (each about 13 MB at 1280x960).
@@ -150,25 +150,36 @@ class LayeredCamera:
     def render(self, spec: CameraSpec) -> Snapshot:
         moving = self._moving()
         state = self._state(spec, moving)
-        if self._last is not None and self._last[0] == state:
-            return _copy(self._last[1])
+        if self._last is None or self._last[0] != state:
+            self._last = (state, self._frame(spec, state[0], moving))
+        return self._last[1]()  # a frame of its own: whoever gets it may write into it
+
+    def _frame(self, spec: CameraSpec, static_key: tuple, moving: list[int]) -> Callable[[], Snapshot]:
+        """Render the frame; what it returns makes (and makes again) its snapshot from what was rendered."""
         static = [body for body, _ in self.static]
-        snap = None
         if not (moving and static and max(static) > min(moving)):
-            rgb_s, z_s, depth_s = self._static_layer(spec, state[0], moving)
-            unseen = [b for b in moving if out_of_view(self.client, b, spec)]  # (the arm at rest, parked objects)
+            rgb_s, z_s, depth_s = self._static_layer(spec, static_key, moving)
+            basis = _Basis(spec)
+            unseen = [b for b in moving if out_of_view(self.client, b, spec, basis)]  # (the arm at rest)
             with _Hidden(self.client, static + unseen):
-                rgb_m, z_m = camera_image(spec, self.client)
+                rgba_m, z_m = camera_buffers(spec, self.client)
+            rgb_m = rgba_m[:, :, :3]
             if not _ambiguous(rgb_s, z_s, rgb_m, z_m):
                 nearer = z_m < z_s
-                rgb, depth = rgb_s.copy(), depth_s.copy()
-                rgb[nearer] = rgb_m[nearer]
-                depth[nearer] = metric_depth(spec, z_m[nearer])  # (pixel by pixel: as of the whole buffer)
-                snap = Snapshot(rgb, depth, spec.intrinsics())
-        if snap is None:
-            snap = snapshot(spec, *camera_image(spec, self.client))
-        self._last = (state, snap)
-        return _copy(snap)
+                rows, cols = np.flatnonzero(nearer.any(axis=1)), np.flatnonzero(nearer.any(axis=0))
+                box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)) if len(rows) else None
+                depth_m = None if box is None else metric_depth(spec, z_m[box])  # (pixel by pixel as of the whole)
+
+                def composite() -> Snapshot:
+                    rgb, depth = rgb_s.copy(), depth_s.copy()
+                    if box is not None:
+                        np.copyto(rgb[box], rgb_m[box], where=nearer[box][:, :, None])
+                        np.copyto(depth[box], depth_m, where=nearer[box])
+                    return Snapshot(rgb, depth, spec.intrinsics())
+                return composite
+        rgb, z = camera_image(spec, self.client)
+        depth = metric_depth(spec, z)
+        return lambda: Snapshot(rgb.copy(), depth.copy(), spec.intrinsics())
 
 
 def _keep(key: tuple, layer: tuple) -> tuple:
@@ -186,8 +197,11 @@ def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.nd
     (an object's edge on the table) can round to the same value, and then which one the
     full render kept is not known here. Such a frame is rendered whole.
     """
-    ys, xs = np.nonzero(z_m == z_s)
-    return bool(len(ys)) and bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
+    same = z_m == z_s
+    if not same.any():
+        return False
+    ys, xs = np.nonzero(same)
+    return bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
 
 
 #: A body counts as out of view when each of its meshes' boxes projects this many pixels off the image.
@@ -212,7 +226,25 @@ def _mesh_box(path: str) -> np.ndarray | None:
     return _mesh_boxes[path]
 
 
-def out_of_view(client: int, body: int, spec: CameraSpec) -> bool:
+class _Basis:
+    """The camera's frame for projecting many points: eye, optical axis, image right and down."""
+
+    def __init__(self, spec: CameraSpec):
+        self.spec, self.eye, up = spec, spec.eye, spec.up
+        self.fwd = np.asarray(spec.target, float) - self.eye
+        self.fwd /= np.linalg.norm(self.fwd)
+        self.right = np.cross(self.fwd, up)
+        self.right /= np.linalg.norm(self.right)
+        self.down = np.cross(self.fwd, self.right)
+        self.k = spec.intrinsics()
+
+    def depth_and_pixels(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rel = points - self.eye
+        zc = rel @ self.fwd
+        return zc, self.k.fx * (rel @ self.right) / zc + self.k.cx, self.k.fy * (rel @ self.down) / zc + self.k.cy
+
+
+def out_of_view(client: int, body: int, spec: CameraSpec, basis: _Basis | None = None) -> bool:
     """Whether the camera provably sees nothing of ``body``: for every visual shape (each a mesh),
     the corners of the box around it lie in front of the camera and all beyond one edge of the
     image, by a margin. The mesh lies in the box and the projection keeps it inside the corners'
@@ -220,9 +252,8 @@ def out_of_view(client: int, body: int, spec: CameraSpec) -> bool:
     shapes = p.getVisualShapeData(body, physicsClientId=client)
     if not shapes:
         return False
-    eye = spec.eye
-    fwd = np.asarray(spec.target, float) - eye
-    fwd /= np.linalg.norm(fwd)
+    basis = basis or _Basis(spec)
+    m = OUT_OF_VIEW_MARGIN_PX
     for shape in shapes:
         link, geometry, scale, path = shape[1], shape[2], np.asarray(shape[3], float), shape[4]
         box = _mesh_box(path.decode() if isinstance(path, bytes) else str(path)) if geometry == p.GEOM_MESH else None
@@ -237,19 +268,12 @@ def out_of_view(client: int, body: int, spec: CameraSpec) -> bool:
             frame = (state[4], state[5])
         pos, orn = p.multiplyTransforms(*frame, shape[5], shape[6])
         rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        corners = (box * scale) @ rot.T + np.asarray(pos)
-        if np.any((corners - eye) @ fwd <= spec.near * 1.5):
+        zc, u, v = basis.depth_and_pixels((box * scale) @ rot.T + np.asarray(pos))
+        if np.any(zc <= spec.near * 1.5):
             return False
-        u, v = project(spec, corners).T
-        m = OUT_OF_VIEW_MARGIN_PX
         if not (np.all(u < -m) or np.all(v < -m) or np.all(u > spec.width - 1 + m) or np.all(v > spec.height - 1 + m)):
             return False
     return True
-
-
-def _copy(snap: Snapshot) -> Snapshot:
-    """A frame of its own (whoever gets it may write into it)."""
-    return Snapshot(snap.rgb.copy(), None if snap.depth is None else snap.depth.copy(), snap.intrinsics)
 
 
 def forget_static_layers() -> None:

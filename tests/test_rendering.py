@@ -17,12 +17,11 @@ from vsl.geometry import Pose
 def counted(monkeypatch):
     """How many images the renderer was asked for."""
     calls = []
-    original = rendering.camera_image
-
-    def counting(spec, client):
-        calls.append(spec)
-        return original(spec, client)
-    monkeypatch.setattr(rendering, "camera_image", counting)
+    for name in ("camera_image", "camera_buffers"):
+        def counting(spec, client, original=getattr(rendering, name)):
+            calls.append(spec)
+            return original(spec, client)
+        monkeypatch.setattr(rendering, name, counting)
     rendering.forget_static_layers()
     yield calls
     rendering.forget_static_layers()
