@@ -21,7 +21,7 @@ from symbolic.learn import SymbolicModel
 from symbolic.model import Problem
 from symbolic.pddl import read_model
 from symbolic.perceive import Perceived, world_goal
-from symbolic.things import TABLE, Atom, relation_of
+from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.grounding import GraspParams, pick_place_command
@@ -41,32 +41,36 @@ def problem_for(model: SymbolicModel, perceived: Perceived, goal: frozenset[Atom
     return Problem(name, model.domain.name, tuple(objects), init, goal)
 
 
-def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundAction,
-                grasp: GraspParams | None = None) -> PickPlace:
-    """Poses for one plan step: the object as perceived, the place from the learned relation."""
+def placement(model: SymbolicModel, perceived: Perceived, action: core.GroundAction) -> tuple[Thing, Thing]:
+    """The object of one plan step as perceived, and as the step means to leave it: at the
+    place the learned relation gives in the current view."""
     schema = model.domain.schema(action.name)
     args = dict(zip((v for v, _ in schema.params), action.args))
     gone = [a for a in action.args if a != TABLE and a not in perceived.things]
     if gone:
         raise NotFoundError(f"{action.label}: {', '.join(gone)} not in view")
     obj = perceived.things[args["?o"]]
-    ref_name = args.get("?to")
-    view = perceived.view
+    ref = perceived.things[args.get("?to")]
     relation = relation_of(action.name)
     if relation == "on":
-        ref = perceived.things[ref_name]
         centre, yaw = ref.to_world(model.offset_on(obj.name, ref.name))
         # "on" says nothing of which way round: turn the object the shorter way
         yaw = yaw + math.pi * round(wrap_angle(obj.yaw - yaw) / math.pi)
         top = ref.top + obj.thickness
     else:
         kind = next(k for k in model.kinds if k.name == relation)
-        ref = perceived.things[ref_name]
         centre, yaw = kind.slot(ref)
-        top = view.height_at(centre) + obj.thickness
-    return pick_place_command(view, Pose(float(obj.centre[0]), float(obj.centre[1]), obj.top, obj.yaw),
-                              Pose(float(centre[0]), float(centre[1]), top, wrap_angle(yaw)), obj.size, obj.thickness,
-                              grasp)
+        top = perceived.view.height_at(centre) + obj.thickness
+    return obj, obj.moved_to(np.asarray(centre, float), wrap_angle(yaw), float(top))
+
+
+def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundAction,
+                grasp: GraspParams | None = None) -> PickPlace:
+    """Poses for one plan step: the object as perceived, the place from the learned relation."""
+    obj, goal = placement(model, perceived, action)
+    return pick_place_command(perceived.view, Pose(float(obj.centre[0]), float(obj.centre[1]), obj.top, obj.yaw),
+                              Pose(float(goal.centre[0]), float(goal.centre[1]), goal.top, goal.yaw), obj.size,
+                              obj.thickness, grasp)
 
 
 def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozenset[Atom]:
@@ -111,4 +115,4 @@ def visible_goal(model: SymbolicModel, perceived: Perceived) -> frozenset[Atom]:
                      if all(x == TABLE or x in perceived.things for x in a[1:]))
 
 
-__all__ = ["ground_step", "intervention_roles", "problem_for", "user_goal", "visible_goal"]
+__all__ = ["ground_step", "intervention_roles", "placement", "problem_for", "user_goal", "visible_goal"]

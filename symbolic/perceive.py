@@ -7,20 +7,23 @@ the demonstration when their type has one instance; look-alikes are named in ord
 (and, when a previous perception is given, after the nearest thing of the same type
 that was seen there before). What the view shows but no match explains (objects under
 others, objects the demonstration never had) is found in the height map, and instances
-that must be there are inferred (:mod:`symbolic.unseen`).
+that must be there are inferred (:mod:`symbolic.unseen`). Given the perception before, what
+went out of sight under others is kept where it was, and what the robot has just moved is
+looked for where it put it (:mod:`symbolic.belief`).
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from symbolic.belief import keep_hidden, keep_placed, name_found
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Atom, Thing, relations
-from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, name_unseen, renamed, unseen_objects
+from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
 from vsl.homography import apply
 from vsl.matching import MatchParams, candidate_height, find_all
 from vsl.settings import PerceptionParams, Settings
@@ -35,6 +38,8 @@ class Perceived:
     missing: tuple[str, ...]  # instances not found (nor inferred)
     inferred: tuple[str, ...]  # instances placed by inference, not seen
     view: TopView
+    kept: tuple[str, ...] = ()  # things not found now, kept where they were seen before or put
+    memory: dict[str, Thing] = field(default_factory=dict)  # every thing perceived so far, as last perceived
 
     def thing(self, name: str) -> Thing:
         return self.things[name]
@@ -118,21 +123,28 @@ def _under_others(view: TopView, things: dict[str, Thing], missing: list[str], m
 
 
 def perceive(view: TopView, model: SymbolicModel, previous: Perceived | None = None,
-             settings: Settings | None = None) -> Perceived:
+             settings: Settings | None = None, moved: dict[str, Thing] | None = None) -> Perceived:
     """The symbolic state of ``view`` (see the module docstring); ``previous``, the perception
-    before, keeps look-alikes' names where they were."""
+    before, keeps look-alikes' names where they were and what is hidden now where it was;
+    ``moved`` is what the robot has just moved, as it meant to leave it."""
     settings = settings or Settings()
-    p, tol = settings.perception, settings.tolerances
+    p, tol, rel = settings.perception, settings.tolerances, model.relation_params
+    moved = moved or {}
     things, missing = _seen(view, model, previous, settings.match, p)
+    kept = keep_hidden(view, things, previous.things, moved, rel, p, tol) if previous is not None else []
+    missing = [m for m in missing if m not in things]
     inferred, unseen = _under_others(view, things, missing, model, p, tol)
+    memory = previous.memory if previous is not None else {}
+    expected = [moved.get(n, t) for n, t in memory.items() if t.type == UNSEEN and n not in things]
+    for t in name_found(unseen, expected, set(things), UNSEEN, p):
+        things[t.name] = t
     missing = [m for m in missing if m not in inferred]
     more = infer_hidden(things, missing, model, p)
     inferred += more
-    missing = [m for m in missing if m not in more]
-    for t in name_unseen(unseen, previous.things if previous is not None else None, p):
-        things[t.name] = t
+    kept += keep_placed(view, things, moved, rel, p, tol)
+    missing = [m for m in missing if m not in things]
     atoms = relations(things, model.kinds, model.relation_params)
-    return Perceived(things, atoms, tuple(missing), tuple(inferred), view)
+    return Perceived(things, atoms, tuple(missing), tuple(inferred), view, tuple(kept), {**memory, **things})
 
 
 def _assign(found: list[Thing], olds: list[Thing]) -> list[Thing | None]:

@@ -21,13 +21,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from symbolic import core
-from symbolic.bridge import ground_step, intervention_roles, problem_for, user_goal, visible_goal
+from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
 from symbolic.learn import SymbolicModel
 from symbolic.model import Domain, PlanningError, Problem
 from symbolic.pddl import read_model, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanResult, PlanStatus, plan
-from symbolic.things import TABLE, Atom, relation_of
+from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
 from vsl.matching import NotFoundError
@@ -66,6 +66,7 @@ class PlannedPolicy:
         self._goal = self._user_goal
         self._turns = turns
         self._previous: Perceived | None = None
+        self._moving: dict[str, Thing] = {}  # what the step being taken moves, as it means to leave it
         self._plans: list[PlanResult] = []
         self._actions: list[core.GroundAction] | None = None  # the current plan, None before the first
         self._next = 0
@@ -76,8 +77,11 @@ class PlannedPolicy:
 
     # -- perception ---------------------------------------------------------------------------
     def _perceive(self, view: TopView) -> Perceived:
+        """What ``view`` shows, given what was seen before (a thing now hidden under others is
+        kept where it was) and what the robot has just moved (looked for where it put it)."""
         if self._previous is None or self._previous.view is not view:
-            self._previous = perceive(view, self.model, self._previous, self.settings)
+            self._previous = perceive(view, self.model, self._previous, self.settings, self._moving)
+            self._moving = {}
         return self._previous
 
     # -- the policy -------------------------------------------------------------------------
@@ -162,9 +166,11 @@ class PlannedPolicy:
         action = self._actions[self._next]
         try:
             command = ground_step(self.model, perceived, action, self.grasp)
+            obj, goal = placement(self.model, perceived, action)
         except NotFoundError as e:  # what the plan names is not in view now: look again, replan
             self._deviated = True
             return Stuck(action.label, str(e), final=False)
+        self._moving = {obj.name: goal}
         return Act(action.label, command, self._intent(perceived, action), replanned=replanned,
                    details={"action": action.label}, grounding=action)
 
@@ -186,7 +192,8 @@ class PlannedPolicy:
         action: core.GroundAction = act.grounding
         perceived = self._perceive(view)
         self._next += 1
-        missing = sorted(a for a in action.add if a not in perceived.atoms)
+        # perception never says the table is clear: something may always be put on it
+        missing = sorted(a for a in action.add if a not in perceived.atoms and a != ("clear", TABLE))
         lingering = sorted(a for a in action.delete if a in perceived.atoms)
         ok = report.ok and not missing and not lingering
         if not ok:

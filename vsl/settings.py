@@ -81,6 +81,7 @@ class PerceptionParams:
     unseen_size_tol: float = 0.01  # an unseen object keeps its name from before if this close in size (m)
     family_width_tol: float = 0.008  # an unseen object joins a stack of members this close in width (m)
     flat_landmark: float = 0.0015  # a landmark at least this high can be inferred under what rests on it (m)
+    vacated_ratio: float = 0.25  # a thing seen before has left its place if this share of it is seen below its top
 
 
 @dataclass(frozen=True)
