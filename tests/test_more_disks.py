@@ -122,3 +122,28 @@ def test_two_disks_never_shown_are_tracked_through_the_five_disk_solution(hanoi_
     assert length == 31
     assert final == {"xlarge": "base2", "large": "xlarge", "medium": "large", "small": "medium", "tiny": "small"}
 
+
+def test_a_disk_never_shown_is_judged_as_the_top_of_the_stack_where_the_robot_saw_it():
+    """Ground truth for a step on a disk the demonstration never had: of the stack where the robot
+    saw it, the disk it can pick up (the top one), not whichever lies nearest in the plane."""
+    from sim.experiments.judge import judge_step
+    from vsl.executive import Intent, Step
+    from vsl.geometry import PickPlace
+    from vsl.world import ExecutionReport
+
+    task = load_task("tower-of-hanoi")
+    judged, _, _ = resolve(task, "five-disks")
+    with _world(judged, EpisodeConfig(seed=0, variant="five-disks")) as world:
+        scene = world.scene
+        before = {n: scene.pose(n) for n, b in scene.bodies.items() if b.kind != "fiducial"}
+        tiny, base = before["tiny"], before["base2"]
+        scene.set_pose("tiny", Pose(base.x, base.y, scene.top_z("base2") + 0.0105, base.yaw))
+        scene.settle()
+        # seen a few millimetres off the stack's centre, nearer in the plane to another disk of it
+        seen = min((before[n] for n in DISKS[:-1]), key=lambda q: np.hypot(q.x - tiny.x, q.y - tiny.y))
+        xy = (tiny.x + 2 * (seen.x - tiny.x) + 1e-4, tiny.y + 2 * (seen.y - tiny.y))
+        intent = Intent("unseen2", xy, "on", "teal-pad", (base.x, base.y))
+        step = Step(1, "a step", intent, PickPlace(Pose(*xy, 0.0, 0.0), Pose(base.x, base.y, 0.0, 0.0), 0.05),
+                    ExecutionReport(True), True, "", 0.0, 0.0)
+        verdict = judge_step(scene, judged, step, {"moved": "tiny"}, before)
+        assert verdict.succeeded and verdict.expected["objects"] == ["tiny"], verdict

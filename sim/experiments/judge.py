@@ -55,11 +55,15 @@ class Verdict:
         return d
 
 
-def _nearest(poses: dict[str, Pose], xy: tuple[float, float] | None, names) -> str | None:
+def _nearest(poses: dict[str, Pose], xy: tuple[float, float] | None, names, stacked: float = 0.015) -> str | None:
+    """The body nearest to where the robot saw it; of a stack there (bodies within ``stacked`` of
+    that place), the top one: the robot only picks up, or puts onto, what has nothing on it."""
     names = [n for n in names if n in poses]
     if xy is None or not names:
         return None
-    return min(names, key=lambda n: math.hypot(poses[n].x - xy[0], poses[n].y - xy[1]))
+    d = {n: math.hypot(poses[n].x - xy[0], poses[n].y - xy[1]) for n in names}
+    here = min(d.values()) + stacked
+    return max((n for n in names if d[n] <= here), key=lambda n: poses[n].z)
 
 
 def _groups(task: TaskSpec, operations) -> set[str]:
