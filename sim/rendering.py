@@ -1,23 +1,24 @@
 """The scene's camera images, rendered for less and pixel for pixel the same.
 
-PyBullet's software renderer spends most of a frame on the table: two triangles whose
-bounding boxes cover the whole image. What does not move (the table, the fiducials, the
-landmarks where they lie) is rendered once as the *static layer* and kept, with its depth;
-each frame then renders only what moves (objects, the arm) over an empty background,
-the *moving layer*, and takes per pixel whichever layer is nearer. That is exact because
-the renderer draws every triangle on its own against the depth buffer (no shadows, no
-blending, no transparency), so each pixel shows the nearest fragment of all bodies, which
-is the nearer of the two layers' nearest fragments; where the layers' depths tie and their
-colours differ, which fragment won is not known here, and that frame (about one in ten,
-for a pixel or two) is rendered whole. A body is left out of a layer by giving it zero
-alpha, which the renderer skips, and is put back exactly as it was; a moving body that
-provably projects off the image (the arm at rest) is left out of the moving layer too. And a
-frame of a world in which nothing has moved since the last one is that frame again, not a
-new render.
+PyBullet's software renderer spends most of a frame on the table: triangles whose bounding
+boxes cover the whole image. What does not move (the table and the fiducials; the landmarks
+where they lie) is rendered once as the *static layer* and kept, with its depth; each frame
+then renders only what moves (objects, the arm) over an empty background, the *moving
+layer*, and takes per pixel whichever layer is nearer. That is exact because the renderer
+draws every triangle on its own against its depth buffer (no shadows, no blending, no
+transparency), so each pixel shows the nearest fragment of all bodies, which is the nearer
+of the two layers' nearest fragments. Where the two layers' depth values come within
+rounding of each other (:data:`TIE_ULPS`) and their colours differ, which fragment won is
+not known here, and that frame is rendered whole (in the Hanoi task about one frame in
+eight, for a pixel or two). A body is left out of a layer by giving it zero alpha, which
+the renderer skips, and is put back exactly as it was; a moving body that provably projects
+off the image (the arm at rest) is left out of the moving layer too. And a frame of a world
+in which nothing has moved since the last one is that frame again, not a new render.
 
-The static layer is kept by what it shows (the camera, and each static body's mesh, texture
-and pose), so the demonstration's world and the reproduction's share it when their tables
-look the same. Pure sensing: nothing here moves a body or steps the physics.
+The static layers are kept by what they show (the camera, and each static body's mesh,
+texture and pose), so worlds whose tables look the same share them: the table's and the
+fiducials' layer is rendered once per process and camera. Pure sensing: nothing here moves a
+body or steps the physics.
 """
 
 from __future__ import annotations
@@ -189,18 +190,23 @@ def _keep(key: tuple, layer: tuple) -> tuple:
     return layer
 
 
-def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.ndarray) -> bool:
-    """Whether some pixel's two layers differ in colour at the same depth buffer value.
+#: Depth buffer values this close (in units in the last place of floats in [0.5, 1)) may hide
+#: either order of the fragments behind them. PyBullet turns the renderer's depth ``d`` into
+#: ``f (n + d) / (2 f n + f d - n d)`` in mixed float and double precision, which keeps the order
+#: only up to rounding: over every float ``d`` from the near to the far plane the result runs
+#: backwards by at most 3 such units.
+TIE_ULPS = 4
+_TIE = TIE_ULPS * float(np.spacing(np.float32(0.5)))
 
-    The depth buffer holds the renderer's own depths rounded, in an order-keeping way, to
-    floats in [0, 1]: a nearer value is a nearer fragment, but two fragments a hair apart
-    (an object's edge on the table) can round to the same value, and then which one the
-    full render kept is not known here. Such a frame is rendered whole.
-    """
-    same = z_m == z_s
-    if not same.any():
+
+def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.ndarray) -> bool:
+    """Whether some pixel's two layers differ in colour at depth buffer values too close to tell
+    which fragment the renderer kept (see :data:`TIE_ULPS`): an object's edge on the table, say.
+    Such a frame is rendered whole."""
+    close = np.abs(z_m - z_s) <= _TIE
+    if not close.any():
         return False
-    ys, xs = np.nonzero(same)
+    ys, xs = np.nonzero(close)
     return bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
 
 
