@@ -144,3 +144,30 @@ def test_what_is_out_of_view_draws_no_pixel_and_the_arm_is_where_its_boxes_say(h
                 inside |= (xs >= u0) & (xs <= u1) & (ys >= v0) & (ys <= v1)
             assert inside.all(), f"configuration {k}"
         assert seen and unseen
+
+
+def _pybullet_depth_buffer(d: np.ndarray, near: float = 0.1, far: float = 2.5) -> np.ndarray:
+    """PyBullet's conversion of the software renderer's depth to the depth buffer, in its own
+    mixed float and double precision (TinyRendererVisualShapeConverter::copyCameraImageData)."""
+    f, n = np.float32(far), np.float32(near)
+    num = f * (n + d)
+    den = 2.0 * np.float64(f) * np.float64(n) + (f * d).astype(np.float64) - (n * d).astype(np.float64)
+    return (num.astype(np.float64) / den).astype(np.float32)
+
+
+def test_depth_values_within_rounding_of_each_other_are_ties():
+    # the conversion keeps the order of depths only up to a few units in the last place
+    d = np.unique(np.linspace(0.1, 2.5, 3_000_000).astype(np.float32))
+    z = _pybullet_depth_buffer(d).astype(np.float64)
+    backwards = (np.maximum.accumulate(z) - z) / np.spacing(z.astype(np.float32))
+    assert 0 < backwards.max() < rendering.TIE_ULPS
+    # so the layers are ambiguous where they come that close with different colours, not otherwise
+    z_s = np.full((2, 3), 0.9, np.float32)
+    rgb_s, rgb_m = np.zeros((2, 3, 3), np.uint8), np.zeros((2, 3, 3), np.uint8)
+    z_m = z_s.copy()
+    z_m[0, 0] = np.nextafter(np.nextafter(z_s[0, 0], 1), 1)  # two units farther
+    assert not rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)  # (same colours: either way the same)
+    rgb_m[0, 0] = 255
+    assert rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)
+    z_m[0, 0] = np.float32(0.9) + np.float32(1e-5)
+    assert not rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)
