@@ -180,25 +180,29 @@ COUNTED = (("camera images rendered", "pybullet", "getCameraImage"),
 
 
 class _Clock:
-    """Exclusive time per part: a stack of running timed calls, each subtracting its children."""
+    """Exclusive time per part, wall and CPU: a stack of running timed calls, each subtracting
+    its children's."""
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.cpu_seconds: dict[str, float] = {}
         self.counts: dict[str, int] = {}
-        self._stack: list[list[float]] = []  # per running call: [start, time spent in timed children]
+        self._stack: list[list[float]] = []  # per running call: [start, CPU start, children's wall, CPU]
 
     def timed(self, part: str, fn: Callable) -> Callable:
         def wrapper(*args, **kwargs):
-            frame = [time.perf_counter(), 0.0]
+            frame = [time.perf_counter(), time.process_time(), 0.0, 0.0]
             self._stack.append(frame)
             try:
                 return fn(*args, **kwargs)
             finally:
                 self._stack.pop()
-                spent = time.perf_counter() - frame[0]
-                self.seconds[part] = self.seconds.get(part, 0.0) + spent - frame[1]
+                wall, cpu = time.perf_counter() - frame[0], time.process_time() - frame[1]
+                self.seconds[part] = self.seconds.get(part, 0.0) + wall - frame[2]
+                self.cpu_seconds[part] = self.cpu_seconds.get(part, 0.0) + cpu - frame[3]
                 if self._stack:
-                    self._stack[-1][1] += spent
+                    self._stack[-1][2] += wall
+                    self._stack[-1][3] += cpu
         return wrapper
 
     def counted(self, label: str, fn: Callable) -> Callable:
@@ -248,10 +252,12 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
         t0, c0 = time.perf_counter(), time.process_time()
         episode = run_episode(task, EpisodeConfig(mode=mode, seed=seed))
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    parts = dict(clock.seconds)
+    parts, cpu_parts = dict(clock.seconds), dict(clock.cpu_seconds)
     parts["other"] = wall - sum(parts.values())
+    cpu_parts["other"] = cpu - sum(cpu_parts.values())
     return {"task": task_name, "mode": mode, "seed": seed, "success": episode.success,
             "steps": len(episode.run.steps), "wall_s": wall, "cpu_s": cpu, "imports_s": imports, "parts_s": parts,
+            "parts_cpu_s": cpu_parts,
             "counts": clock.counts, "code": str(importlib.import_module("sim").__file__)}
 
 
@@ -268,10 +274,10 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
                 raise RuntimeError(f"the {mode} episode failed:\n{out.stderr[-3000:]}")
             run = json.loads(out.stdout.strip().splitlines()[-1])
             runs.append(run)
-            parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_s"].items(), key=lambda kv: -kv[1]))
+            parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_cpu_s"].items(), key=lambda kv: -kv[1]))
             counts = ", ".join(f"{n} {label}" for label, n in run["counts"].items())
             say(f"{task} seed {seed} {mode}: {run['wall_s']:.2f} s, {run['cpu_s']:.2f} s of CPU ({'success' if run['success'] else 'failure'}, "
-                f"{run['steps']} steps); {parts}; {counts}")
+                f"{run['steps']} steps); CPU s: {parts}; {counts}")
     return {"runs": runs}
 
 
