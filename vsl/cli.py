@@ -220,6 +220,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if args.what == "perception":
         result = bench.perception(seeds=args.seeds)
+    elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
+        result = bench.episode(seed=args.seed)
     else:
         result = bench.arm(trials=args.trials, seed=args.seed)
     print(f"bench {args.what}: {time.perf_counter() - t0:.0f} s of wall time")
@@ -305,10 +307,10 @@ def _experiment_verbs(sub) -> None:
     add_study_verbs(sub)
 
     p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, or perception speed")
-    p.add_argument("what", choices=["arm", "perception"])
+    p.add_argument("what", choices=["arm", "perception", "episode"])
     p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
     p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
-    p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed (default 0)")
+    p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed; episode: the episode's (default 0)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
 
