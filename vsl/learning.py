@@ -70,6 +70,7 @@ class LearnParams:
     region_margin_px: int = 2  # a region's features are taken this many pixels beyond it
     mover_margin_px: int = 4  # objects moved later are left out of a place's context this far beyond them
     frame_growth: float = 1.25  # a place's frame grows by this factor until it holds enough features
+    max_height: float = 0.25  # the views hold where anything up to this high above the table is seen (m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -307,13 +308,13 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     """Learn every operation of ``demo`` from its images; see the module docstring."""
     params = params or LearnParams()
     t0 = time.perf_counter()
-    canvas = table_canvas(demo.calibration, params.resolution)
     if demo.calibration.intrinsics is not None:
         try:  # a calibration the camera's intrinsics cannot explain is the demonstration's fault: say whose
             demo.calibration.camera_pose()
         except CalibrationError as e:
             where = demo.root / "demo.json" if demo.root is not None else "the demonstration"
             raise CalibrationError(f"{where}: calibration: {e}") from None
+    canvas = table_canvas(demo.calibration, params.resolution, max_height=params.max_height)
     # each operation's pre and post views; an operation whose pre-action image is the one
     # after the previous operation shares that view
     views: list[TopView] = []

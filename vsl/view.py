@@ -24,6 +24,7 @@ from vsl.rectification import Canvas, rectify
 from vsl.world import Snapshot
 
 DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel
+HEIGHT_STEP = 0.002  # the vertical line at a point is searched for its surface this finely (m)
 
 
 @dataclass(frozen=True)
@@ -55,10 +56,30 @@ class Features:
                           for f in ("xy", "descriptors", "size", "height", "angle")))
 
 
-def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0) -> Canvas:
-    """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``."""
+def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0,
+                 max_height: float = 0.0) -> Canvas:
+    """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``.
+
+    A surface at height ``h`` is seen where its ray meets the table, farther from the nadir
+    by ``H / (H - h)`` (``H`` the camera's height). With ``max_height`` and the camera's
+    intrinsics the canvas also holds where anything up to that high standing in the area is
+    seen, as far as the camera image reaches, so that the top of a tall tower near the edge
+    is not cut off.
+    """
     lo = calibration.table_points.min(0) - margin
     hi = calibration.table_points.max(0) + margin
+    if max_height > 0 and calibration.intrinsics is not None:
+        pose = calibration.camera_pose()
+        k = pose.height / (pose.height - min(max_height, 0.5 * pose.height))
+        seen_lo, seen_hi = pose.nadir + (lo - pose.nadir) * k, pose.nadir + (hi - pose.nadir) * k
+        im = calibration.intrinsics
+        corners = np.array([[0, 0], [im.width, 0], [im.width, im.height], [0, im.height]], float) - 0.5
+        w = (calibration.homography @ np.column_stack([corners, np.ones(4)]).T)[2]
+        if np.all(w * w[0] > 0):  # the whole image looks down at the table: clip to what it shows
+            shown = calibration.image_to_table(corners)
+            seen_lo, seen_hi = np.maximum(seen_lo, shown.min(0)), np.minimum(seen_hi, shown.max(0))
+        lo, hi = np.minimum(lo, seen_lo), np.maximum(hi, seen_hi)
+        lo, hi = np.floor(lo / resolution) * resolution, np.ceil(hi / resolution) * resolution
     return Canvas(float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]), resolution)
 
 
@@ -128,16 +149,40 @@ class TopView:
     def heights_at(self, true_xy: np.ndarray, iterations: int = 3) -> np.ndarray:
         """Heights of the surface at true table positions (N, 2) (zeros without depth).
 
-        What is seen at canvas position p lies at a height h that shifts it from its true
-        position; a few fixed-point steps find the height consistent with both.
+        The surface at true (x, y) is the highest height h at which the view sees a surface
+        of height h where (x, y, h) is seen: the vertical line is sampled every
+        :data:`HEIGHT_STEP` up to the highest thing in view, and a few fixed-point steps
+        from the highest consistent sample settle on the surface. Starting from the table
+        instead, the steps climb a tall tower's side a little at a time and stop short of
+        its top. A point that no sample sees (hidden behind something tall) is settled from
+        the table up.
         """
         pts = np.atleast_2d(np.asarray(true_xy, float))
         h = np.zeros(len(pts))
         if self.height is None:
             return h
+        if self.camera is not None and len(pts) and self.top_height > HEIGHT_STEP:
+            levels = np.arange(0.0, self.top_height + HEIGHT_STEP, HEIGHT_STEP)
+            seen_at = self.plane_xy(np.repeat(pts, len(levels), axis=0), np.tile(levels, len(pts)))
+            seen = self.heights_at_pixels(self.to_pixels(seen_at), radius=0).reshape(len(pts), len(levels))
+            ok = np.abs(seen - levels[None, :]) <= HEIGHT_STEP
+            highest = len(levels) - 1 - np.argmax(ok[:, ::-1], axis=1)
+            h = np.where(ok.any(axis=1), seen[np.arange(len(pts)), highest], 0.0)
         for _ in range(iterations):
             h = self.heights_at_pixels(self.to_pixels(self.plane_xy(pts, h)), radius=2)
         return h
+
+    @property
+    def top_height(self) -> float:
+        """The height of the highest thing in view (0 without depth), below the camera."""
+        if "top" not in self._cache:
+            top = 0.0
+            if self.height is not None and np.isfinite(self.height).any():
+                top = float(np.nanmax(self.height))
+            if self.camera is not None:
+                top = min(top, 0.9 * self.camera.height)
+            self._cache["top"] = max(top, 0.0)
+        return self._cache["top"]
 
     def height_at(self, true_xy: np.ndarray, iterations: int = 3) -> float:
         """Height of the surface at one true table position (0 without depth)."""
@@ -156,6 +201,83 @@ class TopView:
         if "valid" not in self._cache:
             self._cache["valid"] = self.rgb.any(axis=2)
         return self._cache["valid"]
+
+    # -- the view from straight above ---------------------------------------------------
+    @property
+    def ortho_map(self) -> np.ndarray | None:
+        """The view re-drawn with every surface at its true position (a true orthographic view).
+
+        Canvas pixel p shows what its ray meets, at height h and truly at :meth:`true_xy`.
+        Each pixel is moved there, and where several land on one pixel the highest is kept;
+        each canvas pixel q then shows the view where that surface, at q and its height h, is
+        seen, ``n + (q - n) H / (H - h)`` (``n`` the nadir, ``H`` the camera's height): the
+        homography of the plane z = h, a scaling about the nadir. Returns the (rows, cols, 2)
+        float32 map of those view pixels (col, row), -1 where nothing is seen (the table hidden
+        behind something tall); None without depth.
+        """
+        if "ortho" not in self._cache:
+            self._cache["ortho"] = None if self.height is None or self.camera is None else self._ortho()
+        return self._cache["ortho"]
+
+    def _ortho(self) -> np.ndarray:
+        h = self.height
+        rows, cols = np.nonzero(np.isfinite(h) & (h > 0))
+        pix = np.stack([cols, rows], axis=1).astype(float)
+        heights = h[rows, cols].astype(float)
+        plane = self.to_table(pix) if len(pix) else np.zeros((0, 2))
+        shift = np.linalg.norm(plane - self.camera.nadir, axis=1) * heights / self.camera.height
+        move = shift >= 0.5 * self.canvas.resolution
+        grid = np.stack(np.meshgrid(np.arange(h.shape[1], dtype=np.float32), np.arange(h.shape[0], dtype=np.float32)),
+                        axis=2)
+        if not move.any():
+            return grid
+        # which surface is truly at each pixel: the highest of those moved onto it
+        dest = np.round(self.to_pixels(self.true_xy(plane[move], heights[move]))).astype(np.int64)
+        inside = (dest[:, 0] >= 0) & (dest[:, 0] < h.shape[1]) & (dest[:, 1] >= 0) & (dest[:, 1] < h.shape[0])
+        order = np.argsort(-heights[move][inside], kind="stable")
+        target = (dest[inside, 1] * h.shape[1] + dest[inside, 0])[order]
+        first, at = np.unique(target, return_index=True)
+        level = np.zeros(h.size)
+        level[first] = heights[move][inside][order][at]
+        flat = grid.reshape(-1, 2)
+        flat[rows[move] * h.shape[1] + cols[move]] = -1  # seen elsewhere: the table under it is hidden
+        q = np.stack([first % h.shape[1], first // h.shape[1]], axis=1).astype(float)
+        flat[first] = self.to_pixels(self.plane_xy(self.to_table(q), level[first]))
+        return grid
+
+    def in_ortho(self, image: np.ndarray, fill: float = 0) -> np.ndarray:
+        """A canvas image (the view's own, or a mask or map on its canvas) re-drawn as
+        :attr:`ortho_map` draws the view, bilinearly for colour and grey images; ``fill`` where
+        nothing is seen. Unchanged without depth."""
+        m = self.ortho_map
+        if m is None:
+            return image
+        smooth = image.dtype == np.uint8
+        src = image.astype(np.uint8) if image.dtype == np.bool_ else image
+        out = cv2.remap(src, m[..., 0], m[..., 1], cv2.INTER_LINEAR if smooth else cv2.INTER_NEAREST,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=(float(fill),) * 4)
+        return out.astype(bool) if image.dtype == np.bool_ else out
+
+    def ortho_window(self, image: np.ndarray, m: np.ndarray, n: int, fill: float = 0) -> np.ndarray:
+        """What :meth:`in_ortho` makes of a canvas image (a mask, nearest-pixel), in the n x n window
+        whose pixel (col, row) is canvas pixel ``m @ (col, row, 1)``; without re-drawing it whole."""
+        if self.ortho_map is None:
+            return cv2.warpPerspective(image.astype(np.uint8), m, (n, n),
+                                       flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+        window = cv2.warpPerspective(self.ortho_map, m, (n, n), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                                     borderMode=cv2.BORDER_CONSTANT, borderValue=(-1.0, -1.0, -1.0, -1.0))
+        out = cv2.remap(image.astype(np.uint8), window[..., 0], window[..., 1], cv2.INTER_NEAREST,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=(float(fill),) * 4)
+        return out > 0
+
+    def ortho(self, what: str) -> np.ndarray:
+        """The true orthographic ``"rgb"``, ``"gray"``, ``"valid"`` or ``"height"`` image (see
+        :attr:`ortho_map`); the view's own without depth."""
+        key = ("ortho", what)
+        if key not in self._cache:
+            source = {"rgb": self.rgb, "gray": self.gray, "valid": self.valid, "height": self.height}[what]
+            self._cache[key] = self.in_ortho(source, np.nan if what == "height" else 0)
+        return self._cache[key]
 
     def features(self, extractor: "FeatureExtractor | None" = None) -> Features:
         """Local features of the whole view (computed once per view and extractor)."""
