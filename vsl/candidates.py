@@ -16,7 +16,7 @@ all positions are table metres (see :mod:`vsl.view`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import cv2
@@ -36,6 +36,8 @@ class Candidate:
     score: float
     method: str
     pairs: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # matched (demo, world) positions
+    heights: np.ndarray = field(default_factory=lambda: np.zeros(0))  # heights of the matched world features (m), as the world's depth gave them
+    plane: float | None = None  # without depth: the height of the plane the world was matched in (m)
 
     @property
     def theta(self) -> float:
@@ -124,7 +126,9 @@ def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray,
     the two positions; both views are in metres, so the scale is 1). Every match is
     tried as a hypothesis (an exhaustive RANSAC over one-point samples) and scored by
     the matches that agree in position (``threshold``, m) and orientation
-    (``angle_threshold``, rad); the best one is refined by least squares on its inliers.
+    (``angle_threshold``, rad); the best one is refined by least squares on its inliers (the
+    matches that agree with it in position, and within twice that in orientation), then on the
+    densest group of them (a repeated texture also agrees a period off).
     Returns (3x3 transform or None, inlier mask).
     """
     n = len(src)
@@ -144,12 +148,25 @@ def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray,
     best = int(np.argmax(counts))
     inl = agree[best]
     t = _rigid_fit(src[inl], dst[inl])
-    # one more pass with the refined transform
+    # one more pass with the refined transform, whose turn the positions now give: a single
+    # keypoint's orientation (noisy by 20 degrees at a corner) need agree only loosely with it
     pred = apply(t, src)
     inl = (np.linalg.norm(pred - dst, axis=1) < threshold) & \
-        (np.abs(np.angle(np.exp(1j * (theta - math.atan2(t[1, 0], t[0, 0]))))) < angle_threshold)
+        (np.abs(np.angle(np.exp(1j * (theta - math.atan2(t[1, 0], t[0, 0]))))) < 2 * angle_threshold)
     if inl.sum() >= 2:
         t = _rigid_fit(src[inl], dst[inl])
+    # a repeated texture (stripes, checks) also agrees a period off, and a fit on both groups lies
+    # between them: fit the densest group of residuals (within half the threshold of one another)
+    idx = np.flatnonzero(inl)
+    for _ in range(2):
+        if len(idx) < 3:
+            break
+        r = apply(t, src[idx]) - dst[idx]
+        close = np.linalg.norm(r[:, None] - r[None], axis=2) < threshold / 2
+        group = close[int(np.argmax(close.sum(1)))]
+        if group.sum() < 2 or group.all():
+            break
+        t = _rigid_fit(src[idx[group]], dst[idx[group]])
     return t, inl
 
 
@@ -165,6 +182,21 @@ def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     r = np.array([[c, -s], [s, c]])
     t = md - r @ ms
     return np.array([[c, -s, t[0]], [s, c, t[1]], [0, 0, 1.0]])
+
+
+def world_features(world: TopView, height: float) -> tuple[Features, float | None]:
+    """The world's features where they truly are, and the plane they were put in.
+
+    With depth each feature's own height places it (:class:`~vsl.view.SiftExtractor`).
+    Without depth every feature was seen where its ray meets the table; the surface looked
+    for is taken to lie where it lay in the demonstration, in the plane z = ``height``, and
+    the features are moved to where that plane puts them (the plane's homography is a
+    scaling about the nadir, :meth:`TopView.true_xy`)."""
+    wf = world.features()
+    if world.height is not None or world.camera is None or not height > 0 or not len(wf):
+        return wf, None
+    at = np.full(len(wf), float(height))
+    return Features(world.true_xy(wf.xy, at), wf.descriptors, wf.size, at, wf.angle), float(height)
 
 
 @dataclass
@@ -190,7 +222,7 @@ class SiftRansacMatcher:
 
     def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
         core = observation.core
-        wf = world.features()
+        wf, plane = world_features(world, observation.height)
         ia, ib = putative_matches(core, wf, self.neighbours, self.max_distance, self.spread)
         out: list[Candidate] = []
         alive = np.ones(len(ia), bool)
@@ -207,11 +239,15 @@ class SiftRansacMatcher:
                 h, _ = fit_similarity(src[inl], dst[inl], self.threshold, "homography")
                 if h is not None:
                     t = h
-            out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl])))
-            # remove everything this instance explains
+            out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl]),
+                                 wf.height[ib[idx[inl]]], plane))
+            # remove everything this instance explains; matches here that turn the observation
+            # otherwise stay, as another reading of this place (a striped top also matches itself
+            # half a turn round, and may have more such matches than right ones)
             centre = apply(t, observation.anchor)
             near = np.linalg.norm(wf.xy[ib] - centre, axis=1) < radius
-            alive &= ~near
+            turn = np.angle(np.exp(1j * (wf.angle[ib] - core.angle[ia] - math.atan2(t[1, 0], t[0, 0]))))
+            alive &= ~(near & (np.abs(turn) < self.angle_threshold))
             alive[idx[inl]] = False
         out.sort(key=lambda c: -c.score)
         return out
@@ -221,7 +257,10 @@ class SiftRansacMatcher:
 
 @dataclass
 class TemplateMatcher:
-    """Window search: rotated templates of the observation scored by normalised cross-correlation."""
+    """Window search: rotated templates of the observation scored by normalised cross-correlation.
+
+    Both are searched in the views seen straight from above (:meth:`TopView.ortho`), so that an
+    object on a tall stack is its own size and where it truly is."""
 
     name: str = "template"
     angle_step_deg: float = 10.0
@@ -237,7 +276,7 @@ class TemplateMatcher:
         if patch is None:
             return []
         f = self.downsample
-        wimg = cv2.resize(world.gray, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        wimg = cv2.resize(world.ortho("gray"), None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
         tpl0 = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
         msk0 = cv2.resize(pmask.astype(np.uint8) * 255, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
         res = demo.canvas.resolution * f
@@ -285,10 +324,10 @@ def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray |
     c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
     if c1 - c0 < 4 or r1 - r0 < 4:
         return None, np.zeros((0, 0), bool)
-    patch = view.gray[r0:r1, c0:c1]
-    mask = view.valid[r0:r1, c0:c1].copy()
+    patch = view.ortho("gray")[r0:r1, c0:c1]
+    mask = view.ortho("valid")[r0:r1, c0:c1].copy()
     if exclude is not None:
-        mask &= ~exclude[r0:r1, c0:c1]
+        mask &= ~view.in_ortho(exclude)[r0:r1, c0:c1]
     return patch, mask
 
 

@@ -56,12 +56,15 @@ class Match:
 
 def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray,
                      params: "MatchParams | None" = None) -> float:
-    """Height of the matched surface in the world: where its matched features lie, else at the anchor."""
+    """Height of the matched surface in the world: where its matched features lie, else at the anchor;
+    without depth, the plane it was matched in."""
     if world.height is None:
-        return 0.0
+        return candidate.plane if candidate.plane is not None else 0.0
     if len(candidate.pairs[1]):
         p = params or MatchParams()
-        return surface_level(world.heights_at(candidate.pairs[1], iterations=3), p.surface_gap, p.surface_share)
+        heights = candidate.heights if len(candidate.heights) == len(candidate.pairs[1]) else \
+            world.heights_at(candidate.pairs[1], iterations=3)
+        return surface_level(heights, p.surface_gap, p.surface_share)
     return world.height_at(apply(candidate.transform, anchor))
 
 
@@ -135,12 +138,33 @@ def context_score(observation: ObservationLike, world: TopView, candidate: Candi
     return appearance(observation, world, candidate, side, centre, params, tol)[0]
 
 
+def _surface(view: TopView, height: float) -> tuple[dict, np.ndarray]:
+    """What a view shows of the surfaces at true table positions, and the 3x3 map from true
+    (x, y) to its pixels: with depth the true orthographic view (every pixel in the plane of its
+    own height, :attr:`TopView.ortho_map`); without, the view itself seen through the plane
+    z = ``height`` (the height the surface is believed to have)."""
+    if view.ortho_map is not None:
+        images = {k: view.ortho(k) for k in ("gray", "rgb", "valid", "height")}
+        return images, view.canvas.affine()
+    images = {"gray": view.gray, "rgb": view.rgb, "valid": view.valid, "height": None}
+    return images, view.canvas.affine() @ _seen_at(view, height)
+
+
+def _warp(image: np.ndarray, m: np.ndarray, n: int, nearest: bool = False) -> np.ndarray:
+    flags = (cv2.INTER_NEAREST if nearest else cv2.INTER_LINEAR) | cv2.WARP_INVERSE_MAP
+    return cv2.warpPerspective(image, m, (n, n), flags=flags)
+
+
 def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
                centre: np.ndarray | None = None, params: "MatchParams | None" = None,
                tol: Tolerances = DEFAULT) -> tuple[float, float]:
     """(grey-level NCC, mean chroma difference) of the frame of ``side`` against the world through
     ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
-    which a change in light intensity leaves nearly alone."""
+    which a change in light intensity leaves nearly alone.
+
+    Both are compared where things truly are (:func:`_surface`), so that a top 20 cm above the
+    table, seen larger and shifted, lines up with the same top seen lower, and what lies around
+    it at other heights lines up too."""
     p = params or MatchParams()
     demo = observation.view
     half = side / 2
@@ -150,34 +174,30 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     world_height = candidate_height(world, candidate, observation.anchor, p)
     # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
     frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
-    # align both at the level of the matched surface (the object's top, or the reference's)
+    # the level of the matched surface (the object's top, or the reference's)
     demo_height = observation.height
     if getattr(observation, "kind", "pre") != "pre" and len(observation.core):
         demo_height = surface_level(observation.core.height, p.surface_gap, p.surface_share)
-    m_demo = demo.canvas.affine() @ _seen_at(demo, demo_height) @ frame_to_demo
-    m_world = world.canvas.affine() @ _seen_at(world, world_height) @ candidate.transform @ frame_to_demo
-    dpatch = cv2.warpPerspective(demo.gray, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-    wpatch = cv2.warpPerspective(world.gray, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-    valid = cv2.warpPerspective(demo.valid.astype(np.uint8), m_demo, (n, n),
-                                flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
-    valid &= cv2.warpPerspective(world.valid.astype(np.uint8), m_world, (n, n),
-                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+    dimg, m_demo = _surface(demo, demo_height)
+    wimg, m_world = _surface(world, world_height)
+    m_demo = m_demo @ frame_to_demo
+    m_world = m_world @ candidate.transform @ frame_to_demo
+    dpatch, wpatch = _warp(dimg["gray"], m_demo, n), _warp(wimg["gray"], m_world, n)
+    valid = _warp(dimg["valid"].astype(np.uint8), m_demo, n, True) > 0
+    valid &= _warp(wimg["valid"].astype(np.uint8), m_world, n, True) > 0
     if observation.exclude is not None:
-        ex = cv2.warpPerspective(observation.exclude.astype(np.uint8), m_demo, (n, n),
-                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
-        valid &= ~ex
-    if observation.kind == "pre" and world.height is not None and side <= p.top_frame_ratio * observation.min_frame:
+        valid &= ~demo.ortho_window(observation.exclude, m_demo, n)
+    if observation.kind == "pre" and wimg["height"] is not None and side <= p.top_frame_ratio * observation.min_frame:
         # an object is compared where its top is seen, not where something else lies on it
-        wh = cv2.warpPerspective(np.nan_to_num(world.height, nan=-1.0), m_world, (n, n),
-                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+        wh = _warp(np.nan_to_num(wimg["height"], nan=-1.0), m_world, n, True)
         visible = np.abs(wh - world_height) < tol.same_height
         # enough of its top must show of what showed in the demonstration (over a third of it),
-        # whatever share of the square frame a long thin object covers
+        # whatever share of the square frame a long thin object covers; and it is its top that is
+        # compared, not what lies around it at the height of a wrong match (the table)
+        if dimg["height"] is not None:
+            dh = _warp(np.nan_to_num(dimg["height"], nan=-1.0), m_demo, n, True)
+            valid &= np.abs(dh - demo_height) < tol.same_height
         own = valid.sum()
-        if demo.height is not None:
-            dh = cv2.warpPerspective(np.nan_to_num(demo.height, nan=-1.0), m_demo, (n, n),
-                                     flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
-            own = (np.abs(dh - demo_height) < tol.same_height)[valid].sum()
         if (visible & valid).sum() < p.visible_share * max(own, 1) or (visible & valid).sum() < p.min_pixels:
             return 0.0, 0.0
         valid &= visible
@@ -185,8 +205,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         return 0.0, 0.0
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
-    drgb = cv2.warpPerspective(demo.rgb, m_demo, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-    wrgb = cv2.warpPerspective(world.rgb, m_world, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    drgb, wrgb = _warp(dimg["rgb"], m_demo, n), _warp(wimg["rgb"], m_world, n)
     chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
                                 p.colour_cells, p.cell_share)
     x -= x.mean()
