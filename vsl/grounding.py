@@ -31,6 +31,9 @@ class GraspParams:
     finger_clearance: float = 0.006  # room is looked for from this far beyond the object's side (m) ...
     finger_spread: float = 0.008  # ... across the finger's width, this far either side of its middle (m)
     square_aspect: float = 1.15  # an object this close to square may be grasped along either axis
+    hand_half_length: float = 0.11  # the hand's body reaches this far either side along the closing axis (m) ...
+    hand_half_width: float = 0.04  # ... and this far across it (m) ...
+    hand_above_grasp: float = 0.035  # ... its underside this far above the grasp point (m)
 
 
 def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_width: float,
@@ -46,11 +49,27 @@ def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_
     return float(view.heights_at(np.array(pts), iterations=2).max())
 
 
+def hand_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, grasp: "GraspParams") -> float:
+    """Highest surface (m) under the hand's body when it closes along ``closing_yaw`` at ``centre``."""
+    if view.height is None:
+        return 0.0
+    d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
+    n = np.array([-d[1], d[0]])
+    a = np.linspace(-grasp.hand_half_length, grasp.hand_half_length, 11)
+    b = np.linspace(-grasp.hand_half_width, grasp.hand_half_width, 3)
+    pts = np.asarray(centre) + a[:, None, None] * d + b[None, :, None] * n
+    return float(view.heights_at(pts.reshape(-1, 2), iterations=2).max())
+
+
 def choose_grasp_axis(view: TopView, size: tuple[float, float], obj_xy: np.ndarray, obj_yaw: float,
-                      place_xy: np.ndarray, turn: float, grasp: GraspParams) -> float:
+                      place_xy: np.ndarray, turn: float, grasp: GraspParams,
+                      grasp_heights: tuple[float, float] | None = None) -> float:
     """The gripper yaw at the pick: across the object's width, or for a square-ish object the
     one of its two axes with the more room for the fingers at the pick and at the place
-    (section 4.4.4: the object's bounding box decides the more convenient axis)."""
+    (section 4.4.4: the object's bounding box decides the more convenient axis). With the
+    grasp heights at the pick and the place, an axis along which the hand's body would meet
+    something standing higher than its underside (a tall tower beside the object) is avoided
+    first."""
     length, width = size
     options = [obj_yaw + math.pi / 2]
     if length < grasp.square_aspect * width:
@@ -58,10 +77,15 @@ def choose_grasp_axis(view: TopView, size: tuple[float, float], obj_xy: np.ndarr
     if len(options) == 1 or view.height is None:
         return options[0]
 
-    def blocked(yaw: float) -> float:
+    def blocked(yaw: float) -> tuple[bool, float]:
         half = (length if abs(wrap_angle(yaw - obj_yaw)) < math.pi / 4 else width) / 2
-        return max(finger_obstacle(view, obj_xy, yaw, half, grasp),
-                   finger_obstacle(view, place_xy, yaw + turn, half, grasp))
+        fingers = max(finger_obstacle(view, obj_xy, yaw, half, grasp),
+                      finger_obstacle(view, place_xy, yaw + turn, half, grasp))
+        if grasp_heights is None:
+            return False, fingers
+        hand = max(hand_obstacle(view, obj_xy, yaw, grasp) - grasp_heights[0],
+                   hand_obstacle(view, place_xy, yaw + turn, grasp) - grasp_heights[1])
+        return hand > grasp.hand_above_grasp, fingers
 
     return min(options, key=blocked)
 
@@ -124,7 +148,8 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
     grip = min(thickness / 2, grasp.max_grasp_depth)
     turn = wrap_angle(target.yaw - obj.yaw)
     obj_xy, target_xy = np.array([obj.x, obj.y]), np.array([target.x, target.y])
-    gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp)
+    gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp,
+                                (obj.z - grip, target.z - grip + grasp.place_clearance))
     across = size[0] if abs(wrap_angle(gripper - obj.yaw)) < math.pi / 4 or \
         abs(wrap_angle(gripper - obj.yaw)) > 3 * math.pi / 4 else size[1]
     return PickPlace(Pose(obj.x, obj.y, obj.z - grip, gripper),
@@ -132,4 +157,5 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
                      opening=across + 2 * grasp.finger_gap)
 
 
-__all__ = ["GraspParams", "GroundedAction", "choose_grasp_axis", "finger_obstacle", "ground", "pick_place_command"]
+__all__ = ["GraspParams", "GroundedAction", "choose_grasp_axis", "finger_obstacle", "ground", "hand_obstacle",
+           "pick_place_command"]
