@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbolic.belief import keep_hidden, keep_placed, name_found
+from symbolic.belief import keep_hidden, keep_placed, name_found, overlaps
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Atom, Thing, relations
@@ -94,14 +94,17 @@ def _under_others(view: TopView, things: dict[str, Thing], missing: list[str], m
                   p: PerceptionParams, tol: Tolerances) -> tuple[list[str], list[Thing]]:
     """What shows of things under others (their ends), highest first, as a stack is seen from its
     top: a missing learned object of that size (added to ``things``), or one the demonstration
-    never showed. Returns the learned ones' names and the never-shown things."""
+    never showed; what takes up the room of a thing already there is that thing. Returns the
+    learned ones' names and the never-shown things."""
     chain = size_chain(model)
     inferred: list[str] = []
     unseen: list[Thing] = []
     if chain is None:
         return inferred, unseen
     for _ in range(p.max_rounds):
-        blobs = unseen_objects(view, things, model, chain, p, tol)
+        # what shows of a thing already there (its top seen a little off) is no other thing
+        blobs = [b for b in unseen_objects(view, things, model, chain, p, tol)
+                 if not any(overlaps(b, t, model.relation_params) for t in things.values())]
         if not blobs:
             break
         b = max(blobs, key=lambda t: t.top)
