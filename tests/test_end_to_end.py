@@ -52,8 +52,28 @@ def test_camera_moved_between_demonstration_and_reproduction():
     assert r["success"], r["score"]
 
 
+def test_direct_replay_builds_a_tower_whose_top_is_23_cm_up():
+    """Five cubes on a pad: each top is matched in its own plane, 5 to 23 cm above the table."""
+    r = episode("tall-tower", mode="direct", seed=0)
+    assert r["success"], r["score"]
+    ops = r["operations"]
+    assert [o["truth"]["moved"] for o in ops] == ["red", "green", "blue", "yellow", "purple"]
+    assert [o["truth"]["support"] for o in ops] == ["pad", "red", "green", "blue", "yellow"]
+    assert max(o["truth"]["position_error_mm"] for o in ops) < 5.0
+    assert ops[-1]["truth"]["pose"]["z"] > 0.2  # the top cube's centre, four cubes and the pad up
+    assert all(rel["holds"] for rel in r["score"]["relations"])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["tower-of-hanoi", "alphabet-ordering", "roof-placement"])
+def test_planning_builds_the_tall_tower_and_perceives_every_level():
+    r = episode("tall-tower", mode="symbolic", seed=0)
+    assert r["success"], r["score"]
+    assert all(o["succeeded"] and o["believed"] for o in r["operations"])
+    assert len(r["operations"]) == 5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["tower-of-hanoi", "alphabet-ordering", "roof-placement", "tall-tower"])
 @pytest.mark.parametrize("mode", ["direct", "symbolic"])
 def test_nineteen_of_twenty_seeds(task, mode):
     from sim.experiments.study import compare
