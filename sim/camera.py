@@ -87,18 +87,20 @@ def camera_image(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]
     return rgba[:, :, :3].copy(), z
 
 
-def camera_buffers(spec: CameraSpec, client: int) -> tuple[np.ndarray, np.ndarray]:
-    """The renderer's own buffers: colour with alpha (H, W, 4) uint8 and depth (H, W) in [0, 1]."""
+def camera_buffers(spec: CameraSpec, client: int, segmentation: bool = False):
+    """The renderer's own buffers: colour with alpha (H, W, 4) uint8 and depth (H, W) in [0, 1],
+    and with ``segmentation`` the body seen at each pixel (H, W), -1 for none."""
     view = p.computeViewMatrix(spec.eye.tolist(), list(spec.target), spec.up.tolist(), physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(spec.fov_deg, spec.width / spec.height, spec.near, spec.far,
                                         physicsClientId=client)
-    _, _, rgba, zbuf, _ = p.getCameraImage(
+    _, _, rgba, zbuf, seg = p.getCameraImage(
         spec.width, spec.height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
         lightDirection=list(spec.light_direction), lightColor=list(spec.light_color),
         lightAmbientCoeff=spec.ambient, lightDiffuseCoeff=spec.diffuse, lightSpecularCoeff=spec.specular,
-        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
-    return (np.asarray(rgba, np.uint8).reshape(spec.height, spec.width, 4),
-            np.asarray(zbuf, np.float32).reshape(spec.height, spec.width))
+        flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    out = (np.asarray(rgba, np.uint8).reshape(spec.height, spec.width, 4),
+           np.asarray(zbuf, np.float32).reshape(spec.height, spec.width))
+    return out + (np.asarray(seg, np.int32).reshape(spec.height, spec.width),) if segmentation else out
 
 
 def snapshot(spec: CameraSpec, rgb: np.ndarray, z: np.ndarray) -> Snapshot:

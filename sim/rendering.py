@@ -34,7 +34,7 @@ import pybullet as p
 from sim.camera import CameraSpec, camera_buffers, camera_image, metric_depth
 from vsl.world import Snapshot
 
-#: Static layers kept in this process, by what they show (each about 13 MB at 1280x960).
+#: Static layers kept in this process, by what they show (each about 18 MB at 1280x960).
 STATIC_LAYERS_KEPT = 4
 _static_layers: OrderedDict = OrderedDict()
 
@@ -114,22 +114,27 @@ class LayeredCamera:
                                                 for b in moving)
 
     def _layer(self, spec: CameraSpec, key: tuple, shown: Sequence[int]) -> tuple[np.ndarray, ...]:
-        """The colours, depth buffer and depths in metres of the bodies ``shown`` alone (kept by ``key``)."""
+        """The colours, depth buffer, depths in metres and bodies of the bodies ``shown`` alone
+        (kept by ``key``)."""
         layer = _static_layers.get(key)
         if layer is None:
-            shown_ids = set(shown)
-            with _Hidden(self.client, [b for b in self._all() if b not in shown_ids]):
-                rgb, z = camera_image(spec, self.client)
-            layer = _keep(key, (rgb, z, metric_depth(spec, z)))
+            rgba, z, seg = self._alone(spec, shown)
+            layer = _keep(key, (rgba[:, :, :3].copy(), z, metric_depth(spec, z), seg))
         _static_layers.move_to_end(key)
         return layer
 
     def _all(self) -> list[int]:
         return [p.getBodyUniqueId(i, physicsClientId=self.client) for i in range(p.getNumBodies(physicsClientId=self.client))]
 
+    def _alone(self, spec: CameraSpec, shown: Iterable[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The renderer's buffers (colour with alpha, depth, body per pixel) of the bodies ``shown`` alone."""
+        shown = set(shown)
+        with _Hidden(self.client, [b for b in self._all() if b not in shown]):
+            return camera_buffers(spec, self.client, segmentation=True)
+
     def _static_layer(self, spec: CameraSpec, key: tuple, moving: list[int]) -> tuple[np.ndarray, ...]:
-        """The static layer's colours, depth buffer and depths in metres: the fixed bodies' layer
-        (kept) with the landmarks' composited over it, or, where those tie, rendered whole."""
+        """The static layer's colours, depth buffer, depths in metres and bodies: the fixed bodies'
+        layer (kept) with the landmarks' composited over it, or, where those tie, rendered whole."""
         layer = _static_layers.get(key)
         if layer is not None:
             _static_layers.move_to_end(key)
@@ -137,15 +142,15 @@ class LayeredCamera:
         ids = [body for body, _ in self.static]
         fixed, landmarks = ids[: self.fixed], ids[self.fixed:]
         if fixed and landmarks and max(fixed) < min(landmarks):
-            rgb_f, z_f, depth_f = self._layer(spec, self._static_key(spec, self.static[: self.fixed]), fixed)
-            with _Hidden(self.client, fixed + moving):
-                rgb_l, z_l = camera_image(spec, self.client)
-            if not _ambiguous(rgb_f, z_f, rgb_l, z_l):
+            rgb_f, z_f, depth_f, seg_f = self._layer(spec, self._static_key(spec, self.static[: self.fixed]), fixed)
+            rgba_l, z_l, seg_l = self._alone(spec, landmarks)
+            rgb_l = rgba_l[:, :, :3]
+            if not len(_ambiguous(rgb_f, z_f, rgb_l, z_l)[0]):
                 nearer = z_l < z_f
-                rgb, z, depth = rgb_f.copy(), z_f.copy(), depth_f.copy()
-                rgb[nearer], z[nearer] = rgb_l[nearer], z_l[nearer]
+                rgb, z, depth, seg = rgb_f.copy(), z_f.copy(), depth_f.copy(), seg_f.copy()
+                rgb[nearer], z[nearer], seg[nearer] = rgb_l[nearer], z_l[nearer], seg_l[nearer]
                 depth[nearer] = metric_depth(spec, z_l[nearer])
-                return _keep(key, (rgb, z, depth))
+                return _keep(key, (rgb, z, depth, seg))
         return self._layer(spec, key, ids)
 
     def render(self, spec: CameraSpec) -> Snapshot:
@@ -158,26 +163,39 @@ class LayeredCamera:
     def _frame(self, spec: CameraSpec, static_key: tuple, moving: list[int]) -> Callable[[], Snapshot]:
         """Render the frame; what it returns makes (and makes again) its snapshot from what was rendered."""
         static = [body for body, _ in self.static]
-        if not (moving and static and max(static) > min(moving)):
-            rgb_s, z_s, depth_s = self._static_layer(spec, static_key, moving)
-            basis = _Basis(spec)
-            unseen = [b for b in moving if out_of_view(self.client, b, spec, basis)]  # (the arm at rest)
-            with _Hidden(self.client, static + unseen):
-                rgba_m, z_m = camera_buffers(spec, self.client)
-            rgb_m = rgba_m[:, :, :3]
-            if not _ambiguous(rgb_s, z_s, rgb_m, z_m):
-                nearer = z_m < z_s
-                rows, cols = np.flatnonzero(nearer.any(axis=1)), np.flatnonzero(nearer.any(axis=0))
-                box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)) if len(rows) else None
-                depth_m = None if box is None else metric_depth(spec, z_m[box])  # (pixel by pixel as of the whole)
+        if moving and static and max(static) > min(moving):
+            return self._whole(spec)
+        rgb_s, z_s, depth_s, seg_s = self._static_layer(spec, static_key, moving)
+        basis = _Basis(spec)
+        unseen = set(b for b in moving if out_of_view(self.client, b, spec, basis))  # (the arm at rest)
+        rgba_m, z_m, seg_m = self._alone(spec, [b for b in moving if b not in unseen])
+        rgb_m = rgba_m[:, :, :3]
+        ties = _ambiguous(rgb_s, z_s, rgb_m, z_m)
+        if len(ties[0]):
+            # Which of two fragments a hair apart won is the renderer's to say: render the bodies
+            # that won either layer there, alone (unless the table or a fiducial is one of them,
+            # and then the whole frame). Nothing else has a fragment as near at those pixels.
+            owners = set(seg_s[ties].tolist()) | set(seg_m[ties].tolist())
+            if owners & set(static[: self.fixed]) or min(owners) < 0:
+                return self._whole(spec)
+            rgba_t, z_t, _ = self._alone(spec, owners)
+            tied_rgb, tied_depth = rgba_t[ties][:, :3], metric_depth(spec, z_t[ties])
+        nearer = z_m < z_s
+        rows, cols = np.flatnonzero(nearer.any(axis=1)), np.flatnonzero(nearer.any(axis=0))
+        box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)) if len(rows) else None
+        depth_m = None if box is None else metric_depth(spec, z_m[box])  # (pixel by pixel as of the whole)
 
-                def composite() -> Snapshot:
-                    rgb, depth = rgb_s.copy(), depth_s.copy()
-                    if box is not None:
-                        np.copyto(rgb[box], rgb_m[box], where=nearer[box][:, :, None])
-                        np.copyto(depth[box], depth_m, where=nearer[box])
-                    return Snapshot(rgb, depth, spec.intrinsics())
-                return composite
+        def composite() -> Snapshot:
+            rgb, depth = rgb_s.copy(), depth_s.copy()
+            if box is not None:
+                np.copyto(rgb[box], rgb_m[box], where=nearer[box][:, :, None])
+                np.copyto(depth[box], depth_m, where=nearer[box])
+            if len(ties[0]):
+                rgb[ties], depth[ties] = tied_rgb, tied_depth
+            return Snapshot(rgb, depth, spec.intrinsics())
+        return composite
+
+    def _whole(self, spec: CameraSpec) -> Callable[[], Snapshot]:
         rgb, z = camera_image(spec, self.client)
         depth = metric_depth(spec, z)
         return lambda: Snapshot(rgb.copy(), depth.copy(), spec.intrinsics())
@@ -199,15 +217,17 @@ TIE_ULPS = 4
 _TIE = TIE_ULPS * float(np.spacing(np.float32(0.5)))
 
 
-def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray, z_m: np.ndarray) -> bool:
-    """Whether some pixel's two layers differ in colour at depth buffer values too close to tell
-    which fragment the renderer kept (see :data:`TIE_ULPS`): an object's edge on the table, say.
-    Such a frame is rendered whole."""
+def _ambiguous(rgb_s: np.ndarray, z_s: np.ndarray, rgb_m: np.ndarray,
+               z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pixels (rows, columns) whose two layers' depth buffer values are too close to tell
+    which fragment the renderer kept (see :data:`TIE_ULPS`: an object's edge on the table, say)
+    and which differ in colour or depth, so that it matters."""
     close = np.abs(z_m - z_s) <= _TIE
     if not close.any():
-        return False
+        return np.empty(0, np.intp), np.empty(0, np.intp)
     ys, xs = np.nonzero(close)
-    return bool(np.any(rgb_m[ys, xs] != rgb_s[ys, xs]))
+    differ = np.any(rgb_m[ys, xs] != rgb_s[ys, xs], axis=1) | (z_m[ys, xs] != z_s[ys, xs])
+    return ys[differ], xs[differ]
 
 
 #: A body counts as out of view when each of its meshes' boxes projects this many pixels off the image.

@@ -18,9 +18,9 @@ def counted(monkeypatch):
     """How many images the renderer was asked for."""
     calls = []
     for name in ("camera_image", "camera_buffers"):
-        def counting(spec, client, original=getattr(rendering, name)):
+        def counting(spec, client, original=getattr(rendering, name), **kw):
             calls.append(spec)
-            return original(spec, client)
+            return original(spec, client, **kw)
         monkeypatch.setattr(rendering, name, counting)
     rendering.forget_static_layers()
     yield calls
@@ -161,13 +161,14 @@ def test_depth_values_within_rounding_of_each_other_are_ties():
     z = _pybullet_depth_buffer(d).astype(np.float64)
     backwards = (np.maximum.accumulate(z) - z) / np.spacing(z.astype(np.float32))
     assert 0 < backwards.max() < rendering.TIE_ULPS
-    # so the layers are ambiguous where they come that close with different colours, not otherwise
+    # so the layers are ambiguous where they come that close and differ, not otherwise
     z_s = np.full((2, 3), 0.9, np.float32)
     rgb_s, rgb_m = np.zeros((2, 3, 3), np.uint8), np.zeros((2, 3, 3), np.uint8)
     z_m = z_s.copy()
-    z_m[0, 0] = np.nextafter(np.nextafter(z_s[0, 0], 1), 1)  # two units farther
-    assert not rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)  # (same colours: either way the same)
-    rgb_m[0, 0] = 255
-    assert rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)
-    z_m[0, 0] = np.float32(0.9) + np.float32(1e-5)
-    assert not rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)
+    assert not len(rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)[0])  # (the same either way)
+    z_m[0, 1] = np.nextafter(np.nextafter(z_s[0, 1], 1), 1)  # two units farther: the depth would differ
+    assert rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)[1].tolist() == [1]
+    rgb_m[1, 2] = 255  # the colour would differ
+    assert rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)[1].tolist() == [1, 2]
+    z_m[:] = np.float32(0.9) + np.float32(1e-5)
+    assert not len(rendering._ambiguous(rgb_s, z_s, rgb_m, z_m)[0])
