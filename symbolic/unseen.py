@@ -7,8 +7,8 @@ what rests on them.
   at one level within an object's length of each other are one object, its footprint their
   smallest enclosing rectangle (an object under a smaller one shows only its ends, and lies
   centred under it).
-* :func:`name_unseen`: such objects are named ``unseen1``, ``unseen2``, ... by size, largest
-  first, keeping the name of one seen before of the same size.
+* such objects are named ``unseen1``, ``unseen2``, ... by size, largest first; given what was
+  seen before, after the one expected there (:func:`symbolic.belief.name_found`).
 * :func:`infer_hidden`: an instance that is not seen but must be there, because something
   rests above the table on nothing seen, is the missing instance that is the smallest one
   larger than what rests on it; a flat landmark hidden under what stands on it likewise.
@@ -173,30 +173,6 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
     return out
 
 
-def name_unseen(unseen: list[Thing], previous: dict[str, Thing] | None, p: PerceptionParams) -> list[Thing]:
-    """The unseen objects named by size, largest first, and as before for one seen before (the same size)."""
-    olds = [t for t in previous.values() if t.type == UNSEEN] if previous is not None else []
-    taken: set[str] = set()
-    named: dict[int, str] = {}
-    by_size = sorted(enumerate(unseen), key=lambda kt: -kt[1].area)
-    for k, t in by_size:
-        same = [o for o in olds if o.name not in taken and abs(o.size[0] - t.size[0]) < p.unseen_size_tol
-                and abs(o.size[1] - t.size[1]) < p.unseen_size_tol]
-        if same:
-            named[k] = min(same, key=lambda o: abs(o.size[0] - t.size[0])).name
-            taken.add(named[k])
-    n = 1
-    out = []
-    for k, t in by_size:
-        if k not in named:
-            while f"{UNSEEN}{n}" in taken:
-                n += 1
-            named[k] = f"{UNSEEN}{n}"
-            taken.add(named[k])
-        out.append(renamed(t, named[k]))
-    return out
-
-
 def infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicModel,
                  p: PerceptionParams | None = None) -> list[str]:
     """Place missing instances under things that rest above the table on nothing seen (adds them
@@ -238,4 +214,4 @@ def infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicMo
     return inferred
 
 
-__all__ = ["UNSEEN", "footprint_at", "infer_hidden", "inside_grown", "name_unseen", "renamed", "unseen_objects"]
+__all__ = ["UNSEEN", "footprint_at", "infer_hidden", "inside_grown", "renamed", "unseen_objects"]
