@@ -123,7 +123,7 @@ def test_the_height_of_a_top_25_cm_up_is_found_from_its_true_position(calibratio
     assert world.height_at(WORLD[0]) == pytest.approx(0.25, abs=0.002)
     assert world.height_at(np.array([-0.2, -0.1])) == pytest.approx(0.0, abs=0.002)  # the bare table
     # the view from straight above shows the top where it truly is
-    ortho_h = world.ortho("height")
+    ortho_h = world.ortho_height
     col, row = np.round(world.to_pixels(WORLD[0])).astype(int)
     assert ortho_h[row, col] == pytest.approx(0.25, abs=0.002)
 

@@ -324,10 +324,12 @@ def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray |
     c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
     if c1 - c0 < 4 or r1 - r0 < 4:
         return None, np.zeros((0, 0), bool)
-    patch = view.ortho("gray")[r0:r1, c0:c1]
-    mask = view.ortho("valid")[r0:r1, c0:c1].copy()
+    m, size = np.array([[1.0, 0, c0], [0, 1.0, r0], [0, 0, 1.0]]), (c1 - c0, r1 - r0)
+    where = view.window_map(m, size)  # seen straight from above
+    patch = view.sample(view.gray, m, size, 0, where)
+    mask = view.sample(view.valid, m, size, 0, where)
     if exclude is not None:
-        mask &= ~view.in_ortho(exclude)[r0:r1, c0:c1]
+        mask &= ~view.sample(exclude, m, size, 0, where)
     return patch, mask
 
 

@@ -39,6 +39,16 @@ def _rect_yaw(rect) -> tuple[float, tuple[float, float]]:
     return yaw, size
 
 
+def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice]:
+    """The rows and columns of ``mask``'s bounding box grown by ``pad`` (all of it if empty): work
+    on a region of the canvas costs what the region holds, not what the canvas does."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    if w == 0 or h == 0:
+        return slice(0, mask.shape[0]), slice(0, mask.shape[1])
+    return (slice(max(0, y - pad), min(mask.shape[0], y + h + pad)),
+            slice(max(0, x - pad), min(mask.shape[1], x + w + pad)))
+
+
 def top_face(view: TopView, region_mask: np.ndarray, band: float, top_percentile: float = 97.0,
              ) -> tuple[np.ndarray, float]:
     """The part of a region that is the top face of what stands there (within ``band`` of its
@@ -46,26 +56,32 @@ def top_face(view: TopView, region_mask: np.ndarray, band: float, top_percentile
     move), and its height."""
     if view.height is None:
         return region_mask, 0.0
-    h = view.height[region_mask]
+    box = _box(region_mask, 2)
+    region, height = region_mask[box], view.height[box]
+    h = height[region]
     h = h[np.isfinite(h)]
     if len(h) < MIN_HEIGHT_PIXELS:
         return region_mask, 0.0
     top = float(np.percentile(h, top_percentile))
     with np.errstate(invalid="ignore"):
-        face = region_mask & (view.height >= top - band)
+        face = region & (height >= top - band)
     face8 = cv2.morphologyEx(face.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(face8, connectivity=8)
     if n <= 1:
         return region_mask, top
     biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    face = labels == biggest
-    return face, float(np.median(view.height[face][np.isfinite(view.height[face])]))
+    out = np.zeros_like(region_mask, dtype=bool)
+    out[box] = labels == biggest
+    face_h = height[labels == biggest]
+    return out, float(np.median(face_h[np.isfinite(face_h)]))
 
 
 def footprint(view: TopView, region_mask: np.ndarray, band: float, top_percentile: float = 97.0) -> Footprint:
     """The footprint of the top face of what stands in ``region_mask``: its smallest rectangle."""
     face, top = top_face(view, region_mask, band, top_percentile)
-    contours, _ = cv2.findContours(face.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    rows, cols = _box(face, 1)
+    contours, _ = cv2.findContours(face[rows, cols].astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE,
+                                   offset=(cols.start, rows.start))
     pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
     # pixel edges, not centres: the contour runs through boundary pixel centres
     true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
@@ -80,15 +96,18 @@ def footprint(view: TopView, region_mask: np.ndarray, band: float, top_percentil
 def dilate(mask: np.ndarray, px: int) -> np.ndarray:
     """``mask`` grown by ``px`` pixels."""
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * px + 1, 2 * px + 1))
-    return cv2.dilate(mask.astype(np.uint8), k) > 0
+    box = _box(mask, px + 1)
+    out = np.zeros(mask.shape, bool)
+    out[box] = cv2.dilate(mask[box].astype(np.uint8), k) > 0
+    return out
 
 
 def features_in(view: TopView, mask: np.ndarray) -> Features:
     """The view's features seen inside the canvas ``mask``."""
-    rows, cols = np.nonzero(mask)
-    if len(rows) == 0:
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    if w == 0 or h == 0:
         return Features.concatenate([])
-    f = view.features_in_pixels(int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
+    f = view.features_in_pixels(x, y, x + w, y + h)
     return f.subset(features_mask(view, f, mask)) if len(f) else f
 
 

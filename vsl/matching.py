@@ -15,7 +15,7 @@ All positions are table metres (see :mod:`vsl.view`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -138,21 +138,16 @@ def context_score(observation: ObservationLike, world: TopView, candidate: Candi
     return appearance(observation, world, candidate, side, centre, params, tol)[0]
 
 
-def _surface(view: TopView, height: float) -> tuple[dict, np.ndarray]:
-    """What a view shows of the surfaces at true table positions, and the 3x3 map from true
-    (x, y) to its pixels: with depth the true orthographic view (every pixel in the plane of its
-    own height, :attr:`TopView.ortho_map`); without, the view itself seen through the plane
-    z = ``height`` (the height the surface is believed to have)."""
-    if view.ortho_map is not None:
-        images = {k: view.ortho(k) for k in ("gray", "rgb", "valid", "height")}
-        return images, view.canvas.affine()
-    images = {"gray": view.gray, "rgb": view.rgb, "valid": view.valid, "height": None}
-    return images, view.canvas.affine() @ _seen_at(view, height)
-
-
-def _warp(image: np.ndarray, m: np.ndarray, n: int, nearest: bool = False) -> np.ndarray:
-    flags = (cv2.INTER_NEAREST if nearest else cv2.INTER_LINEAR) | cv2.WARP_INVERSE_MAP
-    return cv2.warpPerspective(image, m, (n, n), flags=flags)
+def _window(view: TopView, height: float, t: np.ndarray, n: int) -> tuple[Callable[..., np.ndarray], bool]:
+    """How a view shows the n x n frame whose pixel (col, row) is the true table point
+    ``t @ (col, row, 1)``: with depth every pixel in the plane of its own height (what is truly
+    there, :meth:`TopView.window_map`); without, through the plane z = ``height`` (the height the
+    surface is believed to have). Returns the sampler of canvas images and whether it saw depth."""
+    m = view.canvas.affine() @ t
+    where = view.window_map(m, (n, n))
+    if where is None:
+        m = view.canvas.affine() @ _seen_at(view, height) @ t
+    return (lambda image, fill=0: view.sample(image, m, (n, n), fill, where)), where is not None
 
 
 def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
@@ -162,7 +157,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
     which a change in light intensity leaves nearly alone.
 
-    Both are compared where things truly are (:func:`_surface`), so that a top 20 cm above the
+    Both are compared where things truly are (:func:`_window`), so that a top 20 cm above the
     table, seen larger and shifted, lines up with the same top seen lower, and what lies around
     it at other heights lines up too."""
     p = params or MatchParams()
@@ -178,25 +173,20 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     demo_height = observation.height
     if getattr(observation, "kind", "pre") != "pre" and len(observation.core):
         demo_height = surface_level(observation.core.height, p.surface_gap, p.surface_share)
-    dimg, m_demo = _surface(demo, demo_height)
-    wimg, m_world = _surface(world, world_height)
-    m_demo = m_demo @ frame_to_demo
-    m_world = m_world @ candidate.transform @ frame_to_demo
-    dpatch, wpatch = _warp(dimg["gray"], m_demo, n), _warp(wimg["gray"], m_world, n)
-    valid = _warp(dimg["valid"].astype(np.uint8), m_demo, n, True) > 0
-    valid &= _warp(wimg["valid"].astype(np.uint8), m_world, n, True) > 0
+    dsee, ddepth = _window(demo, demo_height, frame_to_demo, n)
+    wsee, wdepth = _window(world, world_height, candidate.transform @ frame_to_demo, n)
+    dpatch, wpatch = dsee(demo.gray), wsee(world.gray)
+    valid = dsee(demo.valid) & wsee(world.valid)
     if observation.exclude is not None:
-        valid &= ~demo.ortho_window(observation.exclude, m_demo, n)
-    if observation.kind == "pre" and wimg["height"] is not None and side <= p.top_frame_ratio * observation.min_frame:
+        valid &= ~dsee(observation.exclude)
+    if observation.kind == "pre" and wdepth and side <= p.top_frame_ratio * observation.min_frame:
         # an object is compared where its top is seen, not where something else lies on it
-        wh = _warp(np.nan_to_num(wimg["height"], nan=-1.0), m_world, n, True)
-        visible = np.abs(wh - world_height) < tol.same_height
+        visible = np.abs(wsee(world.height, -1.0) - world_height) < tol.same_height
         # enough of its top must show of what showed in the demonstration (over a third of it),
         # whatever share of the square frame a long thin object covers; and it is its top that is
         # compared, not what lies around it at the height of a wrong match (the table)
-        if dimg["height"] is not None:
-            dh = _warp(np.nan_to_num(dimg["height"], nan=-1.0), m_demo, n, True)
-            valid &= np.abs(dh - demo_height) < tol.same_height
+        if ddepth:
+            valid &= np.abs(dsee(demo.height, -1.0) - demo_height) < tol.same_height
         own = valid.sum()
         if (visible & valid).sum() < p.visible_share * max(own, 1) or (visible & valid).sum() < p.min_pixels:
             return 0.0, 0.0
@@ -205,7 +195,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
         return 0.0, 0.0
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
-    drgb, wrgb = _warp(dimg["rgb"], m_demo, n), _warp(wimg["rgb"], m_world, n)
+    drgb, wrgb = dsee(demo.rgb), wsee(world.rgb)
     chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
                                 p.colour_cells, p.cell_share)
     x -= x.mean()

@@ -56,6 +56,17 @@ class Features:
                           for f in ("xy", "descriptors", "size", "height", "angle")))
 
 
+@dataclass(frozen=True, eq=False)
+class WindowMap:
+    """How a view is seen from straight above in a window (:meth:`TopView.window_map`): its
+    pixels where nothing is seen and those of raised surfaces (flat indices), and where the
+    view sees each of those (canvas col, row)."""
+
+    hidden: np.ndarray  # flat indices
+    raised: np.ndarray  # flat indices
+    seen: np.ndarray  # (len(raised), 2) float32
+
+
 def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0,
                  max_height: float = 0.0) -> Canvas:
     """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``.
@@ -204,16 +215,13 @@ class TopView:
 
     # -- the view from straight above ---------------------------------------------------
     @property
-    def ortho_map(self) -> np.ndarray | None:
-        """The view re-drawn with every surface at its true position (a true orthographic view).
+    def ortho_height(self) -> np.ndarray | None:
+        """The height of the surface truly at each canvas pixel (a true orthographic height map).
 
         Canvas pixel p shows what its ray meets, at height h and truly at :meth:`true_xy`.
         Each pixel is moved there, and where several land on one pixel the highest is kept;
-        each canvas pixel q then shows the view where that surface, at q and its height h, is
-        seen, ``n + (q - n) H / (H - h)`` (``n`` the nadir, ``H`` the camera's height): the
-        homography of the plane z = h, a scaling about the nadir. Returns the (rows, cols, 2)
-        float32 map of those view pixels (col, row), -1 where nothing is seen (the table hidden
-        behind something tall); None without depth.
+        where a pixel's surface was seen elsewhere and nothing lands, the table is hidden
+        (behind something tall): NaN. None without depth.
         """
         if "ortho" not in self._cache:
             self._cache["ortho"] = None if self.height is None or self.camera is None else self._ortho()
@@ -221,62 +229,85 @@ class TopView:
 
     def _ortho(self) -> np.ndarray:
         h = self.height
-        rows, cols = np.nonzero(np.isfinite(h) & (h > 0))
-        pix = np.stack([cols, rows], axis=1).astype(float)
+        out = h.astype(np.float32, copy=True)
+        with np.errstate(invalid="ignore"):
+            rows, cols = np.nonzero(h >= self._still)
         heights = h[rows, cols].astype(float)
-        plane = self.to_table(pix) if len(pix) else np.zeros((0, 2))
-        shift = np.linalg.norm(plane - self.camera.nadir, axis=1) * heights / self.camera.height
-        move = shift >= 0.5 * self.canvas.resolution
-        grid = np.stack(np.meshgrid(np.arange(h.shape[1], dtype=np.float32), np.arange(h.shape[0], dtype=np.float32)),
-                        axis=2)
+        plane = self.to_table(np.stack([cols, rows], axis=1).astype(float)) if len(rows) else np.zeros((0, 2))
+        move = np.linalg.norm(plane - self.camera.nadir, axis=1) * heights / self.camera.height >= \
+            0.5 * self.canvas.resolution
         if not move.any():
-            return grid
-        # which surface is truly at each pixel: the highest of those moved onto it
+            return out
+        out[rows[move], cols[move]] = np.nan  # seen elsewhere: the table under it is hidden
         dest = np.round(self.to_pixels(self.true_xy(plane[move], heights[move]))).astype(np.int64)
         inside = (dest[:, 0] >= 0) & (dest[:, 0] < h.shape[1]) & (dest[:, 1] >= 0) & (dest[:, 1] < h.shape[0])
-        order = np.argsort(-heights[move][inside], kind="stable")
+        order = np.argsort(-heights[move][inside], kind="stable")  # the highest first
         target = (dest[inside, 1] * h.shape[1] + dest[inside, 0])[order]
         first, at = np.unique(target, return_index=True)
-        level = np.zeros(h.size)
-        level[first] = heights[move][inside][order][at]
-        flat = grid.reshape(-1, 2)
-        flat[rows[move] * h.shape[1] + cols[move]] = -1  # seen elsewhere: the table under it is hidden
-        q = np.stack([first % h.shape[1], first // h.shape[1]], axis=1).astype(float)
-        flat[first] = self.to_pixels(self.plane_xy(self.to_table(q), level[first]))
-        return grid
+        out.reshape(-1)[first] = heights[move][inside][order][at]
+        return out
 
-    def in_ortho(self, image: np.ndarray, fill: float = 0) -> np.ndarray:
-        """A canvas image (the view's own, or a mask or map on its canvas) re-drawn as
-        :attr:`ortho_map` draws the view, bilinearly for colour and grey images; ``fill`` where
-        nothing is seen. Unchanged without depth."""
-        m = self.ortho_map
-        if m is None:
-            return image
-        smooth = image.dtype == np.uint8
-        src = image.astype(np.uint8) if image.dtype == np.bool_ else image
-        out = cv2.remap(src, m[..., 0], m[..., 1], cv2.INTER_LINEAR if smooth else cv2.INTER_NEAREST,
-                        borderMode=cv2.BORDER_CONSTANT, borderValue=(float(fill),) * 4)
-        return out.astype(bool) if image.dtype == np.bool_ else out
+    def window_map(self, m: np.ndarray, size: tuple[int, int]) -> "WindowMap | None":
+        """Where the view sees what is truly at each pixel of the window of ``size`` (cols, rows)
+        whose pixel (col, row) lies at canvas pixel ``m @ (col, row, 1)``: the surface there, at
+        height h, is where the plane z = h puts it, ``n + (q - n) H / (H - h)`` (``n`` the nadir,
+        ``H`` the camera's height), a scaling about the nadir. Only pixels of surfaces high
+        enough to be seen half a pixel away need it; None without depth."""
+        if self.ortho_height is None:
+            return None
+        level = cv2.warpPerspective(self.ortho_height, m, size, flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                                    borderMode=cv2.BORDER_CONSTANT, borderValue=(np.nan,) * 4).ravel()
+        with np.errstate(invalid="ignore"):
+            raised = np.flatnonzero(level >= self._still)
+        rows, cols = np.divmod(raised, size[0])
+        q = m @ np.stack([cols, rows, np.ones(len(raised))]).astype(float)
+        # the scaling about the nadir is one about the nadir's pixel on the canvas too
+        nadir = self.to_pixels(self.camera.nadir)
+        k = self.camera.height / (self.camera.height - np.minimum(level[raised], 0.9 * self.camera.height))
+        seen = nadir + ((q[:2] / q[2]).T - nadir) * k[:, None]
+        return WindowMap(np.flatnonzero(~np.isfinite(level)), raised, seen.astype(np.float32))
 
-    def ortho_window(self, image: np.ndarray, m: np.ndarray, n: int, fill: float = 0) -> np.ndarray:
-        """What :meth:`in_ortho` makes of a canvas image (a mask, nearest-pixel), in the n x n window
-        whose pixel (col, row) is canvas pixel ``m @ (col, row, 1)``; without re-drawing it whole."""
-        if self.ortho_map is None:
-            return cv2.warpPerspective(image.astype(np.uint8), m, (n, n),
-                                       flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
-        window = cv2.warpPerspective(self.ortho_map, m, (n, n), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                                     borderMode=cv2.BORDER_CONSTANT, borderValue=(-1.0, -1.0, -1.0, -1.0))
-        out = cv2.remap(image.astype(np.uint8), window[..., 0], window[..., 1], cv2.INTER_NEAREST,
-                        borderMode=cv2.BORDER_CONSTANT, borderValue=(float(fill),) * 4)
-        return out > 0
+    @property
+    def _still(self) -> float:
+        """Surfaces lower than this are seen less than half a pixel from where they are, anywhere."""
+        c = self.canvas
+        corners = np.array([[c.xmin, c.ymin], [c.xmax, c.ymax], [c.xmin, c.ymax], [c.xmax, c.ymin]])
+        reach = float(np.linalg.norm(corners - self.camera.nadir, axis=1).max())
+        return 0.5 * c.resolution * self.camera.height / reach
+
+    def sample(self, image: np.ndarray, m: np.ndarray, size: tuple[int, int], fill: float = 0,
+               where: "WindowMap | None" = None) -> np.ndarray:
+        """A canvas image (the view's own, or a mask or map on its canvas) in that window, through
+        ``m`` and, with ``where`` (a :meth:`window_map`), each raised surface from where it is
+        seen. Colour and grey images are sampled bilinearly, others at the nearest pixel;
+        ``fill`` where nothing is seen."""
+        kind = image.dtype
+        src = image.astype(np.uint8) if kind == np.bool_ else image
+        flags = cv2.INTER_LINEAR if kind == np.uint8 else cv2.INTER_NEAREST
+        border = (float(fill),) * 4
+        out = cv2.warpPerspective(src, m, size, flags=flags | cv2.WARP_INVERSE_MAP, borderValue=border)
+        if where is not None:
+            flat = out.reshape(size[0] * size[1], -1)
+            if len(where.raised):
+                width = 1024  # remap takes maps of at most 32767 columns
+                rows = -(-len(where.raised) // width)
+                grid = np.full((rows * width, 2), -1.0, np.float32)
+                grid[:len(where.raised)] = where.seen
+                grid = grid.reshape(rows, width, 2)
+                vals = cv2.remap(src, grid[..., 0], grid[..., 1], flags, borderMode=cv2.BORDER_CONSTANT,
+                                 borderValue=border)
+                flat[where.raised] = vals.reshape(rows * width, -1)[:len(where.raised)]
+            flat[where.hidden] = fill
+        return out.astype(bool) if kind == np.bool_ else out
 
     def ortho(self, what: str) -> np.ndarray:
-        """The true orthographic ``"rgb"``, ``"gray"``, ``"valid"`` or ``"height"`` image (see
-        :attr:`ortho_map`); the view's own without depth."""
+        """The whole view seen straight from above (:meth:`window_map`): its ``"rgb"``, ``"gray"``
+        or ``"valid"`` image; the view's own without depth."""
         key = ("ortho", what)
         if key not in self._cache:
-            source = {"rgb": self.rgb, "gray": self.gray, "valid": self.valid, "height": self.height}[what]
-            self._cache[key] = self.in_ortho(source, np.nan if what == "height" else 0)
+            size = (self.canvas.width, self.canvas.height)
+            image = {"rgb": self.rgb, "gray": self.gray, "valid": self.valid}[what]
+            self._cache[key] = self.sample(image, np.eye(3), size, 0, self.window_map(np.eye(3), size))
         return self._cache[key]
 
     def features(self, extractor: "FeatureExtractor | None" = None) -> Features:
