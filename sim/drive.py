@@ -40,6 +40,10 @@ class ArmDrive:
         self.q_cmd = np.array(q_cmd, dtype=float)
         self.trail: list[np.ndarray] = []
         self.sim_time = 0.0
+        self._forces = list(config.arm_max_forces)
+        self._kp = [config.position_gain] * len(ARM_JOINTS)
+        self._kd = [config.velocity_gain] * len(ARM_JOINTS)
+        self._sent: tuple[list, list] | None = None  # the motor command last sent, while it stands
 
     # -- state ------------------------------------------------------------------------
     def hand_pose(self) -> Pose:
@@ -62,14 +66,25 @@ class ArmDrive:
 
     # -- driving -------------------------------------------------------------------------------
     def command(self, targets: np.ndarray, velocities: np.ndarray) -> None:
-        cfg = self.config
+        """Joint position control towards ``targets`` at ``velocities``. The motors keep a command
+        until the next one, so the same command again (the arm holding still) is not sent again."""
+        sent = (np.asarray(targets, dtype=float).tolist(), np.asarray(velocities, dtype=float).tolist())
+        if sent == self._sent:
+            return
         p.setJointMotorControlArray(
-            self.body, _JOINTS, p.POSITION_CONTROL, targetPositions=np.asarray(targets, dtype=float).tolist(),
-            targetVelocities=np.asarray(velocities, dtype=float).tolist(), forces=list(cfg.arm_max_forces),
-            positionGains=[cfg.position_gain] * len(ARM_JOINTS),
-            velocityGains=[cfg.velocity_gain] * len(ARM_JOINTS), physicsClientId=self.client)
+            self.body, _JOINTS, p.POSITION_CONTROL, targetPositions=sent[0], targetVelocities=sent[1],
+            forces=self._forces, positionGains=self._kp, velocityGains=self._kd, physicsClientId=self.client)
+        self._sent = sent
+
+    def forget_command(self) -> None:
+        """Send the next command whatever it is (the joints were reset or a state restored)."""
+        self._sent = None
 
     def drive(self, q: np.ndarray) -> None:
+        if q is self.q_cmd:  # hold: no change, no velocity
+            self.command(q, np.zeros(len(_JOINTS)))
+            self.step()
+            return
         change = q - self.q_cmd
         velocities = change / self.dt
         if float(np.abs(change).max()) > 1e-9:
@@ -90,8 +105,18 @@ class ArmDrive:
         after ``settle_time`` aborts.
         """
         fired = None
-        for k, q in enumerate(plan.q):
-            self.drive(q)
+        for k, (q, targets, velocities, moves) in enumerate(self._commands(plan.q)):
+            # drive(q), with the plan's commands prepared in one go
+            if moves:
+                self.trail.append(q.copy())
+            self.q_cmd = q.copy()
+            if (targets, velocities) != self._sent:
+                p.setJointMotorControlArray(
+                    self.body, _JOINTS, p.POSITION_CONTROL, targetPositions=targets, targetVelocities=velocities,
+                    forces=self._forces, positionGains=self._kp, velocityGains=self._kd, physicsClientId=self.client)
+                self._sent = (targets, velocities)
+            p.stepSimulation(physicsClientId=self.client)
+            self.sim_time += self.dt
             if guard is not None and guard():
                 fired = k
                 # Stop where the arm is, not where it was told to be: holding the
@@ -112,6 +137,16 @@ class ArmDrive:
             raise Abort(f"IK did not reach the {plan.name}: the hand is {err * 1000:.1f} mm and "
                         f"{math.degrees(yaw_err):.1f} deg away")
         return fired
+
+    def _commands(self, rows: np.ndarray):
+        """What :meth:`drive` sends for each row of ``rows`` in turn, from ``q_cmd`` on: the row,
+        its targets and velocities as lists, and whether it moves (the same numbers, in one go)."""
+        rows = np.asarray(rows, dtype=float)
+        if not len(rows):
+            return zip((), (), (), ())
+        change = np.diff(rows, axis=0, prepend=self.q_cmd[None, :])
+        moves = (np.abs(change).max(axis=1) > 1e-9).tolist()
+        return zip(rows, rows.tolist(), (change / self.dt).tolist(), moves)
 
     def errors(self, target: Pose) -> tuple[float, float]:
         h = self.hand_pose()

@@ -164,6 +164,7 @@ class Panda:
         for j in FINGER_JOINTS:
             p.resetJointState(self.body, j, FINGER_TRAVEL, 0.0, physicsClientId=self.client)
         self._arm.q_cmd = np.array(self.rest_joints)
+        self._arm.forget_command()
         self._arm.command(self._arm.q_cmd, np.zeros(len(ARM_JOINTS)))
         self._gripper.open()
 
@@ -292,6 +293,7 @@ class Panda:
         """Start from the measured joints; if they are not at rest (say, after the scene
         restored a saved state), drive there in joint space first."""
         self._arm.q_cmd = np.array(self._arm.joint_positions())
+        self._arm.forget_command()  # (the scene may have restored a saved state)
         self._arm.joint_move(np.array(self.rest_joints))
         self._gripper.open()
 
