@@ -79,6 +79,11 @@ def top_face(view: TopView, region_mask: np.ndarray, band: float, top_percentile
 def footprint(view: TopView, region_mask: np.ndarray, band: float, top_percentile: float = 97.0) -> Footprint:
     """The footprint of the top face of what stands in ``region_mask``: its smallest rectangle."""
     face, top = top_face(view, region_mask, band, top_percentile)
+    return face_footprint(view, face, top)
+
+
+def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
+    """The footprint of a top face (a canvas mask) seen at height ``top``: its smallest rectangle."""
     rows, cols = _box(face, 1)
     contours, _ = cv2.findContours(face[rows, cols].astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE,
                                    offset=(cols.start, rows.start))
@@ -121,4 +126,4 @@ def features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarra
     return out
 
 
-__all__ = ["Footprint", "dilate", "features_in", "features_mask", "footprint", "top_face"]
+__all__ = ["Footprint", "dilate", "face_footprint", "features_in", "features_mask", "footprint", "top_face"]
