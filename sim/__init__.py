@@ -52,6 +52,22 @@ def _small_pages_for_numpy() -> None:
         setter(False)
 
 
+def _one_opencv_thread() -> None:
+    """OpenCV works on one thread in this process. Its parallel loops (SIFT, warps, remaps, blurs)
+    split images of under a megapixel into pieces that cost more CPU to hand between threads than
+    they save, and an episode runs beside others (a study's workers, the physics): on this machine
+    a Hanoi episode spent about 1 s more CPU with OpenCV's default of a thread per core. The
+    results are the same on any number of threads (each piece is computed as it would be alone).
+    Not where the user chose OpenCV's threads through its environment variables."""
+    if any(name.startswith("OPENCV_FOR_") for name in _os.environ):
+        return
+    try:
+        import cv2
+    except ImportError:
+        return
+    cv2.setNumThreads(1)
+
+
 def _import_pybullet_quietly() -> None:
     """Import pybullet once with its build-time banner (written to stderr by its C code) kept
     off the terminal, so that what the command line says stays what it means to say."""
@@ -72,4 +88,6 @@ def _import_pybullet_quietly() -> None:
 if _os.environ.get("VSL_DEFAULT_MEMORY") != "1":  # (as the libraries have it: to compare)
     _keep_freed_memory()
     _small_pages_for_numpy()
+if _os.environ.get("VSL_DEFAULT_THREADS") != "1":  # (OpenCV's own threads: to compare)
+    _one_opencv_thread()
 _import_pybullet_quietly()
