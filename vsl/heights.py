@@ -137,7 +137,7 @@ def side_seen(view: TopView, mask: np.ndarray, params: HeightParams | None = Non
     r = float(np.median(dist))
     if j >= len(hs) - 1 or score[j] < params.rise * score[base]:
         return None
-    ratio = ks[j] / ks[base]
+    ratio = _peak_k(hs, score, j, H) / _peak_k(hs, score, base, H)
     inset = float(np.median((ratio - 1) * dist))
     if inset < params.min_side_px:
         return None
@@ -162,6 +162,18 @@ def shows_table(view: TopView, mask: np.ndarray, params: HeightParams) -> bool:
     if not len(inside):
         return True
     return float(np.mean(np.linalg.norm(inside - table, axis=1) < params.table_colour)) >= params.table_share
+
+
+def _peak_k(hs: np.ndarray, score: np.ndarray, j: int, H: float) -> float:
+    """The scale about the nadir of an edge whose strength peaks at sample ``j``, placed between
+    samples by the parabola through it and its neighbours."""
+    h = hs[j]
+    if 0 < j < len(hs) - 1:
+        a, b, c = score[j - 1], score[j], score[j + 1]
+        den = a - 2 * b + c
+        if den < 0:
+            h = hs[j] + 0.5 * (a - c) / den * (hs[1] - hs[0])
+    return H / (H - h)
 
 
 def similarity_scale(a: np.ndarray, b: np.ndarray) -> float:

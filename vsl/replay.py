@@ -18,7 +18,7 @@ person's turn were done by the person and are skipped.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Iterable
 
 import numpy as np
@@ -118,7 +118,10 @@ class DirectReplay:
     def _seen_at(self, view: TopView, op: LearnedOperation, target: np.ndarray) -> bool:
         """Whether something that looks like ``op``'s object lies at ``target`` (x, y, top) in ``view``."""
         tol = self.tolerances
-        for c in find_all(view, op.pre_observation, self.match, self.tolerances):
+        seen = op.pre_observation
+        if view.height is None:  # without depth the object's top is looked for where it was put
+            seen = replace(seen, height=float(target[2]))
+        for c in find_all(view, seen, self.match, self.tolerances):
             if np.linalg.norm(apply(c.transform, op.pre_observation.anchor) - target[:2]) >= tol.same_place:
                 continue
             if view.height is None or abs(candidate_height(view, c, op.pre_observation.anchor) - target[2]) \
