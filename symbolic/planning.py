@@ -321,10 +321,12 @@ def _unsolvable_message(name: str, task: PlanningTask, proven: bool) -> str:
 
 # -- the entry point -----------------------------------------------------------------
 
-Source = Any  # a unified-planning Problem, (domain path, problem path) or (Domain, Problem)
+Source = Any  # a unified-planning Problem, (domain path, problem path), (Domain, Problem) or a PlanningTask
 
 
 def _task_of(source: Source, scratch: str) -> PlanningTask:
+    if isinstance(source, PlanningTask):  # files already read (see symbolic.policy): not read again
+        return source
     if isinstance(source, (tuple, list)) and len(source) == 2:
         first, second = source
         if isinstance(first, Domain) and isinstance(second, Problem):

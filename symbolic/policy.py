@@ -24,9 +24,9 @@ from symbolic import core
 from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
 from symbolic.learn import SymbolicModel
 from symbolic.model import Domain, PlanningError, Problem
-from symbolic.pddl import read_model, write_pddl
+from symbolic.pddl import read_task, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
-from symbolic.planning import PlanResult, PlanStatus, plan
+from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
@@ -154,13 +154,13 @@ class PlannedPolicy:
         return self._step(perceived, replanned=False)
 
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:
-        """Write the files, read them back, and plan on what was read."""
+        """Write the files, read them back once, and plan on what was read."""
         paths = write_pddl(self.folder, self.model.domain, problem)
-        domain, read_problem = read_model(*paths)
-        result = plan(paths, self.params.planner, self.params.timeout)
+        task = PlanningTask(*read_task(*paths))
+        result = plan(task, self.params.planner, self.params.timeout)
         self._pddl = self._pddl or paths
         self._plans.append(result)
-        return result, domain, read_problem
+        return result, task.domain, task.problem
 
     def _step(self, perceived: Perceived, replanned: bool) -> Decision:
         action = self._actions[self._next]
