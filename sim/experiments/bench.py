@@ -235,7 +235,9 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
     from sim.experiments.episode import run_episode
 
     t0 = time.perf_counter()
-    for module in ("symbolic.policy", "symbolic.learn", "symbolic.planning", "unified_planning.io"):
+    # unified-planning's engines (scipy.stats among them: 0.7 s) are imported with its first environment
+    for module in ("symbolic.policy", "symbolic.learn", "symbolic.planning", "unified_planning.io",
+                   "unified_planning.engines"):
         try:
             importlib.import_module(module)
         except ImportError:
