@@ -222,7 +222,8 @@ class SiftRansacMatcher:
 
     def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
         core = observation.core
-        wf, plane = world_features(world, observation.height)
+        plane_at = getattr(observation, "world_plane", None)
+        wf, plane = world_features(world, observation.height if plane_at is None else plane_at)
         ia, ib = putative_matches(core, wf, self.neighbours, self.max_distance, self.spread)
         out: list[Candidate] = []
         alive = np.ones(len(ia), bool)

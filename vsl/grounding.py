@@ -26,6 +26,7 @@ from vsl.view import TopView
 class GraspParams:
     place_clearance: float = 0.002  # release the object this far above its support (m)
     max_grasp_depth: float = 0.015  # grasp at most this far below the object's top (m)
+    grip_share_without_depth: float = 0.33  # without depth, grasp this share of the thickness below the top (else half)
     finger_reach: float = 0.035  # how far beyond the object's side the open fingers come down (m)
     finger_gap: float = 0.014  # the fingers open this much wider than the object on each side (m)
     finger_clearance: float = 0.006  # room is looked for from this far beyond the object's side (m) ...
@@ -143,9 +144,12 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
                        grasp: GraspParams | None = None) -> PickPlace:
     """The arm command that moves an object seen at ``obj`` (centre, top height ``z``, long-axis
     yaw) so that it ends at ``target`` (centre, top height, yaw): the grasp in the middle of its
-    height, across the axis with room for the fingers, the hand turned by the object's turn."""
+    height (a third of the way down without depth), across the axis with room for the fingers, the
+    hand turned by the object's turn."""
     grasp = grasp or GraspParams()
-    grip = min(thickness / 2, grasp.max_grasp_depth)
+    # without depth, heights are known to a few millimetres: grasp higher up, clear of what lies under
+    share = 0.5 if view.height is not None else grasp.grip_share_without_depth
+    grip = min(thickness * share, grasp.max_grasp_depth)
     turn = wrap_angle(target.yaw - obj.yaw)
     obj_xy, target_xy = np.array([obj.x, obj.y]), np.array([target.x, target.y])
     gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp,

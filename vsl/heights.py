@@ -28,12 +28,18 @@ then on. That is how a stack's order comes from the demonstration's operations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from vsl.footprints import Footprint, face_footprint
+from vsl.geometry import wrap_angle
 from vsl.view import Features, TopView
+
+if TYPE_CHECKING:
+    from vsl.learning import LearnParams, OperationParts
 
 
 @dataclass(frozen=True)
@@ -357,5 +363,30 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
                                                     thick[o] if pick_top is None else pick_top), float(placed.top))
             for o, picked, pick_top, placed in record]
 
-__all__ = ["HeightParams", "OperationHeights", "OperationImages", "SideSeen", "at_height", "resolve_heights",
-           "side_seen", "similarity_scale", "similarity_turn", "top_face_mask"]
+
+def _axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
+    period = math.pi / 2 if f.size[0] < params.square_aspect * f.size[1] else math.pi  # a square's, or a bar's
+    return replace(f, yaw=wrap_angle(f.yaw + period * round((yaw - f.yaw) / period)))
+
+
+def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView, TopView]],
+                          params: LearnParams) -> list[OperationParts]:
+    """Learning's operations (:class:`vsl.learning.OperationParts`) without depth: their thickness
+    and tops from :func:`resolve_heights`, their footprints those of the top faces, and the
+    place's axis (known modulo its symmetry) the closest to how the features turned."""
+    H = pairs[0][0].camera.height
+    images = [OperationImages(pre, post, p.pick_region.mask, p.place_region.mask, p.pairs)
+              for p, (pre, post) in zip(parts, pairs)]
+    out = []
+    for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.default_thickness, params.heights)):
+        pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
+        place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
+        if len(p.pairs[0]) >= params.min_turn_inliers:
+            place = _axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
+        out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
+                           thickness=max(params.min_thickness, h.thickness)))
+    return out
+
+
+__all__ = ["HeightParams", "OperationHeights", "OperationImages", "SideSeen", "at_height", "heights_without_depth",
+           "resolve_heights", "side_seen", "similarity_scale", "similarity_turn", "top_face_mask"]

@@ -20,6 +20,7 @@ import io
 import json
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -229,9 +230,11 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
                         r.array(ch.get("difference"), f"{where}.change.difference"),
                         tuple(r.region(x, f"{where}.change.regions[{j}]") for j, x in enumerate(ch.get("regions") or [])))
         matches = d.get("object_matches") or [None, None]
-        ops.append(LearnedOperation(index, r.footprint(d.get("pick"), f"{where}.pick"),
+        pick = r.footprint(d.get("pick"), f"{where}.pick")
+        ops.append(LearnedOperation(index, pick,
                                     r.footprint(d.get("place"), f"{where}.place"), r.number(d, "rotation", where),
-                                    r.number(d, "thickness", where), observation(d.get("pre") or {}, "pre"),
+                                    r.number(d, "thickness", where),
+                                    replace(observation(d.get("pre") or {}, "pre"), face=pick.polygon),
                                     observation(d.get("post") or {}, "post"), change,
                                     r.region(d.get("pick_region") or {}, f"{where}.pick_region"),
                                     r.region(d.get("place_region") or {}, f"{where}.place_region"),

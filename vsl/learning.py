@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,9 +28,9 @@ from vsl.demonstration import Demonstration
 from vsl.errors import CalibrationError, VslError
 from vsl.fiducials import FiducialLayout
 from vsl.tolerances import DEFAULT, Tolerances
-from vsl.footprints import Footprint, dilate, face_footprint, features_in, features_mask, footprint
+from vsl.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.geometry import wrap_angle
-from vsl.heights import HeightParams, OperationImages, at_height, resolve_heights, similarity_turn, top_face_mask
+from vsl.heights import HeightParams, at_height, heights_without_depth
 from vsl.homography import decompose
 from vsl.candidates import one_point_consensus, putative_matches
 from vsl.rectification import Canvas
@@ -88,6 +88,8 @@ class Observation:
     min_frame: float  # the smallest feasible frame (m), where matching starts
     core: Features  # features inside the smallest frame (the object, or the place's context)
     exclude: np.ndarray | None = None  # canvas pixels that do not belong to the observation
+    world_plane: float | None = None  # without depth: look for its surface at this height in the world (default: height)
+    face: np.ndarray | None = None  # an object's top face (true x, y corners): without depth, what is compared
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,30 +273,6 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
                           time.perf_counter() - t0)
 
 
-def _axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
-    period = math.pi / 2 if f.size[0] < params.square_aspect * f.size[1] else math.pi
-    return replace(f, yaw=wrap_angle(f.yaw + period * round((yaw - f.yaw) / period)))
-
-
-def _heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView, TopView]],
-                           params: LearnParams) -> list[OperationParts]:
-    """Without depth, the thickness and the tops' heights come from the images and the order of
-    the operations (:mod:`vsl.heights`), and the footprints are those of the top faces."""
-    H = pairs[0][0].camera.height
-    images = [OperationImages(pre, post, p.pick_region.mask, p.place_region.mask, p.pairs)
-              for p, (pre, post) in zip(parts, pairs)]
-    out = []
-    for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.default_thickness, params.heights)):
-        pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
-        place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
-        # the place's axis (known modulo its symmetry) closest to how the features turned
-        if len(p.pairs[0]) >= params.min_turn_inliers:
-            place = _axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
-        out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
-                           thickness=max(params.min_thickness, h.thickness)))
-    return out
-
-
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
                limit: float, height: float, growth: float) -> tuple[float, Features]:
     """The smallest frame around ``anchor`` (growing by ``growth``) holding ``need`` features, and those."""
@@ -320,7 +298,8 @@ def _with_observations(p: OperationParts, pre: TopView, moved: np.ndarray, bigge
     t1 = time.perf_counter()
     obj_side = max(p.pick.size) * params.object_margin
     obj_core = at_height(pre, features_in(pre, dilate(p.pick_region.mask, params.region_margin_px)), p.pick.top)
-    pre_obs = Observation(p.index, "pre", pre, p.pick.centre, p.pick.top, biggest, obj_side, obj_core, exclude=None)
+    pre_obs = Observation(p.index, "pre", pre, p.pick.centre, p.pick.top, biggest, obj_side, obj_core, None, None,
+                          p.pick.polygon)
     support = p.place.top - p.thickness
     side, ctx = _min_frame(pre, p.place.centre, obj_side, moved, params.place_min_features, world_side, support,
                            params.frame_growth)
@@ -362,7 +341,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         last = (op.post, post)
     parts = [learn_operation(k + 1, pre, post, params) for k, (pre, post) in enumerate(pairs)]
     if any(v.height is None for v in views) and all(v.camera is not None for v in views):
-        parts = _heights_without_depth(parts, pairs, params)
+        parts = heights_without_depth(parts, pairs, params)
     biggest = max(max(p.pick.size) for p in parts)
     world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
     # Objects that the tutor moves later are not part of any place's context: at

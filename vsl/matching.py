@@ -179,6 +179,13 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     valid = dsee(demo.valid) & wsee(world.valid)
     if observation.exclude is not None:
         valid &= ~dsee(observation.exclude)
+    face = getattr(observation, "face", None)
+    if observation.kind == "pre" and not ddepth and face is not None:
+        # without depth an object is compared on its top face: what lay around it may be elsewhere now
+        corners = (np.linalg.inv(frame_to_demo) @ np.column_stack([face, np.ones(len(face))]).T)[:2].T
+        inside = np.zeros((n, n), np.uint8)
+        cv2.fillPoly(inside, [np.round(corners).astype(np.int32)], 1)
+        valid &= inside > 0
     if observation.kind == "pre" and wdepth and side <= p.top_frame_ratio * observation.min_frame:
         # an object is compared where its top is seen, not where something else lies on it
         visible = np.abs(wsee(world.height, -1.0) - world_height) < tol.same_height
@@ -299,7 +306,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
             if not near.any():
                 return False
             tops = pts[near, 2]
-            if np.isnan(tops).any() or world.height is None:
+            if np.isnan(tops).any():  # (without depth the candidate's height is the plane it was matched in)
                 return True
             return bool(np.any(np.abs(tops - candidate_height(world, c, observation.anchor, params)) < tol.same_height))
 

@@ -120,7 +120,7 @@ class DirectReplay:
         tol = self.tolerances
         seen = op.pre_observation
         if view.height is None:  # without depth the object's top is looked for where it was put
-            seen = replace(seen, height=float(target[2]))
+            seen = replace(seen, world_plane=float(target[2]))
         for c in find_all(view, seen, self.match, self.tolerances):
             if np.linalg.norm(apply(c.transform, op.pre_observation.anchor) - target[:2]) >= tol.same_place:
                 continue
