@@ -210,7 +210,9 @@ class TopView:
     def valid(self) -> np.ndarray:
         """Canvas pixels that the camera actually saw."""
         if "valid" not in self._cache:
-            self._cache["valid"] = self.rgb.any(axis=2)
+            rgb = self.rgb  # (rgb.any(axis=2), 10 times faster)
+            three = rgb.dtype == np.uint8 and rgb.ndim == 3 and rgb.shape[2] == 3
+            self._cache["valid"] = (rgb[..., 0] | rgb[..., 1] | rgb[..., 2]) != 0 if three else rgb.any(axis=2)
         return self._cache["valid"]
 
     # -- the view from straight above ---------------------------------------------------
@@ -331,10 +333,11 @@ class TopView:
         c0, r0, c1, r1 = max(0, c0), max(0, r0), min(w, c1), min(h, r1)
         if ("features", extractor.name) in self._cache:
             f = self._cache[("features", extractor.name)]
-        else:
-            a0, b0 = max(0, c0 - margin), max(0, r0 - margin)
-            a1, b1 = min(w, c1 + margin), min(h, r1 + margin)
-            f = extractor.extract(self, offset=(a0, b0), crop=(a0, b0, a1, b1))
+        else:  # a rectangle asked for again (learning looks at an object's twice) is not computed again
+            crop = (max(0, c0 - margin), max(0, r0 - margin), min(w, c1 + margin), min(h, r1 + margin))
+            if ("crop", extractor.name, crop) not in self._cache:
+                self._cache[("crop", extractor.name, crop)] = extractor.extract(self, offset=crop[:2], crop=crop)
+            f = self._cache[("crop", extractor.name, crop)]
         if len(f) == 0:
             return f
         pix = self.to_pixels(self.plane_xy(f.xy, f.height))
