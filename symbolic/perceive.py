@@ -15,7 +15,7 @@ looked for where it put it (:mod:`symbolic.belief`).
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -24,11 +24,16 @@ from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Atom, Thing, relations
 from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
+from vsl.heights import matched_level
 from vsl.homography import apply
 from vsl.matching import MatchParams, candidate_height, find_all
 from vsl.settings import PerceptionParams, Settings
 from vsl.tolerances import Tolerances
 from vsl.view import TopView
+
+
+LEVEL_GAP = 0.006  # without depth, tops closer than this (m) are looked for at one level
+KNOWN_LEVEL = 0.02  # ... and where one was seen or put at a level, there unless its scale says 2 cm more (m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,19 +58,47 @@ def _thing(inst: Instance, name: str, view: TopView, transform: np.ndarray, thet
                  inst.thickness if inst.kind == "object" else inst.top, polygon)
 
 
-def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams) -> list[Thing]:
+def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams,
+           expected: list[Thing]) -> list[Thing]:
     """Every place the type of ``rep`` is seen, one per thing (two finds closer than a share of
-    its width are one)."""
-    found: list[Thing] = []
-    for c in find_all(view, rep.observation, match):
-        th = _thing(rep, "", view, c.transform, c.theta, candidate_height(view, c, rep.observation.anchor))
-        if all(np.linalg.norm(th.centre - f.centre) > p.duplicate_ratio * min(rep.size) for f in found):
-            found.append(th)
-    return found
+    its width are one), best first. Without depth an object is looked for at the levels where
+    things of its type were seen before or put (``expected``) and on the table, and a thing
+    matched at several is taken at the level its features' scale agrees with best; where it was
+    seen or put at that level, there it most likely still is (the scale says a height to about
+    a centimetre)."""
+    obs = rep.observation
+    planes: list[float] = []
+    if view.height is None and view.camera is not None and rep.kind == "object":
+        for x in [obs.height, *(t.top for t in expected), rep.thickness]:  # those a few mm apart are one
+            if all(abs(x - y) > LEVEL_GAP for y in planes):
+                planes.append(float(x))
+    finds = []  # (score, disagreement of the scale, plane, thing)
+    near = p.duplicate_ratio * min(rep.size)
+    for h in planes or [None]:
+        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match):
+            if h is None:
+                finds.append((c.score, 0.0, h, _thing(rep, "", view, c.transform, c.theta,
+                                                      candidate_height(view, c, obs.anchor))))
+            else:
+                seen = matched_level(view, c.pairs, h)
+                th = _thing(rep, "", view, c.transform, c.theta, h)
+                known = any(abs(e.top - h) <= LEVEL_GAP and np.linalg.norm(e.centre - th.centre) <= near
+                            for e in expected)
+                finds.append((c.score, (abs(seen - h) if seen is not None else 1.0) - (KNOWN_LEVEL if known else 0.0),
+                              h, th))
+    found: list[tuple[float, float | None, Thing]] = []
+    for _, off, h, th in (sorted(finds, key=lambda f: -f[0]) if len(planes) > 1 else finds):
+        same = [k for k, (_, _, f) in enumerate(found)
+                if np.linalg.norm(th.centre - f.centre) <= p.duplicate_ratio * min(rep.size)]
+        if not same:
+            found.append((off, h, th))
+        elif found[same[0]][1] != h and off < found[same[0]][0]:  # the same thing at another level
+            found[same[0]] = (off, h, th)
+    return [th for _, _, th in found]
 
 
 def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match: MatchParams,
-          p: PerceptionParams) -> tuple[dict[str, Thing], list[str]]:
+          p: PerceptionParams, moved: dict[str, Thing]) -> tuple[dict[str, Thing], list[str]]:
     """The instances found by appearance, named (look-alikes in order, or after the nearest thing
     of their type seen before), and those not found."""
     things: dict[str, Thing] = {}
@@ -75,7 +108,10 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         by_type.setdefault(inst.type, []).append(inst)
     for members in by_type.values():
         names = [m.name for m in members]
-        found = _found(view, members[0], match, p)[:len(names)]
+        # where things of the type were seen or put are where they may be now
+        expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
+                    if t.type == members[0].type]
+        found = _found(view, members[0], match, p, expected)[:len(names)]
         if previous is not None and len(names) > 1:
             olds = [previous.things[n] for n in names if n in previous.things]
             free = [n for n in names if n not in {o.name for o in olds}]
@@ -133,7 +169,7 @@ def perceive(view: TopView, model: SymbolicModel, previous: Perceived | None = N
     settings = settings or Settings()
     p, tol, rel = settings.perception, settings.tolerances, model.relation_params
     moved = moved or {}
-    things, missing = _seen(view, model, previous, settings.match, p)
+    things, missing = _seen(view, model, previous, settings.match, p, moved)
     kept = keep_hidden(view, things, previous.things, moved, rel, p, tol) if previous is not None else []
     missing = [m for m in missing if m not in things]
     inferred, unseen = _under_others(view, things, missing, model, p, tol)

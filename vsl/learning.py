@@ -88,7 +88,7 @@ class Observation:
     min_frame: float  # the smallest feasible frame (m), where matching starts
     core: Features  # features inside the smallest frame (the object, or the place's context)
     exclude: np.ndarray | None = None  # canvas pixels that do not belong to the observation
-    world_plane: float | None = None  # without depth: look for its surface at this height in the world (default: height)
+    world_plane: float | None = None  # without depth: its surface is looked for at this height in the world
     face: np.ndarray | None = None  # an object's top face (true x, y corners): without depth, what is compared
 
 
