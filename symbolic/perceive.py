@@ -58,6 +58,12 @@ def _thing(inst: Instance, name: str, view: TopView, transform: np.ndarray, thet
                  inst.thickness if inst.kind == "object" else inst.top, polygon)
 
 
+def _seen_at(view: TopView, t: Thing, planes: list[float]) -> np.ndarray:
+    """Where the view sees a thing's top centre on the table plane, when it was matched at
+    several ``planes``; else where it is."""
+    return view.plane_xy(t.centre[None], np.array([t.top]))[0] if planes else t.centre
+
+
 def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams,
            expected: list[Thing]) -> list[Thing]:
     """Every place the type of ``rep`` is seen, one per thing (two finds closer than a share of
@@ -88,8 +94,9 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
                               h, th))
     found: list[tuple[float, float | None, Thing]] = []
     for _, off, h, th in (sorted(finds, key=lambda f: -f[0]) if len(planes) > 1 else finds):
+        # without depth one thing matched at two levels is seen at one place, which they put apart
         same = [k for k, (_, _, f) in enumerate(found)
-                if np.linalg.norm(th.centre - f.centre) <= p.duplicate_ratio * min(rep.size)]
+                if np.linalg.norm(_seen_at(view, th, planes) - _seen_at(view, f, planes)) <= near]
         if not same:
             found.append((off, h, th))
         elif found[same[0]][1] != h and off < found[same[0]][0]:  # the same thing at another level
