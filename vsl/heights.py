@@ -204,7 +204,7 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             # table says how high that top really is
             pick_top = None
             top = H - (H - t) / scale - t
-            if abs(top - base.top) > 2 * params.min_support and top - base.support >= 0.5 * t:
+            if abs(top - base.top) > params.min_support and top - base.support >= 0.5 * t:
                 if base.who is not None:
                     thick[base.who] = top - base.support
                 base.top = support = top
