@@ -15,7 +15,7 @@ after its type (``blue-bar``, or ``roof1``, ``roof2`` ... for look-alikes).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -134,15 +134,20 @@ def _self_likeness(t: Track, match: MatchParams, tol: Tolerances) -> FaceLikenes
                          motion, op.place.top)
 
 
-def _entries(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, tol: Tolerances) -> list[_Entry]:
+def _entries(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, typing: TypingParams,
+             tol: Tolerances) -> list[_Entry]:
     out = [_Entry("landmark", lm.observation, lm.size, max(lm.top, 0.001), colour_name(lm.observation.view, lm.polygon),
                   lm.yaw, (), lm.polygon, lm.top) for lm in landmarks]
-    for t in tracks:
-        op = t.first
-        out.append(_Entry("object", op.pre_observation, op.pick.size, op.thickness,
-                          colour_name(op.pre_observation.view, op.pick.polygon), op.pick.yaw,
-                          tuple(o.index for o in t.operations), op.pick.polygon, op.pick.top, _self_likeness(t, match, tol)))
-    return out
+    objects = [_Entry("object", t.first.pre_observation, t.first.pick.size, t.first.thickness,
+                      colour_name(t.first.pre_observation.view, t.first.pick.polygon), t.first.pick.yaw,
+                      tuple(o.index for o in t.operations), t.first.pick.polygon, t.first.pick.top) for t in tracks]
+    # how alike each looks to itself only matters between two of one size (_same_look): objects all
+    # of different sizes (the Hanoi disks) are not compared face to face, nor is it worked out
+    tol_size = typing.object_size_tol
+    if any(abs(a.size[0] - b.size[0]) <= tol_size and abs(a.size[1] - b.size[1]) <= tol_size
+           for k, a in enumerate(objects) for b in objects[k + 1:]):
+        objects = [replace(e, itself=_self_likeness(t, match, tol)) for e, t in zip(objects, tracks)]
+    return out + objects
 
 
 def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, size_tol: float,
@@ -208,7 +213,7 @@ def _type_name(e: _Entry, typing: TypingParams) -> str:
 def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: MatchParams, typing: TypingParams,
                     tol: Tolerances) -> list[Instance]:
     """The landmarks, then the moved objects, as typed and named instances (see the module docstring)."""
-    entries = _entries(landmarks, tracks, match, tol)
+    entries = _entries(landmarks, tracks, match, typing, tol)
     type_of, reps, why = _group(entries, match, typing, tol)
     type_names: list[str] = []
     for r in reps:
