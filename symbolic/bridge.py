@@ -68,9 +68,10 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
                 grasp: GraspParams | None = None) -> PickPlace:
     """Poses for one plan step: the object as perceived, the place from the learned relation."""
     obj, goal = placement(model, perceived, action)
+    known = [(t.polygon, t.top) for t in perceived.things.values() if t.kind == "object" and t.name != obj.name]
     return pick_place_command(perceived.view, Pose(float(obj.centre[0]), float(obj.centre[1]), obj.top, obj.yaw),
                               Pose(float(goal.centre[0]), float(goal.centre[1]), goal.top, goal.yaw), obj.size,
-                              obj.thickness, grasp)
+                              obj.thickness, grasp, known)
 
 
 def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozenset[Atom]:

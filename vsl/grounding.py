@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -37,55 +37,75 @@ class GraspParams:
     hand_above_grasp: float = 0.035  # ... its underside this far above the grasp point (m)
 
 
+Known = Sequence[tuple[np.ndarray, float]]  # things the robot knows stand there: (corners, true x, y), top
+
+
+def surface_heights(view: TopView, pts: np.ndarray, known: Known = ()) -> np.ndarray:
+    """Heights of the surface at true table points: the view's, or without depth the highest
+    of the ``known`` things over each point (0: the table)."""
+    if view.height is not None:
+        return view.heights_at(pts, iterations=2)
+    out = np.zeros(len(pts))
+    for corners, top in known:
+        inside = np.ones(len(pts), bool)
+        c = np.asarray(corners, float)
+        turn = np.sign(np.cross(c[1] - c[0], c[2] - c[1])) or 1.0
+        for a, b in zip(c, np.roll(c, -1, axis=0)):
+            inside &= turn * ((b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])) >= 0
+        out = np.where(inside, np.maximum(out, top), out)
+    return out
+
+
 def finger_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, half_width: float,
-                    grasp: "GraspParams") -> float:
+                    grasp: "GraspParams", known: Known = ()) -> float:
     """Highest surface (m) under the two open fingers when the hand closes along ``closing_yaw``."""
-    if view.height is None:
+    if view.height is None and not known:
         return 0.0
     d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
     n = np.array([-d[1], d[0]])
     r = np.linspace(half_width + grasp.finger_clearance, half_width + grasp.finger_reach, 4)
     k = np.array([-grasp.finger_spread, 0.0, grasp.finger_spread])
     pts = [np.asarray(centre) + side * ri * d + ki * n for side in (-1.0, 1.0) for ri in r for ki in k]
-    return float(view.heights_at(np.array(pts), iterations=2).max())
+    return float(surface_heights(view, np.array(pts), known).max())
 
 
-def hand_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, grasp: "GraspParams") -> float:
+def hand_obstacle(view: TopView, centre: np.ndarray, closing_yaw: float, grasp: "GraspParams",
+                  known: Known = ()) -> float:
     """Highest surface (m) under the hand's body when it closes along ``closing_yaw`` at ``centre``."""
-    if view.height is None:
+    if view.height is None and not known:
         return 0.0
     d = np.array([math.cos(closing_yaw), math.sin(closing_yaw)])
     n = np.array([-d[1], d[0]])
     a = np.linspace(-grasp.hand_half_length, grasp.hand_half_length, 11)
     b = np.linspace(-grasp.hand_half_width, grasp.hand_half_width, 3)
     pts = np.asarray(centre) + a[:, None, None] * d + b[None, :, None] * n
-    return float(view.heights_at(pts.reshape(-1, 2), iterations=2).max())
+    return float(surface_heights(view, pts.reshape(-1, 2), known).max())
 
 
 def choose_grasp_axis(view: TopView, size: tuple[float, float], obj_xy: np.ndarray, obj_yaw: float,
                       place_xy: np.ndarray, turn: float, grasp: GraspParams,
-                      grasp_heights: tuple[float, float] | None = None) -> float:
+                      grasp_heights: tuple[float, float] | None = None, known: Known = ()) -> float:
     """The gripper yaw at the pick: across the object's width, or for a square-ish object the
     one of its two axes with the more room for the fingers at the pick and at the place
     (section 4.4.4: the object's bounding box decides the more convenient axis). With the
     grasp heights at the pick and the place, an axis along which the hand's body would meet
     something standing higher than its underside (a tall tower beside the object) is avoided
-    first."""
+    first. Without depth the ``known`` things stand in for the view's heights."""
     length, width = size
     options = [obj_yaw + math.pi / 2]
     if length < grasp.square_aspect * width:
         options.append(obj_yaw)
-    if len(options) == 1 or view.height is None:
+    if len(options) == 1 or (view.height is None and not known):
         return options[0]
 
     def blocked(yaw: float) -> tuple[bool, float]:
         half = (length if abs(wrap_angle(yaw - obj_yaw)) < math.pi / 4 else width) / 2
-        fingers = max(finger_obstacle(view, obj_xy, yaw, half, grasp),
-                      finger_obstacle(view, place_xy, yaw + turn, half, grasp))
+        fingers = max(finger_obstacle(view, obj_xy, yaw, half, grasp, known),
+                      finger_obstacle(view, place_xy, yaw + turn, half, grasp, known))
         if grasp_heights is None:
             return False, fingers
-        hand = max(hand_obstacle(view, obj_xy, yaw, grasp) - grasp_heights[0],
-                   hand_obstacle(view, place_xy, yaw + turn, grasp) - grasp_heights[1])
+        hand = max(hand_obstacle(view, obj_xy, yaw, grasp, known) - grasp_heights[0],
+                   hand_obstacle(view, place_xy, yaw + turn, grasp, known) - grasp_heights[1])
         return hand > grasp.hand_above_grasp, fingers
 
     return min(options, key=blocked)
@@ -136,16 +156,19 @@ def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None
     support = view.height_at(place_match.point) if view.height is not None else op.place.top - op.thickness
     obj = Pose(float(pick_match.point[0]), float(pick_match.point[1]), top, obj_yaw)
     target = Pose(float(place_match.point[0]), float(place_match.point[1]), support + op.thickness, target_yaw)
-    command = pick_place_command(view, obj, target, op.pick.size, op.thickness, grasp)
+    side = max(op.pick.size) / 2  # what the robot put down, as big as this object, stands there
+    known = [(np.asarray(q[:2]) + side * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]), float(q[2]))
+             for q in placed if len(q) > 2]
+    command = pick_place_command(view, obj, target, op.pick.size, op.thickness, grasp, known)
     return GroundedAction(op.index, obj, target, command, pick_match, place_match, time.perf_counter() - t0)
 
 
 def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float, float], thickness: float,
-                       grasp: GraspParams | None = None) -> PickPlace:
+                       grasp: GraspParams | None = None, known: Known = ()) -> PickPlace:
     """The arm command that moves an object seen at ``obj`` (centre, top height ``z``, long-axis
     yaw) so that it ends at ``target`` (centre, top height, yaw): the grasp in the middle of its
     height (a third of the way down without depth), across the axis with room for the fingers, the
-    hand turned by the object's turn."""
+    hand turned by the object's turn; without depth, clear of the ``known`` things."""
     grasp = grasp or GraspParams()
     # without depth, heights are known to a few millimetres: grasp higher up, clear of what lies under
     share = 0.5 if view.height is not None else grasp.grip_share_without_depth
@@ -153,7 +176,7 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
     turn = wrap_angle(target.yaw - obj.yaw)
     obj_xy, target_xy = np.array([obj.x, obj.y]), np.array([target.x, target.y])
     gripper = choose_grasp_axis(view, size, obj_xy, obj.yaw, target_xy, turn, grasp,
-                                (obj.z - grip, target.z - grip + grasp.place_clearance))
+                                (obj.z - grip, target.z - grip + grasp.place_clearance), known)
     across = size[0] if abs(wrap_angle(gripper - obj.yaw)) < math.pi / 4 or \
         abs(wrap_angle(gripper - obj.yaw)) > 3 * math.pi / 4 else size[1]
     return PickPlace(Pose(obj.x, obj.y, obj.z - grip, gripper),
