@@ -44,3 +44,16 @@ def test_colour_only_learning_finds_heights_and_poses(task_name, seed):
     print(f"{task_name} seed {seed}: worst position {worst_mm:.1f} mm, worst top {worst_top:.1f} mm")
     assert worst_mm <= 6.0
     assert worst_top <= 12.0
+
+
+@pytest.mark.parametrize("task_name,mode,seed", [("tower-of-hanoi", "symbolic", 0), ("tall-tower", "direct", 2)])
+def test_a_colour_only_camera_reproduces_a_stack(task_name, mode, seed):
+    """Demonstrated, learned and reproduced without depth; judged on the simulator's ground truth."""
+    from sim.experiments.episode import EpisodeConfig, run_episode
+
+    r = run_episode(load_task(task_name), EpisodeConfig(mode=mode, seed=seed, variant="colour-only")).to_dict()
+    assert r["success"], r["score"]
+    assert all(o["succeeded"] for o in r["operations"])
+    assert all(rel["holds"] for rel in r["score"]["relations"])
+    if mode == "symbolic":
+        assert [p["length"] for p in r["reproduction"]["plans"]] == [7]
