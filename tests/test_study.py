@@ -251,6 +251,15 @@ def test_bar_chart_grows_with_the_groups():
     assert len(wide.axes[0].patches) == 16  # a bar per task and mode
 
 
+def test_the_bar_chart_takes_every_rate_from_none_to_all():
+    from sim.experiments.charts import success_chart
+
+    # 6 of 6: the Wilson interval's upper end is 1 less a rounding error, which gave a negative error bar
+    rows = summarise([ep("t0", m, seed=k, success=m == "symbolic") for m in ("symbolic", "direct") for k in range(6)])
+    assert [r["success_rate"] for r in rows] == [1.0, 0.0]
+    assert len(success_chart(rows).axes[0].patches) == 2
+
+
 def test_the_trajectory_comes_from_an_episode_if_it_has_poses():
     pick, place, source = representative_pick_place([ep(success=False), ep(seed=4)])
     assert (pick.x, place.z, round(place.yaw_deg)) == (-0.2, 0.05, 90) and "seed 4" in source

@@ -70,8 +70,9 @@ def success_chart(rows: Sequence[dict], title: str = ""):
                 continue
             xs.append(g + width * (k + 0.5 - len(arms) / 2))
             ys.append(100 * r["success_rate"])
-            lo.append(100 * (r["success_rate"] - r["ci95"][0]))
-            hi.append(100 * (r["ci95"][1] - r["success_rate"]))
+            # the Wilson interval holds the rate; at 0 or 1 rounding can put it a hair outside
+            lo.append(max(0.0, 100 * (r["success_rate"] - r["ci95"][0])))
+            hi.append(max(0.0, 100 * (r["ci95"][1] - r["success_rate"])))
         colour = MODE_COLOURS.get(arm, PALETTE[k % len(PALETTE)])
         bars = ax.bar(xs, ys, width * 0.92, yerr=[lo, hi], capsize=4, color=colour, label=arm,
                       error_kw={"elinewidth": 1.2, "ecolor": "black"})
