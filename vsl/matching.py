@@ -14,7 +14,7 @@ All positions are table metres (see :mod:`vsl.view`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import cv2
@@ -22,6 +22,8 @@ import numpy as np
 
 from vsl.candidates import Candidate, ObservationLike, get_matcher
 from vsl.errors import VslError
+from vsl.footprints import features_mask
+from vsl.heights import at_height
 from vsl.homography import apply
 from vsl.tolerances import DEFAULT, Tolerances
 from vsl.view import TopView
@@ -239,6 +241,15 @@ class MatchParams:
     cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
 
 
+def _whole_frame(observation: ObservationLike) -> ObservationLike:
+    """The observation with the features of its whole captured frame, not its smallest one."""
+    view, half = observation.view, observation.frame / 2
+    feats = at_height(view, view.features(), observation.height).within(observation.anchor, half)
+    if observation.exclude is not None and len(feats):
+        feats = feats.subset(~features_mask(view, feats, observation.exclude))
+    return replace(observation, core=feats) if len(feats) > len(observation.core) else observation
+
+
 def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchParams,
                     fallback: bool) -> tuple[str, list[Candidate]]:
     """The chosen matcher's name and its candidates; with ``fallback``, window search when an
@@ -247,6 +258,9 @@ def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchP
     if name == "auto":
         name = "sift" if len(observation.core) >= params.min_features else "template"
     cands = get_matcher(name).candidates(observation, world, params.max_candidates)
+    if not cands and fallback and name == "sift" and observation.kind == "post":
+        # a place's smallest frame may hold too little that the world still shows alike: the whole frame
+        cands = get_matcher(name).candidates(_whole_frame(observation), world, params.max_candidates)
     if not cands and fallback and name == "sift" and params.matcher == "auto":
         cands = get_matcher("template").candidates(observation, world, params.max_candidates)
     return name, cands
