@@ -50,6 +50,9 @@ def placement(model: SymbolicModel, perceived: Perceived, action: core.GroundAct
     if gone:
         raise NotFoundError(f"{action.label}: {', '.join(gone)} not in view")
     obj = perceived.things[args["?o"]]
+    if args.get("?to") not in perceived.things:
+        raise NotFoundError(f"{action.label}: the demonstration showed no place on {args.get('?to')} to put "
+                            f"{args['?o']}")
     ref = perceived.things[args.get("?to")]
     relation = relation_of(action.name)
     if relation == "on":

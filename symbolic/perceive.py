@@ -22,7 +22,7 @@ import numpy as np
 from symbolic.belief import keep_hidden, keep_placed, name_found, overlaps
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
-from symbolic.things import TABLE, Atom, Thing, relations
+from symbolic.things import TABLE, Atom, Thing, relations, support_of
 from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
 from vsl.heights import matched_level
 from vsl.homography import apply
@@ -186,11 +186,36 @@ def perceive(view: TopView, model: SymbolicModel, previous: Perceived | None = N
         things[t.name] = t
     missing = [m for m in missing if m not in inferred]
     more = infer_hidden(things, missing, model, p)
+    if view.height is None:  # without depth a flat landmark under a thing cannot be seen to be there
+        more += _landmarks_under(things, [m for m in missing if m not in more], model, p)
     inferred += more
     kept += keep_placed(view, things, moved, rel, p, tol)
     missing = [m for m in missing if m not in things]
     atoms = relations(things, model.kinds, model.relation_params)
     return Perceived(things, atoms, tuple(missing), tuple(inferred), view, tuple(kept), {**memory, **things})
+
+
+def _landmarks_under(things: dict[str, Thing], missing: list[str], model: SymbolicModel,
+                     p: PerceptionParams) -> list[str]:
+    """Without depth: a landmark not seen, on which the demonstration started with a thing that
+    is seen now resting on the table, is under that thing (the learned objects are all still
+    there unless seen elsewhere). Adds them to ``things``; returns their names."""
+    start = model.demo_states[0] if model.demo_states else frozenset()
+    out = []
+    for name in missing:
+        inst = model.instance(name)
+        if inst.kind != "landmark" or inst.polygon is None:
+            continue
+        on_it = [a[1] for a in start if a[0] == "on" and a[2] == name and a[1] in things]
+        resting = [things[n] for n in on_it if things[n].kind == "object"
+                   and support_of(things[n], things, model.relation_params) == TABLE
+                   and abs(things[n].bottom - inst.top) < p.unseen_level_tol]
+        if resting:
+            x = resting[0]
+            things[name] = Thing(name, inst.type, "landmark", x.centre.copy(), x.yaw, inst.size, inst.top, inst.top,
+                                 footprint_at(inst, x.centre, x.yaw))
+            out.append(name)
+    return out
 
 
 def _assign(found: list[Thing], olds: list[Thing]) -> list[Thing | None]:
