@@ -49,7 +49,8 @@ def surface_heights(view: TopView, pts: np.ndarray, known: Known = ()) -> np.nda
     for corners, top in known:
         inside = np.ones(len(pts), bool)
         c = np.asarray(corners, float)
-        turn = np.sign(np.cross(c[1] - c[0], c[2] - c[1])) or 1.0
+        e, f = c[1] - c[0], c[2] - c[1]
+        turn = np.sign(e[0] * f[1] - e[1] * f[0]) or 1.0  # the corners' winding
         for a, b in zip(c, np.roll(c, -1, axis=0)):
             inside &= turn * ((b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])) >= 0
         out = np.where(inside, np.maximum(out, top), out)
