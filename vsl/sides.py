@@ -159,8 +159,10 @@ def side_share(seen: list[SideSeen], params: SideParams) -> float | None:
     if not seen:
         return None
     # a pair of views tells if a side's inset and a pattern's differ by enough pixels there
+    # (from the view with the longer inset, the one measured the better)
     votes = [abs(b.inset - a.inset * b.distance / a.distance) < abs(b.inset - a.inset)
-             for a in seen for b in seen if a.inset * (b.distance / a.distance - 1) >= params.tell_px]
+             for a in seen for b in seen if a is not b and a.inset >= b.inset
+             and a.inset * abs(b.distance / a.distance - 1) >= params.tell_px]
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
     if not pattern and float(np.median([s.band for s in seen])) >= params.side_colour \
             and float(np.median([s.far for s in seen])) < params.texture:
