@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from vsl.errors import VslError
+from vsl.heights import at_height
 from vsl.homography import apply, decompose
 from vsl.view import Features, TopView
 
@@ -195,8 +196,7 @@ def world_features(world: TopView, height: float) -> tuple[Features, float | Non
     wf = world.features()
     if world.height is not None or world.camera is None or not height > 0 or not len(wf):
         return wf, None
-    at = np.full(len(wf), float(height))
-    return Features(world.true_xy(wf.xy, at), wf.descriptors, wf.size, at, wf.angle), float(height)
+    return at_height(world, wf, height), float(height)
 
 
 @dataclass
