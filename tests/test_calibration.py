@@ -16,19 +16,10 @@ from vsl.errors import CalibrationError, VslError
 from vsl.rectification import Canvas, rectification_matrix, rectify
 from vsl.world import Intrinsics
 
+from tilted_camera import CENTRE, DOWN, ROTATION, TILT, TRANSLATION
+
 INTRINSICS = Intrinsics(fx=1250.0, fy=1250.0, cx=640.0, cy=480.0, width=1280, height=960)
 K = INTRINSICS.matrix()
-TILT = math.radians(15.0)
-DISTANCE = 0.9
-#: Camera centre: 0.9 m from the table origin, tilted 15 degrees from vertical towards -y.
-CENTRE = np.array([0.0, -DISTANCE * math.sin(TILT), DISTANCE * math.cos(TILT)])
-#: Table -> camera rotation: looking straight down (image-up = +y), then pitched to face the origin.
-_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
-_PITCH = np.array([[1.0, 0.0, 0.0],
-                   [0.0, math.cos(TILT), math.sin(TILT)],
-                   [0.0, -math.sin(TILT), math.cos(TILT)]])
-ROTATION = _PITCH @ _DOWN
-TRANSLATION = -ROTATION @ CENTRE
 #: True table -> image homography G = K [r1 r2 t].
 TABLE_TO_IMAGE = K @ np.column_stack([ROTATION[:, 0], ROTATION[:, 1], TRANSLATION])
 TABLE_TO_IMAGE /= TABLE_TO_IMAGE[2, 2]
@@ -350,7 +341,7 @@ def test_height_map_is_fast(calibration):
 
 
 def test_correct_parallax_numbers():
-    pose = CameraPose(rotation=_DOWN.copy(), translation=-_DOWN @ np.array([0.0, 0.0, 1.0]))
+    pose = CameraPose(rotation=DOWN.copy(), translation=-DOWN @ np.array([0.0, 0.0, 1.0]))
     assert pose.height == pytest.approx(1.0)
     np.testing.assert_allclose(pose.nadir, [0.0, 0.0])
     # seen at 0.5 m from the nadir, 0.2 m high under a camera 1 m up: really at 0.4 m

@@ -16,16 +16,10 @@ from vsl.matching import MatchParams, NotFoundError, candidate_height, find_best
 from vsl.view import TopView, table_canvas
 from vsl.world import Intrinsics, Snapshot
 
+from tilted_camera import CENTRE, ROTATION, TRANSLATION
+
 INTRINSICS = Intrinsics(fx=1250.0, fy=1250.0, cx=639.5, cy=479.5, width=1280, height=960)
 K = INTRINSICS.matrix()
-TILT = math.radians(15.0)
-DISTANCE = 0.9
-#: the camera 0.9 m from the table origin, tilted 15 degrees from vertical towards -y
-CENTRE = np.array([0.0, -DISTANCE * math.sin(TILT), DISTANCE * math.cos(TILT)])
-_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
-_PITCH = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(TILT), math.sin(TILT)], [0.0, -math.sin(TILT), math.cos(TILT)]])
-ROTATION = _PITCH @ _DOWN  # table -> camera
-TRANSLATION = -ROTATION @ CENTRE
 TABLE_COLOUR = (205, 195, 175)
 SIDE = 0.06  # the square's side (m)
 
