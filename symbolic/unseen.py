@@ -24,23 +24,12 @@ import numpy as np
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Thing, inside, support_of
+from vsl.footprints import inside_grown
 from vsl.settings import PerceptionParams
 from vsl.tolerances import Tolerances
 from vsl.view import TopView
 
 UNSEEN = "unseen"  # the type of objects that were not in the demonstration
-
-
-def inside_grown(polygon: np.ndarray, xy: np.ndarray, margin: float) -> np.ndarray:
-    """Which points lie inside a convex-ish polygon grown by ``margin`` (vectorised)."""
-    hull = cv2.convexHull(polygon.astype(np.float32)).reshape(-1, 2)
-    centre = hull.mean(0)
-    grown = hull + margin * (hull - centre) / (np.linalg.norm(hull - centre, axis=1, keepdims=True) + 1e-9)
-    out = np.ones(len(xy), bool)
-    for a, b in zip(grown, np.roll(grown, -1, axis=0)):
-        e = b - a
-        out &= (e[0] * (xy[:, 1] - a[1]) - e[1] * (xy[:, 0] - a[0])) >= 0
-    return out
 
 
 def footprint_at(inst: Instance, centre: np.ndarray, yaw: float) -> np.ndarray:
@@ -214,4 +203,4 @@ def infer_hidden(things: dict[str, Thing], missing: list[str], model: SymbolicMo
     return inferred
 
 
-__all__ = ["UNSEEN", "footprint_at", "infer_hidden", "inside_grown", "renamed", "unseen_objects"]
+__all__ = ["UNSEEN", "footprint_at", "infer_hidden", "renamed", "unseen_objects"]

@@ -16,6 +16,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from vsl.footprints import inside_grown
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.learning import LearnedOperation
 from vsl.matching import Match, MatchParams, find_best_match
@@ -47,13 +48,7 @@ def surface_heights(view: TopView, pts: np.ndarray, known: Known = ()) -> np.nda
         return view.heights_at(pts, iterations=2)
     out = np.zeros(len(pts))
     for corners, top in known:
-        inside = np.ones(len(pts), bool)
-        c = np.asarray(corners, float)
-        e, f = c[1] - c[0], c[2] - c[1]
-        turn = np.sign(e[0] * f[1] - e[1] * f[0]) or 1.0  # the corners' winding
-        for a, b in zip(c, np.roll(c, -1, axis=0)):
-            inside &= turn * ((b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])) >= 0
-        out = np.where(inside, np.maximum(out, top), out)
+        out = np.where(inside_grown(np.asarray(corners, float), pts, 0.0), np.maximum(out, top), out)
     return out
 
 
