@@ -150,13 +150,23 @@ def _entries(landmarks: list[Landmark], tracks: list[Track], match: MatchParams,
     return out + objects
 
 
+def _around(view: TopView, observation: Observation, centre: np.ndarray, slack: float) -> TopView:
+    """``view`` with the features of the square only that ``observation``'s frame covers, turned any
+    way, with its anchor within ``slack`` of ``centre``: found there, they are computed there alone."""
+    half = observation.frame / 2 * np.sqrt(2) + slack
+    corners = view.to_pixels(np.asarray(centre, float)[None, :] + np.array([[-half, -half], [half, half]]))
+    (c0, r0), (c1, r1) = np.floor(corners.min(axis=0)).astype(int), np.ceil(corners.max(axis=0)).astype(int) + 1
+    return replace(view, _cache={**view._cache, ("features", "sift"): view.features_in_pixels(c0, r0, c1, r1)})
+
+
 def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, size_tol: float,
                tol: Tolerances) -> tuple[bool, str]:
     """Whether ``a`` is found in ``b``'s view right where ``b`` is, both have one size, and (for
     moved objects) their whole faces look about as alike as each looks to itself; and why."""
     if abs(a.size[0] - b.size[0]) > size_tol or abs(a.size[1] - b.size[1]) > size_tol:
         return False, "another size"
-    near = [c for c in find_all(b.observation.view, a.observation, match)
+    near = [c for c in find_all(_around(b.observation.view, a.observation, b.observation.anchor, tol.same_place),
+                                a.observation, match)
             if np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place]
     if not near:
         return False, "its features are not found there"
