@@ -219,7 +219,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     check.output_file(args.json, "--json")
     t0 = time.perf_counter()
     if args.what == "perception":
-        result = bench.perception(seeds=args.seeds)
+        result = bench.perception(seeds=args.seeds, variant=args.variant, mode=args.mode)
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
         result = bench.episode(seed=args.seed)
     else:
@@ -311,6 +311,10 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
     p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
     p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed; episode: the episode's (default 0)")
+    p.add_argument("--variant", default="standard", help="perception: the variant of every episode (default "
+                   "standard; colour-only: no depth)")
+    p.add_argument("--mode", choices=["direct", "symbolic"], default="direct",
+                   help="perception: the reproductions' mode (default direct)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
 

@@ -48,30 +48,35 @@ def _with_distractors(task: TaskSpec, total: int) -> TaskSpec:
     return replace(task, objects=task.objects + tuple(extra), repro_start=start)
 
 
-def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say: Say = print) -> dict:
+def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say: Say = print,
+               variant: str = "standard", mode: str = "direct") -> dict:
     """Learning per operation, and reproduction perception per operation at 1280x960.
 
     Perception is timed inside real reproductions, from each new camera image to the pick
     and place poses and angles: calibration from the fiducials, rectification, the
-    world's own features, both matches and the grasp choice; nothing is precomputed.
-    The world holds the four lettered cubes and up to ``max(counts)`` look-alike distractors.
+    world's own features, both matches and the grasp choice (in symbolic mode also the
+    perceived state); nothing is precomputed. The world holds the four lettered cubes and up
+    to ``max(counts)`` look-alike distractors. ``variant`` (``colour-only``: no depth) applies
+    to the demonstrations and the reproductions alike.
     """
-    out: dict = {"learning_s_per_op": [], "perception_s_per_op": {}}
+    out: dict = {"learning_s_per_op": [], "perception_s_per_op": {}, "variant": variant, "mode": mode}
     hanoi = load_task("tower-of-hanoi")
     alphabet = load_task("alphabet-ordering")
     for task in (hanoi, alphabet):
         for seed in range(seeds):
-            demo = demonstrate(task, EpisodeConfig(seed=seed))
+            demo = demonstrate(task, EpisodeConfig(seed=seed, variant=variant))
             learned = learn(demo)
             out["learning_s_per_op"] += [op.seconds for op in learned.operations]
     say(f"learning: median {statistics.median(out['learning_s_per_op']):.3f} s per operation "
-        f"over {len(out['learning_s_per_op'])} operations (tower-of-hanoi and alphabet-ordering, {seeds} seeds each)")
+        f"over {len(out['learning_s_per_op'])} operations (tower-of-hanoi and alphabet-ordering, {seeds} seeds each, "
+        f"{variant})")
     for n in counts:
         task = _with_distractors(alphabet, n)
         times, wins = [], 0
         for seed in range(seeds):
-            learned = learn(demonstrate(alphabet, EpisodeConfig(seed=seed)))
-            result = reproduce(task, learned, EpisodeConfig(seed=seed)).to_dict()
+            config = EpisodeConfig(seed=seed, variant=variant, mode=mode)
+            learned = learn(demonstrate(alphabet, config))
+            result = reproduce(task, learned, config).to_dict()
             times += [st["perception_s"] for st in result["operations"]]
             wins += result["success"]
             for st in result["operations"]:
@@ -79,7 +84,7 @@ def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say
                     say(f"  {n} objects, seed {seed}: operation {st['operation']} failed: {st['reason']}")
         out["perception_s_per_op"][n] = times
         say(f"perception with {n:2d} objects in the world: median {statistics.median(times):.3f} s per operation "
-            f"(max {max(times):.3f}; {len(times)} operations; {wins}/{seeds} episodes succeeded)")
+            f"(max {max(times):.3f}; {len(times)} operations; {wins}/{seeds} {mode} episodes succeeded)")
     return out
 
 
