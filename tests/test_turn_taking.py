@@ -89,8 +89,11 @@ def test_tutor_moves_are_read_and_checked():
         parse_task(text.replace("after = 1,", "after = -1,"), "bad.toml")
 
 
-def test_domino_in_turns_with_the_tutor():
-    r = run_episode(load_task("domino"), EpisodeConfig(mode="direct", seed=0)).to_dict()
+@pytest.mark.parametrize("seed", [0, 12])
+def test_domino_in_turns_with_the_tutor(seed):
+    # (seed 12: the first tile has few features that repeat, and its place, now covered by the
+    # tutor's tile, is found by window search; it is found only when what covers it is left out)
+    r = run_episode(load_task("domino"), EpisodeConfig(mode="direct", seed=seed)).to_dict()
     assert r["success"], r["score"]
     # the tutor laid two tiles, the robot saw each and laid the matching next one
     assert [t["object"] for t in r["tutor"]] == ["t23", "t45"]

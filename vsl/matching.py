@@ -239,6 +239,7 @@ class MatchParams:
     flat_difference: float = 8.0  # two textureless patches this close in mean grey level look alike
     colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
     cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
+    occupied_margin_px: int = 4  # a place that may hold its object already is compared this far around it
 
 
 def _whole_frame(observation: ObservationLike) -> ObservationLike:

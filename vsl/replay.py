@@ -13,7 +13,9 @@ an object no earlier operation had touched does not pick one of those (a roof al
 its house looks like any other roof); one that moved an object again may.
 
 When taking turns, operations whose object the robot finds at its place after the
-person's turn were done by the person and are skipped.
+person's turn were done by the person and are skipped. The place is then looked for
+without its own footprint (:func:`occupied`): the demonstration showed it empty, and
+where the person has played the object covers it.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ from typing import Iterable
 import numpy as np
 
 from vsl.executive import Act, Decision, Done, Intent, Stuck, xy
+from vsl.footprints import dilate
 from vsl.grounding import GroundedAction, ground
 from vsl.homography import apply
-from vsl.learning import LearnedOperation, LearnedTask
+from vsl.learning import LearnedOperation, LearnedTask, Observation
 from vsl.matching import Match, NotFoundError, candidate_height, find_all, find_best_match
 from vsl.settings import Settings
 from vsl.view import TopView
@@ -134,8 +137,8 @@ class DirectReplay:
         try:
             obj = find_best_match(view, op.pre_observation, self.match, what=f"{op.name}: the object",
                                   avoid=tuple(self._placed.values()), tol=self.tolerances)
-            place = find_best_match(view, op.post_observation, self.match, what=f"{op.name}: the place",
-                                    tol=self.tolerances)
+            place = find_best_match(view, occupied(op, self.match.occupied_margin_px), self.match,
+                                    what=f"{op.name}: the place", tol=self.tolerances)
         except NotFoundError:
             return False
         return bool(np.linalg.norm(obj.point - place.point) < self.tolerances.same_place)
@@ -156,4 +159,15 @@ class DirectReplay:
         return best[1], best[2]
 
 
-__all__ = ["DirectReplay"]
+def occupied(op: LearnedOperation, margin_px: int) -> Observation:
+    """``op``'s place observation for a world in which the place may already hold the object: the
+    place itself (where the object lay after the operation in the demonstration, grown by
+    ``margin_px``) is left out of the comparison. The demonstration showed it empty; a world where
+    someone has done the operation shows the object there, and a place compared with what is on it
+    looks more like any empty spot beside a look-alike reference than like itself."""
+    obs = op.post_observation
+    there = dilate(op.place_region.mask, margin_px)
+    return replace(obs, exclude=there if obs.exclude is None else obs.exclude | there)
+
+
+__all__ = ["DirectReplay", "occupied"]
