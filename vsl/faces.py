@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vsl.heights import at_height
 from vsl.homography import apply
 from vsl.view import Features, TopView
 
@@ -41,12 +42,14 @@ def _ncc(x: np.ndarray, y: np.ndarray) -> float:
     return float((x * y).sum() / den) if den > 1e-6 else 0.0
 
 
-def face_features(view: TopView, polygon: np.ndarray) -> Features:
-    """The view's features whose true table positions lie inside ``polygon``."""
+def face_features(view: TopView, polygon: np.ndarray, height: float = 0.0) -> Features:
+    """The view's features whose true table positions lie inside ``polygon``; without depth the
+    features are taken to lie on the face, at ``height`` (the top's), where the view sees it."""
     polygon = np.asarray(polygon, float)
-    px = view.to_pixels(polygon)
+    seen = polygon if view.height is not None else view.plane_xy(polygon, np.full(len(polygon), float(height)))
+    px = view.to_pixels(seen)
     lo, hi = np.floor(px.min(0)).astype(int) - 4, np.ceil(px.max(0)).astype(int) + 4
-    f = view.features_in_pixels(int(lo[0]), int(lo[1]), int(hi[0]) + 1, int(hi[1]) + 1)
+    f = at_height(view, view.features_in_pixels(int(lo[0]), int(lo[1]), int(hi[0]) + 1, int(hi[1]) + 1), height)
     return f.subset(inside(polygon, f.xy)) if len(f) else f
 
 
@@ -128,7 +131,7 @@ def face_likeness(a: TopView, polygon_a: np.ndarray, a_height: float, b: TopView
     the transform puts it a feature's match may lie; ``level`` how far from a top's height
     the surface may be and still count as that top (with depth)."""
     # the features well inside both faces: not at an edge, nor where the other face does not reach
-    fa, fb = face_features(a, polygon_a), face_features(b, polygon_b)
+    fa, fb = face_features(a, polygon_a, a_height), face_features(b, polygon_b, b_height)
     inset = 2 * radius
     if len(fa):
         fa = fa.subset(inside(polygon_a, fa.xy, inset) & inside(polygon_b, apply(transform, fa.xy), inset))
