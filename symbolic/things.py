@@ -136,9 +136,21 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
                 if dist < params.xy_tol and abs(wrap_angle(x.yaw - slot_yaw)) < params.yaw_tol:
                     atoms.add((k.name, x.name, ref.name))
                 # something well inside the slot but not quite at it can be put right by the same
-                # action; anything else overlapping the slot takes it
-                if 2 * params.xy_tol <= dist < 0.5 * max(k.size) + 0.5 * max(x.size) - params.slot_overlap:
+                # action; anything else whose footprint reaches into the slot takes it
+                if 2 * params.xy_tol <= dist and _reaches_into(x.polygon, slot, slot_yaw, k.size, params.slot_overlap):
                     occupied = True
             if not occupied:
                 atoms.add((f"free-{k.name}", ref.name))
     return frozenset(atoms)
+
+
+def _reaches_into(polygon: np.ndarray, centre: np.ndarray, yaw: float, size: tuple[float, float],
+                  depth: float) -> bool:
+    """Whether a footprint reaches more than ``depth`` into the rectangle of ``size`` (length along
+    ``yaw``) at ``centre``: it meets the rectangle shrunk by ``depth`` on every side."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = max(size[0] / 2 - depth, 1e-4), max(size[1] / 2 - depth, 1e-4)
+    corners = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]]) @ np.array([[c, s], [-s, c]]) + centre
+    hull = cv2.convexHull(np.asarray(polygon, np.float32))
+    common, _ = cv2.intersectConvexConvex(hull, corners.astype(np.float32))
+    return common > 0.0
