@@ -29,7 +29,7 @@ from vsl.matching import MatchParams, find_all
 from vsl.overlay import post_view
 from vsl.settings import TypingParams
 from vsl.tolerances import Tolerances
-from vsl.view import TopView
+from vsl.view import Features, TopView
 
 COLOURS = (("red", 0), ("orange", 20), ("yellow", 35), ("green", 70), ("teal", 90), ("blue", 112),
            ("purple", 145), ("pink", 165), ("red", 180))
@@ -174,6 +174,32 @@ def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, s
     return best.share >= typing.face_ratio * itself and best.chroma <= match.max_chroma, why
 
 
+def _heights_guessed(a: _Entry, b: _Entry, tol: Tolerances) -> bool:
+    """Whether two moved objects' tops, from views without depth, differ by more than a height's tolerance."""
+    views = (a.observation.view, b.observation.view)
+    return a.kind == b.kind == "object" and all(v.height is None and v.camera is not None for v in views) \
+        and abs(a.top - b.top) > tol.same_height
+
+
+def _at_top(e: _Entry, top: float) -> _Entry:
+    """A moved object seen without depth as if its top were at ``top``: where its views see it,
+    its face, features and anchor lie in that plane."""
+    obs, view = e.observation, e.observation.view
+
+    def move(xy: np.ndarray, height: float) -> np.ndarray:
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        return view.true_xy(view.plane_xy(xy, np.full(len(xy), height)), np.full(len(xy), top))
+
+    core = obs.core
+    if len(core):
+        core = Features(move(core.xy, obs.height), core.descriptors, core.size, np.full(len(core), top), core.angle)
+    face = move(obs.face, obs.height) if obs.face is not None else None
+    moved_obs = replace(obs, anchor=move(obs.anchor, obs.height)[0], height=top, core=core, face=face)
+    k = (view.camera.height - top) / (view.camera.height - e.top)
+    return replace(e, observation=moved_obs, polygon=move(e.polygon, e.top), top=top,
+                   size=(e.size[0] * k, e.size[1] * k))
+
+
 def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams,
            tol: Tolerances) -> tuple[list[int], list[int], list[str]]:
     """Each entry's type number, the representative entry of each type, and why each entry has its type."""
@@ -190,6 +216,11 @@ def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams,
             same, reason = _same_look(e, f, match, typing, size_tol, tol)
             if not same:
                 same, reason = _same_look(f, e, match, typing, size_tol, tol)
+            if not same and _heights_guessed(e, f, tol):
+                # without depth a top's height is an estimate (a side face seen wrong makes a thing
+                # flat): compared at one height, as alike as they look there
+                same, again = _same_look(_at_top(e, f.top), f, match, typing, size_tol, tol)
+                reason = f"{reason}; at the top's height of #{r}: {again}"
             if same:
                 type_of.append(type_of[r])
                 why.append(f"looks like #{r}: {reason}")

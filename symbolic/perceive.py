@@ -118,7 +118,7 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         # where things of the type were seen or put are where they may be now
         expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
                     if t.type == members[0].type]
-        found = _found(view, members[0], match, p, expected)[:len(names)]
+        found = _found(view, _representative(view, members), match, p, expected)[:len(names)]
         if previous is not None and len(names) > 1:
             olds = [previous.things[n] for n in names if n in previous.things]
             free = [n for n in names if n not in {o.name for o in olds}]
@@ -131,6 +131,14 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
                 things[nm] = renamed(th, nm)
         missing += [n for n in names if n not in things]
     return things, missing
+
+
+def _representative(view: TopView, members: list[Instance]) -> Instance:
+    """The look-alike whose appearance is looked for: the first; without depth, where heights are
+    estimates (one look-alike's side face seen wrong makes it flat), the one of median thickness."""
+    if view.height is not None or len(members) < 3:
+        return members[0]
+    return sorted(members, key=lambda m: m.thickness)[len(members) // 2]
 
 
 def _under_others(view: TopView, things: dict[str, Thing], missing: list[str], model: SymbolicModel,
