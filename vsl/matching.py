@@ -288,6 +288,25 @@ def find_all(world: TopView, observation: ObservationLike, params: MatchParams |
     return [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok]
 
 
+def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
+               params: MatchParams, tol: Tolerances) -> bool:
+    """Whether candidate ``c`` is one of the things the robot put in place at ``pts`` (x, y, top
+    height or NaN)."""
+    near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < params.avoid_radius
+    if not near.any():
+        return False
+    tops = pts[near, 2]
+    if np.isnan(tops).any():
+        return True
+    level = candidate_height(world, c, observation.anchor, params)
+    if world.height is None:
+        # without depth its height is the plane it was matched in, the learned top's, which may be
+        # wrong by the thing's thickness (a side face seen wrong makes it flat): only a match above
+        # the top put there is another thing (one on it)
+        return bool(np.any(level < tops + tol.same_height))
+    return bool(np.any(np.abs(tops - level) < tol.same_height))
+
+
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
                     tol: Tolerances = DEFAULT) -> Match:
@@ -314,17 +333,7 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     if avoid:
         # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
         pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
-
-        def put_there(c: Candidate) -> bool:
-            near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < params.avoid_radius
-            if not near.any():
-                return False
-            tops = pts[near, 2]
-            if np.isnan(tops).any():  # (without depth the candidate's height is the plane it was matched in)
-                return True
-            return bool(np.any(np.abs(tops - candidate_height(world, c, observation.anchor, params)) < tol.same_height))
-
-        free = [c for c in verified if not put_there(c)]
+        free = [c for c in verified if not _put_there(world, observation, c, pts, params, tol)]
         if not free:
             raise NotFoundError(f"{what}: every match in the world is something already put in place "
                                 f"({len(verified)} found)", observation)
