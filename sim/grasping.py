@@ -59,12 +59,14 @@ class Gripper:
                                     force=cfg.open_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
 
-    def release(self, arm: ArmDrive, width: float | None) -> None:
-        """Let go gently: ease the squeeze off, back the pads away slowly, then open fully.
+    def release(self, arm: ArmDrive) -> None:
+        """Let go gently: ease the squeeze off and back the pads away slowly, only so far that
+        they are off the object.
 
-        Snapping a squeezed grip open can flick the object sideways by millimetres.
-        The hand ends up opened to a finger gap of ``width`` (fully if None); ``arm``
-        holds its joints meanwhile.
+        Snapping a squeezed grip open can flick the object sideways by millimetres, and
+        opening wide at the place pushes what stands beside the object (a roof put 27 mm
+        from its house had the house pushed 3-5 mm by a finger); the hand opens wider once
+        it has risen. ``arm`` holds its joints meanwhile.
         """
         cfg = self.config
         n = max(1, int(math.ceil(cfg.release_ease_time / arm.dt)))
@@ -79,11 +81,9 @@ class Gripper:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.open_force,
                                     maxVelocity=cfg.release_speed, physicsClientId=self.client)
         arm.hold(max(0.05, cfg.release_clearance / cfg.release_speed))
-        self.open(width)
         # rise only once the pads are off the object, or it comes up with the hand
-        wanted = min(2 * FINGER_TRAVEL if width is None else width, 2 * FINGER_TRAVEL) - 0.004
         for _ in range(int(math.ceil(cfg.release_time / arm.dt))):
-            if self.opening() >= min(wanted, 2 * clear):
+            if self.opening() >= 2 * clear - 0.004:
                 break
             arm.drive(arm.q_cmd)
 
