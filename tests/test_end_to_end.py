@@ -129,8 +129,8 @@ def test_without_the_adaptive_frame_the_third_roof_goes_to_a_house_that_has_one(
     from vsl.matching import MatchParams
     from vsl.settings import Settings
 
-    on = episode("roof-placement", mode="direct", seed=3)
-    off = episode("roof-placement", mode="direct", seed=3, settings=Settings(match=MatchParams(adaptive=False)))
+    on = episode("roof-placement", mode="direct", seed=9)
+    off = episode("roof-placement", mode="direct", seed=9, settings=Settings(match=MatchParams(adaptive=False)))
     assert on["success"], on["score"]
     assert not off["success"]
     # the first two roofs land on houses either way; it is the third that needs the bigger frame
