@@ -11,7 +11,10 @@ distances from ``n`` is ``k``. A pattern inside the top (a printed frame) shows 
 too; :func:`side_share` tells them apart: a side's inset grows with the distance from ``n``
 and a pattern's does not, a side has a colour of its own, and the far side, where the top
 hides the side, shows the pattern but no side.
-Near the nadir the side is too short to see (a few pixels): then there is no answer.
+The top's edge can be weak (a frame of nearly the side's colour around the top) where the
+top's pattern beyond it is strong: the side ends where its own colour does, if that is
+nearer. Near the nadir the side is too short to see (a few pixels): then there is no answer;
+a little farther the side is seen but a pixel of it is much of a thickness: it is not measured.
 """
 
 from __future__ import annotations
@@ -37,6 +40,12 @@ class SideParams:
     texture: float = 0.85  # an edge this strong as far inside the far side is the top's pattern
     tell_px: float = 2.5  # two views tell a side from a pattern where the two differ by this many pixels
     side_colour: float = 50.0  # a side differs from the top by this much colour (RGB distance)
+    pixel_share: float = 0.013  # a side measures a thickness where a pixel of it is at most this share of the camera's height
+    side_ref: float = 0.5  # a side's own colour is taken this share of its length past the base's edge ...
+    side_end: float = 25.0  # ... and the side ends where the colour differs from it by this much (RGB distance)
+    min_ref_px: float = 2.0  # ... where that is this far past it at least
+    end_blur: float = 0.7  # the colours are looked at through this blur (px)
+    end_slack_px: float = 1.0  # an edge found this much farther out than the side's colour ends lies in the top
 
 
 def _sample(img: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -120,8 +129,13 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
     r = float(np.median(dist))
     if j >= len(hs) - 1 or score[j] < params.rise * score[base]:
         return None
-    ratio = _peak_k(hs, score, j, H) / _peak_k(hs, score, base, H)
+    kb = _peak_k(hs, score, base, H)
+    ratio = _peak_k(hs, score, j, H) / kb
     inset = float(np.median((ratio - 1) * dist))
+    end = _colour_end(view.rgb[r0:r1, c0:c1], b, b - nadir, inset, params)
+    if end is not None and end < inset - params.end_slack_px:
+        # a top edge weak against a frame of the side's colour, and its pattern's edges beyond
+        ratio, inset = 1.0 + end / (kb * float(np.median(dist))), end
     if inset < params.min_side_px:
         return None
     far = max((edge(bf - d * nf, nf) for d in inset + np.arange(-1.0, 1.5, 0.5) if d >= 2.5), default=0.0) \
@@ -133,6 +147,23 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
     colour = lambda q: np.stack([_sample(rgb[..., i].copy(), q) for i in range(3)], 1).mean(0)
     band = float(np.linalg.norm(colour(near_px) - colour(far_px)))
     return SideSeen(float(ratio), inset, r, far / score[j], band)
+
+
+def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float,
+                params: SideParams) -> float | None:
+    """How far past the base's edge (``base``, points, outwards along ``out``) the side's own
+    colour ends: along each ray the first place whose colour differs by ``side_end`` from the
+    colour a share ``side_ref`` of ``inset`` past the base; the median over the rays (pixels),
+    None if the side is too short to tell."""
+    if inset * params.side_ref < params.min_ref_px:
+        return None
+    rgb = cv2.GaussianBlur(rgb.astype(np.float32), (0, 0), params.end_blur)
+    u = out / (np.linalg.norm(out, axis=1, keepdims=True) + 1e-9)
+    steps = np.arange(params.side_ref * inset, inset + 1.0, 0.25)
+    col = np.stack([np.stack([_sample(rgb[..., i].copy(), base + x * u) for i in range(3)], 1) for x in steps])
+    far = np.linalg.norm(col - col[0][None], axis=2) > params.side_end  # (steps, rays)
+    ends = np.where(far.any(0), steps[np.argmax(far, 0)], steps[-1])
+    return float(np.median(ends))
 
 
 def _peak_k(hs: np.ndarray, score: np.ndarray, j: int, H: float) -> float:
@@ -166,8 +197,12 @@ def side_share(seen: list[SideSeen], params: SideParams) -> float | None:
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
     if not pattern and float(np.median([s.band for s in seen])) >= params.side_colour \
             and float(np.median([s.far for s in seen])) < params.texture:
-        # the first edge past the side is the top's; a later one (texture) only makes it taller
-        return min(1.0 - 1.0 / s.ratio for s in seen)
+        # the first edge past the side is the top's; a later one (texture) only makes it taller.
+        # Near the nadir a pixel of side is much of a thickness (at 40 px from the nadir, 1/40
+        # of the camera's height), and the two edges blur into one there: such a view says
+        # there is a side, not how tall it is
+        measured = [s for s in seen if s.distance * params.pixel_share >= 1.0]
+        return min(1.0 - 1.0 / s.ratio for s in measured) if measured else None
     return 0.0 if pattern or len(seen) >= 2 else None
 
 
