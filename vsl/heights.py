@@ -14,7 +14,9 @@ A camera without depth still sees height in two ways:
 tops it knows: a thing put somewhere rests on the highest known top there (else the table);
 a thing picked where one was put is that one; a thing picked from where none was put is
 as high as its features' scale says, and what it leaves behind (its support) is known from
-then on. That is how a stack's order comes from the demonstration's operations.
+then on, as is what a thing picked from such a known top leaves. That is how a stack's order
+comes from the demonstration's operations. A top the ledger sums from thicknesses and one a
+scale says are weighed by how well each is known (a sum's errors add up level by level).
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ class HeightParams:
     table_share: float = 0.6  # ... and a picked thing left the table where this share of its region is
     overlap: float = 0.3  # a region covering this share of a known top's region rests on it
     min_support: float = 0.012  # picked this high above the table (and half its thickness), it rested on something (m)
+    side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel of side 200 px from the nadir is 5 mm)
+    scale_sigma: float = 0.008  # a top from its features' scale is known to this (m)
+    scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
 
 
 def shows_table(view: TopView, mask: np.ndarray, params: HeightParams) -> bool:
@@ -155,6 +160,7 @@ class _Top:
     top: float
     who: int | None
     support: float
+    var: float = 0.0  # how well the top is known (m^2)
 
 
 def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, default: float,
@@ -199,27 +205,33 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
         elif revealed:
             picked = revealed[-1]
             pick_top = picked.top
+            if pick_top - t >= max(params.min_support, 0.5 * t):  # it stood on something: that is known now
+                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, picked.var + params.side_sigma ** 2))
         elif scale is not None and base is not None:
             # put on a thing whose top was taken from its side: the scale from a pick on the
-            # table says how high that top really is
+            # table says how high that top is too; the two are weighed by how well each is known
             pick_top = None
             top = H - (H - t) / scale - t
-            if abs(top - base.top) > params.min_support and top - base.support >= 0.5 * t:
+            var_s = params.scale_sigma ** 2
+            if top - base.support >= 0.5 * t and abs(top - base.top) <= params.scale_gate * math.sqrt(base.var + var_s):
+                w = base.var / (base.var + var_s)
+                base.top = support = base.top + w * (top - base.top)
+                base.var = base.var * var_s / (base.var + var_s)
                 if base.who is not None:
-                    thick[base.who] = top - base.support
-                base.top = support = top
+                    thick[base.who] = base.top - base.support
         elif scale is not None:
             pick_top = max(t, H - scale * (H - (support + t)))
             if pick_top - t < max(params.min_support, 0.5 * t) or shows_table(op.post, op.pick_mask, params):
                 pick_top = None
             else:  # it stood on something: what it left is known from now on
-                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0))
+                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, params.scale_sigma ** 2))
         else:
             pick_top = None  # on the table
         if not own:  # what was known to show there was this thing's top
             rest = (pick_top if pick_top is not None else t) - t
             ledger = [e for e in ledger if e not in revealed or e.top < rest + params.min_support / 2]
-        placed = _Top(op.place_mask, support + t, o, support)
+        placed = _Top(op.place_mask, support + t, o, support, (base.var if base is not None else 0.0)
+                      + params.side_sigma ** 2)
         ledger.append(placed)
         record.append((o, picked, pick_top, placed))
     # a top corrected later (by a scale) holds for every operation that saw it
