@@ -152,17 +152,30 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
 def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float,
                 params: SideParams) -> float | None:
     """How far past the base's edge (``base``, points, outwards along ``out``) the side's own
-    colour ends: along each ray the first place whose colour differs by ``side_end`` from the
-    colour a share ``side_ref`` of ``inset`` past the base; the median over the rays (pixels),
-    None if the side is too short to tell."""
+    colour ends: along each ray the first change of colour by ``side_end`` from the colour a
+    share ``side_ref`` of ``inset`` past the base, placed where the colour is half-way to what it
+    changes to (a blurred step's middle, as the edge scan places an edge); the median over the
+    rays (pixels), None if the side is too short to tell."""
     if inset * params.side_ref < params.min_ref_px:
         return None
     rgb = cv2.GaussianBlur(rgb.astype(np.float32), (0, 0), params.end_blur)
     u = out / (np.linalg.norm(out, axis=1, keepdims=True) + 1e-9)
-    steps = np.arange(params.side_ref * inset, inset + 1.0, 0.25)
+    steps = np.arange(params.side_ref * inset - 1.0, inset + 1.0, 0.25)
     col = np.stack([np.stack([_sample(rgb[..., i].copy(), base + x * u) for i in range(3)], 1) for x in steps])
-    far = np.linalg.norm(col - col[0][None], axis=2) > params.side_end  # (steps, rays)
-    ends = np.where(far.any(0), steps[np.argmax(far, 0)], steps[-1])
+    off = np.linalg.norm(col[4:] - col[4][None], axis=2)  # (steps, rays) from the colour at the reference
+    flat = np.linalg.norm(col[4] - col[0], axis=1) <= params.side_end / 2  # a side's colour is flat there
+    steps = steps[4:]
+    ends = []
+    for d, level in zip(off.T, flat):
+        i = int(np.argmax(d > params.side_end))
+        if not level or d[i] <= params.side_end:
+            ends.append(steps[-1])
+            continue
+        while i + 1 < len(d) and d[i + 1] > d[i]:  # up to what the colour changes to
+            i += 1
+        k = int(np.argmax(d >= d[i] / 2))  # and back to the step's middle
+        x = steps[k] if k == 0 else steps[k - 1] + (d[i] / 2 - d[k - 1]) / max(d[k] - d[k - 1], 1e-6) * (steps[1] - steps[0])
+        ends.append(float(x))
     return float(np.median(ends))
 
 
