@@ -45,7 +45,7 @@ class HeightParams:
     table_share: float = 0.6  # ... and a picked thing left the table where this share of its region is
     overlap: float = 0.3  # a region covering this share of a known top's region rests on it
     min_support: float = 0.012  # picked this high above the table (and half its thickness), it rested on something (m)
-    side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel of side 200 px from the nadir is 5 mm)
+    side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel 200 px from the nadir: 5 mm)
     scale_sigma: float = 0.008  # a top from its features' scale is known to this (m)
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
 

@@ -40,7 +40,7 @@ class SideParams:
     texture: float = 0.85  # an edge this strong as far inside the far side is the top's pattern
     tell_px: float = 2.5  # two views tell a side from a pattern where the two differ by this many pixels
     side_colour: float = 50.0  # a side differs from the top by this much colour (RGB distance)
-    pixel_share: float = 0.013  # a side measures a thickness where a pixel of it is at most this share of the camera's height
+    pixel_share: float = 0.013  # a side measures a thickness where a pixel of it is this share of H at most
     side_ref: float = 0.5  # a side's own colour is taken this share of its length past the base's edge ...
     side_end: float = 25.0  # ... and the side ends where the colour differs from it by this much (RGB distance)
     min_ref_px: float = 2.0  # ... where that is this far past it at least
@@ -174,7 +174,8 @@ def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float
         while i + 1 < len(d) and d[i + 1] > d[i]:  # up to what the colour changes to
             i += 1
         k = int(np.argmax(d >= d[i] / 2))  # and back to the step's middle
-        x = steps[k] if k == 0 else steps[k - 1] + (d[i] / 2 - d[k - 1]) / max(d[k] - d[k - 1], 1e-6) * (steps[1] - steps[0])
+        x = steps[k] if k == 0 else \
+            steps[k - 1] + (d[i] / 2 - d[k - 1]) / max(d[k] - d[k - 1], 1e-6) * (steps[1] - steps[0])
         ends.append(float(x))
     return float(np.median(ends))
 
