@@ -75,8 +75,10 @@ class ArmConfig:
                                             # hand gives 70 N): a pad wedged against a slanted face frees
     release_ease_time: float = 0.1
     release_speed: float = 0.05             # per finger, while backing the pads off the object
-    release_clearance: float = 0.008        # per finger, backed off slowly before opening fully
-    release_time: float = 0.25              # time given to open the hand after a failure
+    release_clearance: float = 0.008        # per finger, backed off slowly at the place; the hand opens
+                                            # to the command's width once it has risen
+    release_time: float = 0.25              # time given for the pads to come off before rising (and to
+                                            # open the hand after a failure)
     # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
     position_gain: float = 0.25

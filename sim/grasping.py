@@ -59,14 +59,15 @@ class Gripper:
                                     force=cfg.open_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
 
-    def release(self, arm: ArmDrive) -> None:
+    def release(self, arm: ArmDrive, width: float | None = None) -> None:
         """Let go gently: ease the squeeze off and back the pads away slowly, only so far that
         they are off the object.
 
         Snapping a squeezed grip open can flick the object sideways by millimetres, and
         opening wide at the place pushes what stands beside the object (a roof put 27 mm
         from its house had the house pushed 3-5 mm by a finger); the hand opens wider once
-        it has risen. ``arm`` holds its joints meanwhile.
+        it has risen. The pads never open past ``width`` (a finger gap, as :meth:`open`), the
+        opening the grasp was planned for. ``arm`` holds its joints meanwhile.
         """
         cfg = self.config
         n = max(1, int(math.ceil(cfg.release_ease_time / arm.dt)))
@@ -76,7 +77,9 @@ class Gripper:
                 p.setJointMotorControl2(self.body, j, p.VELOCITY_CONTROL, targetVelocity=-cfg.finger_close_speed,
                                         force=force, physicsClientId=self.client)
             arm.drive(arm.q_cmd)
-        clear = min(FINGER_TRAVEL, 0.5 * self.opening() + cfg.release_clearance)
+        # (the pads closed from ``width`` onto the object: backing them off to it never squeezes)
+        widest = FINGER_TRAVEL if width is None else float(np.clip(width / 2, 0.005, FINGER_TRAVEL))
+        clear = min(widest, 0.5 * self.opening() + cfg.release_clearance)
         for j in FINGER_JOINTS:
             p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=clear, force=cfg.open_force,
                                     maxVelocity=cfg.release_speed, physicsClientId=self.client)

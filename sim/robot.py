@@ -284,7 +284,7 @@ class Panda:
         if not self._gripper.still_holding(held):
             raise Abort("object slipped before the release", run.force)
         # Release, lift, go home.
-        self._gripper.release(self._arm)
+        self._gripper.release(self._arm, command.opening)
         self._arm.run(rise)
         self._gripper.open(command.opening)
         self._arm.run(to_rest)

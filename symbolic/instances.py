@@ -150,13 +150,17 @@ def _entries(landmarks: list[Landmark], tracks: list[Track], match: MatchParams,
     return out + objects
 
 
-def _around(view: TopView, observation: Observation, centre: np.ndarray, slack: float) -> TopView:
+def _around(view: TopView, observation: Observation, centre: np.ndarray, top: float, slack: float) -> TopView:
     """``view`` with the features of the square only that ``observation``'s frame covers, turned any
-    way, with its anchor within ``slack`` of ``centre``: found there, they are computed there alone."""
-    half = observation.frame / 2 * np.sqrt(2) + slack
-    corners = view.to_pixels(np.asarray(centre, float)[None, :] + np.array([[-half, -half], [half, half]]))
+    way, with its anchor within ``slack`` of ``centre`` on a top at ``top``: found there, they are
+    computed there alone. The square is where the view sees that top (larger, and away from the
+    point below the camera, the higher it is)."""
+    seen = view.plane_xy(np.asarray(centre, float)[None, :], np.array([top]))[0]
+    grow = 1.0 if view.camera is None else view.camera.height / max(view.camera.height - top, 1e-3)
+    half = (observation.frame / 2 * np.sqrt(2) + slack) * grow
+    corners = view.to_pixels(seen[None, :] + np.array([[-half, -half], [half, half]]))
     (c0, r0), (c1, r1) = np.floor(corners.min(axis=0)).astype(int), np.ceil(corners.max(axis=0)).astype(int) + 1
-    return replace(view, _cache={**view._cache, ("features", "sift"): view.features_in_pixels(c0, r0, c1, r1)})
+    return view.with_features(view.features_in_pixels(c0, r0, c1, r1))
 
 
 def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, size_tol: float,
@@ -165,7 +169,7 @@ def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, s
     moved objects) their whole faces look about as alike as each looks to itself; and why."""
     if abs(a.size[0] - b.size[0]) > size_tol or abs(a.size[1] - b.size[1]) > size_tol:
         return False, "another size"
-    near = [c for c in find_all(_around(b.observation.view, a.observation, b.observation.anchor, tol.same_place),
+    near = [c for c in find_all(_around(b.observation.view, a.observation, b.observation.anchor, b.top, tol.same_place),
                                 a.observation, match)
             if np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place]
     if not near:

@@ -137,20 +137,32 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
                     atoms.add((k.name, x.name, ref.name))
                 # something well inside the slot but not quite at it can be put right by the same
                 # action; anything else whose footprint reaches into the slot takes it
-                if 2 * params.xy_tol <= dist and _reaches_into(x.polygon, slot, slot_yaw, k.size, params.slot_overlap):
+                if 2 * params.xy_tol <= dist and _reaches_into(_outline(x), slot, slot_yaw, k.size, params.slot_overlap):
                     occupied = True
             if not occupied:
                 atoms.add((f"free-{k.name}", ref.name))
     return frozenset(atoms)
 
 
+def _outline(x: Thing) -> np.ndarray:
+    """``x``'s footprint outline; its rectangle (centre, yaw, size) where the outline has no area
+    (a thing known only by its centre)."""
+    if x.area > 1e-8:
+        return x.polygon
+    return _rectangle(x.centre, x.yaw, (x.size[0] / 2, x.size[1] / 2))
+
+
+def _rectangle(centre: np.ndarray, yaw: float, half: tuple[float, float]) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = half
+    return np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]]) @ np.array([[c, s], [-s, c]]) + centre
+
+
 def _reaches_into(polygon: np.ndarray, centre: np.ndarray, yaw: float, size: tuple[float, float],
                   depth: float) -> bool:
     """Whether a footprint reaches more than ``depth`` into the rectangle of ``size`` (length along
     ``yaw``) at ``centre``: it meets the rectangle shrunk by ``depth`` on every side."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    hl, hw = max(size[0] / 2 - depth, 1e-4), max(size[1] / 2 - depth, 1e-4)
-    corners = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]]) @ np.array([[c, s], [-s, c]]) + centre
+    corners = _rectangle(centre, yaw, (max(size[0] / 2 - depth, 1e-4), max(size[1] / 2 - depth, 1e-4)))
     hull = cv2.convexHull(np.asarray(polygon, np.float32))
     common, _ = cv2.intersectConvexConvex(hull, corners.astype(np.float32))
     return common > 0.0

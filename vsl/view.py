@@ -320,14 +320,15 @@ class TopView:
             self._cache[key] = extractor.extract(self)
         return self._cache[key]
 
+    def with_features(self, features: Features, extractor: "FeatureExtractor | None" = None) -> "TopView":
+        """The same frame whose :meth:`features` are ``features`` (a part of its own, to match there alone)."""
+        key = ("features", (extractor or SiftExtractor()).name)
+        return TopView(self.rgb, self.height, self.canvas, self.camera, {**self._cache, key: features})
+
     def features_in_pixels(self, c0: int, r0: int, c1: int, r1: int, margin: int = 24,
                            extractor: "FeatureExtractor | None" = None) -> Features:
-        """Features of the canvas rectangle [c0, c1) x [r0, r1), computed on that part only.
-
-        The whole view's features are used if they are already known; otherwise the
-        rectangle plus ``margin`` is cut out, so that learning pays for the few regions
-        it looks at rather than for the whole table.
-        """
+        """Features of the canvas rectangle [c0, c1) x [r0, r1): the whole view's if known, else
+        computed on the rectangle plus ``margin`` alone (learning pays for the regions it looks at)."""
         extractor = extractor or SiftExtractor()
         h, w = self.gray.shape
         c0, r0, c1, r1 = max(0, c0), max(0, r0), min(w, c1), min(h, r1)

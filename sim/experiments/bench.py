@@ -83,6 +83,9 @@ def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say
                 if not st["succeeded"]:
                     say(f"  {n} objects, seed {seed}: operation {st['operation']} failed: {st['reason']}")
         out["perception_s_per_op"][n] = times
+        if not times:
+            say(f"perception with {n:2d} objects in the world: no operation was reached ({wins}/{seeds} episodes succeeded)")
+            continue
         say(f"perception with {n:2d} objects in the world: median {statistics.median(times):.3f} s per operation "
             f"(max {max(times):.3f}; {len(times)} operations; {wins}/{seeds} {mode} episodes succeeded)")
     return out
