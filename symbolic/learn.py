@@ -2,7 +2,8 @@
 
 - **Symbolic objects B.** The moved objects and the landmarks, typed and named by
   appearance (:mod:`symbolic.instances`).
-- **Placement kinds.** An object put on something is ``on`` it; an object put on the
+- **Placement kinds.** An object put on something is ``on`` it, where and turned as the
+  demonstration showed of that pair of types (each thing's yaw is in its own frame); an object put on the
   table is placed relative to a reference, the nearest landmark if there is one
   (absolute positioning) or else the nearest object (relative positioning), at an
   offset in the reference's frame; equal offsets are one kind.
@@ -43,6 +44,8 @@ class SymbolicModel:
     relation_params: RelationParams = field(default_factory=RelationParams)
     landmarks: tuple[Landmark, ...] = ()
     on_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where a stacked object sits in its support's frame
+    # ... for each (object type, support type) the demonstration stacked: frames are each thing's own
+    stack_offsets: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
     # where each object was put on a flat landmark (several share one, as sorted into a bin)
     pad_offsets: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
     canvas: Canvas | None = None  # the table canvas the model's observations (and every view) are drawn on
@@ -52,6 +55,10 @@ class SymbolicModel:
     def offset_on(self, obj: str, support: str) -> tuple[float, float, float]:
         for o, sup, off in self.pad_offsets:
             if o == obj and sup == support:
+                return off
+        types = {i.name: i.type for i in self.instances}
+        for o, sup, off in self.stack_offsets:
+            if types.get(obj) == o and types.get(support) == sup:
                 return off
         return self.on_offset
 
@@ -92,7 +99,7 @@ class _Placements:
 
     kinds: list[PlacementKind] = field(default_factory=list)
     of_operation: dict[int, tuple[str, str, str]] = field(default_factory=dict)  # op -> (relation, from, reference)
-    on_offsets: list[tuple[float, float, float]] = field(default_factory=list)  # a stacked object in its support's frame
+    on_offsets: list[tuple[str, str, tuple[float, float, float]]] = field(default_factory=list)  # object, support, offset
     pads: list[tuple[str, str, tuple[float, float, float]]] = field(default_factory=list)  # object, flat landmark, offset
 
 
@@ -109,7 +116,7 @@ def _placements(learned: LearnedTask, snapshots: list[dict[str, Thing]], mover: 
             if after[support].kind == "landmark":
                 out.pads.append((name, support, local))
             else:
-                out.on_offsets.append(local)
+                out.on_offsets.append((name, support, local))
             continue
         x = after[name]
         marks = [t for t in after.values() if t.kind == "landmark"]
@@ -205,14 +212,23 @@ def build_model(learned: LearnedTask, settings: Settings | None = None) -> Symbo
         schema = by_name[schema_name(relation)]
         args = {"?o": mover[op.index], "?from": frm, "?to": ref}
         demo_plan.append((schema.name, tuple(args[v] for v, _ in schema.params)))
-    on_offsets = placed.on_offsets or [p[2] for p in placed.pads]
-    on_offset = (0.0, 0.0, 0.0)
-    if on_offsets:
-        o = np.array(on_offsets)
-        on_offset = (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
+    stacked = [(types[o], types[sup], off) for o, sup, off in placed.on_offsets]
+    on_offset = _offset([off for *_, off in stacked] or [p[2] for p in placed.pads])
+    # a thing's yaw is its own frame's (a square's footprint gives it a quarter-turn off its pattern):
+    # how one type sits on another is what the demonstration showed of that pair
+    pairs = dict.fromkeys((o, sup) for o, sup, _ in stacked)
+    stack_offsets = tuple((o, sup, _offset([off for a, b, off in stacked if (a, b) == (o, sup)])) for o, sup in pairs)
     return SymbolicModel(_domain(instances, placed.kinds, schemas), tuple(ordered), tuple(placed.kinds), goal, states,
-                         tuple(demo_plan), params, tuple(landmarks), on_offset, tuple(placed.pads), learned.canvas,
-                         learned.calibration, learned.fiducials)
+                         tuple(demo_plan), params, tuple(landmarks), on_offset, stack_offsets, tuple(placed.pads),
+                         learned.canvas, learned.calibration, learned.fiducials)
+
+
+def _offset(offsets: list[tuple[float, float, float]]) -> tuple[float, float, float]:
+    """One offset for several demonstrated ones: the median place, the first one's yaw."""
+    if not offsets:
+        return (0.0, 0.0, 0.0)
+    o = np.array(offsets)
+    return (float(np.median(o[:, 0])), float(np.median(o[:, 1])), float(o[0, 2]))
 
 
 def _common_type(types: set[str], instances: dict[str, Instance]) -> str:
