@@ -56,6 +56,17 @@ def test_hanoi_goal_is_a_size_ordered_tower_on_the_second_base(hanoi_model):
     assert len(m.goal) == 3
 
 
+def test_each_demonstrated_stack_keeps_its_own_offset(hanoi_model):
+    # each thing's yaw is in its own frame: how one type sits on another is what the demonstration showed of that pair
+    m = hanoi_model
+    big, mid, small = sorted((i for i in m.instances if i.kind == "object"), key=lambda i: -i.size[0])
+    pairs = {(o, sup): off for o, sup, off in m.stack_offsets}
+    assert set(pairs) == {(mid.type, big.type), (small.type, mid.type)}
+    assert m.offset_on(small.name, mid.name) == pairs[(small.type, mid.type)]
+    assert m.offset_on(mid.name, big.name) == pairs[(mid.type, big.type)]
+    assert m.offset_on(small.name, big.name) == m.on_offset  # a pair never stacked: the one offset of all stacks
+
+
 def test_demonstrated_operations_form_a_valid_plan(hanoi_model):
     m = hanoi_model
     check = core.check_plan(m.domain, _problem(m, 0), list(m.demo_plan))
