@@ -135,3 +135,15 @@ def test_without_the_adaptive_frame_the_third_roof_goes_to_a_house_that_has_one(
     assert not off["success"]
     # the first two roofs land on houses either way; it is the third that needs the bigger frame
     assert all(o["succeeded"] for o in off["operations"][:2])
+
+
+def test_planning_turns_each_stack_as_the_demonstration_showed_that_pair():
+    """Two stacks of three, of sizes no other task has: a square plate's frame lies a quarter-turn
+    off its pattern, so the block on it and the tile on the block are turned as their own pairs
+    were shown, not as the first stack (brick on slab) was."""
+    r = episode("two-stacks", mode="symbolic", seed=0)
+    assert r["success"], r["score"]
+    turned = {o["truth"]["moved"]: o["truth"]["yaw_error_deg"] for o in r["operations"] if "yaw_error_deg" in o["truth"]}
+    assert all(o["succeeded"] for o in r["operations"]), [o.get("reason") for o in r["operations"]]
+    assert max((abs(v) for v in turned.values()), default=0.0) < 5.0, turned
+    assert all(rel["holds"] for rel in r["score"]["relations"])
