@@ -117,7 +117,8 @@ def test_pyperplan_is_stopped_at_the_timeout():
     assert result.status in (PlanStatus.TIMEOUT, PlanStatus.SOLVED), result.message
     if result.status is PlanStatus.TIMEOUT:
         assert result.seconds < 5  # the child process was killed, not waited for
-        assert result.message == "pyperplan found no plan within 0.5 s"
+        # (on a loaded machine reading the problem may take the whole 0.5 s, and the message says so)
+        assert result.message.startswith("pyperplan found no plan within 0.5 s"), result.message
 
 
 def test_unknown_planner_lists_the_known_ones(hanoi_files):
