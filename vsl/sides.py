@@ -160,11 +160,13 @@ def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float
         return None
     rgb = cv2.GaussianBlur(rgb.astype(np.float32), (0, 0), params.end_blur)
     u = out / (np.linalg.norm(out, axis=1, keepdims=True) + 1e-9)
-    steps = np.arange(params.side_ref * inset - 1.0, inset + 1.0, 0.25)
-    col = np.stack([np.stack([_sample(rgb[..., i].copy(), base + x * u) for i in range(3)], 1) for x in steps])
-    off = np.linalg.norm(col[4:] - col[4][None], axis=2)  # (steps, rays) from the colour at the reference
-    flat = np.linalg.norm(col[4] - col[0], axis=1) <= params.side_end / 2  # a side's colour is flat there
-    steps = steps[4:]
+    step = 0.25
+    ref = int(round(1.0 / step))  # the samples start a pixel before the reference
+    steps = np.arange(params.side_ref * inset - 1.0, inset + 1.0, step)
+    col = np.stack([_sample(rgb, base + x * u) for x in steps])  # (steps, rays, 3)
+    off = np.linalg.norm(col[ref:] - col[ref][None], axis=2)  # (steps, rays) from the colour at the reference
+    flat = np.linalg.norm(col[ref] - col[0], axis=1) <= params.side_end / 2  # a side's colour is flat there
+    steps = steps[ref:]
     ends = []
     for d, level in zip(off.T, flat):
         i = int(np.argmax(d > params.side_end))
@@ -173,10 +175,8 @@ def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float
             continue
         while i + 1 < len(d) and d[i + 1] > d[i]:  # up to what the colour changes to
             i += 1
-        k = int(np.argmax(d >= d[i] / 2))  # and back to the step's middle
-        x = steps[k] if k == 0 else \
-            steps[k - 1] + (d[i] / 2 - d[k - 1]) / max(d[k] - d[k - 1], 1e-6) * (steps[1] - steps[0])
-        ends.append(float(x))
+        k = int(np.argmax(d >= d[i] / 2))  # and back to the step's middle (k >= 1: d[0] is 0)
+        ends.append(float(steps[k - 1] + (d[i] / 2 - d[k - 1]) / max(d[k] - d[k - 1], 1e-6) * (steps[1] - steps[0])))
     return float(np.median(ends))
 
 
