@@ -149,10 +149,11 @@ def _outline(x: Thing) -> np.ndarray:
     (a thing known only by its centre)."""
     if x.area > 1e-8:
         return x.polygon
-    return _rectangle(x.centre, x.yaw, (x.size[0] / 2, x.size[1] / 2))
+    return rectangle(x.centre, x.yaw, (x.size[0] / 2, x.size[1] / 2))
 
 
-def _rectangle(centre: np.ndarray, yaw: float, half: tuple[float, float]) -> np.ndarray:
+def rectangle(centre: np.ndarray, yaw: float, half: tuple[float, float]) -> np.ndarray:
+    """The corners of the rectangle of half-length and half-width ``half`` (length along ``yaw``) at ``centre``."""
     c, s = math.cos(yaw), math.sin(yaw)
     hl, hw = half
     return np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]]) @ np.array([[c, s], [-s, c]]) + centre
@@ -162,7 +163,7 @@ def _reaches_into(polygon: np.ndarray, centre: np.ndarray, yaw: float, size: tup
                   depth: float) -> bool:
     """Whether a footprint reaches more than ``depth`` into the rectangle of ``size`` (length along
     ``yaw``) at ``centre``: it meets the rectangle shrunk by ``depth`` on every side."""
-    corners = _rectangle(centre, yaw, (max(size[0] / 2 - depth, 1e-4), max(size[1] / 2 - depth, 1e-4)))
+    corners = rectangle(centre, yaw, (max(size[0] / 2 - depth, 1e-4), max(size[1] / 2 - depth, 1e-4)))
     hull = cv2.convexHull(np.asarray(polygon, np.float32))
     common, _ = cv2.intersectConvexConvex(hull, corners.astype(np.float32))
     return common > 0.0

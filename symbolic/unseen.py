@@ -23,7 +23,7 @@ import numpy as np
 
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
-from symbolic.things import TABLE, Thing, inside, support_of
+from symbolic.things import TABLE, Thing, inside, rectangle, support_of
 from vsl.footprints import inside_grown
 from vsl.settings import PerceptionParams
 from vsl.tolerances import Tolerances
@@ -154,9 +154,7 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
         if chain is not None:
             # what lies under it may not be perceived yet: take the stack's members' thickness
             thickness = float(np.median([model.instance(n).thickness for n in chain[1:]]))
-        c, s = np.cos(yaw), np.sin(yaw)
-        half = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * np.array([max(w, l), min(w, l)]) / 2
-        poly = half @ np.array([[c, s], [-s, c]]) + centre
+        poly = rectangle(centre, float(yaw), (max(w, l) / 2, min(w, l) / 2))
         out.append(Thing(f"{UNSEEN}{k + 1}", UNSEEN, "object", centre, float(yaw), (float(max(w, l)), float(min(w, l))),
                          float(level), float(thickness), poly))
     return out

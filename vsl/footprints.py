@@ -126,7 +126,6 @@ def features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarra
     return out
 
 
-
 def inside_grown(polygon: np.ndarray, xy: np.ndarray, margin: float) -> np.ndarray:
     """Which points lie inside a convex-ish polygon grown by ``margin`` (vectorised)."""
     hull = cv2.convexHull(polygon.astype(np.float32)).reshape(-1, 2)
@@ -137,5 +136,6 @@ def inside_grown(polygon: np.ndarray, xy: np.ndarray, margin: float) -> np.ndarr
         e = b - a
         out &= (e[0] * (xy[:, 1] - a[1]) - e[1] * (xy[:, 0] - a[0])) >= 0
     return out
+
 
 __all__ = ["Footprint", "dilate", "face_footprint", "features_in", "features_mask", "footprint", "inside_grown", "top_face"]
