@@ -46,6 +46,7 @@ class HeightParams:
     overlap: float = 0.3  # a region covering this share of a known top's region rests on it
     min_support: float = 0.012  # picked this high above the table (and half its thickness), it rested on something (m)
     side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel 200 px from the nadir: 5 mm)
+    guess_sigma: float = 0.05  # a thickness taken for flat, or like the others', is known to this (m)
     scale_sigma: float = 0.008  # a top from its features' scale is known to this (m)
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
 
@@ -164,7 +165,9 @@ class _Top:
 
 
 def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, default: float,
-                 params: HeightParams) -> dict[int, float]:
+                 params: HeightParams) -> tuple[dict[int, float], dict[int, float]]:
+    """Each thing's thickness from its views' sides, and how well it is known (a variance, m^2):
+    a side measured, to ``side_sigma``; taken for flat or for like the others, to ``guess_sigma``."""
     seen: dict[int, list[SideSeen]] = {o: [] for o in obj}
     for op, o in zip(ops, obj):
         for view, mask in ((op.pre, op.pick_mask), (op.post, op.place_mask)):
@@ -172,10 +175,11 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, default: 
             if s is not None:
                 seen[o].append(s)
     share = {o: side_share(v, params.sides) for o, v in seen.items()}
-    thick = {o: H * v for o, v in share.items() if v is not None}  # 0: flat, its top is its support's
+    thick = {o: H * v.share for o, v in share.items() if v.share is not None}  # 0: flat, its top is its support's
     # a thing no view tells of (under the camera) is taken to be like the others
     fallback = float(np.median(list(thick.values()))) if thick else default
-    return {o: thick.get(o, fallback) for o in obj}
+    var = {o: (params.side_sigma if share[o].measured else params.guess_sigma) ** 2 for o in obj}
+    return {o: thick.get(o, fallback) for o in obj}, var
 
 
 def resolve_heights(ops: list[OperationImages], camera_height: float, default_thickness: float,
@@ -185,13 +189,14 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
     params = params or HeightParams()
     H = camera_height
     obj = _objects(ops, params)
-    thick = _thicknesses(ops, obj, H, default_thickness, params)
+    thick, thick_var = _thicknesses(ops, obj, H, default_thickness, params)
     ledger: list[_Top] = []
     record: list[tuple[int, _Top | None, float | None, _Top]] = []
     for op, o in zip(ops, obj):
         t = thick[o]
         under = [e for e in ledger if e.who != o and _overlap(op.place_mask, e.mask) >= params.overlap]
-        base = max(under, key=lambda e: e.top, default=None)
+        # (of tops as high, the one put there last: a thing taken for flat lies on what it was put on)
+        base = max(reversed(under), key=lambda e: e.top, default=None)
         support = base.top if base is not None else 0.0
         own = [e for e in ledger if e.who == o]
         revealed = [e for e in ledger if e.who is None and _overlap(op.pick_mask, e.mask) >= params.overlap]
@@ -206,14 +211,15 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             picked = revealed[-1]
             pick_top = picked.top
             if pick_top - t >= max(params.min_support, 0.5 * t):  # it stood on something: that is known now
-                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, picked.var + params.side_sigma ** 2))
+                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, picked.var + thick_var[o]))
         elif scale is not None and base is not None:
             # put on a thing whose top was taken from its side: the scale from a pick on the
             # table says how high that top is too; the two are weighed by how well each is known
             pick_top = None
             top = H - (H - t) / scale - t
             var_s = params.scale_sigma ** 2
-            if top - base.support >= 0.5 * t and abs(top - base.top) <= params.scale_gate * math.sqrt(base.var + var_s):
+            if top - base.support >= 0.5 * params.min_support and \
+                    abs(top - base.top) <= params.scale_gate * math.sqrt(base.var + var_s):
                 w = base.var / (base.var + var_s)
                 base.top = support = base.top + w * (top - base.top)
                 base.var = base.var * var_s / (base.var + var_s)
@@ -231,7 +237,7 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             rest = (pick_top if pick_top is not None else t) - t
             ledger = [e for e in ledger if e not in revealed or e.top < rest + params.min_support / 2]
         placed = _Top(op.place_mask, support + t, o, support, (base.var if base is not None else 0.0)
-                      + params.side_sigma ** 2)
+                      + thick_var[o])
         ledger.append(placed)
         record.append((o, picked, pick_top, placed))
     # a top corrected later (by a scale) holds for every operation that saw it

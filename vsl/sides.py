@@ -144,8 +144,9 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
     mid = np.linspace(0.3, 0.7, 5)
     near_px = np.concatenate([nadir + (1 + f * (ratio - 1)) * (b - nadir) for f in mid])
     far_px = np.concatenate([bf - f * inset * nf for f in mid]) if len(bf) else near_px
-    colour = lambda q: np.stack([_sample(rgb[..., i].copy(), q) for i in range(3)], 1).mean(0)
-    band = float(np.linalg.norm(colour(near_px) - colour(far_px)))
+    # (pixel by pixel: a top of two colours, a checker, averages to anything, a side's shade too)
+    side = np.median(_sample(rgb, near_px), axis=0)
+    band = float(np.median(np.linalg.norm(_sample(rgb, far_px) - side, axis=1)))
     return SideSeen(float(ratio), inset, r, far / score[j], band)
 
 
@@ -192,32 +193,50 @@ def _peak_k(hs: np.ndarray, score: np.ndarray, j: int, H: float) -> float:
     return H / (H - h)
 
 
-def side_share(seen: list[SideSeen], params: SideParams) -> float | None:
-    """A thing's thickness over its support's distance below the camera (``1 - 1 / k``) from
-    what its views' sides show; 0 for a flat thing; None if the views cannot tell.
+@dataclass(frozen=True)
+class SideShare:
+    """What :func:`side_share` makes of a thing's views: its thickness over its support's
+    distance below the camera (``1 - 1 / k``; 0 for flat; None if the views cannot tell), and
+    whether that was measured on a side (``measured``) rather than taken for flat."""
 
-    An edge inside the top is a side's only if it lies farther in the farther the view is from
+    share: float | None
+    measured: bool = False
+
+
+def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
+    """A thing's thickness over its support's distance below the camera from what its views'
+    sides show (:class:`SideShare`).
+
+    An edge inside the top is a side's if it lies farther in the farther the view is from
     the nadir (a side's length grows so; a pattern's stays), as two views far enough apart can
-    tell, and if the views' side has a colour of its own and the far side, where the top hides
-    the side, shows no such edge (:class:`SideSeen`). Views that show an edge that is not a
-    side's say the thing is flat (a frame printed on a card); one view alone does not."""
+    tell where one of the two explains them to a few pixels; else if the views' side has a
+    colour of its own and the far side, where the top hides the side, shows no such edge
+    (:class:`SideSeen`). Views that show an edge that is not a side's say the thing is flat (a
+    frame printed on a card); one view alone does not."""
     if not seen:
-        return None
+        return SideShare(None)
     # a pair of views tells if a side's inset and a pattern's differ by enough pixels there
-    # (from the view with the longer inset, the one measured the better)
-    votes = [abs(b.inset - a.inset * b.distance / a.distance) < abs(b.inset - a.inset)
-             for a in seen for b in seen if a is not b and a.inset >= b.inset
-             and a.inset * abs(b.distance / a.distance - 1) >= params.tell_px]
+    # (from the view with the longer inset, the one measured the better), and one of them is
+    # where the other view saw the edge (a view that ran past its top into a pattern tells nothing)
+    votes = []
+    for a in seen:
+        for b in seen:
+            if a is b or a.inset < b.inset or a.inset * abs(b.distance / a.distance - 1) < params.tell_px:
+                continue
+            side, pattern = abs(b.inset - a.inset * b.distance / a.distance), abs(b.inset - a.inset)
+            if min(side, pattern) <= params.tell_px:
+                votes.append(side < pattern)
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
-    if not pattern and float(np.median([s.band for s in seen])) >= params.side_colour \
-            and float(np.median([s.far for s in seen])) < params.texture:
+    side = bool(votes) and not pattern
+    if side or (not pattern and float(np.median([s.band for s in seen])) >= params.side_colour
+                and float(np.median([s.far for s in seen])) < params.texture):
         # the first edge past the side is the top's; a later one (texture) only makes it taller.
         # Near the nadir a pixel of side is much of a thickness (at 40 px from the nadir, 1/40
         # of the camera's height), and the two edges blur into one there: such a view says
         # there is a side, not how tall it is
         measured = [s for s in seen if s.distance * params.pixel_share >= 1.0]
-        return min(1.0 - 1.0 / s.ratio for s in measured) if measured else None
-    return 0.0 if pattern or len(seen) >= 2 else None
+        return SideShare(min(1.0 - 1.0 / s.ratio for s in measured), True) if measured else SideShare(None)
+    return SideShare(0.0 if pattern or len(seen) >= 2 else None)
 
 
-__all__ = ["SideParams", "SideSeen", "side_seen", "side_share"]
+__all__ = ["SideParams", "SideSeen", "SideShare", "side_seen", "side_share"]
