@@ -47,7 +47,7 @@ class HeightParams:
     min_support: float = 0.012  # picked this high above the table (and half its thickness), it rested on something (m)
     side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel 200 px from the nadir: 5 mm)
     guess_sigma: float = 0.05  # a thickness taken for flat, or like the others', is known to this (m)
-    scale_sigma: float = 0.008  # a top from its features' scale is known to this (m)
+    scale_sigma: float = 0.008  # a top from its features' scale is known to this (m), and to the scale's own error
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
 
 
@@ -80,6 +80,21 @@ def similarity_scale(a: np.ndarray, b: np.ndarray) -> float:
     d = np.linalg.svd(b0.T @ a0 / len(a), compute_uv=False)
     var = float((a0 ** 2).sum(1).mean())
     return float(d.sum() / var) if var > 0 else 1.0
+
+
+def similarity_scale_error(a: np.ndarray, b: np.ndarray) -> float:
+    """The standard error of :func:`similarity_scale`, from how far the points miss the fitted
+    similarity (few pairs, close together, or matched loosely: a large error)."""
+    n = len(a)
+    a0, b0 = a - a.mean(0), b - b.mean(0)
+    var = float((a0 ** 2).sum())
+    if n <= 2 or var <= 0:
+        return float("inf")
+    s, turn = similarity_scale(a, b), similarity_turn(a, b)
+    c, si = math.cos(turn), math.sin(turn)
+    fitted = s * a0 @ np.array([[c, si], [-si, c]])
+    sigma2 = float(((b0 - fitted) ** 2).sum()) / (2 * n - 4)  # per coordinate; four numbers were fitted
+    return math.sqrt(sigma2 / var)
 
 
 def similarity_turn(a: np.ndarray, b: np.ndarray) -> float:
@@ -201,6 +216,8 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
         own = [e for e in ledger if e.who == o]
         revealed = [e for e in ledger if e.who is None and _overlap(op.pick_mask, e.mask) >= params.overlap]
         scale = similarity_scale(*op.matches) if len(op.matches[0]) >= params.min_pairs else None
+        # how well a top from that scale is known: the scale's own error, at the camera's height, and more
+        var_s = params.scale_sigma ** 2 + (H * similarity_scale_error(*op.matches)) ** 2 if scale is not None else 0.0
         # (H - pick) / (H - place) is the scale of its top from the pick to the place
         picked: _Top | None = None  # the known top it was picked from
         if own:
@@ -217,7 +234,6 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             # table says how high that top is too; the two are weighed by how well each is known
             pick_top = None
             top = H - (H - t) / scale - t
-            var_s = params.scale_sigma ** 2
             if top - base.support >= 0.5 * params.min_support and \
                     abs(top - base.top) <= params.scale_gate * math.sqrt(base.var + var_s):
                 w = base.var / (base.var + var_s)
@@ -230,7 +246,7 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             if pick_top - t < max(params.min_support, 0.5 * t) or shows_table(op.post, op.pick_mask, params):
                 pick_top = None
             else:  # it stood on something: what it left is known from now on
-                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, params.scale_sigma ** 2))
+                ledger.append(_Top(op.pick_mask, pick_top - t, None, 0.0, var_s))
         else:
             pick_top = None  # on the table
         if not own:  # what was known to show there was this thing's top

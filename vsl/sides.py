@@ -209,22 +209,26 @@ def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
 
     An edge inside the top is a side's if it lies farther in the farther the view is from
     the nadir (a side's length grows so; a pattern's stays), as two views far enough apart can
-    tell where one of the two explains them to a few pixels; else if the views' side has a
-    colour of its own and the far side, where the top hides the side, shows no such edge
-    (:class:`SideSeen`). Views that show an edge that is not a side's say the thing is flat (a
+    tell where one of the two explains them to a few pixels, clearly the better; else if the
+    views' side has a colour of its own and the far side, where the top hides the side, shows
+    no such edge (:class:`SideSeen`). Views that show an edge that is not a side's say the thing is flat (a
     frame printed on a card); one view alone does not."""
     if not seen:
         return SideShare(None)
     # a pair of views tells if a side's inset and a pattern's differ by enough pixels there
-    # (from the view with the longer inset, the one measured the better), and one of them is
-    # where the other view saw the edge (a view that ran past its top into a pattern tells nothing)
+    # (from the view with the longer inset, the one measured the better), one of them is where
+    # the other view saw the edge to ``tell_px``,
+    # and better by half that than the other (a view that ran past its top into a pattern, or
+    # two that both explain by as much, tell nothing); views so near the nadir that their side
+    # is not measured do not vote either
     votes = []
-    for a in seen:
-        for b in seen:
+    voters = [s for s in seen if s.distance * params.pixel_share >= 1.0]
+    for a in voters:
+        for b in voters:
             if a is b or a.inset < b.inset or a.inset * abs(b.distance / a.distance - 1) < params.tell_px:
                 continue
             side, pattern = abs(b.inset - a.inset * b.distance / a.distance), abs(b.inset - a.inset)
-            if min(side, pattern) <= params.tell_px:
+            if min(side, pattern) <= params.tell_px and abs(side - pattern) >= params.tell_px / 2:
                 votes.append(side < pattern)
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
     side = bool(votes) and not pattern
