@@ -30,8 +30,10 @@ def recorded(task_name, seed):
     return colour_only(demo), truth
 
 
-# (task, seed): stacks of three disks (2 cm), of five cubes (4.5 cm, up to 23 cm high), cubes on the table
-@pytest.mark.parametrize("task_name,seed", [("tower-of-hanoi", 0), ("tall-tower", 1), ("alphabet-ordering", 2)])
+# (task, seed): stacks of three disks (2 cm), of five cubes (4.5 cm, up to 23 cm high), cubes on the
+# table, two stacks of three things of six sizes (a checker plate, a block taller than wide)
+@pytest.mark.parametrize("task_name,seed", [("tower-of-hanoi", 0), ("tall-tower", 1), ("alphabet-ordering", 2),
+                                            ("two-stacks", 1)])
 def test_colour_only_learning_finds_heights_and_poses(task_name, seed):
     demo, truth = recorded(task_name, seed)
     learned = learn(demo)
@@ -57,3 +59,52 @@ def test_a_colour_only_camera_reproduces_a_stack(task_name, mode, seed):
     assert all(rel["holds"] for rel in r["score"]["relations"])
     if mode == "symbolic":
         assert [p["length"] for p in r["reproduction"]["plans"]] == [7]
+
+
+def _seen(inset, distance, far=0.3, band=120.0):
+    from vsl.sides import SideSeen
+
+    return SideSeen(ratio=1.0 + inset / distance, inset=inset, distance=distance, far=far, band=band)
+
+
+def test_two_views_tell_a_side_from_a_printed_frame_by_parallax():
+    from vsl.sides import SideParams, side_share
+
+    params = SideParams()
+    # a side: its inset grows with the distance from the nadir, whatever its colour says
+    side = side_share([_seen(5.0, 100.0, far=1.4, band=20.0), _seen(20.0, 400.0, far=1.4, band=20.0)], params)
+    assert side.measured and side.share == pytest.approx(1 - 1 / 1.05)
+    # a printed frame: the same inset at both distances, the same colour inside and out
+    frame = side_share([_seen(6.0, 150.0, far=1.0, band=10.0), _seen(6.2, 420.0, far=1.0, band=10.0)], params)
+    assert frame.share == 0.0 and not frame.measured
+
+
+def test_views_that_cannot_tell_leave_it_to_the_side_colour():
+    from vsl.sides import SideParams, side_share
+
+    params = SideParams()
+    # side (1.8 px off) and pattern (1.2 px off) explain this pair about as well: no vote, and
+    # the side's own colour and the far side without an edge say side (the animals' 3 cm pieces)
+    pair = [_seen(13.2, 345.0), _seen(14.4, 436.0)]
+    assert side_share(pair, params).measured
+    # a view 64 px from the nadir does not measure a side, nor does it outvote one that does
+    # (it saw the top's letter 8 px in, as far in as the good view 438 px away saw its top)
+    cap = [_seen(8.0, 64.0, far=1.5, band=15.0), _seen(8.0, 438.0, far=0.1, band=170.0)]
+    share = side_share(cap, params)
+    assert share.measured and share.share == pytest.approx(1 - 438.0 / 446.0)
+
+
+def test_a_scale_from_few_loose_pairs_is_known_less_well():
+    from vsl.heights import similarity_scale, similarity_scale_error
+
+    rng = np.random.default_rng(3)
+    a = rng.uniform(-20, 20, (40, 2))
+    turn = np.array([[math.cos(0.3), -math.sin(0.3)], [math.sin(0.3), math.cos(0.3)]])
+    b = 1.02 * a @ turn.T + [4.0, -2.0]
+    assert similarity_scale(a, b) == pytest.approx(1.02)
+    assert similarity_scale_error(a, b) < 1e-9
+    tight = similarity_scale_error(a, b + rng.normal(0, 0.3, b.shape))
+    loose = similarity_scale_error(a[:9] * 0.5, (b[:9] - [4.0, -2.0]) * 0.5 + rng.normal(0, 1.0, (9, 2)))
+    # the standard error is about sigma / sqrt(sum |a - mean|^2): 0.3 px over 40 points spread 12 px
+    assert tight == pytest.approx(0.3 / math.sqrt(((a - a.mean(0)) ** 2).sum()), rel=0.35)
+    assert loose > 5 * tight
