@@ -94,8 +94,8 @@ class Scene:
         tex = p.loadTexture(str(files.texture), physicsClientId=c)
         p.changeVisualShape(bid, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         if solid:
-            # a body at rest sleeps (is left out of the physics) until something touches it:
-            # a resting stack's contacts cost most of a step, and nothing changes by skipping them
+            # a body at rest sleeps (is left out of the physics) until something touches it: a
+            # resting stack's contacts cost most of a step, and what rests stays where it is
             p.changeDynamics(bid, -1, lateralFriction=OBJECT_FRICTION, spinningFriction=0.002,
                              rollingFriction=0.0, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
                              physicsClientId=c)

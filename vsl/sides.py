@@ -211,20 +211,21 @@ def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
     the nadir (a side's length grows so; a pattern's stays), as two views far enough apart can
     tell where one of the two explains them to a few pixels, clearly the better; else if the
     views' side has a colour of its own and the far side, where the top hides the side, shows
-    no such edge (:class:`SideSeen`). Views that show an edge that is not a side's say the thing is flat (a
-    frame printed on a card); one view alone does not."""
+    no such edge (:class:`SideSeen`). Views that show an edge that is not a side's say the
+    thing is flat (a frame printed on a card); one view alone does not."""
     if not seen:
         return SideShare(None)
-    # a pair of views tells if a side's inset and a pattern's differ by enough pixels there
-    # (from the view with the longer inset, the one measured the better), one of them is where
-    # the other view saw the edge to ``tell_px``,
-    # and better by half that than the other (a view that ran past its top into a pattern, or
-    # two that both explain by as much, tell nothing); views so near the nadir that their side
-    # is not measured do not vote either
+    # Near the nadir a pixel of side is much of a thickness (at 40 px from the nadir, 1/40 of
+    # the camera's height), and the two edges blur into one there: such a view says there is a
+    # side, not how tall it is, and it does not vote.
+    measured = [s for s in seen if s.distance * params.pixel_share >= 1.0]
+    # A pair of views votes where a side's inset and a pattern's differ by enough pixels there
+    # (from the view with the longer inset, the one measured the better), one of the two is
+    # where the other view saw its edge, to ``tell_px``, and the other is farther by half that
+    # (a view that ran past its top into a pattern, or a pair both explain, tells nothing).
     votes = []
-    voters = [s for s in seen if s.distance * params.pixel_share >= 1.0]
-    for a in voters:
-        for b in voters:
+    for a in measured:
+        for b in measured:
             if a is b or a.inset < b.inset or a.inset * abs(b.distance / a.distance - 1) < params.tell_px:
                 continue
             side, pattern = abs(b.inset - a.inset * b.distance / a.distance), abs(b.inset - a.inset)
@@ -234,11 +235,7 @@ def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
     side = bool(votes) and not pattern
     if side or (not pattern and float(np.median([s.band for s in seen])) >= params.side_colour
                 and float(np.median([s.far for s in seen])) < params.texture):
-        # the first edge past the side is the top's; a later one (texture) only makes it taller.
-        # Near the nadir a pixel of side is much of a thickness (at 40 px from the nadir, 1/40
-        # of the camera's height), and the two edges blur into one there: such a view says
-        # there is a side, not how tall it is
-        measured = [s for s in seen if s.distance * params.pixel_share >= 1.0]
+        # the first edge past the side is the top's; a later one (texture) only makes it taller
         return SideShare(min(1.0 - 1.0 / s.ratio for s in measured), True) if measured else SideShare(None)
     return SideShare(0.0 if pattern or len(seen) >= 2 else None)
 
