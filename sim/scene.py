@@ -94,11 +94,8 @@ class Scene:
         tex = p.loadTexture(str(files.texture), physicsClientId=c)
         p.changeVisualShape(bid, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         if solid:
-            # a body at rest sleeps (is left out of the physics) until something touches it: a
-            # resting stack's contacts cost most of a step, and what rests stays where it is
             p.changeDynamics(bid, -1, lateralFriction=OBJECT_FRICTION, spinningFriction=0.002,
-                             rollingFriction=0.0, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
-                             physicsClientId=c)
+                             rollingFriction=0.0, physicsClientId=c)
         return bid
 
     def add_landmark(self, spec: LandmarkSpec) -> Body:
@@ -165,13 +162,6 @@ class Scene:
         p.resetBasePositionAndOrientation(bid, [pose.x, pose.y, pose.z], _yaw_quat(pose.yaw),
                                           physicsClientId=self.client)
         p.resetBaseVelocity(bid, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
-        self.wake()  # (what stood on it, asleep, would hang in the air where it was)
-
-    def wake(self) -> None:
-        """Wake every body that sleeps at rest: something was moved other than by touching it."""
-        for body in self.bodies.values():
-            if body.kind != "fiducial":
-                p.changeDynamics(body.id, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
 
     def settle(self, max_steps: int = 480, tol: float = 1e-3) -> None:
         """Step until every object is at rest (or ``max_steps``)."""
@@ -275,7 +265,6 @@ class Scene:
 
     def restore(self, state: int) -> None:
         p.restoreState(state, physicsClientId=self.client)
-        self.wake()
 
     def close(self) -> None:
         shutil.rmtree(self._scratch, ignore_errors=True)

@@ -96,7 +96,6 @@ class SimWorld:
         if name in self._hidden:
             p.changeDynamics(self.scene.bodies[name].id, -1, mass=self.task.object(name).mass,
                              physicsClientId=self.client)
-            self.scene.wake()
             self._hidden.discard(name)
 
     def _tutor_acts(self) -> None:
