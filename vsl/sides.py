@@ -228,9 +228,9 @@ def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
         for b in measured:
             if a is b or a.inset < b.inset or a.inset * abs(b.distance / a.distance - 1) < params.tell_px:
                 continue
-            side, pattern = abs(b.inset - a.inset * b.distance / a.distance), abs(b.inset - a.inset)
-            if min(side, pattern) <= params.tell_px and abs(side - pattern) >= params.tell_px / 2:
-                votes.append(side < pattern)
+            off_side, off_pattern = abs(b.inset - a.inset * b.distance / a.distance), abs(b.inset - a.inset)
+            if min(off_side, off_pattern) <= params.tell_px and abs(off_side - off_pattern) >= params.tell_px / 2:
+                votes.append(off_side < off_pattern)
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
     side = bool(votes) and not pattern
     if side or (not pattern and float(np.median([s.band for s in seen])) >= params.side_colour
