@@ -79,6 +79,9 @@ class ArmConfig:
                                             # to the command's width once it has risen
     release_time: float = 0.25              # time given for the pads to come off before rising (and to
                                             # open the hand after a failure)
+    release_attempts: int = 3               # a thing still pinched after letting go is squeezed square
+                                            # between the pads and let go again, this often in all
+    reseat_time: float = 0.2                # how long that squeeze lasts
     # Arm drive.
     arm_max_forces: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
     position_gain: float = 0.25
@@ -116,6 +119,8 @@ class ArmConfig:
             raise VslError(f"ArmConfig.arm_max_forces needs {len(ARM_JOINTS)} values, got {len(self.arm_max_forces)}")
         if self.hover_height <= 0.0 or self.vertical_speed <= 0.0 or self.max_joint_speed <= 0.0:
             raise VslError("ArmConfig: hover_height, vertical_speed and max_joint_speed must be positive")
+        if self.release_attempts < 1:
+            raise VslError(f"ArmConfig.release_attempts must be at least 1, got {self.release_attempts}")
 
 
 class Abort(Exception):

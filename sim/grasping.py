@@ -59,7 +59,25 @@ class Gripper:
                                     force=cfg.open_force, maxVelocity=cfg.finger_open_speed,
                                     physicsClientId=self.client)
 
-    def release(self, arm: ArmDrive, width: float | None = None) -> None:
+    def release(self, arm: ArmDrive, width: float | None = None) -> int:
+        """Let go (:meth:`let_go`); a thing still pinched between both pads after that is
+        squeezed again, which turns a box square to the pads, and let go again, up to
+        :attr:`ArmConfig.release_attempts` times in all. Returns how many times it let go.
+
+        A tall box held near its top can turn a few degrees about the vertical while the
+        pads back off and wedge across them, corner to corner: the pads stall and the box
+        rises with the hand (a 50 mm block carried off its plate and dropped on the way).
+        """
+        cfg = self.config
+        for attempt in range(1, max(1, cfg.release_attempts) + 1):
+            self.let_go(arm, width)
+            if attempt == cfg.release_attempts or self.held_body() is None:
+                return attempt
+            self.squeeze()
+            arm.hold(cfg.reseat_time)
+        return cfg.release_attempts
+
+    def let_go(self, arm: ArmDrive, width: float | None = None) -> None:
         """Let go gently: ease the squeeze off and back the pads away slowly, only so far that
         they are off the object.
 

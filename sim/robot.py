@@ -75,7 +75,8 @@ force threshold) or ``"object slipped ..."``. After a failure the hand opens and
 the arm returns to rest. ``grasp_force`` is the smaller finger force when the grasp
 closed, ``duration_s`` the simulated time; ``details`` holds the yaws used
 (``pick_yaw``, ``place_yaw``), ``grasp_opening``, the height offsets of grasp and
-release and ``wall_time_s``.
+release, ``releases`` (how many times the hand let go before the thing was off both
+pads: more than 1 when it had wedged between them) and ``wall_time_s``.
 
 What the scene must provide
 ---------------------------
@@ -284,7 +285,7 @@ class Panda:
         if not self._gripper.still_holding(held):
             raise Abort("object slipped before the release", run.force)
         # Release, lift, go home.
-        self._gripper.release(self._arm, command.opening)
+        run.details["releases"] = self._gripper.release(self._arm, command.opening)
         self._arm.run(rise)
         self._gripper.open(command.opening)
         self._arm.run(to_rest)

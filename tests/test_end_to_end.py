@@ -147,3 +147,13 @@ def test_planning_turns_each_stack_as_the_demonstration_showed_that_pair():
     assert all(o["succeeded"] for o in r["operations"]), [o.get("reason") for o in r["operations"]]
     assert max((abs(v) for v in turned.values()), default=0.0) < 5.0, turned
     assert all(rel["holds"] for rel in r["score"]["relations"])
+
+
+@pytest.mark.slow
+def test_a_tall_block_that_wedges_between_the_pads_is_let_go_again_not_carried_off():
+    """Seed 9 without depth: the 50 mm block, held near its top, turns a few degrees as the pads
+    back off and wedges across them; it is squeezed square and let go again, and stays on the plate."""
+    r = episode("two-stacks", mode="direct", seed=9, variant="colour-only")
+    block = next(o for o in r["operations"] if o["truth"]["moved"] == "block")
+    assert block["truth"]["support"] == "plate" and block["truth"]["position_error_mm"] < 5.0, block["truth"]
+    assert r["success"], r["score"]
