@@ -3,7 +3,10 @@
 A relation ``on(object, support)`` holds when the object lies centred on its support
 (within ``xy_tol``, plus the placement's offset in the support's frame), turned as
 its support plus the offset's yaw (modulo the object's symmetry, within
-``yaw_tol``), resting on the support's top (within ``z_tol``) and flat. ``near(object,
+``yaw_tol``), resting on the support's top (within ``z_tol``) and flat. A support that
+is itself judged modulo its symmetry, so its frame is only known that far: the relation
+holds in any of the frames the support's symmetry gives (a box's two ends; the final shapes
+are the same either way), and a letter tile on a box may face either end. ``near(object,
 ref, offset)`` is the same with the object resting on the table at the offset from
 ``ref``. An absolute placement ``at`` is checked against its table pose.
 """
@@ -39,8 +42,10 @@ class RelationCheck:
 
 
 def expected_pose(scene: Scene, relation: str, reference: str, offset: tuple[float, float, float],
-                  object_name: str) -> Pose:
+                  object_name: str, turn: float = 0.0) -> Pose:
+    """Where ``object_name`` belongs, in the frame of ``reference`` turned by ``turn`` (rad)."""
     ref = scene.pose(reference)
+    ref = Pose(ref.x, ref.y, ref.z, ref.yaw + turn)
     dx, dy, dyaw = offset
     c, s = math.cos(ref.yaw), math.sin(ref.yaw)
     half = scene.bodies[object_name].shape.height / 2
@@ -68,9 +73,22 @@ def check_pose(scene: Scene, name: str, target: Pose, scoring: Scoring, relation
     return RelationCheck(relation, name, reference, not why, xy, yaw, z, ", ".join(why))
 
 
+def symmetric_frames(symmetry: float) -> int:
+    """How many frames a yaw period gives (1 unless it divides the full turn)."""
+    if symmetry <= 0.0:
+        return 1
+    n = round(2 * math.pi / symmetry)
+    return n if n >= 1 and abs(n * symmetry - 2 * math.pi) < 1e-6 else 1
+
+
 def check_relation(scene: Scene, rel: SuccessRelation, scoring: Scoring) -> RelationCheck:
-    target = expected_pose(scene, rel.relation, rel.reference, rel.offset, rel.object)
-    return check_pose(scene, rel.object, target, scoring, rel.relation, rel.reference)
+    """The relation checked in each of the reference's symmetric frames: the first that holds, else the nearest."""
+    ref = scene.bodies.get(rel.reference)
+    frames = symmetric_frames(ref.symmetry) if ref is not None else 1
+    checks = [check_pose(scene, rel.object, expected_pose(scene, rel.relation, rel.reference, rel.offset, rel.object,
+                                                          2 * math.pi * k / frames),
+                         scoring, rel.relation, rel.reference) for k in range(frames)]
+    return next((c for c in checks if c.holds), min(checks, key=lambda c: (c.xy_error, c.yaw_error)))
 
 
 def placement_relation(placement: Placement) -> SuccessRelation | None:

@@ -86,3 +86,34 @@ def test_an_object_reference_is_the_object_not_the_base_under_it(hanoi):
     verdict = judge_step(scene, task, step(intent), {"moved": third.object}, before)
     assert verdict.succeeded, verdict
     assert verdict.expected["reference"] == third.on
+
+
+@pytest.fixture()
+def two_stacks():
+    task = load_task("two-stacks")
+    with _world(task, EpisodeConfig(seed=0)) as world:
+        yield task, world.scene
+
+
+@pytest.mark.parametrize("turn_deg, holds", [(0.0, True), (180.0, True), (90.0, False), (8.0, False)])
+def test_a_thing_on_a_half_turn_symmetric_support_may_face_either_of_its_ends(two_stacks, turn_deg, holds):
+    # the striped block (symmetry 180 deg) cannot be told from its half-turn, so neither can the
+    # letter tile's two ways of lying on it; the tile itself (symmetry 360) must still be turned right
+    import math
+
+    from sim.scoring import check_relation
+    from sim.taskspec import SuccessRelation
+
+    task, scene = two_stacks
+    rel = next(r for r in task.success if r.object == "tile")
+    assert rel.reference == "block" and scene.bodies["block"].symmetry == pytest.approx(math.pi)
+    block = Pose(0.10, 0.05, scene.bodies["block"].shape.height / 2, math.radians(30.0))
+    scene.set_pose("block", block)
+    dx, dy, dyaw = rel.offset
+    yaw = block.yaw + math.radians(turn_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    z = scene.top_z("block") + scene.bodies["tile"].shape.height / 2
+    scene.set_pose("tile", Pose(block.x + c * dx - s * dy, block.y + s * dx + c * dy, z, yaw + dyaw))
+    check = check_relation(scene, SuccessRelation("on", "tile", "block", rel.offset), task.scoring)
+    assert check.holds is holds, check.why
+    assert check.xy_error < 1e-3
