@@ -31,6 +31,7 @@ from typing import Any
 from symbolic import core
 from symbolic.model import Domain, PlanningError, PlanningTimeout, Problem, Unsolvable, atom_text
 from symbolic.pddl import read_pddl, read_task, to_model, write_pddl
+from symbolic.up_build import buildable, up_problem
 
 PlanStep = tuple[str, tuple[str, ...]]
 
@@ -330,6 +331,8 @@ def _task_of(source: Source, scratch: str) -> PlanningTask:
     if isinstance(source, (tuple, list)) and len(source) == 2:
         first, second = source
         if isinstance(first, Domain) and isinstance(second, Problem):
+            if buildable(first, second):  # what reading the files would give, without parsing them
+                return PlanningTask(up_problem(first, second), first, second)
             paths = write_pddl(scratch, first, second)
             return PlanningTask(read_pddl(*paths), first, second)
         if isinstance(first, (str, os.PathLike)) and isinstance(second, (str, os.PathLike)):

@@ -27,6 +27,7 @@ from symbolic.model import Domain, PlanningError, Problem
 from symbolic.pddl import read_task, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
+from symbolic.up_build import buildable, up_problem
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
@@ -154,9 +155,13 @@ class PlannedPolicy:
         return self._step(perceived, replanned=False)
 
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:
-        """Write the files, read them back once, and plan on what was read."""
+        """Write the files and plan on what they say: the bridge's own typed STRIPS built as
+        reading them back would give it (:mod:`symbolic.up_build`), anything else read back."""
         paths = write_pddl(self.folder, self.model.domain, problem)
-        task = PlanningTask(*read_task(*paths))
+        if buildable(self.model.domain, problem):
+            task = PlanningTask(up_problem(self.model.domain, problem), self.model.domain, problem)
+        else:
+            task = PlanningTask(*read_task(*paths))
         result = plan(task, self.params.planner, self.params.timeout)
         self._pddl = self._pddl or paths
         self._plans.append(result)
