@@ -2,25 +2,23 @@
 
 Reading the written PDDL files back with unified-planning's ``PDDLReader`` costs about as much
 as planning a small problem (its grammar is pyparsing's: 0.2-0.3 s a read), and the robot
-plans again at every replan. :func:`built_task` builds the same problem from the records: the
+plans again at every replan. :func:`up_problem` builds the same problem from the records: the
 same types, predicates, actions, objects, facts and goal, in the order the files list them
 (:mod:`symbolic.pddl` sorts every conjunction and groups objects by type), so that a planner
-is given word for word the PDDL it would be given from the files (tests/test_pddl.py checks
-this through unified-planning's ``PDDLWriter``).
+is given word for word the PDDL it would be given from the files (tests/test_up_build.py checks
+this through unified-planning's ``PDDLWriter`` and by comparing the two problems).
 
-It covers what the bridge writes, typed STRIPS with the default templates; anything else
-(constants, equalities, negations, a template of one's own) is read from the files, as before.
+It covers typed STRIPS, which is what the bridge writes with the default templates; anything
+beyond it (constants, equalities, negations, as a template of one's own may have) is read from
+the files, as before.
 """
 
 from __future__ import annotations
 
-import os
 from collections import OrderedDict
 from typing import Any
 
 from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, Problem, check_problem
-
-PathLike = str | os.PathLike[str]
 
 
 def _root_named(domain: Domain) -> bool:
