@@ -108,7 +108,7 @@ class PoolBackend:
         self.workers = workers or usable_cores()
 
     def describe(self) -> str:
-        return f"{self.workers} worker processes"
+        return f"{self.workers} worker process{'' if self.workers == 1 else 'es'}"
 
     def run(self, fn: Callable[[Any], Any], items: Sequence[Any], on_done: Callable[[int, Any], None]) -> None:
         if not items:
