@@ -108,3 +108,25 @@ def test_a_scale_from_few_loose_pairs_is_known_less_well():
     # the standard error is about sigma / sqrt(sum |a - mean|^2): 0.3 px over 40 points spread 12 px
     assert tight == pytest.approx(0.3 / math.sqrt(((a - a.mean(0)) ** 2).sum()), rel=0.35)
     assert loose > 5 * tight
+
+
+def _footprint(size_mm, yaw_deg):
+    from vsl.footprints import Footprint
+    return Footprint(np.zeros(2), math.radians(yaw_deg), (size_mm[0] / 1000, size_mm[1] / 1000), 0.06, np.zeros((4, 2)))
+
+
+@pytest.mark.parametrize("size,axis,features,want", [
+    ((30.5, 30.0), 14.0, -74.7, -76.0),   # a square: the axis a quarter-turn round, nearest the features
+    ((75.0, 30.0), 15.1, 15.0, 15.1),     # a bar whose axis agrees: the axis, the more precise
+    ((75.0, 30.0), 15.1, -162.0, -164.9),  # ... or its other end
+    ((51.0, 33.5), 14.0, -74.7, -74.7),   # a square seen with its side, a bar 90 deg off: the features
+])
+def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(size, axis, features, want):
+    """Learning's place yaw: the outline's axis (modulo its shape's symmetry) nearest to how the
+    features say the object turned, and the features' answer where no axis is near it (a post
+    30 mm square whose outline took in its side, without depth, was learned a quarter-turn off)."""
+    from vsl.heights import axis_near
+    from vsl.learning import LearnParams
+
+    got = axis_near(_footprint(size, axis), math.radians(features), LearnParams())
+    assert math.degrees(math.remainder(got.yaw - math.radians(want), 2 * math.pi)) == pytest.approx(0.0, abs=0.05)

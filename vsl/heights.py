@@ -262,9 +262,14 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
             for o, picked, pick_top, placed in record]
 
 
-def _axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
+def axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
+    """``f`` turned to its axis (known modulo its shape's symmetry) nearest ``yaw``, the yaw the
+    object's features say; to ``yaw`` itself where no axis is within ``params.match_angle_deg``
+    of it: the outline is then not the top's own (a side seen with it makes a square a bar)."""
     period = math.pi / 2 if f.size[0] < params.square_aspect * f.size[1] else math.pi  # a square's, or a bar's
-    return replace(f, yaw=wrap_angle(f.yaw + period * round((yaw - f.yaw) / period)))
+    axis = wrap_angle(f.yaw + period * round((yaw - f.yaw) / period))
+    close = abs(wrap_angle(axis - yaw)) <= math.radians(params.match_angle_deg)
+    return replace(f, yaw=axis if close else wrap_angle(yaw))
 
 
 def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView, TopView]],
@@ -280,11 +285,11 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
         pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
         place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
         if len(p.pairs[0]) >= params.min_turn_inliers:
-            place = _axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
+            place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
         out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
                            thickness=max(params.min_thickness, h.thickness)))
     return out
 
 
-__all__ = ["HeightParams", "OperationHeights", "OperationImages", "at_height", "heights_without_depth",
+__all__ = ["HeightParams", "OperationHeights", "OperationImages", "at_height", "axis_near", "heights_without_depth",
            "matched_level", "resolve_heights", "similarity_scale", "similarity_turn", "top_face_mask"]

@@ -30,7 +30,7 @@ from vsl.fiducials import FiducialLayout
 from vsl.tolerances import DEFAULT, Tolerances
 from vsl.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.geometry import wrap_angle
-from vsl.heights import HeightParams, at_height, heights_without_depth
+from vsl.heights import HeightParams, at_height, axis_near, heights_without_depth
 from vsl.homography import decompose
 from vsl.candidates import one_point_consensus, putative_matches
 from vsl.rectification import Canvas
@@ -257,9 +257,7 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
     if t is not None and n_inl >= params.min_turn_inliers:
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer
-        predicted = pick.yaw + decompose(t).theta
-        period = math.pi / 2 if place.size[0] < params.square_aspect * place.size[1] else math.pi
-        place_yaw = place.yaw + period * round((predicted - place.yaw) / period)
+        place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
         rotation = place_yaw - pick.yaw
     else:
         rotation = wrap_angle(place.yaw - pick.yaw)
