@@ -81,7 +81,7 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
     finds = []  # (score, disagreement of the scale, plane, thing)
     near = p.duplicate_ratio * min(rep.size)
     for h in planes or [None]:
-        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match):
+        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True):
             if h is None:
                 finds.append((c.score, 0.0, h, _thing(rep, "", view, c.transform, c.theta,
                                                       candidate_height(view, c, obs.anchor))))

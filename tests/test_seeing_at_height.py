@@ -5,6 +5,7 @@ the plane of its top, where matching in the table plane is centimetres off or fi
 from __future__ import annotations
 
 import math
+import sys
 
 import cv2
 import numpy as np
@@ -12,7 +13,7 @@ import pytest
 
 from vsl.calibration import Calibration
 from vsl.learning import Observation
-from vsl.matching import MatchParams, NotFoundError, candidate_height, find_best_match
+from vsl.matching import MatchParams, NotFoundError, candidate_height, find_all, find_best_match
 from vsl.view import TopView, table_canvas
 from vsl.world import Intrinsics, Snapshot
 
@@ -158,3 +159,38 @@ def test_without_depth_the_plane_is_the_height_it_had_in_the_demonstration(calib
     except NotFoundError:
         return
     assert pose_error(far, WORLD)[0] > 10.0
+
+
+def stripes(seed: int, period: int, dots: int, size: int = 240) -> np.ndarray:
+    """Fine diagonal stripes with a few dots: a top that keeps few SIFT features, repeating ones."""
+    rng = np.random.default_rng(seed)
+    img = np.full((size, size, 3), (235, 235, 235), np.uint8)
+    for k in range(-size, 2 * size, period):
+        cv2.line(img, (k, 0), (k + size // 2, size), (60, 60, 200), period // 2)
+    for _ in range(dots):
+        cv2.circle(img, tuple(int(c) for c in rng.integers(30, size - 30, 2)), int(rng.integers(8, 16)),
+                   tuple(int(c) for c in rng.integers(0, 256, 3)), -1)
+    return cv2.resize(img, (size // 4, size // 4), interpolation=cv2.INTER_AREA)
+
+
+@pytest.mark.parametrize("side,period,dots,seed", [(0.03, 12, 2, 1), (0.03, 16, 1, 0), (0.035, 16, 2, 2), (0.04, 12, 1, 2)])
+def test_a_small_striped_top_with_few_features_is_still_found(calibration, canvas, monkeypatch, side, period,
+                                                               dots, seed):
+    """A 3-4 cm top of fine stripes 6 cm up keeps too few features for SIFT's usual consensus of six:
+    a smaller one finds it (within 3 mm and 2 degrees) when the usual one finds nothing, where a thing
+    is looked for; telling look-alikes apart (find_all's default) keeps the usual one."""
+    monkeypatch.setattr(sys.modules[__name__], "SIDE", side)
+    tex = stripes(seed, period, dots)
+    demo_rgb, demo_d = render([(DEMO[0], DEMO[1], 0.06)], tex)
+    world_rgb, world_d = render([(WORLD[0], WORLD[1], 0.06)], tex)
+    demo = TopView.from_snapshot(Snapshot(demo_rgb, demo_d, INTRINSICS), calibration, canvas)
+    world = TopView.from_snapshot(Snapshot(world_rgb, world_d, INTRINSICS), calibration, canvas)
+    frame = side * 1.15
+    obs = Observation(1, "pre", demo, DEMO[0], 0.06, 2.5 * frame, frame, demo.features().within(DEMO[0], frame / 2))
+    assert not find_all(world, obs, MatchParams())  # the usual consensus: nothing
+    match = find_best_match(world, obs, MatchParams())
+    mm, deg = pose_error(match, WORLD)
+    assert match.candidate.method == "sift" and mm < 3.0 and deg < 2.0, (mm, deg)
+    found = find_all(world, obs, MatchParams(), few=True)
+    assert found and 1000 * np.linalg.norm(found[0].transform[:2, :2] @ DEMO[0] + found[0].transform[:2, 2]
+                                           - WORLD[0]) < 3.0

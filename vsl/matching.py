@@ -15,12 +15,12 @@ All positions are table metres (see :mod:`vsl.view`).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import cv2
 import numpy as np
 
-from vsl.candidates import Candidate, ObservationLike, get_matcher
+from vsl.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
 from vsl.errors import VslError
 from vsl.footprints import features_mask
 from vsl.heights import at_height
@@ -228,6 +228,7 @@ class MatchParams:
     grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
     place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
     min_features: int = 8  # an observation with fewer features is searched by window ("auto")
+    few_inliers: int = 3  # where SIFT's usual consensus finds nothing, a consensus this small will do
     max_candidates: int = 6
     object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
     avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)
@@ -251,20 +252,43 @@ def _whole_frame(observation: ObservationLike) -> ObservationLike:
     return replace(observation, core=feats) if len(feats) > len(observation.core) else observation
 
 
-def _raw_candidates(world: TopView, observation: ObservationLike, params: MatchParams,
-                    fallback: bool) -> tuple[str, list[Candidate]]:
-    """The chosen matcher's name and its candidates; with ``fallback``, window search when an
-    automatically chosen SIFT finds nothing."""
+def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
+            few: bool) -> Iterator[tuple[str, list[Candidate]]]:
+    """The chosen matcher's candidates, and only where it finds none, further searches in turn:
+    with ``few`` a smaller SIFT consensus (a small top of fine texture keeps few features at the
+    canvas' resolution), with ``fallback`` a place's whole frame and window search. Each stage's
+    candidates are verified by appearance before the next is tried."""
     name = params.matcher
     if name == "auto":
         name = "sift" if len(observation.core) >= params.min_features else "template"
     cands = get_matcher(name).candidates(observation, world, params.max_candidates)
-    if not cands and fallback and name == "sift" and observation.kind == "post":
+    yield name, cands
+    if cands or name != "sift":
+        return
+    if few and params.few_inliers < SiftRansacMatcher.min_inliers:
+        yield name, SiftRansacMatcher(min_inliers=params.few_inliers).candidates(observation, world,
+                                                                                 params.max_candidates)
+    if fallback and observation.kind == "post":
         # a place's smallest frame may hold too little that the world still shows alike: the whole frame
-        cands = get_matcher(name).candidates(_whole_frame(observation), world, params.max_candidates)
-    if not cands and fallback and name == "sift" and params.matcher == "auto":
-        cands = get_matcher("template").candidates(observation, world, params.max_candidates)
-    return name, cands
+        yield name, get_matcher(name).candidates(_whole_frame(observation), world, params.max_candidates)
+    if fallback and params.matcher == "auto":
+        yield "template", get_matcher("template").candidates(observation, world, params.max_candidates)
+
+
+def _verified(world: TopView, observation: ObservationLike, params: MatchParams, tol: Tolerances,
+              fallback: bool, few: bool) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
+    """The first stage of :func:`_stages` with a candidate that looks right: its matcher's name,
+    its candidates and their looks (:func:`_looks`); else the first matcher's name and every
+    stage's candidates and looks, none of them right."""
+    first, tried, looked = None, [], []
+    for name, cands in _stages(world, observation, params, fallback, few):
+        first = first or name
+        looks = _looks(world, observation, cands, params, tol)
+        if any(ok for *_, ok in looks):
+            return name, cands, looks
+        tried += cands
+        looked += looks
+    return first, tried, looked
 
 
 def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate], params: MatchParams,
@@ -281,12 +305,14 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-             tol: Tolerances = DEFAULT) -> list[Candidate]:
+             tol: Tolerances = DEFAULT, few: bool = False) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
-    for counting and telling apart look-alike objects."""
+    for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
+    finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
+    not for deciding whether two things look alike."""
     params = params or MatchParams()
-    _, cands = _raw_candidates(world, observation, params, fallback=False)
-    return [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok]
+    _, _, looks = _verified(world, observation, params, tol, fallback=False, few=few)
+    return [c for c, _, _, ok in looks if ok]
 
 
 def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
@@ -320,12 +346,11 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     top height); with a height only at that height) are not considered.
     """
     params = params or MatchParams()
-    name, cands = _raw_candidates(world, observation, params, fallback=True)
+    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True)
     if not cands:
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
     side = observation.min_frame
     history: list[tuple[float, tuple[float, ...]]] = []
-    looks = _looks(world, observation, cands, params, tol)
     verified = [c for c, _, _, ok in looks if ok]
     if not verified:
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])

@@ -124,7 +124,7 @@ class DirectReplay:
         seen = op.pre_observation
         if view.height is None:  # without depth the object's top is looked for where it was put
             seen = replace(seen, world_plane=float(target[2]))
-        for c in find_all(view, seen, self.match, self.tolerances):
+        for c in find_all(view, seen, self.match, self.tolerances, few=True):
             if np.linalg.norm(apply(c.transform, op.pre_observation.anchor) - target[:2]) >= tol.same_place:
                 continue
             if view.height is None or abs(candidate_height(view, c, op.pre_observation.anchor) - target[2]) \
