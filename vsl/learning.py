@@ -257,6 +257,7 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
     if t is not None and n_inl >= params.min_turn_inliers:
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer
+        # where one is close to it (:func:`vsl.heights.axis_near`)
         place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
         rotation = place_yaw - pick.yaw
     else:
