@@ -32,6 +32,7 @@ from symbolic import core
 from symbolic.model import Domain, PlanningError, PlanningTimeout, Problem, Unsolvable, atom_text
 from symbolic.pddl import read_pddl, read_task, to_model, write_pddl
 from symbolic.up_build import buildable, up_problem
+from symbolic.workdir import own_folder
 
 PlanStep = tuple[str, tuple[str, ...]]
 
@@ -174,7 +175,7 @@ def _outcome_of(result: Any) -> PlannerOutcome:
 
 def _run_engine(engine: str, task: PlanningTask, timeout: float) -> PlannerOutcome:
     """A unified-planning engine that honours ``timeout`` itself (Fast Downward: a killed subprocess)."""
-    with _oneshot(engine, task.up_problem) as planner:
+    with _oneshot(engine, task.up_problem) as planner, own_folder():
         _check_supported(engine, planner, task.up_problem)
         return _outcome_of(planner.solve(task.up_problem, timeout=timeout))
 
