@@ -68,14 +68,15 @@ class Gripper:
         pads back off and wedge across them, corner to corner: the pads stall and the box
         rises with the hand (a 50 mm block carried off its plate and dropped on the way).
         """
-        cfg = self.config
-        for attempt in range(1, max(1, cfg.release_attempts) + 1):
-            self.let_go(arm, width)
-            if attempt == cfg.release_attempts or self.held_body() is None:
-                return attempt
+        cfg = self.config  # (ArmConfig keeps release_attempts at 1 or more)
+        attempt = 1
+        self.let_go(arm, width)
+        while attempt < cfg.release_attempts and self.held_body() is not None:
             self.squeeze()
             arm.hold(cfg.reseat_time)
-        return cfg.release_attempts
+            self.let_go(arm, width)
+            attempt += 1
+        return attempt
 
     def let_go(self, arm: ArmDrive, width: float | None = None) -> None:
         """Let go gently: ease the squeeze off and back the pads away slowly, only so far that

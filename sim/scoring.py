@@ -3,8 +3,8 @@
 A relation ``on(object, support)`` holds when the object lies centred on its support
 (within ``xy_tol``, plus the placement's offset in the support's frame), turned as
 its support plus the offset's yaw (modulo the object's symmetry, within
-``yaw_tol``), resting on the support's top (within ``z_tol``) and flat. A support that
-is itself judged modulo its symmetry, so its frame is only known that far: the relation
+``yaw_tol``), resting on the support's top (within ``z_tol``) and flat. A support's own
+yaw is judged modulo its symmetry, so its frame is known only that far: the relation
 holds in any of the frames the support's symmetry gives (a box's two ends; the final shapes
 are the same either way), and a letter tile on a box may face either end. ``near(object,
 ref, offset)`` is the same with the object resting on the table at the offset from
