@@ -44,6 +44,9 @@ class ArmDrive:
         self._kp = [config.position_gain] * len(ARM_JOINTS)
         self._kd = [config.velocity_gain] * len(ARM_JOINTS)
         self._sent: tuple[list, list] | None = None  # the motor command last sent, while it stands
+        #: called with the hand's poses at the start and the end of each planned motion before
+        #: the arm drives it (the world's chance to let what rests sleep: :mod:`sim.resting`)
+        self.before_motion: Callable[[Pose, Pose], None] | None = None
 
     # -- state ------------------------------------------------------------------------
     def hand_pose(self) -> Pose:
@@ -105,6 +108,8 @@ class ArmDrive:
         after ``settle_time`` aborts.
         """
         fired = None
+        if self.before_motion is not None:
+            self.before_motion(self.kinematics.pose(plan.start), plan.end)
         for k, (q, targets, velocities, moves) in enumerate(self._commands(plan.q)):
             # drive(q), with the plan's commands prepared in one go
             if moves:

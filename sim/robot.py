@@ -103,6 +103,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import pybullet as p
@@ -168,6 +169,16 @@ class Panda:
         self._arm.forget_command()
         self._arm.command(self._arm.q_cmd, np.zeros(len(ARM_JOINTS)))
         self._gripper.open()
+
+    @property
+    def before_motion(self) -> Callable[[Pose, Pose], None] | None:
+        """Called with the hand's poses at the start and the end of each planned motion before
+        the arm drives it."""
+        return self._arm.before_motion
+
+    @before_motion.setter
+    def before_motion(self, hook: Callable[[Pose, Pose], None] | None) -> None:
+        self._arm.before_motion = hook
 
     @property
     def rest_pose(self) -> Pose:

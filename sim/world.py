@@ -9,6 +9,7 @@ import numpy as np
 import pybullet as p
 
 from sim.camera import CameraSpec
+from sim.resting import Resting
 from sim.scene import Scene
 from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import Sample, TaskSpec
@@ -35,6 +36,14 @@ class SimWorld:
     tutor_rng: np.random.Generator | None = None  # where the tutor's sampled moves put things
     _looks: int = 0
     _hidden: set = field(default_factory=set)
+    _resting: Resting = field(init=False)
+
+    def __post_init__(self) -> None:
+        self._resting = Resting(self.client, self._loose_bodies, getattr(self.robot, "body", -2))
+
+    def _loose_bodies(self) -> list[int]:
+        """The objects on the table (not those in the tutor's hands, which are held still)."""
+        return [b.id for name, b in self.scene.bodies.items() if b.kind == "object" and name not in self._hidden]
 
     @classmethod
     def create(cls, task: TaskSpec, camera: CameraSpec | None = None, with_robot: bool = True) -> "SimWorld":
@@ -50,7 +59,10 @@ class SimWorld:
             from sim.robot import Panda
             # objects with a unique look must not come out turned by half a turn
             robot = Panda(client, config=ArmConfig(half_turn_symmetric=False))
-        return cls(client, scene, task, robot)
+        world = cls(client, scene, task, robot)
+        if robot is not None:
+            robot.before_motion = world._resting.update  # what rests sleeps while the arm works
+        return world
 
     def lay_out_demonstration(self, rng: np.random.Generator) -> None:
         self.scene.lay_out(self.task.demo_start, rng)
@@ -138,7 +150,10 @@ class SimWorld:
         if self.robot is None:
             return ExecutionReport(False, "this world has no arm")
         before = snapshot_poses(self.scene)
-        report = self.robot.execute(command)  # type: ignore[attr-defined]
+        try:
+            report = self.robot.execute(command)  # type: ignore[attr-defined]
+        finally:
+            self._resting.wake()
         self._looks = 0
         self.scene.settle()
         after = snapshot_poses(self.scene)
