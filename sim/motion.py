@@ -50,7 +50,8 @@ class MotionPlanner:
 
     # -- planning -----------------------------------------------------------------------------
     def plan(self, name: str, pose_at: Callable[[float], Pose], duration: float, q_start: np.ndarray,
-             q_end: np.ndarray | None, settle: bool = False, tolerance: float | None = None) -> Plan:
+             q_end: np.ndarray | None, settle: bool = False, tolerance: float | None = None,
+             stride: int | None = None) -> Plan:
         """Joint targets for every control step of ``pose_at`` over ``duration``.
 
         With ``q_end``, the null space is steered from ``q_start`` towards ``q_end``
@@ -60,10 +61,11 @@ class MotionPlanner:
         would exceed ``max_joint_speed``. Raises :class:`Abort` if the IK cannot
         follow the path within ``tolerance`` (default ``plan_tolerance``; and a
         5 rad per metre of it, within 1 to 3 degrees, in orientation) or misses the end pose.
+        The IK is solved every ``stride`` control steps (default ``ik_stride``).
         """
         cfg = self.config
         kin = self.kinematics
-        knots = self._knots(duration)
+        knots = self._knots(duration, stride)
         q = np.array(q_start, dtype=float)
         solved = [q]
         worst = 0.0
@@ -147,10 +149,11 @@ class MotionPlanner:
             out.append(failure if failure is not None else self._plan_of(name, starts[i], knots, table[:, i], end))
         return out
 
-    def _knots(self, duration: float) -> list[int]:
-        """The control steps at which the IK is solved (every ``ik_stride``-th, and the last)."""
+    def _knots(self, duration: float, stride: int | None = None) -> list[int]:
+        """The control steps at which the IK is solved (every ``stride``-th, default ``ik_stride``,
+        and the last)."""
         n = max(1, int(math.ceil(duration / self.dt)))
-        stride = cfg_stride(self.config)
+        stride = cfg_stride(self.config) if stride is None else max(1, stride)
         return sorted(set(range(stride, n, stride)) | {n})
 
     def _failure(self, name: str, end: Pose, worst: float, worst_yaw: float, final_position: float,
@@ -192,14 +195,15 @@ class MotionPlanner:
         label = {"to_pick": "pick approach", "to_place": "place approach", "to_rest": "rest pose"}.get(seg.name,
                                                                                                      seg.name)
         # the poses at the times the IK is solved, evaluated in one go (the same numbers as one by one)
-        times = [min(k * self.dt, seg.duration) for k in self._knots(seg.duration)] + [seg.duration]
+        stride = self.config.transfer_ik_stride
+        times = [min(k * self.dt, seg.duration) for k in self._knots(seg.duration, stride)] + [seg.duration]
         table = {t: Pose(float(x), float(y), float(z), float(yaw)) for t, (_, x, y, z, yaw)
                  in zip(times, seg.sample(np.array(times)).tolist())}
 
         def pose_at(t: float) -> Pose:
             found = table.get(t)
             return found if found is not None else seg.at(t).pose()
-        return self.plan(label, pose_at, seg.duration, q_start, q_end, settle, self.config.transfer_tolerance)
+        return self.plan(label, pose_at, seg.duration, q_start, q_end, settle, self.config.transfer_tolerance, stride)
 
     def plan_vertical(self, name: str, start: Pose, z_end: float, q_start: np.ndarray,
                       q_end: np.ndarray | None = None, settle: bool = False) -> Plan:
