@@ -109,3 +109,28 @@ def test_a_planned_command_reaches_its_target(planner):
         assert math.dist((reached.x, reached.y, reached.z), (target.x, target.y, target.z)) < 1e-3
         assert abs(math.remainder(reached.yaw - target.yaw, 2 * math.pi)) < math.radians(0.5)
     assert np.max(np.abs(choice.to_rest.q[-1] - rest)) < 1e-9
+
+
+@pytest.mark.parametrize("start, end", [(Pose(-0.15, 0.0, 0.11, 1.2), Pose(0.12, 0.08, 0.12, -0.4)),
+                                        (Pose(0.2, -0.1, 0.09, 0.0), Pose(-0.05, 0.15, 0.1, 1.0))])
+def test_a_transfer_keeps_the_hand_on_its_path_between_the_knots(planner, start, end):
+    """The IK is solved every ``transfer_ik_stride`` control steps mid-air and the joints are
+    interpolated between: at every control step the hand stays within a millimetre and a
+    degree of the segment's pose at that time, and ends on the segment's end pose."""
+    from vsl.trajectory import segment
+
+    kin, motion = planner.kinematics, planner.motion
+    assert planner.config.transfer_ik_stride > planner.config.ik_stride
+    q0 = planner.key_configuration(start)
+    seg = segment(start, end, TrajectoryParams(), name="to_place")
+    plan = motion.plan_segment(seg, q0, None)
+    steps = len(plan.q)
+    assert steps == math.ceil(seg.duration / motion.dt)  # (not slowed down: step k is at time k dt)
+    worst, worst_yaw = 0.0, 0.0
+    for k, q in enumerate(plan.q, start=1):
+        at, want = kin.pose(q), seg.at(min(k * motion.dt, seg.duration))
+        worst = max(worst, math.dist((at.x, at.y, at.z), (want.x, want.y, want.z)))
+        worst_yaw = max(worst_yaw, abs(math.remainder(at.yaw - want.yaw, 2 * math.pi)))
+    assert worst < 1e-3 and worst_yaw < math.radians(1.0), (worst, math.degrees(worst_yaw))
+    last = kin.pose(plan.q[-1])
+    assert math.dist((last.x, last.y, last.z), (end.x, end.y, end.z)) < planner.config.plan_tolerance
