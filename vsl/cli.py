@@ -221,7 +221,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.what == "perception":
         result = bench.perception(seeds=args.seeds, variant=args.variant, mode=args.mode)
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
-        result = bench.episode(seed=args.seed)
+        if args.against is not None and not args.against.is_dir():
+            raise VslError(f"--against {args.against}: no such folder (a checkout of the code to compare with)")
+        result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against)
     else:
         result = bench.arm(trials=args.trials, seed=args.seed)
     print(f"bench {args.what}: {time.perf_counter() - t0:.0f} s of wall time")
@@ -315,6 +317,9 @@ def _experiment_verbs(sub) -> None:
                    "standard; colour-only: no depth)")
     p.add_argument("--mode", choices=["direct", "symbolic"], default="direct",
                    help="perception: the reproductions' mode (default direct)")
+    p.add_argument("--against", type=Path, help="episode: another checkout of the code (e.g. a git worktree of an "
+                   "earlier version), each episode run on it right before this one, for a side-by-side ratio")
+    p.add_argument("--repeats", type=check.count, default=1, help="episode: episodes per mode (and code) (default 1)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import os
 import statistics
 import string
 import subprocess
@@ -17,6 +18,7 @@ import sys
 import time
 from contextlib import ExitStack, contextmanager
 from dataclasses import replace
+from pathlib import Path
 from typing import Callable, Iterator
 
 import numpy as np
@@ -25,6 +27,7 @@ from sim.experiments.episode import EpisodeConfig, demonstrate, reproduce
 from sim.taskfile import load_task
 from sim.taskspec import ObjectSpec, Sample, TaskSpec
 from sim.textures import Look
+from vsl.errors import VslError
 from vsl.learning import learn
 
 Say = Callable[[str], None]
@@ -271,24 +274,54 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
             "counts": clock.counts, "code": str(importlib.import_module("sim").__file__)}
 
 
+def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
+    """One timed episode in a fresh process, on this code or on the checkout at ``code``."""
+    if code is None:
+        cmd, cwd, env = [sys.executable, "-m", "sim.experiments.bench"], None, None
+    else:  # this file's clock around the other checkout's code: both on its path first
+        script = f"import runpy, sys; sys.argv[0] = {str(Path(__file__).resolve())!r}; " \
+                 f"runpy.run_path(sys.argv[0], run_name='__main__')"
+        cmd, cwd = [sys.executable, "-c", script], str(code)
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(code), os.environ.get("PYTHONPATH"))))}
+    out = subprocess.run(cmd + ["episode-once", task, mode, str(seed)], capture_output=True, text=True,
+                         cwd=cwd, env=env)
+    if out.returncode:
+        raise RuntimeError(f"the {mode} episode{f' on {code}' if code else ''} failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] = ("direct", "symbolic"),
-            repeats: int = 1, say: Say = print) -> dict:
+            repeats: int = 1, against: Path | None = None, say: Say = print) -> dict:
     """One episode of ``task`` per mode, each in a fresh process (nothing cached from an
-    earlier episode; imports done before the clock starts): wall time and where it goes."""
+    earlier episode; imports done before the clock starts): wall time and where it goes.
+
+    With ``against`` (another checkout of the code, e.g. ``git worktree add /tmp/before REV``)
+    each episode is run on that code right before it is run on this one, ``repeats`` times,
+    so that both see the same load on the machine; the summary gives the ratio of the medians.
+    """
+    if against is not None and not (Path(against) / "sim" / "experiments" / "episode.py").is_file():
+        raise VslError(f"{against} is not a checkout of this code (no sim/experiments/episode.py in it)")
     runs = []
     for k in range(repeats):
         for mode in modes:
-            out = subprocess.run([sys.executable, "-m", "sim.experiments.bench", "episode-once", task, mode,
-                                  str(seed)], capture_output=True, text=True)
-            if out.returncode:
-                raise RuntimeError(f"the {mode} episode failed:\n{out.stderr[-3000:]}")
-            run = json.loads(out.stdout.strip().splitlines()[-1])
-            runs.append(run)
-            parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_cpu_s"].items(), key=lambda kv: -kv[1]))
-            counts = ", ".join(f"{n} {label}" for label, n in run["counts"].items())
-            say(f"{task} seed {seed} {mode}: {run['wall_s']:.2f} s, {run['cpu_s']:.2f} s of CPU ({'success' if run['success'] else 'failure'}, "
-                f"{run['steps']} steps); CPU s: {parts}; {counts}")
-    return {"runs": runs}
+            for code in ((Path(against).resolve(), None) if against is not None else (None,)):
+                run = _run_once(task, mode, seed, code)
+                run["against"] = code is not None
+                runs.append(run)
+                parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_cpu_s"].items(), key=lambda kv: -kv[1]))
+                counts = ", ".join(f"{n} {label}" for label, n in run["counts"].items())
+                say(f"{task} seed {seed} {mode}{' (against)' if code else ''}: {run['wall_s']:.2f} s, "
+                    f"{run['cpu_s']:.2f} s of CPU ({'success' if run['success'] else 'failure'}, "
+                    f"{run['steps']} steps); CPU s: {parts}; {counts}")
+    summary = {}
+    if against is not None:
+        for mode in modes:
+            before = statistics.median(r["wall_s"] for r in runs if r["mode"] == mode and r["against"])
+            after = statistics.median(r["wall_s"] for r in runs if r["mode"] == mode and not r["against"])
+            summary[mode] = {"against_s": before, "this_s": after, "speedup": before / after}
+            say(f"{task} seed {seed} {mode}: median {before:.2f} s against, {after:.2f} s here "
+                f"({before / after:.2f}x, {repeats} pairs)")
+    return {"runs": runs, "summary": summary}
 
 
 if __name__ == "__main__":
@@ -302,9 +335,10 @@ if __name__ == "__main__":
         parser.add_argument("--seed", type=int, default=0)
         parser.add_argument("--modes", default="direct,symbolic")
         parser.add_argument("--repeats", type=int, default=1)
+        parser.add_argument("--against", type=Path, help="another checkout of the code, run beside this one")
         parser.add_argument("--json", help="write the measurements here")
         a = parser.parse_args(sys.argv[2:])
-        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats)
+        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats, a.against)
         if a.json:
             with open(a.json, "w", encoding="utf-8") as f:
                 json.dump(result, f, indent=1)
