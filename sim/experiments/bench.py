@@ -344,4 +344,4 @@ if __name__ == "__main__":
                 json.dump(result, f, indent=1)
     else:
         sys.exit("usage: python -m sim.experiments.bench episode [--task T] [--seed N] [--modes direct,symbolic] "
-                 "[--repeats N] [--json FILE]")
+                 "[--repeats N] [--against DIR] [--json FILE]")
