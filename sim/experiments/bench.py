@@ -23,6 +23,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from sim.experiments.backends import ONE_THREAD
 from sim.experiments.episode import EpisodeConfig, demonstrate, reproduce
 from sim.taskfile import load_task
 from sim.taskspec import ObjectSpec, Sample, TaskSpec
@@ -242,8 +243,13 @@ def _patched(module: str, path: str, wrap: Callable[[Callable], Callable]) -> It
 
 
 def _episode_once(task_name: str, mode: str, seed: int) -> dict:
-    """One episode in this process, with every part of it timed; the imports come first, untimed."""
+    """One episode in this process, with every part of it timed; the imports come first, untimed.
+    OpenCV works on one thread, as in a study's worker (BLAS is held to one by the environment)."""
+    import cv2
+
     from sim.experiments.episode import run_episode
+
+    cv2.setNumThreads(1)
 
     t0 = time.perf_counter()
     # unified-planning's engines (scipy.stats among them: 0.7 s) are imported with its first environment
@@ -276,13 +282,14 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
 
 def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
     """One timed episode in a fresh process, on this code or on the checkout at ``code``."""
+    env = {**os.environ, **ONE_THREAD}  # as a study's worker runs it
     if code is None:
-        cmd, cwd, env = [sys.executable, "-m", "sim.experiments.bench"], None, None
+        cmd, cwd = [sys.executable, "-m", "sim.experiments.bench"], None
     else:  # this file's clock around the other checkout's code: both on its path first
         script = f"import runpy, sys; sys.argv[0] = {str(Path(__file__).resolve())!r}; " \
                  f"runpy.run_path(sys.argv[0], run_name='__main__')"
         cmd, cwd = [sys.executable, "-c", script], str(code)
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(code), os.environ.get("PYTHONPATH"))))}
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, (str(code), os.environ.get("PYTHONPATH"))))
     out = subprocess.run(cmd + ["episode-once", task, mode, str(seed)], capture_output=True, text=True,
                          cwd=cwd, env=env)
     if out.returncode:
@@ -293,7 +300,8 @@ def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
 def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] = ("direct", "symbolic"),
             repeats: int = 1, against: Path | None = None, say: Say = print) -> dict:
     """One episode of ``task`` per mode, each in a fresh process (nothing cached from an
-    earlier episode; imports done before the clock starts): wall time and where it goes.
+    earlier episode; imports done before the clock starts) held to one thread for OpenCV and
+    BLAS as a study's worker is: wall time and where it goes.
 
     With ``against`` (another checkout of the code, e.g. ``git worktree add /tmp/before REV``)
     each episode is run on that code right before it is run on this one, ``repeats`` times,
