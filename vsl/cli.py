@@ -223,7 +223,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
         if args.against is not None and not args.against.is_dir():
             raise VslError(f"--against {args.against}: no such folder (a checkout of the code to compare with)")
-        result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against)
+        result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against,
+                               warm=args.warm)
     else:
         result = bench.arm(trials=args.trials, seed=args.seed)
     print(f"bench {args.what}: {time.perf_counter() - t0:.0f} s of wall time")
@@ -320,6 +321,8 @@ def _experiment_verbs(sub) -> None:
     p.add_argument("--against", type=Path, help="episode: another checkout of the code (e.g. a git worktree of an "
                    "earlier version), each episode run on it right before this one, for a side-by-side ratio")
     p.add_argument("--repeats", type=check.count, default=1, help="episode: episodes per mode (and code) (default 1)")
+    p.add_argument("--warm", action="store_true", help="episode: time each episode after an untimed one in the same "
+                   "process, as a study's worker runs its later episodes (what a process builds once left out)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
 

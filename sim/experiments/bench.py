@@ -243,9 +243,12 @@ def _patched(module: str, path: str, wrap: Callable[[Callable], Callable]) -> It
         setattr(owner, name, original)
 
 
-def _episode_once(task_name: str, mode: str, seed: int) -> dict:
+def _episode_once(task_name: str, mode: str, seed: int, warm: bool = False) -> dict:
     """One episode in this process, with every part of it timed; the imports come first, untimed.
-    OpenCV works on one thread, as in a study's worker (BLAS is held to one by the environment)."""
+    OpenCV works on one thread, as in a study's worker (BLAS is held to one by the environment).
+    With ``warm`` the same episode is run once untimed before, as a study's worker has run others
+    before it: what a process builds once (the table's layer, the arm's meshes, the planners'
+    environment) is then not in the figure."""
     import cv2
 
     from sim.experiments.episode import run_episode
@@ -262,6 +265,8 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
             pass
     imports = time.perf_counter() - t0
     task = load_task(task_name)
+    if warm:
+        run_episode(task, EpisodeConfig(mode=mode, seed=seed))
     clock = _Clock()
     with ExitStack() as stack:
         for label, module, path in COUNTED:
@@ -278,10 +283,10 @@ def _episode_once(task_name: str, mode: str, seed: int) -> dict:
     return {"task": task_name, "mode": mode, "seed": seed, "success": episode.success,
             "steps": len(episode.run.steps), "wall_s": wall, "cpu_s": cpu, "imports_s": imports, "parts_s": parts,
             "parts_cpu_s": cpu_parts,
-            "counts": clock.counts, "code": str(importlib.import_module("sim").__file__)}
+            "counts": clock.counts, "code": str(importlib.import_module("sim").__file__), "warm": warm}
 
 
-def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
+def _run_once(task: str, mode: str, seed: int, code: Path | None, warm: bool = False) -> dict:
     """One timed episode in a fresh process, on this code or on the checkout at ``code``."""
     env = {**os.environ, **ONE_THREAD}  # as a study's worker runs it
     if code is None:
@@ -291,7 +296,8 @@ def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
                  f"runpy.run_path(sys.argv[0], run_name='__main__')"
         cmd, cwd = [sys.executable, "-c", script], str(code)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, (str(code), os.environ.get("PYTHONPATH"))))
-    out = subprocess.run(cmd + ["episode-once", task, mode, str(seed)], capture_output=True, text=True,
+    out = subprocess.run(cmd + ["episode-once", task, mode, str(seed)] + (["warm"] if warm else []),
+                         capture_output=True, text=True,
                          cwd=cwd, env=env)
     if out.returncode:
         raise RuntimeError(f"the {mode} episode{f' on {code}' if code else ''} failed:\n{out.stderr[-3000:]}")
@@ -299,10 +305,12 @@ def _run_once(task: str, mode: str, seed: int, code: Path | None) -> dict:
 
 
 def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] = ("direct", "symbolic"),
-            repeats: int = 1, against: Path | None = None, say: Say = print) -> dict:
+            repeats: int = 1, against: Path | None = None, warm: bool = False, say: Say = print) -> dict:
     """One episode of ``task`` per mode, each in a fresh process (nothing cached from an
     earlier episode; imports done before the clock starts) held to one thread for OpenCV and
-    BLAS as a study's worker is: wall time and where it goes.
+    BLAS as a study's worker is: wall time and where it goes. With ``warm``, each is timed
+    after an untimed run of the same episode in its process, as a study's worker runs its
+    later episodes.
 
     With ``against`` (another checkout of the code, e.g. ``git worktree add /tmp/before REV``)
     each episode is run on that code right before it is run on this one, ``repeats`` times,
@@ -314,7 +322,7 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
     for k in range(repeats):
         for mode in modes:
             for code in ((Path(against).resolve(), None) if against is not None else (None,)):
-                run = _run_once(task, mode, seed, code)
+                run = _run_once(task, mode, seed, code, warm)
                 run["against"] = code is not None
                 runs.append(run)
                 parts = ", ".join(f"{name} {s:.2f}" for name, s in sorted(run["parts_cpu_s"].items(), key=lambda kv: -kv[1]))
@@ -329,13 +337,13 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
             after = statistics.median(r["wall_s"] for r in runs if r["mode"] == mode and not r["against"])
             summary[mode] = {"against_s": before, "this_s": after, "speedup": before / after}
             say(f"{task} seed {seed} {mode}: median {before:.2f} s against, {after:.2f} s here "
-                f"({before / after:.2f}x, {repeats} pairs)")
+                f"({before / after:.2f}x, {repeats} pairs{', warm' if warm else ''})")
     return {"runs": runs, "summary": summary}
 
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["episode-once"]:
-        print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]))))
+        print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:6] == ["warm"])))
     elif sys.argv[1:2] == ["episode"]:
         import argparse
 
@@ -344,13 +352,14 @@ if __name__ == "__main__":
         parser.add_argument("--seed", type=int, default=0)
         parser.add_argument("--modes", default="direct,symbolic")
         parser.add_argument("--repeats", type=int, default=1)
+        parser.add_argument("--warm", action="store_true", help="time each episode after an untimed one in its process")
         parser.add_argument("--against", type=Path, help="another checkout of the code, run beside this one")
         parser.add_argument("--json", help="write the measurements here")
         a = parser.parse_args(sys.argv[2:])
-        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats, a.against)
+        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats, a.against, a.warm)
         if a.json:
             with open(a.json, "w", encoding="utf-8") as f:
                 json.dump(result, f, indent=1)
     else:
         sys.exit("usage: python -m sim.experiments.bench episode [--task T] [--seed N] [--modes direct,symbolic] "
-                 "[--repeats N] [--against DIR] [--json FILE]")
+                 "[--repeats N] [--against DIR] [--warm] [--json FILE]")
