@@ -18,6 +18,8 @@ ROOT = Path(sim.__file__).resolve().parents[1]
 def test_a_folder_that_is_not_a_checkout_is_refused(tmp_path):
     with pytest.raises(VslError, match="not a checkout"):
         bench.episode(against=tmp_path, say=lambda line: None)
+    with pytest.raises(VslError, match="no such folder"):
+        bench.episode(against=tmp_path / "missing", say=lambda line: None)
 
 
 @pytest.mark.slow

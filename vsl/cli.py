@@ -221,8 +221,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.what == "perception":
         result = bench.perception(seeds=args.seeds, variant=args.variant, mode=args.mode)
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
-        if args.against is not None and not args.against.is_dir():
-            raise VslError(f"--against {args.against}: no such folder (a checkout of the code to compare with)")
         result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against,
                                warm=args.warm)
     else:

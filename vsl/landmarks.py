@@ -60,7 +60,7 @@ def median_colour(image: np.ndarray, mask: np.ndarray) -> np.ndarray:
     even), counted from each channel's histogram instead of sorted, a sixth of the time."""
     n = int(np.count_nonzero(mask))
     if n == 0:
-        return np.full(3, np.nan, np.float32)
+        return np.full(image.shape[2], np.nan, np.float32)
     flag = mask.reshape(-1).astype(np.intp) << 8  # the masked pixels' values in bins 256-511
     out = np.empty(image.shape[2])
     for k in range(image.shape[2]):

@@ -316,12 +316,17 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
     each episode is run on that code right before it is run on this one, ``repeats`` times,
     so that both see the same load on the machine; the summary gives the ratio of the medians.
     """
-    if against is not None and not (Path(against) / "sim" / "experiments" / "episode.py").is_file():
-        raise VslError(f"{against} is not a checkout of this code (no sim/experiments/episode.py in it)")
+    codes: tuple[Path | None, ...] = (None,)
+    if against is not None:
+        if not Path(against).is_dir():
+            raise VslError(f"--against {against}: no such folder (a checkout of the code to compare with)")
+        if not (Path(against) / "sim" / "experiments" / "episode.py").is_file():
+            raise VslError(f"{against} is not a checkout of this code (no sim/experiments/episode.py in it)")
+        codes = (Path(against).resolve(), None)
     runs = []
     for k in range(repeats):
         for mode in modes:
-            for code in ((Path(against).resolve(), None) if against is not None else (None,)):
+            for code in codes:
                 run = _run_once(task, mode, seed, code, warm)
                 run["against"] = code is not None
                 runs.append(run)
