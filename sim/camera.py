@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pybullet as p
 
-from vsl.world import Intrinsics, Snapshot
+from vsl.records import Intrinsics, Snapshot
 
 
 @dataclass(frozen=True)

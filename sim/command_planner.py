@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vsl.geometry import Pose
-from vsl.trajectory import PickPlaceTrajectory, Segment, TrajectoryParams, pick_and_place_trajectory
+from vsl.execution.trajectory import PickPlaceTrajectory, Segment, TrajectoryParams, pick_and_place_trajectory
 from sim.arm import Abort, ArmConfig, hand_rotation
 from sim.kinematics import PandaKinematics
 from sim.motion import MotionPlanner, Plan, reversed_plan

@@ -13,7 +13,7 @@ import numpy as np
 import pybullet as p
 
 from vsl.geometry import Pose, angle_difference
-from vsl.trajectory import cubic_time_scaling
+from vsl.execution.trajectory import cubic_time_scaling
 from sim.arm import ARM_JOINTS, GRASP_LINK, Abort, ArmConfig
 from sim.kinematics import PandaKinematics
 from sim.motion import Plan

@@ -1,5 +1,5 @@
 """Joint-space motions of the arm, planned before it moves: Cartesian paths (segments of a
-:mod:`vsl.trajectory` and vertical moves) turned into joint targets for every control step by
+:mod:`vsl.execution.trajectory` and vertical moves) turned into joint targets for every control step by
 the inverse kinematics of :mod:`sim.kinematics`, slowed down to the joint speed limit, and
 planned motions re-timed, retraced, shortened or reversed. Pure computation: nothing here
 moves the simulated arm (that is :mod:`sim.drive`).
@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 
 from vsl.geometry import Pose
-from vsl.trajectory import Segment, cubic_time_scaling
+from vsl.execution.trajectory import Segment, cubic_time_scaling
 from sim.arm import Abort, ArmConfig, hand_rotation
 from sim.kinematics import PandaKinematics
 

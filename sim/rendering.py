@@ -32,7 +32,7 @@ import numpy as np
 import pybullet as p
 
 from sim.camera import CameraSpec, camera_buffers, camera_image, metric_depth
-from vsl.world import Snapshot
+from vsl.records import Snapshot
 
 #: Static layers kept in this process, by what they show (each about 18 MB at 1280x960).
 STATIC_LAYERS_KEPT = 4

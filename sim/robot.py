@@ -1,7 +1,7 @@
 """The Franka Panda of the simulated tabletop: trajectories, grasping (kinematics: :mod:`sim.kinematics`).
 
 :class:`Panda` carries out :class:`vsl.geometry.PickPlace` commands the way section
-4.4 of the VSL chapter describes: a Cartesian trajectory from :mod:`vsl.trajectory`
+4.4 of the VSL chapter describes: a Cartesian trajectory from :mod:`vsl.execution.trajectory`
 (rest -> above pick -> above place -> rest), turned into joint targets by inverse
 kinematics at every control step and driven with joint position control, and a
 force-threshold grasp (section 4.4.4): open the fingers above the object, descend
@@ -68,7 +68,7 @@ moving. Planned motions are slowed down wherever a joint would exceed
 Reports
 -------
 :meth:`Panda.execute` never raises for a failed command; the
-:class:`vsl.world.ExecutionReport` says why: ``"IK did not reach ..."`` (the command
+:class:`vsl.records.ExecutionReport` says why: ``"IK did not reach ..."`` (the command
 cannot be planned, in which case the arm has not moved, or the hand ended up off a
 key point), ``"no grasp: ..."`` (the fingers closed on nothing or did not reach the
 force threshold) or ``"object slipped ..."``. After a failure the hand opens and
@@ -111,8 +111,8 @@ import pybullet_data
 
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose
-from vsl.trajectory import TrajectoryParams, pick_and_place_trajectory
-from vsl.world import ExecutionReport
+from vsl.execution.trajectory import TrajectoryParams, pick_and_place_trajectory
+from vsl.records import ExecutionReport
 from sim.arm import ARM_JOINTS, FINGER_JOINTS, FINGER_TRAVEL, FINGERTIP_BELOW_GRASP_POINT, Abort, ArmConfig
 from sim.drive import ArmDrive
 from sim.grasping import Gripper

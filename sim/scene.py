@@ -21,9 +21,9 @@ from sim.rendering import LayeredCamera, file_digest
 from sim.taskspec import LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
 from sim.textures import Look
 from vsl.errors import VslError
-from vsl.fiducials import FiducialLayout, default_layout
+from vsl.camera.fiducials import FiducialLayout, default_layout
 from vsl.geometry import Pose
-from vsl.world import Snapshot
+from vsl.records import Snapshot
 
 TABLE_SIZE = (1.4, 1.1)
 TABLE_RGBA = (0.80, 0.78, 0.72, 1.0)

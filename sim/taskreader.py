@@ -13,7 +13,7 @@ import numpy as np
 from sim.meshes import rectangle
 from sim.taskspec import Placement, Sample, Shape
 from sim.textures import PATTERNS, Look
-from vsl.calibration import is_finite_number
+from vsl.camera.calibration import is_finite_number
 from vsl.errors import TaskFileError
 
 

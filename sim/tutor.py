@@ -13,8 +13,8 @@ from typing import Callable
 
 from sim.scene import Scene
 from sim.taskspec import TaskSpec
-from vsl.demonstration import Demonstration, Operation
-from vsl.fiducials import calibrate
+from vsl.learning.demonstration import Demonstration, Operation
+from vsl.camera.fiducials import calibrate
 
 Progress = Callable[[int, int], None]
 

@@ -1,4 +1,4 @@
-"""A task's simulated world: the scene, the arm, and the :class:`vsl.world.World` protocol."""
+"""A task's simulated world: the scene, the arm, and the :class:`vsl.execution.world.World` protocol."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import Sample, TaskSpec
 from vsl.geometry import PickPlace, Pose
 from vsl.errors import VslError
-from vsl.world import ExecutionReport, Snapshot
+from vsl.records import ExecutionReport, Snapshot
 
 
 @dataclass
@@ -136,7 +136,7 @@ class SimWorld:
         for name in moved:
             self.tutor_log.append({"after": turns, "object": name, "support": support_of(self.scene, name)})
 
-    # -- vsl.world.World ------------------------------------------------------------
+    # -- vsl.execution.world.World ------------------------------------------------------------
     def observe(self) -> Snapshot:
         self._tutor_acts()
         snap = self.scene.observe()

@@ -13,12 +13,12 @@ from symbolic.learn import SymbolicModel
 from symbolic.model import Problem
 from symbolic.pddl import domain_text, problem_text, write_pddl
 from symbolic.perceive import Perceived, perceive
-from vsl.calibration import Calibration
+from vsl.camera.calibration import Calibration
 from vsl.errors import VslError
-from vsl.fiducials import calibrate
+from vsl.camera.fiducials import calibrate
 from vsl.settings import Settings
-from vsl.view import TopView
-from vsl.world import Snapshot
+from vsl.perception.view import TopView
+from vsl.records import Snapshot
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,7 +30,7 @@ import numpy as np
 from symbolic.things import Thing
 from vsl.settings import PerceptionParams, RelationParams
 from vsl.tolerances import Tolerances
-from vsl.view import TopView
+from vsl.perception.view import TopView
 
 
 def surface_inside(view: TopView, polygon: np.ndarray, shrink: float) -> np.ndarray:

@@ -24,8 +24,8 @@ from symbolic.perceive import Perceived, world_goal
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
-from vsl.grounding import GraspParams, pick_place_command
-from vsl.matching import NotFoundError
+from vsl.execution.grounding import GraspParams, pick_place_command
+from vsl.perception.matching import NotFoundError
 from vsl.tolerances import DEFAULT, Tolerances
 
 

@@ -2,10 +2,10 @@
 
 Operations are chained into object instances (:func:`track`): an operation that picks
 where an earlier one placed moves the same object. Instances and the landmarks of
-:func:`vsl.landmarks.detect_landmarks` are typed by appearance (:func:`typed_instances`):
+:func:`vsl.learning.landmarks.detect_landmarks` are typed by appearance (:func:`typed_instances`):
 two that match each other's features and colour and have the same size share a type, as
 the three roofs do; distinct ones get their own. Moved objects must look alike over their
-whole top face too (:func:`vsl.faces.face_likeness`), about as alike as each looks to
+whole top face too (:func:`vsl.perception.faces.face_likeness`), about as alike as each looks to
 itself before and after the tutor moved it: cards of one size and one frame share the
 frame's features whatever is printed inside. Each instance says why it has its type
 (``Instance.typing``). A type is named by colour and shape (``blue-bars``), an instance
@@ -20,16 +20,16 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
-from vsl.faces import FaceLikeness, face_likeness, moved
-from vsl.homography import apply
-from vsl.landmarks import Landmark
-from vsl.footprints import Footprint
-from vsl.learning import LearnedOperation, LearnedTask, Observation
-from vsl.matching import MatchParams, find_all
-from vsl.overlay import post_view
+from vsl.perception.faces import FaceLikeness, face_likeness, moved
+from vsl.perception.homography import apply
+from vsl.learning.landmarks import Landmark
+from vsl.perception.footprints import Footprint
+from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.perception.matching import MatchParams, find_all
+from vsl.pictures.overlay import post_view
 from vsl.settings import TypingParams
 from vsl.tolerances import Tolerances
-from vsl.view import Features, TopView
+from vsl.perception.view import Features, TopView
 
 COLOURS = (("red", 0), ("orange", 20), ("yellow", 35), ("green", 70), ("teal", 90), ("blue", 112),
            ("purple", 145), ("pink", 165), ("red", 180))
@@ -285,7 +285,7 @@ def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: Match
 def typing_report(learned: LearnedTask, settings=None) -> list[dict]:
     """The moved objects of ``learned`` as the symbolic model will name and type them, each with
     why it has its type (what ``vsl learn`` prints)."""
-    from vsl.landmarks import detect_landmarks
+    from vsl.learning.landmarks import detect_landmarks
     from vsl.settings import Settings
 
     s = settings if settings is not None else Settings()

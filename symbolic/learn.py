@@ -24,12 +24,12 @@ import numpy as np
 from symbolic.instances import Instance, Track, track, typed_instances
 from symbolic.model import Domain, ModelError, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, Thing, relations, schema_name
-from vsl.calibration import Calibration
-from vsl.fiducials import FiducialLayout
-from vsl.landmarks import Landmark, detect_landmarks
-from vsl.footprints import Footprint
-from vsl.learning import LearnedTask
-from vsl.rectification import Canvas
+from vsl.camera.calibration import Calibration
+from vsl.camera.fiducials import FiducialLayout
+from vsl.learning.landmarks import Landmark, detect_landmarks
+from vsl.perception.footprints import Footprint
+from vsl.learning.task import LearnedTask
+from vsl.camera.rectification import Canvas
 from vsl.settings import RelationParams, Settings
 
 

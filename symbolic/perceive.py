@@ -1,7 +1,7 @@
 """Perceive the symbolic state of a world image: where every learned object and landmark is,
 and which relations hold.
 
-Every type's appearance is looked for in the view (:func:`vsl.matching.find_all`); a
+Every type's appearance is looked for in the view (:func:`vsl.perception.matching.find_all`); a
 type with look-alike instances may be found several times. Instances keep the names of
 the demonstration when their type has one instance; look-alikes are named in order
 (and, when a previous perception is given, after the nearest thing of the same type
@@ -24,12 +24,12 @@ from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Atom, Thing, relations, support_of
 from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
-from vsl.heights import matched_level
-from vsl.homography import apply
-from vsl.matching import MatchParams, candidate_height, find_all
+from vsl.perception.heights import matched_level
+from vsl.perception.homography import apply
+from vsl.perception.matching import MatchParams, candidate_height, find_all
 from vsl.settings import PerceptionParams, Settings
 from vsl.tolerances import Tolerances
-from vsl.view import TopView
+from vsl.perception.view import TopView
 
 
 LEVEL_GAP = 0.006  # without depth, tops closer than this (m) are looked for at one level

@@ -30,11 +30,11 @@ from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
 from symbolic.up_build import buildable, up_problem
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
-from vsl.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
-from vsl.matching import NotFoundError
+from vsl.execution.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
+from vsl.perception.matching import NotFoundError
 from vsl.settings import Settings
-from vsl.view import TopView
-from vsl.world import ExecutionReport
+from vsl.perception.view import TopView
+from vsl.records import ExecutionReport
 
 
 class PlannedPolicy:

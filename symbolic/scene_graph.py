@@ -14,7 +14,7 @@ import networkx as nx
 import numpy as np
 
 from symbolic.things import TABLE, Atom, Thing
-from vsl.view import TopView
+from vsl.perception.view import TopView
 
 BINARY = ("on",)
 

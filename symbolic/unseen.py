@@ -24,10 +24,10 @@ import numpy as np
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Thing, inside, rectangle, support_of
-from vsl.footprints import inside_grown
+from vsl.perception.footprints import inside_grown
 from vsl.settings import PerceptionParams
 from vsl.tolerances import Tolerances
-from vsl.view import TopView
+from vsl.perception.view import TopView
 
 UNSEEN = "unseen"  # the type of objects that were not in the demonstration
 

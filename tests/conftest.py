@@ -14,7 +14,7 @@ def hanoi_demo(tmp_path_factory, hanoi_task):
     """One recorded Hanoi demonstration (folder), shared by the tests that only read it."""
     from sim.tutor import record_demonstration
     from sim.world import SimWorld
-    from vsl.demonstration import save_demonstration
+    from vsl.learning.demonstration import save_demonstration
 
     with SimWorld.create(hanoi_task, with_robot=False) as world:
         world.lay_out_demonstration(np.random.default_rng(0))

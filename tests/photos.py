@@ -327,7 +327,7 @@ def score_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.ndarray 
     placed = int(rng.integers(0, n_cards))
     photo, _ = card_set.world_photo(placed, rng)
     if distortion is not None:  # what vsl pddl --world does with a photograph from the demonstration's camera
-        from vsl.lens import folder_lens
+        from vsl.camera.lens import folder_lens
 
         photo = folder_lens(folder).undistort_rgb(photo)
     texts = pddl_for_image(model, photo)

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def hanoi_demo(tmp_path_factory):
     from sim.experiments.episode import EpisodeConfig, demonstrate
     from sim.taskfile import load_task
-    from vsl.demonstration import save_demonstration
+    from vsl.learning.demonstration import save_demonstration
 
     folder = tmp_path_factory.mktemp("api") / "hanoi-demo"
     save_demonstration(folder, demonstrate(load_task("tower-of-hanoi"), EpisodeConfig(seed=0)))

@@ -182,7 +182,7 @@ def test_a_demonstration_whose_images_do_not_fit_its_calibration(tmp_path, demo)
 def test_a_swapped_calibration_pair_is_refused():
     import numpy as np
 
-    from vsl.calibration import Calibration
+    from vsl.camera.calibration import Calibration
     from vsl.errors import CalibrationError
 
     table = np.array([[x, y] for x in (-0.3, -0.1, 0.1, 0.3) for y in (-0.2, -0.07, 0.07, 0.2)])
@@ -258,7 +258,7 @@ def test_depth_without_intrinsics_names_the_demonstration(tmp_path, demo):
 def test_a_demonstration_folder_is_read_image_by_image(demo):
     import tracemalloc
 
-    from vsl.demonstration import load_demonstration
+    from vsl.learning.demonstration import load_demonstration
 
     tracemalloc.start()
     loaded = load_demonstration(demo)

@@ -15,7 +15,7 @@ from sim.command_planner import CommandPlanner
 from sim.kinematics import PandaKinematics
 from sim.motion import MotionPlanner, reversed_plan
 from vsl.geometry import Pose
-from vsl.trajectory import TrajectoryParams
+from vsl.execution.trajectory import TrajectoryParams
 
 BASE = Pose(0.0, -0.42, 0.0, math.pi / 2)
 
@@ -117,7 +117,7 @@ def test_a_transfer_keeps_the_hand_on_its_path_between_the_knots(planner, start,
     """The IK is solved every ``transfer_ik_stride`` control steps mid-air and the joints are
     interpolated between: at every control step the hand stays within a millimetre and a
     degree of the segment's pose at that time, and ends on the segment's end pose."""
-    from vsl.trajectory import segment
+    from vsl.execution.trajectory import segment
 
     kin, motion = planner.kinematics, planner.motion
     assert planner.config.transfer_ik_stride > planner.config.ik_stride

@@ -7,11 +7,11 @@ import numpy as np
 
 from symbolic.belief import keep_hidden, keep_placed, name_found, overlaps, vacated
 from symbolic.things import Thing
-from vsl.camera_pose import CameraPose
-from vsl.rectification import Canvas
+from vsl.camera.pose import CameraPose
+from vsl.camera.rectification import Canvas
 from vsl.settings import PerceptionParams, RelationParams
 from vsl.tolerances import Tolerances
-from vsl.view import TopView
+from vsl.perception.view import TopView
 
 P, REL, TOL = PerceptionParams(), RelationParams(), Tolerances()
 DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])

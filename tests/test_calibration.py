@@ -1,4 +1,4 @@
-"""Tests for vsl.calibration against a synthetic pinhole camera looking at the table."""
+"""Tests for vsl.camera.calibration against a synthetic pinhole camera looking at the table."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import cv2
 import numpy as np
 import pytest
 
-from vsl.calibration import Calibration, fit_homography
-from vsl.camera_pose import CameraPose, correct_parallax, height_map
+from vsl.camera.calibration import Calibration, fit_homography
+from vsl.camera.pose import CameraPose, correct_parallax, height_map
 from vsl.errors import CalibrationError, VslError
-from vsl.rectification import Canvas, rectification_matrix, rectify
-from vsl.world import Intrinsics
+from vsl.camera.rectification import Canvas, rectification_matrix, rectify
+from vsl.records import Intrinsics
 
 from tilted_camera import CENTRE, DOWN, ROTATION, TILT, TRANSLATION
 

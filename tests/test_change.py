@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from vsl.change import ChangeParams, detect_changes
-from vsl.rectification import Canvas
-from vsl.view import TopView
+from vsl.perception.change import ChangeParams, detect_changes
+from vsl.camera.rectification import Canvas
+from vsl.perception.view import TopView
 
 CANVAS = Canvas(-0.2, -0.15, 0.2, 0.15, 0.001)
 

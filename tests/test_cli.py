@@ -6,11 +6,11 @@ import sys
 
 import pytest
 
-from vsl.cli import main
+from vsl.cli.main import main
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "vsl.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run([sys.executable, "-m", "vsl", *args], capture_output=True, text=True, cwd=cwd)
 
 
 def test_tasks_lists_the_catalogue(capsys):
@@ -68,7 +68,7 @@ def test_vsl_and_symbolic_never_import_the_simulator():
     root = pathlib.Path(__file__).resolve().parents[1]
     pattern = re.compile(r"^\s*(import pybullet|from pybullet|import sim\b|from sim[ .])", re.M)
     offenders = [str(f.relative_to(root)) for pkg in ("vsl", "symbolic") for f in (root / pkg).rglob("*.py")
-                 if f.name != "cli.py" or f.parent.name != "vsl"
+                 if f.relative_to(root).parts[:2] != ("vsl", "cli")
                  if pattern.search(f.read_text())]
     assert offenders == []
 
@@ -143,7 +143,7 @@ def test_demo_records_the_demonstration_that_run_learns_from(tmp_path):
 
     from sim.experiments.episode import EpisodeConfig, demonstrate
     from sim.taskfile import load_task
-    from vsl.demonstration import load_demonstration
+    from vsl.learning.demonstration import load_demonstration
 
     r = run("demo", "alphabet-ordering", "--out", str(tmp_path / "d"), "--seed", "4")
     assert r.returncode == 0, r.stderr

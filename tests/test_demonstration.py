@@ -6,7 +6,7 @@ import shutil
 import numpy as np
 import pytest
 
-from vsl.demonstration import FORMAT, load_demonstration, save_demonstration
+from vsl.learning.demonstration import FORMAT, load_demonstration, save_demonstration
 from vsl.errors import VslError
 
 

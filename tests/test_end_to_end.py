@@ -95,7 +95,7 @@ def test_a_user_edited_goal_is_executed(tmp_path):
     """Write the problem, change the goal to the third base, execute it through the problem file."""
     from symbolic.learn import build_model
     from sim.experiments.episode import demonstrate
-    from vsl.learning import learn
+    from vsl.learning.task import learn
 
     task = load_task("tower-of-hanoi")
     demo = demonstrate(task, EpisodeConfig(seed=0))
@@ -126,7 +126,7 @@ def test_symbolic_roof_placement_puts_the_third_roof_below_a_free_body():
 
 
 def test_without_the_adaptive_frame_the_third_roof_goes_to_a_house_that_has_one():
-    from vsl.matching import MatchParams
+    from vsl.perception.matching import MatchParams
     from vsl.settings import Settings
 
     on = episode("roof-placement", mode="direct", seed=9)

@@ -1,4 +1,4 @@
-"""Tests for vsl.fiducials on synthetic camera images of markers lying on a white table."""
+"""Tests for vsl.camera.fiducials on synthetic camera images of markers lying on a white table."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
-from vsl.calibration import Calibration
+from vsl.camera.calibration import Calibration
 from vsl.errors import CalibrationError
-from vsl.fiducials import FiducialLayout, Marker, calibrate, default_layout, detect_fiducials
-from vsl.world import Intrinsics
+from vsl.camera.fiducials import FiducialLayout, Marker, calibrate, default_layout, detect_fiducials
+from vsl.records import Intrinsics
 
 INTRINSICS = Intrinsics(fx=1250.0, fy=1250.0, cx=640.0, cy=480.0, width=1280, height=960)
 QUIET_ZONE = 0.25

@@ -1,4 +1,4 @@
-"""Heights without depth (vsl.heights): a colour-only demonstration learns how tall things are
+"""Heights without depth (vsl.perception.heights): a colour-only demonstration learns how tall things are
 and how high their tops lie from the sides the camera sees and the order of the operations,
 checked against the simulator's ground truth; flat things with a printed frame stay flat."""
 
@@ -11,7 +11,7 @@ import pytest
 from sim.taskfile import load_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
-from vsl.learning import learn
+from vsl.learning.task import learn
 
 
 def colour_only(demo):
@@ -62,13 +62,13 @@ def test_a_colour_only_camera_reproduces_a_stack(task_name, mode, seed):
 
 
 def _seen(inset, distance, far=0.3, band=120.0):
-    from vsl.sides import SideSeen
+    from vsl.perception.sides import SideSeen
 
     return SideSeen(ratio=1.0 + inset / distance, inset=inset, distance=distance, far=far, band=band)
 
 
 def test_two_views_tell_a_side_from_a_printed_frame_by_parallax():
-    from vsl.sides import SideParams, side_share
+    from vsl.perception.sides import SideParams, side_share
 
     params = SideParams()
     # a side: its inset grows with the distance from the nadir, whatever its colour says
@@ -80,7 +80,7 @@ def test_two_views_tell_a_side_from_a_printed_frame_by_parallax():
 
 
 def test_views_that_cannot_tell_leave_it_to_the_side_colour():
-    from vsl.sides import SideParams, side_share
+    from vsl.perception.sides import SideParams, side_share
 
     params = SideParams()
     # side (1.8 px off) and pattern (1.2 px off) explain this pair about as well: no vote, and
@@ -95,7 +95,7 @@ def test_views_that_cannot_tell_leave_it_to_the_side_colour():
 
 
 def test_a_scale_from_few_loose_pairs_is_known_less_well():
-    from vsl.heights import similarity_scale, similarity_scale_error
+    from vsl.perception.heights import similarity_scale, similarity_scale_error
 
     rng = np.random.default_rng(3)
     a = rng.uniform(-20, 20, (40, 2))
@@ -111,7 +111,7 @@ def test_a_scale_from_few_loose_pairs_is_known_less_well():
 
 
 def _footprint(size_mm, yaw_deg):
-    from vsl.footprints import Footprint
+    from vsl.perception.footprints import Footprint
     return Footprint(np.zeros(2), math.radians(yaw_deg), (size_mm[0] / 1000, size_mm[1] / 1000), 0.06, np.zeros((4, 2)))
 
 
@@ -125,8 +125,8 @@ def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(si
     """Learning's place yaw: the outline's axis (modulo its shape's symmetry) nearest to how the
     features say the object turned, and the features' answer where no axis is near it (a post
     30 mm square whose outline took in its side, without depth, was learned a quarter-turn off)."""
-    from vsl.heights import axis_near
-    from vsl.learning import LearnParams
+    from vsl.learning.without_depth import axis_near
+    from vsl.learning.task import LearnParams
 
     got = axis_near(_footprint(size, axis), math.radians(features), LearnParams())
     assert math.degrees(math.remainder(got.yaw - math.radians(want), 2 * math.pi)) == pytest.approx(0.0, abs=0.05)

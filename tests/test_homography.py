@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vsl.homography import apply, decompose, normalise, rotation_angle, similarity
+from vsl.perception.homography import apply, decompose, normalise, rotation_angle, similarity
 
 
 @pytest.mark.parametrize("theta_deg", [-170, -90, -33, 0, 12.5, 45, 90, 179])

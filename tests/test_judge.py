@@ -5,9 +5,9 @@ import pytest
 from sim.experiments.episode import EpisodeConfig, _world
 from sim.experiments.judge import judge_step
 from sim.taskfile import load_task
-from vsl.executive import Intent, Step
+from vsl.execution.executive import Intent, Step
 from vsl.geometry import PickPlace, Pose
-from vsl.world import ExecutionReport
+from vsl.records import ExecutionReport
 
 
 @pytest.fixture()

@@ -10,8 +10,8 @@ import pytest
 from sim.taskfile import load_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
-from vsl.demonstration import load_demonstration, save_demonstration
-from vsl.learning import LearningError, learn
+from vsl.learning.demonstration import load_demonstration, save_demonstration
+from vsl.learning.task import LearningError, learn
 
 
 def recorded(task_name, seed=0):

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import vsl
-from vsl.calibration import Calibration
-from vsl.demonstration import load_demonstration, save_demonstration
+from vsl.camera.calibration import Calibration
+from vsl.learning.demonstration import load_demonstration, save_demonstration
 from vsl.errors import CalibrationError, DemonstrationError
 from vsl.io import depth_to_mm_png, read_depth_mm, read_rgb, write_png
-from vsl.lens import Lens, folder_lens, read_world
-from vsl.world import Intrinsics
+from vsl.camera.lens import Lens, folder_lens, read_world
+from vsl.records import Intrinsics
 
 #: a visibly barrel-distorted lens, OpenCV's (k1, k2, p1, p2)
 BARREL = (-0.25, 0.08, 0.001, -0.001)
@@ -158,7 +158,7 @@ def test_a_world_image_is_undistorted_with_the_demonstrations_lens(roof_demo, tm
 
 
 def test_pddl_on_a_distorted_world_sees_what_the_pinhole_one_does(roof_demo, tmp_path, capsys):
-    from vsl.cli import main
+    from vsl.cli.main import main
 
     folder = distorted(roof_demo, tmp_path / "lens", BARREL)
     facts = []

@@ -18,10 +18,10 @@ from symbolic.learn import build_model
 from symbolic.pddl import write_pddl
 from symbolic.perceive import UNSEEN, perceive, world_goal
 from symbolic.planning import PlanStatus, plan
-from vsl.calibrators import FiducialCalibrator
+from vsl.camera.calibrators import FiducialCalibrator
 from vsl.geometry import Pose
-from vsl.interaction import look
-from vsl.learning import learn
+from vsl.execution.interaction import look
+from vsl.learning.task import learn
 
 DISKS = ("xlarge", "large", "medium", "small", "tiny")
 
@@ -127,9 +127,9 @@ def test_a_disk_never_shown_is_judged_as_the_top_of_the_stack_where_the_robot_sa
     """Ground truth for a step on a disk the demonstration never had: of the stack where the robot
     saw it, the disk it can pick up (the top one), not whichever lies nearest in the plane."""
     from sim.experiments.judge import judge_step
-    from vsl.executive import Intent, Step
+    from vsl.execution.executive import Intent, Step
     from vsl.geometry import PickPlace
-    from vsl.world import ExecutionReport
+    from vsl.records import ExecutionReport
 
     task = load_task("tower-of-hanoi")
     judged, _, _ = resolve(task, "five-disks")

@@ -5,7 +5,7 @@ import pytest
 
 from sim.experiments.episode import EpisodeConfig, run_episode
 from sim.taskfile import load_task
-from vsl.cli import main
+from vsl.cli.main import main
 
 NEW_TASKS = ("house-scene", "animal-puzzle")
 

@@ -4,16 +4,16 @@ import cv2
 import numpy as np
 import pytest
 
-from vsl import drawing as dr
-from vsl import overlay as ov
-from vsl.change import Change, Region
-from vsl.cli import main
-from vsl.demonstration import load_demonstration
-from vsl.homography import apply, similarity
+from vsl.pictures import drawing as dr
+from vsl.pictures import overlay as ov
+from vsl.perception.change import Change, Region
+from vsl.cli.main import main
+from vsl.learning.demonstration import load_demonstration
+from vsl.perception.homography import apply, similarity
 from vsl.io import read_rgb, write_png
-from vsl.learning import learn
-from vsl.candidates import Candidate
-from vsl.matching import Match, find_best_match
+from vsl.learning.task import learn
+from vsl.perception.candidates import Candidate
+from vsl.perception.matching import Match, find_best_match
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from photos import BARREL, card_demonstration, score_set
-from vsl.change import match_exposure
+from vsl.perception.change import match_exposure
 
 
 @pytest.mark.parametrize("seed,lens", [(0, None), (3, BARREL)], ids=["pinhole", "barrel-lens"])

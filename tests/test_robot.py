@@ -18,7 +18,7 @@ from sim.arm import (
 )
 from sim.robot import Panda
 from vsl.geometry import PickPlace, Pose, angle_difference
-from vsl.world import ExecutionReport
+from vsl.records import ExecutionReport
 
 
 def _box(client: int, size, position, yaw: float, mass: float = 0.1, friction: float = 1.0) -> int:

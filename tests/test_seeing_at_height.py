@@ -11,11 +11,11 @@ import cv2
 import numpy as np
 import pytest
 
-from vsl.calibration import Calibration
-from vsl.learning import Observation
-from vsl.matching import MatchParams, NotFoundError, candidate_height, find_all, find_best_match
-from vsl.view import TopView, table_canvas
-from vsl.world import Intrinsics, Snapshot
+from vsl.camera.calibration import Calibration
+from vsl.learning.task import Observation
+from vsl.perception.matching import MatchParams, NotFoundError, candidate_height, find_all, find_best_match
+from vsl.perception.view import TopView, table_canvas
+from vsl.records import Intrinsics, Snapshot
 
 from tilted_camera import CENTRE, ROTATION, TRANSLATION
 

@@ -7,8 +7,8 @@ import pytest
 
 from sim.camera import CameraSpec, project
 from sim.scene import Scene
-from vsl.camera_pose import height_map
-from vsl.fiducials import calibrate
+from vsl.camera.pose import height_map
+from vsl.camera.fiducials import calibrate
 
 
 @pytest.fixture(scope="module")

@@ -270,7 +270,7 @@ def test_the_trajectory_comes_from_an_episode_if_it_has_poses():
 # ============================================================================ the command
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "vsl.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run([sys.executable, "-m", "vsl", *args], capture_output=True, text=True, cwd=cwd)
 
 
 def one_line_error(r):

@@ -104,7 +104,7 @@ SMALL = ["roof-placement", "--seeds", "1", "--no-pictures"]
 
 
 def vsl(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "vsl.cli", *args], capture_output=True, text=True, **kw)
+    return subprocess.run([sys.executable, "-m", "vsl", *args], capture_output=True, text=True, **kw)
 
 
 def same_episodes(a, b):
@@ -137,7 +137,7 @@ def test_ctrl_c_stops_the_study_at_once_keeps_what_finished_and_resume_finishes_
     out = tmp_path / "study"
     # its own session, with Ctrl-C's signal handled as in a terminal
     proc = subprocess.Popen([sys.executable, "-c", "import os, signal, sys; signal.signal(signal.SIGINT, "
-                             "signal.default_int_handler); os.setsid(); from vsl.cli import main; sys.exit(main(sys.argv[1:]))",
+                             "signal.default_int_handler); os.setsid(); from vsl.cli.main import main; sys.exit(main(sys.argv[1:]))",
                              "compare", *SMALL, "--workers", "1", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300

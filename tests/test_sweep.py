@@ -116,7 +116,7 @@ def sweep(tmp: Path) -> dict:
     from sim.experiments.episode import EpisodeConfig, demonstrate
     from sim.taskfile import load_task, parse_task
     from symbolic.pddl import read_model
-    from vsl.demonstration import load_demonstration, save_demonstration
+    from vsl.learning.demonstration import load_demonstration, save_demonstration
 
     results: dict[str, str] = {}
     for name, text in task_file_cases():

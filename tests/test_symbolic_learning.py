@@ -10,7 +10,7 @@ from symbolic.learn import build_model
 from symbolic.model import Problem
 from symbolic.pddl import read_model, write_pddl
 from symbolic.planning import PlanStatus, plan
-from vsl.learning import learn
+from vsl.learning.task import learn
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vsl.landmarks import median_colour
+from vsl.learning.landmarks import median_colour
 
 
 def test_the_median_colour_equals_numpys_median_over_the_mask():

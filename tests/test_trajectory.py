@@ -9,7 +9,7 @@ import pytest
 
 from vsl.errors import VslError
 from vsl.geometry import Pose
-from vsl.trajectory import (
+from vsl.execution.trajectory import (
     LIFT_H0,
     PickPlaceTrajectory,
     Segment,

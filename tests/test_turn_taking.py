@@ -1,6 +1,6 @@
 """Turn-taking with the tutor: the robot waits for a change it sees, and takes its turn.
 
-Unit tests feed known views to :func:`vsl.interaction.wait_for_change`; the end-to-end
+Unit tests feed known views to :func:`vsl.execution.interaction.wait_for_change`; the end-to-end
 tests run the domino and animals-versus-machines tasks in the simulator and check the
 ground-truth end state and who did what."""
 
@@ -11,11 +11,11 @@ import pytest
 
 from sim.experiments.episode import EpisodeConfig, run_episode
 from sim.taskfile import load_task, parse_task
-from vsl.calibration import Calibration
+from vsl.camera.calibration import Calibration
 from vsl.errors import TaskFileError
-from vsl.interaction import WaitParams, wait_for_change
-from vsl.rectification import Canvas
-from vsl.world import Intrinsics, Snapshot
+from vsl.execution.interaction import WaitParams, wait_for_change
+from vsl.camera.rectification import Canvas
+from vsl.records import Intrinsics, Snapshot
 
 
 CANVAS = Canvas(-0.1, -0.1, 0.1, 0.1, 0.002)  # 100 x 100 pixels
@@ -49,7 +49,7 @@ def frame(square=None):
 
 
 def reference():
-    from vsl.interaction import look
+    from vsl.execution.interaction import look
 
     return look(Scripted([frame()]), calibrator, CANVAS)
 

@@ -16,14 +16,15 @@ from __future__ import annotations
 
 import os
 
-from vsl.demonstration import Demonstration, load_demonstration
+from vsl.learning.demonstration import Demonstration, load_demonstration
 from vsl.errors import VslError
-from vsl.executive import Policy, Run, Step, reproduce
+from vsl.execution.executive import Policy, Run, Step, reproduce
 from vsl.geometry import PickPlace, Pose
-from vsl.learning import LearnedTask, learn
-from vsl.replay import DirectReplay
+from vsl.learning.task import LearnedTask, learn
+from vsl.execution.replay import DirectReplay
 from vsl.settings import Settings
-from vsl.world import ExecutionReport, Intrinsics, Snapshot, World
+from vsl.records import ExecutionReport, Intrinsics, Snapshot
+from vsl.execution.world import World
 
 try:  # the one version, pyproject.toml's, as installed
     from importlib.metadata import PackageNotFoundError, version as _version

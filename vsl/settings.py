@@ -14,14 +14,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from vsl.change import ChangeParams
+from vsl.perception.change import ChangeParams
 from vsl.errors import VslError
-from vsl.executive import ExecutiveParams
-from vsl.grounding import GraspParams
-from vsl.interaction import WaitParams
-from vsl.landmarks import LandmarkParams
-from vsl.learning import LearnParams
-from vsl.matching import MatchParams
+from vsl.execution.executive import ExecutiveParams
+from vsl.execution.grounding import GraspParams
+from vsl.execution.interaction import WaitParams
+from vsl.learning.landmarks import LandmarkParams
+from vsl.learning.task import LearnParams
+from vsl.perception.matching import MatchParams
 from vsl.tolerances import Tolerances
 
 

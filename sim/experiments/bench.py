@@ -29,7 +29,7 @@ from sim.taskfile import load_task
 from sim.taskspec import ObjectSpec, Sample, TaskSpec
 from sim.textures import Look
 from vsl.errors import VslError
-from vsl.learning import learn
+from vsl.learning.task import learn
 
 Say = Callable[[str], None]
 
@@ -175,8 +175,8 @@ PARTS: dict[str, tuple[tuple[str, str], ...]] = {
                      ("sim.motion", "MotionPlanner.plan_vertical"), ("sim.motion", "MotionPlanner.plan_segment"),
                      ("sim.motion", "MotionPlanner.retrace"), ("sim.motion", "MotionPlanner.shortened")),
     "arm driving": (("sim.robot", "Panda.execute"),),
-    "perception": (("vsl.executive", "look"), ("vsl.executive", "wait_for_change"), ("sim.tutor", "calibrate"),
-                   ("vsl.replay", "DirectReplay.decide"), ("vsl.replay", "DirectReplay.believe"),
+    "perception": (("vsl.execution.executive", "look"), ("vsl.execution.executive", "wait_for_change"), ("sim.tutor", "calibrate"),
+                   ("vsl.execution.replay", "DirectReplay.decide"), ("vsl.execution.replay", "DirectReplay.believe"),
                    ("symbolic.policy", "PlannedPolicy.start"), ("symbolic.policy", "PlannedPolicy.decide"),
                    ("symbolic.policy", "PlannedPolicy.believe")),
     "learning": (("sim.experiments.episode", "learn"), ("symbolic.learn", "build_model")),

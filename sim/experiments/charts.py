@@ -116,12 +116,12 @@ def representative_pick_place(episodes: Sequence[dict]) -> tuple[Pose, Pose, str
 
 
 def trajectory_plot(pick: Pose, place: Pose, rest: Pose | None = None, source: str = ""):
-    """One pick-and-place cycle of :func:`vsl.trajectory.pick_and_place_trajectory` over time:
+    """One pick-and-place cycle of :func:`vsl.execution.trajectory.pick_and_place_trajectory` over time:
     x, y, z (top) and the hand's yaw with its trapezoidal velocity profile (bottom), the
     segments marked; a matplotlib Figure."""
     import numpy as np
 
-    from vsl.trajectory import pick_and_place_trajectory
+    from vsl.execution.trajectory import pick_and_place_trajectory
 
     rest = rest if rest is not None else _rest_pose()
     traj = pick_and_place_trajectory(rest, pick, place)

@@ -1,8 +1,8 @@
 """One episode on the simulated bench: the tutor demonstrates, the robot learns from the
 images, the world is laid out anew, the robot reproduces, ground truth judges it.
 
-Both modes run through the one executive (:func:`vsl.executive.reproduce`) with their
-policy (:class:`vsl.replay.DirectReplay` or :class:`symbolic.policy.PlannedPolicy`), and
+Both modes run through the one executive (:func:`vsl.execution.executive.reproduce`) with their
+policy (:class:`vsl.execution.replay.DirectReplay` or :class:`symbolic.policy.PlannedPolicy`), and
 every step of both is judged the same way on ground truth right after it
 (:mod:`sim.experiments.judge`), with the robot's own belief beside it. Learning and
 reproduction get only images, the calibration the robot computes from the fiducials, and
@@ -24,14 +24,14 @@ from sim.scoring import TaskScore, score_task, support_of
 from sim.taskspec import Interaction, TaskSpec
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
-from vsl.calibrators import FiducialCalibrator
-from vsl.demonstration import Demonstration
+from vsl.camera.calibrators import FiducialCalibrator
+from vsl.learning.demonstration import Demonstration
 from vsl.errors import VslError
-from vsl.executive import Progress, Run, Step, reproduce as run_policy
-from vsl.learning import LearnedTask, learn
-from vsl.replay import DirectReplay
+from vsl.execution.executive import Progress, Run, Step, reproduce as run_policy
+from vsl.learning.task import LearnedTask, learn
+from vsl.execution.replay import DirectReplay
 from vsl.settings import Settings
-from vsl.world import Snapshot
+from vsl.records import Snapshot
 
 MODES = ("symbolic", "direct")
 

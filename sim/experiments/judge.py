@@ -1,7 +1,7 @@
 """Every step of both modes judged alike on ground truth: did the right object move, and does
 the relation the step was meant to make hold?
 
-The robot states what a step means in its own terms (:class:`vsl.executive.Intent`): the
+The robot states what a step means in its own terms (:class:`vsl.execution.executive.Intent`): the
 thing it moves, the demonstrated operations that moved that thing, the relation and the
 reference (with where it saw them). Judging maps those onto the simulator's bodies:
 
@@ -25,7 +25,7 @@ import numpy as np
 from sim.scene import Scene
 from sim.scoring import RelationCheck, check_placement, pose_dict, support_of
 from sim.taskspec import TaskSpec
-from vsl.executive import Step
+from vsl.execution.executive import Step
 from vsl.geometry import Pose
 
 

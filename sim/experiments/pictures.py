@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from vsl.errors import VslError
-from vsl.grounding import GroundedAction
+from vsl.execution.grounding import GroundedAction
 
 if TYPE_CHECKING:
     from sim.experiments.episode import Episode
@@ -23,8 +23,8 @@ def episode_pictures(episode: "Episode") -> dict[str, np.ndarray]:
     place matches in what the robot saw (``stepNN_pick.png``, ``stepNN_place.png``); per step
     whose observation was not found, why (``stepNN_not_found.png``); and the before/after strip
     (``before_after.png``)."""
-    from vsl.drawing import strip
-    from vsl.overlay import match_overlay, not_found_overlay
+    from vsl.pictures.drawing import strip
+    from vsl.pictures.overlay import match_overlay, not_found_overlay
 
     out: dict[str, np.ndarray] = {}
     learned, run = episode.learned, episode.run
@@ -61,8 +61,8 @@ def match_picture(episode: "Episode", pictures: dict[str, np.ndarray] | None = N
     view, learned = episode.run.first_view, episode.learned
     if view is None or learned is None or not learned.operations:
         return None
-    from vsl.matching import find_best_match
-    from vsl.overlay import match_overlay
+    from vsl.perception.matching import find_best_match
+    from vsl.pictures.overlay import match_overlay
 
     op = learned.operations[0]
     try:

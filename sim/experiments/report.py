@@ -15,7 +15,7 @@
   ``TASK-match.png`` from one episode re-run in this process for its images
   (:func:`episode_pictures`, the pictures of ``vsl run --pictures``).
 
-Pictures are drawn with OpenCV, RGB ``uint8``, with the text helpers of :mod:`vsl.drawing`.
+Pictures are drawn with OpenCV, RGB ``uint8``, with the text helpers of :mod:`vsl.pictures.drawing`.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from vsl import cli_checks as check
+from vsl.cli import checks as check
 from vsl.errors import VslError
 
 

@@ -1,0 +1,5 @@
+"""``python -m vsl.cli``: the same as ``vsl``."""
+
+from vsl.cli.main import main
+
+raise SystemExit(main())

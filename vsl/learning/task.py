@@ -1,0 +1,379 @@
+"""Part I of Algorithm 4.7: learn each demonstrated operation from its two images alone.
+
+For every operation the pre- and post-action images are rectified (:class:`TopView`),
+subtracted (:func:`~vsl.perception.change.detect_changes`) and the changed regions split into
+the pick region (the surface got lower, or the object's features left it) and the
+place region. In each, the object's top face gives its pose: centre and long-axis
+angle from the minimum-area rectangle of the face, height from depth, corrected for
+parallax. The rotation between pick and place comes from matching the object's own
+features (eqs. 4.1–4.5). The operation keeps a pre-pick observation (the object, in a
+frame the size of the biggest object) and a pre-place observation (the place's
+context before the object arrived, in a frame 2.5 times that), the observations
+``O_pre`` and ``O_post`` that reproduction looks for in a new world.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vsl.camera.calibration import Calibration
+from vsl.perception.change import Change, ChangeParams, Region, detect_changes
+from vsl.learning.demonstration import Demonstration
+from vsl.errors import CalibrationError, VslError
+from vsl.camera.fiducials import FiducialLayout
+from vsl.tolerances import DEFAULT, Tolerances
+from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
+from vsl.geometry import wrap_angle
+from vsl.perception.heights import HeightParams, at_height
+from vsl.learning.without_depth import axis_near, heights_without_depth
+from vsl.perception.homography import decompose
+from vsl.perception.candidates import one_point_consensus, putative_matches
+from vsl.camera.rectification import Canvas
+from vsl.perception.view import Features, TopView, table_canvas
+
+
+FRAME_MARGIN_PX = 8  # features are looked for this far around a frame, so that none on its edge is lost
+
+
+class LearningError(VslError):
+    """An operation cannot be learned (nothing moved, several objects moved, ...)."""
+
+    def __init__(self, message: str, operation: int | None = None, pre: TopView | None = None,
+                 post: TopView | None = None, change: Change | None = None):
+        super().__init__(message)
+        self.operation = operation
+        self.pre, self.post, self.change = pre, post, change  # what shows why, for a picture
+
+
+@dataclass(frozen=True)
+class LearnParams:
+    resolution: float = 0.001
+    change: ChangeParams = field(default_factory=ChangeParams)
+    place_frame_factor: float = 2.5  # pre-place frame = factor x biggest object (paper: 2-3)
+    default_thickness: float = 0.02  # used when there is no depth
+    top_band: float = 0.005  # the top face: within this of the region's highest point (m)
+    min_region_ratio: float = 0.25  # a third region this large relative to the second means two objects moved
+    place_min_features: int = 20  # a place's smallest frame grows until it holds this many features
+    top_percentile: float = 97.0  # a region's highest point, robust to stray pixels
+    depth_change: float = 0.004  # regions whose heights changed by more than this in all tell pick from place (m)
+    match_radius: float = 0.004  # the object's features agree between pick and place within this (m) ...
+    match_angle_deg: float = 15.0  # ... and this in keypoint orientation
+    match_neighbours: int = 2  # each pick feature keeps this many nearest place features
+    min_turn_inliers: int = 4  # so many agreeing features say how the object turned
+    square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
+    min_thickness: float = 0.005  # an object is at least this thick (m)
+    object_margin: float = 1.15  # the object's frame is its longest side times this
+    region_margin_px: int = 2  # a region's features are taken this many pixels beyond it
+    mover_margin_px: int = 4  # objects moved later are left out of a place's context this far beyond them
+    frame_growth: float = 1.25  # a place's frame grows by this factor until it holds enough features
+    max_height: float = 0.25  # the views hold where anything up to this high above the table is seen (m)
+    heights: HeightParams = field(default_factory=HeightParams)  # without depth (vsl.perception.heights)
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """A learned observation: a frame of a demonstration view around an anchor point."""
+
+    operation: int
+    kind: str  # "pre" (pre-pick: the object) or "post" (pre-place: the place's context)
+    view: TopView
+    anchor: np.ndarray  # true (x, y) of the pick or place point
+    height: float  # height of the observed surface at the anchor (object top, or the place's support)
+    frame: float  # side of the captured frame (m)
+    min_frame: float  # the smallest feasible frame (m), where matching starts
+    core: Features  # features inside the smallest frame (the object, or the place's context)
+    exclude: np.ndarray | None = None  # canvas pixels that do not belong to the observation
+    world_plane: float | None = None  # without depth: its surface is looked for at this height in the world
+    face: np.ndarray | None = None  # an object's top face (true x, y corners): without depth, what is compared
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedOperation:
+    index: int  # 1-based
+    pick: Footprint
+    place: Footprint
+    rotation: float  # yaw change from pick to place (radians)
+    thickness: float  # object height (m)
+    pre_observation: Observation
+    post_observation: Observation
+    change: Change
+    pick_region: Region
+    place_region: Region
+    object_matches: tuple[np.ndarray, np.ndarray]  # matched (pre, post) feature positions
+    seconds: float
+
+    @property
+    def name(self) -> str:
+        return f"operation {self.index}"
+
+
+@dataclass(frozen=True, eq=False)
+class LearnedTask:
+    operations: tuple[LearnedOperation, ...]
+    biggest_object: float  # side of the biggest object's bounding square (m)
+    views: tuple[TopView, ...]  # the demonstration views, first pre then each post
+    seconds: float
+    calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
+    fiducials: FiducialLayout | None = None  # the markers it was computed from, to recalibrate a moved camera
+    warnings: tuple[str, ...] = ()  # what looked wrong in the demonstration but did not stop learning
+
+    @property
+    def canvas(self) -> Canvas:
+        """The table canvas every view of the demonstration (and of reproduction) is drawn on."""
+        return self.views[0].canvas
+
+    def calibrator(self):
+        """How to calibrate a new image: from the fiducials it shows (the camera may have moved),
+        or, without a known layout, with the demonstration's calibration."""
+        from vsl.camera.calibrators import FiducialCalibrator, FixedCalibrator
+
+        if self.fiducials is not None:
+            return FiducialCalibrator(self.fiducials)
+        if self.calibration is None:
+            raise VslError("the learned task holds no calibration to reproduce with")
+        return FixedCalibrator(self.calibration)
+
+    @property
+    def fiducial_points(self) -> np.ndarray | None:
+        """Where the calibration's reference points lie on the table (no landmark is there)."""
+        return self.calibration.table_points if self.calibration is not None else None
+
+    def picked_from(self, op: LearnedOperation, tol: Tolerances = DEFAULT) -> int | None:
+        """The latest earlier operation that put down the object ``op`` picks up (the same
+        object moved again, as the small disk of the tower of Hanoi), or None for an object
+        that no earlier operation touched."""
+        for earlier in reversed(self.operations[:op.index - 1]):
+            if np.linalg.norm(earlier.place.centre - op.pick.centre) < tol.same_place and \
+                    abs(earlier.place.top - op.pick.top) < tol.same_height:
+                return earlier.index
+        return None
+
+    def save(self, folder: str | os.PathLike) -> Path:
+        """Write what was learned to ``folder`` (:mod:`vsl.learning.saved`); :meth:`load` reads it back."""
+        from vsl.learning.saved import save_learned
+
+        return save_learned(self, folder)
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike) -> "LearnedTask":
+        """Read a folder that :meth:`save` wrote."""
+        from vsl.learning.saved import load_learned
+
+        return load_learned(folder)
+
+    def to_dict(self) -> dict:
+        """A summary of what was learned, as JSON (``vsl learn --json``); :meth:`save` keeps it all."""
+        ops = []
+        for op in self.operations:
+            ops.append({
+                "operation": op.index,
+                "pick": {**op.pick.to_dict(), "grasp_z": op.pick.top - op.thickness / 2},
+                "place": {**op.place.to_dict(), "release_z": op.place.top - op.thickness / 2},
+                "rotation_deg": math.degrees(op.rotation),
+                "thickness": op.thickness,
+                "object_feature_matches": int(len(op.object_matches[0])),
+                "pre_frame": op.pre_observation.frame,
+                "post_frame": op.post_observation.frame,
+                "seconds": op.seconds,
+            })
+        return {"format": "vsl-learned/1", "biggest_object": self.biggest_object, "operations": ops,
+                "seconds": self.seconds}
+
+
+def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
+                      params: LearnParams) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
+    """How the object's features moved from the pick region to the place region: the rigid
+    transform, its number of agreeing features, and their (pick, place) positions."""
+    a = features_in(pre, dilate(pick_mask, params.region_margin_px))
+    b = features_in(post, dilate(place_mask, params.region_margin_px))
+    ia, ib = putative_matches(a, b, k=params.match_neighbours)
+    if len(ia) < 3:
+        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
+    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], params.match_radius,
+                                 math.radians(params.match_angle_deg))
+    if t is None:
+        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
+    return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
+
+
+# ------------------------------------------------------------------------- learning
+
+def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: LearnParams,
+                   ) -> tuple[Region, Region]:
+    regions = change.regions
+    name = f"operation {i}"
+    if not regions:
+        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)",
+                            i, pre, post, change)
+    if len(regions) >= 3 and regions[2].area >= params.min_region_ratio * regions[1].area:
+        raise LearningError(f"{name}: more than one object moved ({len(regions)} changed regions); "
+                            "demonstrate one object per operation", i, pre, post, change)
+    if len(regions) == 1:
+        return regions[0], regions[0]
+    r1, r2 = regions[0], regions[1]
+    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > params.depth_change:
+        if r1.height_change < 0 < r2.height_change:
+            return r1, r2
+        if r2.height_change < 0 < r1.height_change:
+            return r2, r1
+        raise LearningError(f"{name}: more than one object moved (both changed regions got "
+                            f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
+    # without depth: the object's features moved from the pick region to the place region
+    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
+    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
+    return (r1, r2) if n12 >= n21 else (r2, r1)
+
+
+@dataclass(frozen=True, eq=False)
+class OperationParts:
+    """What one operation's two images say, before its observations are made (they need every
+    operation's sizes)."""
+
+    index: int
+    pick: Footprint
+    place: Footprint
+    rotation: float
+    thickness: float
+    change: Change
+    pick_region: Region
+    place_region: Region
+    pairs: tuple[np.ndarray, np.ndarray]
+    seconds: float
+
+
+def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
+    """Learn one operation from its pre- and post-action views."""
+    t0 = time.perf_counter()
+    change = detect_changes(pre, post, params.change)
+    pick_region, place_region = _split_regions(i, pre, post, change, params)
+    pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
+    place = footprint(post, place_region.mask, params.top_band, params.top_percentile)
+    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask, params)
+    if t is not None and n_inl >= params.min_turn_inliers:
+        # the features say how the object turned; the place footprint's axis (known modulo its
+        # symmetry) is the more precise angle, so take the axis closest to the features' answer
+        # where one is close to it (:func:`vsl.learning.without_depth.axis_near`)
+        place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
+        rotation = place_yaw - pick.yaw
+    else:
+        rotation = wrap_angle(place.yaw - pick.yaw)
+        place_yaw = place.yaw
+    place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
+    if pre.height is not None and post.height is not None:
+        thickness = max(params.min_thickness, pick.top - post.height_at(pick.centre))
+    else:
+        thickness = params.default_thickness
+    return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
+                          time.perf_counter() - t0)
+
+
+def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
+               limit: float, height: float, growth: float) -> tuple[float, Features]:
+    """The smallest frame around ``anchor`` (growing by ``growth``) holding ``need`` features, and those."""
+    while True:
+        half = side / 2
+        seen = view.plane_xy(np.array([[anchor[0] - half, anchor[1] + half], [anchor[0] + half, anchor[1] - half]]),
+                             np.array([height, height]))
+        (c0, r0), (c1, r1) = view.to_pixels(seen)
+        m = FRAME_MARGIN_PX
+        feats = view.features_in_pixels(int(c0) - m, int(r0) - m, int(c1) + m + 1, int(r1) + m + 1)
+        if exclude is not None and len(feats):
+            feats = feats.subset(~features_mask(view, feats, exclude))
+        core = at_height(view, feats, height).within(anchor, half)
+        if len(core) >= need or side >= limit:
+            return side, core
+        side *= growth
+
+
+def _with_observations(p: OperationParts, pre: TopView, moved: np.ndarray, biggest: float, world_side: float,
+                       params: LearnParams) -> LearnedOperation:
+    """The operation with its pre-pick observation (the object) and pre-place observation (the
+    place's context before the object arrived, without what is moved later)."""
+    t1 = time.perf_counter()
+    obj_side = max(p.pick.size) * params.object_margin
+    obj_core = at_height(pre, features_in(pre, dilate(p.pick_region.mask, params.region_margin_px)), p.pick.top)
+    pre_obs = Observation(p.index, "pre", pre, p.pick.centre, p.pick.top, biggest, obj_side, obj_core, None, None,
+                          p.pick.polygon)
+    support = p.place.top - p.thickness
+    side, ctx = _min_frame(pre, p.place.centre, obj_side, moved, params.place_min_features, world_side, support,
+                           params.frame_growth)
+    post_obs = Observation(p.index, "post", pre, p.place.centre, support, params.place_frame_factor * biggest, side,
+                           ctx, exclude=moved)
+    return LearnedOperation(p.index, p.pick, p.place, p.rotation, p.thickness, pre_obs, post_obs, p.change,
+                            p.pick_region, p.place_region, p.pairs, p.seconds + time.perf_counter() - t1)
+
+
+def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask:
+    """Learn every operation of ``demo`` from its images; see the module docstring."""
+    params = params or LearnParams()
+    t0 = time.perf_counter()
+    if demo.calibration.intrinsics is not None:
+        try:  # a calibration the camera's intrinsics cannot explain is the demonstration's fault: say whose
+            demo.calibration.camera_pose()
+        except CalibrationError as e:
+            where = demo.root / "demo.json" if demo.root is not None else "the demonstration"
+            raise CalibrationError(f"{where}: calibration: {e}") from None
+    canvas = table_canvas(demo.calibration, params.resolution, max_height=params.max_height)
+    # each operation's pre and post views; an operation whose pre-action image is the one
+    # after the previous operation shares that view
+    views: list[TopView] = []
+    pairs = []
+    last = None  # (snapshot, view) of the previous post-action image
+    warnings = []
+    for k, op in enumerate(demo.operations):
+        if last is not None and _same_frame(op.pre, last[0]):
+            pre = last[1]
+        else:
+            pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
+            views.append(pre)
+            if last is not None and detect_changes(last[1], pre, params.change).regions:
+                warnings.append(f"operation {k + 1}'s pre-action image differs from operation {k}'s post-action "
+                                "image: something moved between the two operations, or pre and post are swapped")
+        post = TopView.from_snapshot(op.post, demo.calibration, canvas)
+        views.append(post)
+        pairs.append((pre, post))
+        last = (op.post, post)
+    parts = [learn_operation(k + 1, pre, post, params) for k, (pre, post) in enumerate(pairs)]
+    if any(v.height is None for v in views) and all(v.camera is not None for v in views):
+        parts = heights_without_depth(parts, pairs, params)
+    biggest = max(max(p.pick.size) for p in parts)
+    world_side = max(canvas.xmax - canvas.xmin, canvas.ymax - canvas.ymin)
+    # Objects that the tutor moves later are not part of any place's context: at
+    # operation i each of them still lies in the pick region of its next operation j >= i.
+    later = np.zeros(parts[-1].pick_region.mask.shape, bool)
+    movers = []
+    for p in reversed(parts):
+        later = later | p.pick_region.mask
+        movers.append(later)
+    movers.reverse()
+    ops = [_with_observations(p, pre, dilate(moving, params.mover_margin_px), biggest, world_side, params)
+           for p, (pre, _), moving in zip(parts, pairs, movers)]
+    return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
+                       _layout(demo), tuple(warnings))
+
+
+def _same_frame(a, b) -> bool:
+    """Whether two snapshots are one camera frame: the same object, the same file, or equal images."""
+    if a is b:
+        return True
+    pa, pb = getattr(a, "rgb_path", None), getattr(b, "rgb_path", None)
+    if pa is not None and pa == pb:
+        return True
+    return bool(np.array_equal(a.rgb, b.rgb))
+
+
+def _layout(demo: Demonstration) -> FiducialLayout | None:
+    """The fiducial layout a demonstration names in its source, if any."""
+    data = demo.source.get("fiducials") if isinstance(demo.source, dict) else None
+    if data is None:
+        return None
+    try:
+        return FiducialLayout.from_dict(data)
+    except VslError:
+        return None

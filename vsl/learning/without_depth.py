@@ -1,0 +1,50 @@
+"""Learning's operations without depth: their thickness and tops from the colour images and the
+demonstration's order (:func:`vsl.perception.heights.resolve_heights`), their footprints the top
+faces', and the place's axis (known modulo its symmetry) the one nearest how the features turned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+from vsl.geometry import wrap_angle
+from vsl.perception.footprints import Footprint, face_footprint
+from vsl.perception.heights import OperationImages, resolve_heights, similarity_turn, top_face_mask
+from vsl.perception.view import TopView
+
+if TYPE_CHECKING:
+    from vsl.learning.task.task import LearnParams, OperationParts
+
+
+def axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
+    """``f`` turned to its axis (known modulo its shape's symmetry) nearest ``yaw``, the yaw the
+    object's features say; to ``yaw`` itself where no axis is within ``params.match_angle_deg``
+    of it: the outline is then not the top's own (a side seen with it makes a square a bar)."""
+    period = math.pi / 2 if f.size[0] < params.square_aspect * f.size[1] else math.pi  # a square's, or a bar's
+    axis = wrap_angle(f.yaw + period * round((yaw - f.yaw) / period))
+    close = abs(wrap_angle(axis - yaw)) <= math.radians(params.match_angle_deg)
+    return replace(f, yaw=axis if close else wrap_angle(yaw))
+
+
+def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView, TopView]],
+                          params: LearnParams) -> list[OperationParts]:
+    """Learning's operations (:class:`vsl.learning.task.OperationParts`) without depth: their thickness
+    and tops from :func:`resolve_heights`, their footprints those of the top faces, and the
+    place's axis (known modulo its symmetry) the closest to how the features turned."""
+    H = pairs[0][0].camera.height
+    images = [OperationImages(pre, post, p.pick_region.mask, p.place_region.mask, p.pairs)
+              for p, (pre, post) in zip(parts, pairs)]
+    out = []
+    for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.default_thickness, params.heights)):
+        pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
+        place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
+        if len(p.pairs[0]) >= params.min_turn_inliers:
+            place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
+        out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
+                           thickness=max(params.min_thickness, h.thickness)))
+    return out
+
+
+__all__ = ["axis_near", "heights_without_depth"]

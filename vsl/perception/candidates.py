@@ -1,0 +1,350 @@
+"""Where in a world an observation may be: the matchers behind :func:`vsl.perception.matching.find_best_match`.
+
+- :class:`SiftRansacMatcher` (the default, section 4.4.2): SIFT descriptors of the
+  observation are matched to the world's, and RANSAC fits the transform ``T_sift``
+  between their table positions. Repeated look-alike objects (three identical roofs)
+  give several *instances*: RANSAC is run again on what the previous instance did not
+  explain.
+- :class:`TemplateMatcher` (window search): the observation's image patch is slid
+  over the world at a set of rotations and scored by normalised cross-correlation,
+  for objects with too few features.
+
+Each proposes :class:`Candidate` transforms from the demonstration's table to the world's;
+all positions are table metres (see :mod:`vsl.perception.view`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from vsl.errors import VslError
+from vsl.perception.heights import at_height
+from vsl.perception.homography import apply, decompose
+from vsl.perception.view import Features, TopView
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One place in the world where an observation matches."""
+
+    transform: np.ndarray  # 3x3, demonstration table (x, y) -> world table (x, y)
+    inliers: int
+    score: float
+    method: str
+    pairs: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # matched (demo, world) positions
+    heights: np.ndarray = field(default_factory=lambda: np.zeros(0))  # heights of the matched world features (m), as the world's depth gave them
+    plane: float | None = None  # without depth: the height of the plane the world was matched in (m)
+
+    @property
+    def theta(self) -> float:
+        return decompose(self.transform).theta
+
+
+@dataclass(frozen=True, eq=False)
+class ObservationLike(Protocol):
+    """What matching needs of an observation (see :class:`vsl.learning.task.Observation`)."""
+
+    kind: str  # "pre": an object; "post": a place's context
+    view: TopView
+    anchor: np.ndarray
+    height: float
+    min_frame: float
+    core: Features
+    exclude: np.ndarray | None
+
+
+class Matcher(Protocol):
+    name: str
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int) -> list[Candidate]:
+        ...
+
+
+# ----------------------------------------------------------------------------------- SIFT
+
+def putative_matches(a: Features, b: Features, k: int = 4, max_distance: float = 320.0,
+                     spread: float = 1.3, always: float = 250.0) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (ia, ib) of descriptor matches from ``a`` to ``b``.
+
+    Lowe's ratio test would reject every match of an object that has an identical
+    twin in the world, so each feature of ``a`` keeps its ``k`` nearest neighbours in
+    ``b`` that are within ``spread`` times the nearest distance, or within ``always``
+    (SIFT descriptor distance), and within ``max_distance``.
+    """
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    k = min(k, len(b))
+    bf = cv2.BFMatcher(cv2.NORM_L2)
+    knn = bf.knnMatch(a.descriptors, b.descriptors, k=k)
+    ia, ib = [], []
+    for row in knn:
+        if not row:
+            continue
+        best = row[0].distance
+        if best > max_distance:
+            continue
+        for m in row:
+            if m.distance <= max(spread * best, always) and m.distance <= max_distance:
+                ia.append(m.queryIdx)
+                ib.append(m.trainIdx)
+    return np.asarray(ia, int), np.asarray(ib, int)
+
+
+def fit_similarity(src: np.ndarray, dst: np.ndarray, threshold: float, model: str = "similarity",
+                   ) -> tuple[np.ndarray | None, np.ndarray]:
+    """RANSAC fit of ``dst ~ T src`` (metres); returns (3x3 T or None, inlier mask)."""
+    if len(src) < 3:
+        return None, np.zeros(len(src), bool)
+    s, d = (src * 1000.0).astype(np.float32), (dst * 1000.0).astype(np.float32)
+    thr = threshold * 1000.0
+    if model == "homography" and len(src) >= 4:
+        h, inl = cv2.findHomography(s, d, cv2.RANSAC, thr, maxIters=2000, confidence=0.995)
+        if h is None:
+            return None, np.zeros(len(src), bool)
+        t = h
+    else:
+        a, inl = cv2.estimateAffinePartial2D(s, d, method=cv2.RANSAC, ransacReprojThreshold=thr,
+                                             maxIters=2000, confidence=0.995, refineIters=10)
+        if a is None:
+            return None, np.zeros(len(src), bool)
+        t = np.vstack([a, [0, 0, 1]])
+    scale = np.diag([1e-3, 1e-3, 1.0])
+    t = scale @ t @ np.linalg.inv(scale)
+    return t, inl.ravel().astype(bool)
+
+
+def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray, dst_angle: np.ndarray,
+                        threshold: float, angle_threshold: float) -> tuple[np.ndarray | None, np.ndarray]:
+    """Rigid transform ``dst ~ R src + t`` with the most consistent matches.
+
+    A SIFT keypoint carries an orientation, so a single match proposes a whole rigid
+    transform of the table plane (rotation from the two orientations, translation from
+    the two positions; both views are in metres, so the scale is 1). Every match is
+    tried as a hypothesis (an exhaustive RANSAC over one-point samples) and scored by
+    the matches that agree in position (``threshold``, m) and orientation
+    (``angle_threshold``, rad); the best one is refined by least squares on its inliers (the
+    matches that agree with it in position, and within twice that in orientation), then on the
+    densest group of them (a repeated texture also agrees a period off).
+    Returns (3x3 transform or None, inlier mask).
+    """
+    n = len(src)
+    if n == 0:
+        return None, np.zeros(0, bool)
+    theta = np.angle(np.exp(1j * (dst_angle - src_angle)))  # (n,) hypothesis rotations
+    c, s = np.cos(theta), np.sin(theta)
+    tx = dst[:, 0] - (c * src[:, 0] - s * src[:, 1])
+    ty = dst[:, 1] - (s * src[:, 0] + c * src[:, 1])
+    # predicted positions of every match under every hypothesis: (hyp, match)
+    px = c[:, None] * src[None, :, 0] - s[:, None] * src[None, :, 1] + tx[:, None]
+    py = s[:, None] * src[None, :, 0] + c[:, None] * src[None, :, 1] + ty[:, None]
+    err = np.hypot(px - dst[None, :, 0], py - dst[None, :, 1])
+    dang = np.abs(np.angle(np.exp(1j * (theta[None, :] - theta[:, None]))))
+    agree = (err < threshold) & (dang < angle_threshold)
+    counts = agree.sum(1)
+    best = int(np.argmax(counts))
+    inl = agree[best]
+    t = _rigid_fit(src[inl], dst[inl])
+    # one more pass with the refined transform, whose turn the positions now give: a single
+    # keypoint's orientation (noisy by 20 degrees at a corner) need agree only loosely with it
+    pred = apply(t, src)
+    inl = (np.linalg.norm(pred - dst, axis=1) < threshold) & \
+        (np.abs(np.angle(np.exp(1j * (theta - math.atan2(t[1, 0], t[0, 0]))))) < 2 * angle_threshold)
+    if inl.sum() >= 2:
+        t = _rigid_fit(src[inl], dst[inl])
+    # a repeated texture (stripes, checks) also agrees a period off, and a fit on both groups lies
+    # between them: fit the densest group of residuals (within half the threshold of one another)
+    idx = np.flatnonzero(inl)
+    for _ in range(2):
+        if len(idx) < 3:
+            break
+        r = apply(t, src[idx]) - dst[idx]
+        close = np.linalg.norm(r[:, None] - r[None], axis=2) < threshold / 2
+        group = close[int(np.argmax(close.sum(1)))]
+        if group.sum() < 2 or group.all():
+            break
+        t = _rigid_fit(src[idx[group]], dst[idx[group]])
+    return t, inl
+
+
+def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Least-squares rotation and translation (no scale) taking ``src`` to ``dst`` (Kabsch in 2-D)."""
+    if len(src) == 1:
+        return np.array([[1.0, 0, dst[0, 0] - src[0, 0]], [0, 1.0, dst[0, 1] - src[0, 1]], [0, 0, 1.0]])
+    ms, md = src.mean(0), dst.mean(0)
+    a, b = src - ms, dst - md
+    h = a.T @ b
+    ang = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    c, s = math.cos(ang), math.sin(ang)
+    r = np.array([[c, -s], [s, c]])
+    t = md - r @ ms
+    return np.array([[c, -s, t[0]], [s, c, t[1]], [0, 0, 1.0]])
+
+
+def world_features(world: TopView, height: float) -> tuple[Features, float | None]:
+    """The world's features where they truly are, and the plane they were put in.
+
+    With depth each feature's own height places it (:class:`~vsl.perception.view.SiftExtractor`).
+    Without depth every feature was seen where its ray meets the table; the surface looked
+    for is taken to lie where it lay in the demonstration, in the plane z = ``height``, and
+    the features are moved to where that plane puts them (the plane's homography is a
+    scaling about the nadir, :meth:`TopView.true_xy`)."""
+    wf = world.features()
+    if world.height is not None or world.camera is None or not height > 0 or not len(wf):
+        return wf, None
+    return at_height(world, wf, height), float(height)
+
+
+@dataclass
+class SiftRansacMatcher:
+    """SIFT + RANSAC (section 4.4.2), several instances for look-alike objects.
+
+    Positions are table metres on both sides, so the transform is rigid; each match's
+    keypoint orientations make one-point hypotheses possible (:func:`one_point_consensus`).
+    With ``model="homography"`` the paper's 8-dof ``T_sift`` is then fitted by RANSAC on
+    the consensus set and decomposed as in eqs. 4.1–4.5.
+    """
+
+    name: str = "sift"
+    threshold: float = 0.004  # position agreement, metres
+    angle_threshold: float = math.radians(15.0)  # keypoint orientation agreement
+    min_inliers: int = 6
+    model: str = "rigid"  # or "homography"
+    neighbours: int = 4  # each observation feature keeps this many nearest world features ...
+    max_distance: float = 320.0  # ... within this descriptor distance
+    spread: float = 1.3  # ... and this many times the nearest one's
+    neighbourhood: float = 0.45  # an instance explains the world features within this share of the frame ...
+    min_neighbourhood: float = 0.015  # ... but at least this far (m)
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+        core = observation.core
+        plane_at = getattr(observation, "world_plane", None)
+        wf, plane = world_features(world, observation.height if plane_at is None else plane_at)
+        ia, ib = putative_matches(core, wf, self.neighbours, self.max_distance, self.spread)
+        out: list[Candidate] = []
+        alive = np.ones(len(ia), bool)
+        radius = max(self.neighbourhood * observation.min_frame, self.min_neighbourhood)  # one instance's own
+        while len(out) < max_candidates and alive.sum() >= self.min_inliers:
+            idx = np.flatnonzero(alive)
+            src, dst = core.xy[ia[idx]], wf.xy[ib[idx]]
+            t, inl = one_point_consensus(src, core.angle[ia[idx]], dst, wf.angle[ib[idx]],
+                                         self.threshold, self.angle_threshold)
+            n_unique = 0 if t is None else len(np.unique(ia[idx[inl]]))
+            if t is None or n_unique < self.min_inliers:
+                break
+            if self.model == "homography" and inl.sum() >= 8:
+                h, _ = fit_similarity(src[inl], dst[inl], self.threshold, "homography")
+                if h is not None:
+                    t = h
+            out.append(Candidate(t, n_unique, float(n_unique), self.name, (src[inl], dst[inl]),
+                                 wf.height[ib[idx[inl]]], plane))
+            # remove everything this instance explains; matches here that turn the observation
+            # otherwise stay, as another reading of this place (a striped top also matches itself
+            # half a turn round, and may have more such matches than right ones)
+            centre = apply(t, observation.anchor)
+            near = np.linalg.norm(wf.xy[ib] - centre, axis=1) < radius
+            turn = np.angle(np.exp(1j * (wf.angle[ib] - core.angle[ia] - math.atan2(t[1, 0], t[0, 0]))))
+            alive &= ~(near & (np.abs(turn) < self.angle_threshold))
+            alive[idx[inl]] = False
+        out.sort(key=lambda c: -c.score)
+        return out
+
+
+# ------------------------------------------------------------------------------ template
+
+@dataclass
+class TemplateMatcher:
+    """Window search: rotated templates of the observation scored by normalised cross-correlation.
+
+    Both are searched in the views seen straight from above (:meth:`TopView.ortho`), so that an
+    object on a tall stack is its own size and where it truly is."""
+
+    name: str = "template"
+    angle_step_deg: float = 10.0
+    min_score: float = 0.6
+    downsample: int = 2
+    min_template_pixels: int = 20  # a rotated template must keep this many pixels
+    suppression: float = 0.5  # around a peak, this share of the template's side is no other peak
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+        demo = observation.view
+        half = observation.min_frame / 2
+        patch, pmask = _patch(demo, observation.anchor, half, observation.exclude)
+        if patch is None:
+            return []
+        f = self.downsample
+        wimg = cv2.resize(world.ortho("gray"), None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        tpl0 = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        msk0 = cv2.resize(pmask.astype(np.uint8) * 255, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
+        res = demo.canvas.resolution * f
+        found: list[tuple[float, float, float, float]] = []  # score, col, row, theta
+        for ang in np.arange(-180.0, 180.0, self.angle_step_deg):
+            rot = cv2.getRotationMatrix2D(((tpl0.shape[1] - 1) / 2, (tpl0.shape[0] - 1) / 2), ang, 1.0)
+            tpl = cv2.warpAffine(tpl0, rot, tpl0.shape[::-1], flags=cv2.INTER_LINEAR)
+            msk = cv2.warpAffine(msk0, rot, msk0.shape[::-1], flags=cv2.INTER_NEAREST)
+            if msk.sum() < 255 * self.min_template_pixels or tpl.shape[0] >= wimg.shape[0] or tpl.shape[1] >= wimg.shape[1]:
+                continue
+            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCOEFF_NORMED, mask=msk)
+            r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
+            for _ in range(max_candidates):
+                _, mx, _, loc = cv2.minMaxLoc(r)
+                if mx < self.min_score:
+                    break
+                found.append((float(mx), loc[0] + (tpl.shape[1] - 1) / 2, loc[1] + (tpl.shape[0] - 1) / 2,
+                              math.radians(ang)))
+                rad = max(2, int(self.suppression * min(tpl.shape)))
+                cv2.circle(r, loc, rad, 0.0, -1)
+        found.sort(key=lambda x: -x[0])
+        out: list[Candidate] = []
+        for score, col, row, ang in found:
+            # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
+            theta = ang
+            centre = world.to_table(np.array([col * f, row * f]))
+            if any(np.linalg.norm(apply(c.transform, observation.anchor) - centre) < half for c in out):
+                continue
+            c, s = math.cos(theta), math.sin(theta)
+            a = observation.anchor
+            t = np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
+                          [0, 0, 1.0]])
+            out.append(Candidate(t, 0, score, self.name))
+            if len(out) >= max_candidates:
+                break
+        del res
+        return out
+
+
+def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
+           ) -> tuple[np.ndarray | None, np.ndarray]:
+    c0, r0 = view.to_pixels(centre - np.array([half, -half]))
+    c1, r1 = view.to_pixels(centre + np.array([half, -half]))
+    c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
+    c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
+    if c1 - c0 < 4 or r1 - r0 < 4:
+        return None, np.zeros((0, 0), bool)
+    m, size = np.array([[1.0, 0, c0], [0, 1.0, r0], [0, 0, 1.0]]), (c1 - c0, r1 - r0)
+    where = view.window_map(m, size)  # seen straight from above
+    patch = view.sample(view.gray, m, size, 0, where)
+    mask = view.sample(view.valid, m, size, 0, where)
+    if exclude is not None:
+        mask &= ~view.sample(exclude, m, size, 0, where)
+    return patch, mask
+
+
+# ------------------------------------------------------------------------------ registry
+
+MATCHERS: dict[str, type] = {"sift": SiftRansacMatcher, "template": TemplateMatcher}
+
+
+def get_matcher(name: str) -> Matcher:
+    try:
+        return MATCHERS[name]()
+    except KeyError:
+        raise VslError(f"unknown matcher {name!r} (known: {', '.join(sorted(MATCHERS))}, auto)") from None
+
+
+__all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "TemplateMatcher",
+           "fit_similarity", "get_matcher", "one_point_consensus", "putative_matches"]

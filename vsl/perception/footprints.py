@@ -1,0 +1,141 @@
+"""What shows of an object in a rectified view: its top face, its footprint (centre, long-axis
+angle, size, height), and the features inside a mask."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from vsl.perception.view import Features, TopView
+
+MIN_HEIGHT_PIXELS = 10  # a region with fewer pixels of known height has no top face to speak of
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The perceived top face of an object: centre, long-axis angle, size, height of its top."""
+
+    centre: np.ndarray  # true (x, y), metres
+    yaw: float  # long-axis angle, radians in (-pi/2, pi/2]
+    size: tuple[float, float]  # length (long side), width (m)
+    top: float  # height of the top face above the table (m)
+    polygon: np.ndarray  # (4, 2) corners, true table metres
+
+    def to_dict(self) -> dict:
+        return {"x": float(self.centre[0]), "y": float(self.centre[1]), "theta_deg": math.degrees(self.yaw),
+                "length": self.size[0], "width": self.size[1], "top": self.top}
+
+
+def _rect_yaw(rect) -> tuple[float, tuple[float, float]]:
+    (_, _), (w, h), ang = rect
+    if w >= h:
+        yaw, size = math.radians(ang), (w, h)
+    else:
+        yaw, size = math.radians(ang + 90.0), (h, w)
+    yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2  # long axis, modulo 180 degrees
+    return yaw, size
+
+
+def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice]:
+    """The rows and columns of ``mask``'s bounding box grown by ``pad`` (all of it if empty): work
+    on a region of the canvas costs what the region holds, not what the canvas does."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    if w == 0 or h == 0:
+        return slice(0, mask.shape[0]), slice(0, mask.shape[1])
+    return (slice(max(0, y - pad), min(mask.shape[0], y + h + pad)),
+            slice(max(0, x - pad), min(mask.shape[1], x + w + pad)))
+
+
+def top_face(view: TopView, region_mask: np.ndarray, band: float, top_percentile: float = 97.0,
+             ) -> tuple[np.ndarray, float]:
+    """The part of a region that is the top face of what stands there (within ``band`` of its
+    highest point, the ``top_percentile`` of its heights, which a few stray pixels do not
+    move), and its height."""
+    if view.height is None:
+        return region_mask, 0.0
+    box = _box(region_mask, 2)
+    region, height = region_mask[box], view.height[box]
+    h = height[region]
+    h = h[np.isfinite(h)]
+    if len(h) < MIN_HEIGHT_PIXELS:
+        return region_mask, 0.0
+    top = float(np.percentile(h, top_percentile))
+    with np.errstate(invalid="ignore"):
+        face = region & (height >= top - band)
+    face8 = cv2.morphologyEx(face.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(face8, connectivity=8)
+    if n <= 1:
+        return region_mask, top
+    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    out = np.zeros_like(region_mask, dtype=bool)
+    out[box] = labels == biggest
+    face_h = height[labels == biggest]
+    return out, float(np.median(face_h[np.isfinite(face_h)]))
+
+
+def footprint(view: TopView, region_mask: np.ndarray, band: float, top_percentile: float = 97.0) -> Footprint:
+    """The footprint of the top face of what stands in ``region_mask``: its smallest rectangle."""
+    face, top = top_face(view, region_mask, band, top_percentile)
+    return face_footprint(view, face, top)
+
+
+def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
+    """The footprint of a top face (a canvas mask) seen at height ``top``: its smallest rectangle."""
+    rows, cols = _box(face, 1)
+    contours, _ = cv2.findContours(face[rows, cols].astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE,
+                                   offset=(cols.start, rows.start))
+    pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
+    # pixel edges, not centres: the contour runs through boundary pixel centres
+    true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
+    rect = cv2.minAreaRect((true * 1000.0).astype(np.float32))
+    yaw, (length, width) = _rect_yaw(rect)
+    res_mm = view.canvas.resolution * 1000.0
+    corners = cv2.boxPoints(rect) / 1000.0
+    centre = np.array(rect[0], float) / 1000.0
+    return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
+
+
+def dilate(mask: np.ndarray, px: int) -> np.ndarray:
+    """``mask`` grown by ``px`` pixels."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * px + 1, 2 * px + 1))
+    box = _box(mask, px + 1)
+    out = np.zeros(mask.shape, bool)
+    out[box] = cv2.dilate(mask[box].astype(np.uint8), k) > 0
+    return out
+
+
+def features_in(view: TopView, mask: np.ndarray) -> Features:
+    """The view's features seen inside the canvas ``mask``."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    if w == 0 or h == 0:
+        return Features.concatenate([])
+    f = view.features_in_pixels(x, y, x + w, y + h)
+    return f.subset(features_mask(view, f, mask)) if len(f) else f
+
+
+def features_mask(view: TopView, feats: Features, mask: np.ndarray) -> np.ndarray:
+    """Which features are seen inside the canvas ``mask``."""
+    pix = np.round(view.to_pixels(view.plane_xy(feats.xy, feats.height))).astype(int)
+    h, w = mask.shape
+    ok = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
+    out = np.zeros(len(feats), bool)
+    out[ok] = mask[pix[ok, 1], pix[ok, 0]]
+    return out
+
+
+def inside_grown(polygon: np.ndarray, xy: np.ndarray, margin: float) -> np.ndarray:
+    """Which points lie inside a convex-ish polygon grown by ``margin`` (vectorised)."""
+    hull = cv2.convexHull(polygon.astype(np.float32)).reshape(-1, 2)
+    centre = hull.mean(0)
+    grown = hull + margin * (hull - centre) / (np.linalg.norm(hull - centre, axis=1, keepdims=True) + 1e-9)
+    out = np.ones(len(xy), bool)
+    for a, b in zip(grown, np.roll(grown, -1, axis=0)):
+        e = b - a
+        out &= (e[0] * (xy[:, 1] - a[1]) - e[1] * (xy[:, 0] - a[0])) >= 0
+    return out
+
+
+__all__ = ["Footprint", "dilate", "face_footprint", "features_in", "features_mask", "footprint", "inside_grown", "top_face"]

@@ -1,0 +1,400 @@
+"""Finding a learned observation in a world view: ``findBestMatch`` of Algorithm 4.7.
+
+The matchers of :mod:`vsl.perception.candidates` (SIFT + RANSAC, or window search) propose candidates;
+each must then look like the observation in the smallest frame (:func:`appearance`:
+grey-level correlation and colour at the height of the matched surface).
+
+:func:`find_best_match` takes the candidates of the smallest feasible frame and, with
+the *adaptive frame* of the roof-placement experiment, grows the frame (1.5x a step,
+up to the whole world) and compares the observation's wider context with the world's
+around each candidate until a single candidate is left. The rotation angle of the
+winner comes from the decomposition of eqs. 4.1–4.5 (:mod:`vsl.perception.homography`).
+All positions are table metres (see :mod:`vsl.perception.view`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable, Iterator, Sequence
+
+import cv2
+import numpy as np
+
+from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
+from vsl.errors import VslError
+from vsl.perception.footprints import features_mask
+from vsl.perception.heights import at_height
+from vsl.perception.homography import apply
+from vsl.tolerances import DEFAULT, Tolerances
+from vsl.perception.view import TopView
+
+
+class NotFoundError(VslError):
+    """An observation has no match in the world; ``observation`` is the one not found (if any),
+    for a picture of why."""
+
+    def __init__(self, message: str, observation: "ObservationLike | None" = None):
+        super().__init__(message)
+        self.observation = observation
+
+
+@dataclass(frozen=True, eq=False)
+class Match:
+    """The best match of an observation: where its anchor is in the world and by how much it turned."""
+
+    candidate: Candidate
+    point: np.ndarray  # world (x, y) of the observation's anchor
+    theta: float  # rotation of the world relative to the observation (radians)
+    frame: float  # the frame side (m) at which the match was decided
+    candidates: tuple[Candidate, ...] = ()
+    frame_scores: tuple[tuple[float, tuple[float, ...]], ...] = ()  # per frame size: candidate scores
+
+    @property
+    def inliers(self) -> int:
+        return self.candidate.inliers
+
+
+# ------------------------------------------------------------------------- context score
+
+def candidate_height(world: TopView, candidate: Candidate, anchor: np.ndarray,
+                     params: "MatchParams | None" = None) -> float:
+    """Height of the matched surface in the world: where its matched features lie, else at the anchor;
+    without depth, the plane it was matched in."""
+    if world.height is None:
+        return candidate.plane if candidate.plane is not None else 0.0
+    if len(candidate.pairs[1]):
+        p = params or MatchParams()
+        heights = candidate.heights if len(candidate.heights) == len(candidate.pairs[1]) else \
+            world.heights_at(candidate.pairs[1], iterations=3)
+        return surface_level(heights, p.surface_gap, p.surface_share)
+    return world.height_at(apply(candidate.transform, anchor))
+
+
+def surface_level(heights: np.ndarray, gap: float = 0.004, share: float = 0.25) -> float:
+    """The height of the surface that matched features lie on.
+
+    Features at an object's edge often see the lower surface around it; the object's top
+    is the highest group of feature heights (groups split where heights jump by more than
+    ``gap``) that holds at least two features and ``share`` of them.
+    """
+    h = np.sort(np.asarray(heights, float))
+    if len(h) == 0:
+        return 0.0
+    groups = np.split(h, np.flatnonzero(np.diff(h) > gap) + 1)
+    need = max(2, int(np.ceil(share * len(h))))
+    for g in reversed(groups):
+        if len(g) >= min(need, len(h)):
+            return float(np.median(g))
+    return float(np.median(h))
+
+
+def _seen_at(view: TopView, height: float) -> np.ndarray:
+    """3x3 map true table (x, y) at ``height`` -> where the view sees it on the table plane."""
+    if view.camera is None or height == 0.0:
+        return np.eye(3)
+    n, hc = view.camera.nadir, view.camera.height
+    k = hc / (hc - min(height, 0.9 * hc))
+    return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
+
+
+def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int, cell_share: float) -> float:
+    """How differently coloured two aligned patches are: the distance of their mean (a*, b*)
+    colours, cell by cell on a coarse grid, the median over the cells. A two-coloured tile and
+    another in two other colours can have the same mean colour; they differ cell by cell."""
+    n = valid.shape[0]
+    edges = np.linspace(0, n, cells + 1).astype(int)
+    diffs = []
+    for i in range(cells):
+        for j in range(cells):
+            m = valid[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
+            if m.sum() < max(4, cell_share * m.size):
+                continue
+            d = dlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
+            w = wlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
+            diffs.append(float(np.linalg.norm(d - w)))
+    if not diffs:
+        d = dlab[valid][:, 1:].astype(np.float32).mean(0)
+        w = wlab[valid][:, 1:].astype(np.float32).mean(0)
+        return float(np.linalg.norm(d - w))
+    return float(np.median(diffs))
+
+
+def frame_centre(observation: ObservationLike) -> np.ndarray:
+    """Where the adaptive frame grows around: an object's own centre, or for a place the
+    middle of its context (the reference the object is put against), so that a bigger frame
+    takes in what lies on and around the reference before unrelated things farther off."""
+    if getattr(observation, "kind", "pre") == "pre" or not len(observation.core):
+        return observation.anchor
+    return np.median(observation.core.xy, axis=0)
+
+
+def context_score(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
+                  centre: np.ndarray | None = None, params: "MatchParams | None" = None,
+                  tol: Tolerances = DEFAULT) -> float:
+    """Normalised cross-correlation of the observation's frame of side ``side`` with the world
+    seen through ``candidate`` (the world warped into the demonstration's frame).
+
+    Both images are compared at the height of the observed surface (the object's top, or
+    the support at the place), so that parallax does not shift one against the other.
+    """
+    return appearance(observation, world, candidate, side, centre, params, tol)[0]
+
+
+def _window(view: TopView, height: float, t: np.ndarray, n: int) -> tuple[Callable[..., np.ndarray], bool]:
+    """How a view shows the n x n frame whose pixel (col, row) is the true table point
+    ``t @ (col, row, 1)``: with depth every pixel in the plane of its own height (what is truly
+    there, :meth:`TopView.window_map`); without, through the plane z = ``height`` (the height the
+    surface is believed to have). Returns the sampler of canvas images and whether it saw depth."""
+    m = view.canvas.affine() @ t
+    where = view.window_map(m, (n, n))
+    if where is None:
+        m = view.canvas.affine() @ _seen_at(view, height) @ t
+    return (lambda image, fill=0: view.sample(image, m, (n, n), fill, where)), where is not None
+
+
+def appearance(observation: ObservationLike, world: TopView, candidate: Candidate, side: float,
+               centre: np.ndarray | None = None, params: "MatchParams | None" = None,
+               tol: Tolerances = DEFAULT) -> tuple[float, float]:
+    """(grey-level NCC, mean chroma difference) of the frame of ``side`` against the world through
+    ``candidate``; the chroma difference is the distance of the mean (a*, b*) colours in CIELAB,
+    which a change in light intensity leaves nearly alone.
+
+    Both are compared where things truly are (:func:`_window`), so that a top 20 cm above the
+    table, seen larger and shifted, lines up with the same top seen lower, and what lies around
+    it at other heights lines up too."""
+    p = params or MatchParams()
+    demo = observation.view
+    half = side / 2
+    res = demo.canvas.resolution
+    n = max(8, int(round(side / res)))
+    a = observation.anchor if centre is None else centre
+    world_height = candidate_height(world, candidate, observation.anchor, p)
+    # frame pixel (i, j) -> demo table -> world table -> world canvas pixel
+    frame_to_demo = np.array([[res, 0, a[0] - half + res / 2], [0, -res, a[1] + half - res / 2], [0, 0, 1.0]])
+    # the level of the matched surface (the object's top, or the reference's)
+    demo_height = observation.height
+    if getattr(observation, "kind", "pre") != "pre" and len(observation.core):
+        demo_height = surface_level(observation.core.height, p.surface_gap, p.surface_share)
+    dsee, ddepth = _window(demo, demo_height, frame_to_demo, n)
+    wsee, wdepth = _window(world, world_height, candidate.transform @ frame_to_demo, n)
+    dpatch, wpatch = dsee(demo.gray), wsee(world.gray)
+    valid = dsee(demo.valid) & wsee(world.valid)
+    if observation.exclude is not None:
+        valid &= ~dsee(observation.exclude)
+    face = getattr(observation, "face", None)
+    if observation.kind == "pre" and not ddepth and face is not None:
+        # without depth an object is compared on its top face: what lay around it may be elsewhere now
+        corners = (np.linalg.inv(frame_to_demo) @ np.column_stack([face, np.ones(len(face))]).T)[:2].T
+        inside = np.zeros((n, n), np.uint8)
+        cv2.fillPoly(inside, [np.round(corners).astype(np.int32)], 1)
+        valid &= inside > 0
+    if observation.kind == "pre" and wdepth and side <= p.top_frame_ratio * observation.min_frame:
+        # an object is compared where its top is seen, not where something else lies on it
+        visible = np.abs(wsee(world.height, -1.0) - world_height) < tol.same_height
+        # enough of its top must show of what showed in the demonstration (over a third of it),
+        # whatever share of the square frame a long thin object covers; and it is its top that is
+        # compared, not what lies around it at the height of a wrong match (the table)
+        if ddepth:
+            valid &= np.abs(dsee(demo.height, -1.0) - demo_height) < tol.same_height
+        own = valid.sum()
+        if (visible & valid).sum() < p.visible_share * max(own, 1) or (visible & valid).sum() < p.min_pixels:
+            return 0.0, 0.0
+        valid &= visible
+    if valid.sum() < p.min_pixels:
+        return 0.0, 0.0
+    x = dpatch[valid].astype(np.float32)
+    y = wpatch[valid].astype(np.float32)
+    drgb, wrgb = dsee(demo.rgb), wsee(world.rgb)
+    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
+                                p.colour_cells, p.cell_share)
+    x -= x.mean()
+    y -= y.mean()
+    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
+    if den < 1e-6:
+        return (1.0 if float(np.abs(x - y).mean()) < p.flat_difference else 0.0), chroma
+    return float((x * y).sum() / den), chroma
+
+
+@dataclass(frozen=True)
+class MatchParams:
+    matcher: str = "auto"  # "sift", "template" or "auto" (template when the observation has few features)
+    adaptive: bool = True
+    growth: float = 1.5
+    keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
+    lookalike_ratio: float = 0.3  # candidates with fewer features than this share of the best are not look-alikes
+    min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
+    max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
+    use_colour: bool = True
+    grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
+    place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
+    min_features: int = 8  # an observation with fewer features is searched by window ("auto")
+    few_inliers: int = 3  # where SIFT's usual consensus finds nothing, a consensus this small will do
+    max_candidates: int = 6
+    object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
+    avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)
+    surface_gap: float = 0.004  # feature heights split into surfaces where they jump by more than this (m)
+    surface_share: float = 0.25  # the top surface holds at least this share of the features
+    top_frame_ratio: float = 1.2  # in frames up to this many times the smallest, an object is compared where its top shows
+    visible_share: float = 0.35  # ... and enough of it must show: this share of what showed in the demonstration
+    min_pixels: int = 16  # a comparison needs at least this many pixels
+    flat_difference: float = 8.0  # two textureless patches this close in mean grey level look alike
+    colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
+    cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
+    occupied_margin_px: int = 4  # a place that may hold its object already is compared this far around it
+
+
+def _whole_frame(observation: ObservationLike) -> ObservationLike:
+    """The observation with the features of its whole captured frame, not its smallest one."""
+    view, half = observation.view, observation.frame / 2
+    feats = at_height(view, view.features(), observation.height).within(observation.anchor, half)
+    if observation.exclude is not None and len(feats):
+        feats = feats.subset(~features_mask(view, feats, observation.exclude))
+    return replace(observation, core=feats) if len(feats) > len(observation.core) else observation
+
+
+def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
+            few: bool) -> Iterator[tuple[str, list[Candidate]]]:
+    """The chosen matcher's candidates, and only where it finds none, further searches in turn:
+    with ``few`` a smaller SIFT consensus (a small top of fine texture keeps few features at the
+    canvas' resolution), with ``fallback`` a place's whole frame and window search. Each stage's
+    candidates are verified by appearance before the next is tried."""
+    name = params.matcher
+    if name == "auto":
+        name = "sift" if len(observation.core) >= params.min_features else "template"
+    cands = get_matcher(name).candidates(observation, world, params.max_candidates)
+    yield name, cands
+    if cands or name != "sift":
+        return
+    if few and params.few_inliers < SiftRansacMatcher.min_inliers:
+        yield name, SiftRansacMatcher(min_inliers=params.few_inliers).candidates(observation, world,
+                                                                                 params.max_candidates)
+    if fallback and observation.kind == "post":
+        # a place's smallest frame may hold too little that the world still shows alike: the whole frame
+        yield name, get_matcher(name).candidates(_whole_frame(observation), world, params.max_candidates)
+    if fallback and params.matcher == "auto":
+        yield "template", get_matcher("template").candidates(observation, world, params.max_candidates)
+
+
+def _verified(world: TopView, observation: ObservationLike, params: MatchParams, tol: Tolerances,
+              fallback: bool, few: bool) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
+    """The first stage of :func:`_stages` with a candidate that looks right: its matcher's name,
+    its candidates and their looks (:func:`_looks`); else the first matcher's name and every
+    stage's candidates and looks, none of them right."""
+    first, tried, looked = None, [], []
+    for name, cands in _stages(world, observation, params, fallback, few):
+        first = first or name
+        looks = _looks(world, observation, cands, params, tol)
+        if any(ok for *_, ok in looks):
+            return name, cands, looks
+        tried += cands
+        looked += looks
+    return first, tried, looked
+
+
+def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate], params: MatchParams,
+           tol: Tolerances = DEFAULT) -> list[tuple[Candidate, float, float, bool]]:
+    """Each candidate with its appearance (correlation, colour difference) in the smallest frame and
+    whether it passes: it must look like the observation, not merely share a few features, and an
+    object must also keep its colour (a place's context is its reference plus whatever lies around)."""
+    colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
+    out = []
+    for c in cands:
+        ncc, chroma = appearance(observation, world, c, observation.min_frame, params=params, tol=tol)
+        out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
+    return out
+
+
+def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
+             tol: Tolerances = DEFAULT, few: bool = False) -> list[Candidate]:
+    """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
+    for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
+    finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
+    not for deciding whether two things look alike."""
+    params = params or MatchParams()
+    _, _, looks = _verified(world, observation, params, tol, fallback=False, few=few)
+    return [c for c, _, _, ok in looks if ok]
+
+
+def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
+               params: MatchParams, tol: Tolerances) -> bool:
+    """Whether candidate ``c`` is one of the things the robot put in place at ``pts`` (x, y, top
+    height or NaN)."""
+    near = np.linalg.norm(pts[:, :2] - apply(c.transform, observation.anchor), axis=1) < params.avoid_radius
+    if not near.any():
+        return False
+    tops = pts[near, 2]
+    if np.isnan(tops).any():
+        return True
+    level = candidate_height(world, c, observation.anchor, params)
+    if world.height is None:
+        # without depth its height is the plane it was matched in, the learned top's, which may be
+        # wrong by the thing's thickness (a side face seen wrong makes it flat): only a match above
+        # the top put there is another thing (one on it)
+        return bool(np.any(level < tops + tol.same_height))
+    return bool(np.any(np.abs(tops - level) < tol.same_height))
+
+
+def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
+                    what: str = "observation", avoid: Sequence[np.ndarray] = (),
+                    tol: Tolerances = DEFAULT) -> Match:
+    """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
+
+    Without the adaptive frame the candidate with the most support in the smallest
+    frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
+    ``what`` when nothing matches. Candidates whose anchor lies within ``params.avoid_radius`` of
+    a point in ``avoid`` (objects the robot has put in place itself, as (x, y) or (x, y,
+    top height); with a height only at that height) are not considered.
+    """
+    params = params or MatchParams()
+    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True)
+    if not cands:
+        raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
+    side = observation.min_frame
+    history: list[tuple[float, tuple[float, ...]]] = []
+    verified = [c for c, _, _, ok in looks if ok]
+    if not verified:
+        _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
+        raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
+                            f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})", observation)
+    if avoid:
+        # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
+        pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
+        free = [c for c in verified if not _put_there(world, observation, c, pts, params, tol)]
+        if not free:
+            raise NotFoundError(f"{what}: every match in the world is something already put in place "
+                                f"({len(verified)} found)", observation)
+        verified = free
+    cands = verified
+    top = max(c.score for c in cands)
+    alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
+    if params.adaptive and len(alive) > 1:
+        # grow the frame; a candidate falls out once it trails the best by ``keep_margin``. If
+        # several are left at the size of the world, the frame that told them apart best decides.
+        world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
+        if not params.grow_to_world:
+            # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
+            # of unrelated things, which a new world does not repeat
+            captured = getattr(observation, "frame", world_side)
+            growth = params.object_frame_growth if getattr(observation, "kind", "pre") == "pre" \
+                else params.place_frame_growth
+            world_side = min(world_side, captured * growth)
+            world_side = max(world_side, side)
+        best_split: tuple[float, Candidate] | None = None
+        centre = frame_centre(observation)
+        while True:
+            scores = [context_score(observation, world, c, side, centre, params, tol) for c in alive]
+            history.append((side, tuple(scores)))
+            order = np.argsort(scores)[::-1]
+            split = scores[order[0]] - scores[order[1]]
+            if best_split is None or split > best_split[0]:
+                best_split = (split, alive[order[0]])
+            keep = [i for i, sc in enumerate(scores) if sc >= scores[order[0]] - params.keep_margin]
+            alive = [alive[i] for i in keep]
+            if len(alive) == 1 or side >= world_side:
+                break
+            side = min(side * params.growth, world_side)
+        winner = alive[0] if len(alive) == 1 else best_split[1]
+    else:
+        winner = alive[0]
+    point = apply(winner.transform, observation.anchor)
+    return Match(winner, point, winner.theta, side, tuple(cands), tuple(history))
