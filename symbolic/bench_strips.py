@@ -1,6 +1,6 @@
 """A benchmark of ``vsl plan``'s library path on STRIPS problems of the planning competitions.
 
-``python -m symbolic.bench_strips [FOLDER]`` (default ``tests/data/ipc``) plans every problem of
+``vsl bench strips [--folder FOLDER]`` (default ``tests/data/ipc``) plans every problem of
 every domain folder in FOLDER with :func:`symbolic.planning.plan` (what ``vsl plan DOMAIN PROBLEM``
 calls) and prints the table domains x problems: solved or not, plan length, the wall time of the
 whole call (reading the files, planning, validating), and each validation on its own, done again
@@ -17,9 +17,7 @@ this project does not read is listed as refused, with the one-line reason.
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +25,6 @@ from pathlib import Path
 from symbolic.model import PddlError
 from symbolic.pddl import read_model
 from symbolic.planning import PlanResult, Verdicts, plan, validate
-from vsl.errors import VslError
 
 Say = Callable[[str], None]
 DEFAULT_FOLDER = Path(__file__).resolve().parents[1] / "tests" / "data" / "ipc"
@@ -162,25 +159,3 @@ def run(
         say(row_text(rows[-1]))
     say(summary(rows, planner, optimal, timeout))
     return rows
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m symbolic.bench_strips", description=__doc__.split("\n\n")[0])
-    parser.add_argument("folder", nargs="?", type=Path, default=DEFAULT_FOLDER, help="domain folders (default %(default)s)")
-    parser.add_argument("--planner", default="fast-downward", help="planner to benchmark (default %(default)s)")
-    parser.add_argument("--optimal", default="fast-downward-opt", help="optimal planner, or none (default %(default)s)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds per call (default %(default)s)")
-    parser.add_argument("--domain", action="append", default=[], help="only this domain (repeatable)")
-    args = parser.parse_args(argv)
-    try:
-        rows = run(args.folder, args.planner, None if args.optimal == "none" else args.optimal, args.timeout,
-                   only=args.domain)
-    except (VslError, OSError) as exc:
-        print(f"bench_strips: error: {exc}", file=sys.stderr)
-        return 1
-    return 0 if all(r.validated for r in rows) and all(
-        r.optimal is None or r.optimum is None or r.optimal.length == r.optimum[0] for r in rows) else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

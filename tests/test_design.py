@@ -38,7 +38,7 @@ def test_the_rules_see_every_module_and_its_imports():
     found = {str(p): imported(p) for p in modules()}
     assert "vsl/execution/executive.py" in found and "sim/experiments/episode.py" in found
     assert "symbolic" in found["sim/experiments/episode.py"] and "pybullet" in found["sim/world.py"]
-    assert "sim" in found["vsl/cli/main.py"]
+    assert "sim" in found["vsl/cli/run.py"]
 
 
 @pytest.mark.parametrize("path", [p for p in modules() if p.parts[0] == "vsl" and p.parts[1] != "cli"], ids=str)
@@ -61,7 +61,7 @@ def test_only_the_harness_and_the_command_line_wire_the_packages_together():
     both = sorted(str(p) for p in modules() if {"sim", "symbolic"} <= imported(p) or
                   (p.parts[0] != "sim" and "sim" in imported(p)))
     assert all(p.startswith(("vsl/cli/", "sim/experiments/")) for p in both), both
-    assert "vsl/cli/main.py" in both
+    assert "vsl/cli/run.py" in both
 
 
 def test_only_the_simulator_imports_pybullet():

@@ -1,5 +1,5 @@
 """Benchmarks that anyone can rerun: ``vsl bench perception``, ``vsl bench arm`` and
-``python -m sim.experiments.bench episode`` (where one episode's time goes).
+``vsl bench episode`` (where one episode's time goes).
 
 Each prints what it measured and returns it as a dict (the command line can write it
 as JSON). Timings are wall-clock seconds on the machine that runs them.
@@ -346,25 +346,7 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
     return {"runs": runs, "summary": summary}
 
 
-if __name__ == "__main__":
-    if sys.argv[1:2] == ["episode-once"]:
-        print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:6] == ["warm"])))
-    elif sys.argv[1:2] == ["episode"]:
-        import argparse
-
-        parser = argparse.ArgumentParser(prog="python -m sim.experiments.bench episode")
-        parser.add_argument("--task", default="tower-of-hanoi")
-        parser.add_argument("--seed", type=int, default=0)
-        parser.add_argument("--modes", default="direct,symbolic")
-        parser.add_argument("--repeats", type=int, default=1)
-        parser.add_argument("--warm", action="store_true", help="time each episode after an untimed one in its process")
-        parser.add_argument("--against", type=Path, help="another checkout of the code, run beside this one")
-        parser.add_argument("--json", help="write the measurements here")
-        a = parser.parse_args(sys.argv[2:])
-        result = episode(a.task, a.seed, tuple(a.modes.split(",")), a.repeats, a.against, a.warm)
-        if a.json:
-            with open(a.json, "w", encoding="utf-8") as f:
-                json.dump(result, f, indent=1)
-    else:
-        sys.exit("usage: python -m sim.experiments.bench episode [--task T] [--seed N] [--modes direct,symbolic] "
-                 "[--repeats N] [--against DIR] [--warm] [--json FILE]")
+if __name__ == "__main__":  # the fresh process of one timed episode (:func:`_run_once`); people use vsl bench
+    if sys.argv[1:2] != ["episode-once"]:
+        raise SystemExit("this module runs one timed episode for vsl bench episode; use vsl bench episode")
+    print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:6] == ["warm"])))

@@ -1,6 +1,6 @@
 """Planning benchmark: Tower of Hanoi with 3 to 8 disks, from PDDL files on disk to a validated plan.
 
-``python -m sim.experiments.bench_planning`` prints, per number of disks, the time to emit the
+``vsl bench planning`` prints, per number of disks, the time to emit the
 PDDL text, and per planner the wall time of :func:`symbolic.planning.plan` on the two
 files (reading them with unified-planning, converting back to the model, planning,
 and validating the plan with unified-planning's validator and ``check_plan``) with
@@ -140,11 +140,3 @@ def run(
             if result.status not in (PlanStatus.SOLVED, PlanStatus.TIMEOUT):
                 say(f"{row.disks} disks, {result.planner}: {result.message}")
     return rows
-
-
-def main() -> None:
-    run()
-
-
-if __name__ == "__main__":
-    main()

@@ -22,13 +22,11 @@ scale says are weighed by how well each is known (a sum's errors add up level by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
-from vsl.perception.footprints import Footprint, face_footprint
-from vsl.geometry import wrap_angle
 from vsl.perception.sides import SideParams, SideSeen, side_share, side_seen
 from vsl.perception.view import Features, TopView
 

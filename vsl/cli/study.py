@@ -16,7 +16,7 @@ def _names(text: str) -> list[str]:
     return list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
 
 
-def add_study_verbs(sub) -> None:
+def register(sub) -> None:
     from sim.experiments.backends import BACKENDS
 
     p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
@@ -115,4 +115,4 @@ def cmd_report(args: argparse.Namespace) -> int:
     return _report(args, study)
 
 
-__all__ = ["add_study_verbs", "cmd_compare", "cmd_report"]
+__all__ = ["cmd_compare", "cmd_report", "register"]

@@ -1,0 +1,118 @@
+"""The verbs that record and learn a demonstration: ``vsl tasks``, ``vsl demo``, ``vsl learn``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from vsl.cli import checks as check
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    from sim.taskfile import catalogue
+
+    check.output_file(args.json, "--json")
+    cat = catalogue()
+    width = max(len(n) for n in cat)
+    for name, desc in cat.items():
+        print(f"{name:<{width}}  {desc}")
+    if args.json:
+        _write_json(args.json, [{"name": n, "description": d} for n, d in cat.items()], args)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sim.camera import CameraSpec
+    from sim.experiments.episode import EpisodeConfig, demonstrate, resolve
+    from sim.taskfile import load_task
+    from vsl.learning.demonstration import save_demonstration
+
+    check.output_folder(args.out, "--out")
+    task = load_task(args.task)
+    camera = CameraSpec()
+    if args.resolution:
+        camera = camera.with_resolution(*args.resolution)
+    t0 = time.perf_counter()
+    # the demonstration `vsl run TASK --seed N` learns from, fiducials included
+    demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
+                       progress=check.progress(f"{task.name}: recording"))
+    out = save_demonstration(args.out, demo)
+    res = demo.calibration.residuals_mm()
+    print(f"wrote {out}/demo.json: {len(demo)} operations, {2 * len(demo)} images; "
+          f"calibration from {len(res)} fiducial points, median residual {float(np.median(res)):.2f} mm; "
+          f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
+    check.write_json(path, data, args.stdout)
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    from vsl.learning.demonstration import load_demonstration
+    from vsl.io import write_png
+    from vsl.learning.task import LearningError, learn
+
+    out = args.json or (args.demo / "learned.json")
+    check.output_file(out, "--json")
+    check.output_folder(args.save, "--save")
+    demo = load_demonstration(args.demo)
+    pictures = (args.demo / "learned_overlays") if out == check.STDOUT else out.parent / f"{out.stem}_overlays"
+    try:
+        learned = learn(demo)
+    except LearningError as e:
+        if e.pre is not None and e.change is not None:
+            from vsl.pictures.overlay import failure_overlay
+
+            picture = pictures / f"op{e.operation:02d}_failure.png"
+            write_png(picture, failure_overlay(e.pre, e.post, e.change, str(e)))
+            raise LearningError(f"{e} (see {picture})", e.operation) from None
+        raise
+    from vsl.pictures.overlay import operation_overlay, post_view
+
+    for op in learned.operations:
+        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
+    for warning in learned.warnings:
+        print(f"vsl: warning: {args.demo}: {warning}", file=sys.stderr)
+    from symbolic.instances import typing_report
+
+    data = learned.to_dict()
+    data["demonstration"] = str(args.demo)
+    data["objects"] = typing_report(learned)
+    _write_json(out, data, args)
+    if args.save is not None:
+        learned.save(args.save)
+        print(f"saved what was learned in {args.save}/ (vsl pddl {args.save} --world IMAGE reads it)")
+    for op in data["operations"]:
+        pk, pl = op["pick"], op["place"]
+        print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
+              f"{pk['theta_deg']:.1f} deg -> place ({1000 * pl['x']:.1f}, {1000 * pl['y']:.1f}) mm "
+              f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches")
+    for o in data["objects"]:
+        print(f"{o['name']} ({o['type']}, operations {', '.join(map(str, o['operations']))}): {o['why']}")
+    per_op = [op.seconds for op in learned.operations]
+    print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
+    return 0
+
+
+def register(sub) -> None:
+    """Add this module's verbs to the parser's subcommands."""
+    p = check.verb(sub, "tasks", "list the built-in tasks")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
+    p.set_defaults(func=cmd_tasks)
+    p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
+    p.add_argument("task", help="built-in task name or path to a task file")
+    p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
+    p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
+    p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
+    p.set_defaults(func=cmd_demo)
+    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
+    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
+    p.add_argument("--save", type=Path, metavar="DIR",
+                   help="save everything learned in DIR, for vsl pddl DIR without learning again")
+    p.set_defaults(func=cmd_learn)

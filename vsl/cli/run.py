@@ -1,0 +1,74 @@
+"""``vsl run``: one episode in the simulator, judged on ground truth."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from vsl.cli import checks as check
+from vsl.errors import VslError
+from vsl.cli.learning import _write_json
+
+from vsl.cli.text import run_summary
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from sim.experiments.episode import EpisodeConfig, run_episode
+    from sim.taskfile import load_task
+    from vsl.perception.matching import MatchParams
+    from vsl.settings import PlanningParams, Settings
+
+    check.output_file(args.json, "--json")
+    check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl"))
+    check.output_folder(args.pictures, "--pictures")
+    task = load_task(args.task)
+    settings = Settings(match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
+                        planning=PlanningParams(planner=args.planner))
+    config = EpisodeConfig(mode=args.mode, seed=args.seed, settings=settings, classify=args.classify,
+                           variant=args.variant, problem_file=args.problem, out=args.out)
+    episode = run_episode(task, config, progress=lambda d, n, what: check.progress(f"{task.name}: reproducing")(d, n))
+    result = episode.to_dict()
+    steps = episode.run.steps
+    missing = next((st for st in steps if st.missing is not None), None)
+    if args.json:
+        _write_json(args.json, result, args)
+    folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
+    if args.pictures or missing is not None:
+        _run_pictures(folder, episode)
+    if missing is not None:
+        raise VslError(f"{missing.reason} (see {folder / f'step{missing.index:02d}_not_found.png'})")
+    print(run_summary(result, f"{task.name} {args.mode} seed {args.seed} ({args.variant})"))
+    return 0 if result["success"] else check.EXIT_NOT_ACHIEVED
+
+
+def _run_pictures(folder: Path, episode) -> None:
+    """Per step: the pick and place matches in what the robot saw, or why nothing matched."""
+    from sim.experiments.pictures import episode_pictures
+    from vsl.io import write_png
+
+    for name, image in episode_pictures(episode).items():
+        write_png(folder / name, image)
+    print(f"pictures in {folder}/")
+
+
+def register(sub) -> None:
+    """Add this module's verbs to the parser's subcommands."""
+    from sim.experiments.variants import VARIANTS
+
+    p = check.verb(sub, "run", "demonstrate, learn, reproduce and score a task in the simulator")
+    p.add_argument("task", help="built-in task name or path to a task file")
+    p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
+                   help="symbolic (plan with PDDL, default) or direct (replay the demonstration)")
+    p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode (default "
+                   "fast-downward-opt, optimal plans; also fast-downward, pyperplan, pyperplan-opt, bfs)")
+    p.add_argument("--problem", type=Path, help="symbolic mode: execute this (edited) problem file")
+    p.add_argument("--out", type=Path, help="symbolic mode: write domain.pddl and problem.pddl here")
+    p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
+    p.add_argument("--json", type=Path, help="write the episode result here")
+    p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")
+    p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
+    p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
+    p.add_argument("--variant", default="standard",
+                   help=f"perturbation of the reproduction: {', '.join(VARIANTS)}, or one the task file defines")
+    p.add_argument("--classify", action="store_true",
+                   help="classification mode: pick the best-matching learned operation at each turn")
+    p.set_defaults(func=cmd_run)
