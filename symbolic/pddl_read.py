@@ -103,7 +103,7 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     reader = PDDLReader()
     try:
         return reader.parse_problem(str(domain_path), str(problem_path))
-    except Exception as exc:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
+    except Exception:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
         culprit = problem_path
         try:
             PDDLReader().parse_problem(str(domain_path))

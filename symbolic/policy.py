@@ -23,7 +23,7 @@ from pathlib import Path
 from symbolic import core
 from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
 from symbolic.learn import SymbolicModel
-from symbolic.model import Domain, PlanningError, Problem
+from symbolic.model import Domain, Problem
 from symbolic.pddl import read_task, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
@@ -61,6 +61,11 @@ class PlannedPolicy:
         self._user_goal: frozenset[Atom] | None = (user_goal(model, self.folder, Path(problem_file))
                                                    if problem_file is not None else None)
         self._reset("none")
+
+    @property
+    def user_goal(self) -> frozenset[Atom] | None:
+        """The goal of the edited problem file, over the model's symbols (None without one)."""
+        return self._user_goal
 
     def _reset(self, turns: str) -> None:
         """Forget everything of an earlier run."""
@@ -121,19 +126,16 @@ class PlannedPolicy:
 
     def _replan(self, perceived: Perceived, first: bool) -> Decision | None:
         """Plan from ``perceived``; a decision if that ends the run (or the goal already holds)."""
+        # the run goes on as a failed one (the episode ran; its steps and why it stopped are kept)
         try:
             problem = problem_for(self.model, perceived, self._goal)
         except VslError as e:
-            if first:
-                raise
-            return Done(False, f"cannot replan: {e}")
+            return Done(False, f"cannot {'plan' if first else 'replan'}: {e}")
         result, domain, read_problem = self._plan(problem)
         if self._goal is None:
             self._goal = read_problem.goal
         if result.status is not PlanStatus.SOLVED:
-            if first:
-                raise PlanningError(result.message)
-            return Done(False, f"replanning failed: {result.message}")
+            return Done(False, f"{'planning' if first else 'replanning'} failed: {result.message}")
         self._actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
         self._next, self._deviated = 0, False
         if not self._actions:

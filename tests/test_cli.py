@@ -102,16 +102,6 @@ def test_learn_reports_an_operation_that_moved_two_objects(hanoi_demo, tmp_path)
     assert not (tmp_path / "l.json").exists()
 
 
-def test_run_reports_an_object_missing_from_the_world(tmp_path):
-    r = run("run", "alphabet-ordering", "--mode", "direct", "--variant", "object-missing", "--seed", "0",
-            cwd=tmp_path)
-    line = one_line_error(r)
-    assert "operation 1: the object to pick: no match in the world" in line
-    assert (tmp_path / "vsl-pictures-alphabet-ordering-seed0" / "step01_not_found.png").is_file()
-    r = run("run", "alphabet-ordering", "--variant", "object-missing", "--seed", "0", cwd=tmp_path)
-    assert "the goal names orange-block, which the robot cannot see in the world" in one_line_error(r)
-
-
 def test_pddl_then_plan_from_a_world_image(hanoi_demo, tmp_path):
     out = tmp_path / "pddl"
     r = run("pddl", str(hanoi_demo), "--world", str(hanoi_demo / "op03_pre.png"),

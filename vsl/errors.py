@@ -13,6 +13,11 @@ class VslError(Exception):
     """Root of every error the project raises on purpose."""
 
 
+class UsageError(VslError):
+    """A bad option or value for what was asked (an unknown variant, planner or mode): the command
+    line says it on one line and exits 2, as for any other usage error."""
+
+
 class CalibrationError(VslError):
     """The image-to-table calibration cannot be computed or is degenerate."""
 

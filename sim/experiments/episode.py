@@ -19,6 +19,7 @@ import numpy as np
 
 from sim.camera import CameraSpec
 from sim.experiments.judge import Verdict, judge_step
+from sim.experiments.user_goal import GoalCheck, bodies_of_symbols, judge_goal
 from sim.experiments.variants import Variant, get_variant
 from sim.scoring import TaskScore, score_task, support_of
 from sim.taskspec import Interaction, TaskSpec
@@ -69,13 +70,16 @@ class Episode:
     learned: LearnedTask | None = field(default=None, repr=False)
     model: object | None = field(default=None, repr=False)  # the symbolic model, in symbolic mode
     final_supports: dict | None = None  # with an edited problem: what each object ended on
+    goal_checks: tuple[GoalCheck, ...] | None = None  # with an edited problem: its goal on ground truth
 
     @property
     def success(self) -> bool:
-        """The ground-truth end state is the goal's (with an edited problem, whose goal the task
-        file does not know: what the robot concluded, the final supports beside it)."""
-        if self.config.problem_file is not None:
-            return self.run.believed_done
+        """The ground-truth end state is the goal's. With an edited problem, whose goal the task
+        file does not know: every fact of its goal that maps onto the task's bodies holds on
+        ground truth, and the robot believes the rest done (:mod:`sim.experiments.user_goal`)."""
+        if self.goal_checks is not None:
+            return all(c.holds is not False for c in self.goal_checks) and (
+                self.run.believed_done or all(c.holds for c in self.goal_checks))
         return self.score.success
 
     def to_dict(self, with_learned: bool = True) -> dict:
@@ -87,6 +91,8 @@ class Episode:
                "timings": self.timings, "settings": self.config.settings.to_dict()}
         if self.final_supports is not None:
             out["final_supports"] = self.final_supports
+        if self.goal_checks is not None:
+            out["edited_goal"] = [c.to_dict() for c in self.goal_checks]
         if with_learned and self.learned is not None:
             out["learned"] = self.learned.to_dict()
         return out
@@ -95,15 +101,23 @@ class Episode:
 def demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Demonstration:
     """The tutor's demonstration of ``task`` for ``config.seed``, fiducials included (what
     ``vsl demo --seed N`` writes and ``vsl run --seed N`` learns from)."""
+    return _demonstrate(task, config, progress)[0]
+
+
+def _demonstrate(task: TaskSpec, config: EpisodeConfig,
+                 progress: Progress | None = None) -> tuple[Demonstration, dict[str, tuple[float, float]]]:
+    """The demonstration, and where each landmark lay in it (ground truth, for the bench alone)."""
     rng = np.random.default_rng([config.seed, 1])
     with SimWorld.create(task, config.camera, with_robot=False) as world:
         world.lay_out_demonstration(rng)
+        landmarks = {n: (world.scene.pose(n).x, world.scene.pose(n).y)
+                     for n, b in world.scene.bodies.items() if b.kind == "landmark"}
         demo = record_demonstration(world.scene, task, progress=progress)
         fiducials = world.scene.fiducials.to_dict()
     if not resolve(task, config.variant)[1].depth:
         demo = replace(demo, operations=tuple(replace(op, pre=_colour(op.pre), post=_colour(op.post))
                                               for op in demo.operations))
-    return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials})
+    return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials}), landmarks
 
 
 def _colour(snapshot: Snapshot) -> Snapshot:
@@ -210,8 +224,11 @@ def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interac
 
 
 def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
-              progress: Progress | None = None) -> Episode:
-    """Lay the world out anew, reproduce with the policy of ``config.mode``, and judge."""
+              progress: Progress | None = None, demo_landmarks: dict[str, tuple[float, float]] | None = None
+              ) -> Episode:
+    """Lay the world out anew, reproduce with the policy of ``config.mode``, and judge.
+    ``demo_landmarks`` (where each landmark lay in the demonstration) lets an edited problem's
+    goal be judged on ground truth."""
     judged, variant, interaction = resolve(task, config.variant)
     with _world(judged, config) as world:
         t0 = time.perf_counter()
@@ -222,22 +239,26 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
                          params=config.settings.executive, wait=config.settings.wait, progress=progress,
                          on_step=scored.judge)
         score = score_task(world.scene, judged)
-        supports = ({o.name: support_of(world.scene, o.name) for o in task.objects}
-                    if config.problem_file is not None else None)
+        supports = checks = None
+        if config.problem_file is not None and model is not None:
+            supports = {o.name: support_of(world.scene, o.name) for o in task.objects}
+            names = bodies_of_symbols(model.instances, task, demo_landmarks or {})
+            checks = judge_goal(world.scene, policy.user_goal, names)
         tutor = tuple(world.tutor_log)
     return Episode(judged, config, tuple(exercised(task, config)), run, tuple(scored.verdicts), score, tutor,
-                   {"modelling_s": modelling}, learned=learned, model=model, final_supports=supports)
+                   {"modelling_s": modelling}, learned=learned, model=model, final_supports=supports,
+                   goal_checks=checks)
 
 
 def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Episode:
     """Demonstrate, learn, reproduce and judge."""
     t0 = time.perf_counter()
     judged, _, _ = resolve(task, config.variant)
-    demo = demonstrate(judged, config)
+    demo, landmarks = _demonstrate(judged, config)
     t1 = time.perf_counter()
     learned = learn(demo, config.settings.learn)
     t2 = time.perf_counter()
-    episode = reproduce(task, learned, config, progress)
+    episode = reproduce(task, learned, config, progress, landmarks)
     t3 = time.perf_counter()
     timings = {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2, "wall_s": t3 - t0,
                **episode.timings}

@@ -26,7 +26,7 @@ from sim.experiments.summary import summarise
 from sim.experiments.variants import VARIANTS
 from sim.taskfile import parse_task, task_text
 from sim.taskspec import TaskSpec
-from vsl.errors import VslError
+from vsl.errors import UsageError, VslError
 from vsl.settings import Settings
 
 
@@ -169,22 +169,22 @@ def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes
     the study's tasks. A variant must be known to at least one of the tasks (a variant that a
     task file defines runs on that task only)."""
     if not tasks:
-        raise VslError("no task to compare (name one or more tasks, or --all)")
+        raise UsageError("no task to compare (name one or more tasks, or --all)")
     if seeds < 1:
-        raise VslError(f"--seeds must be at least 1, got {seeds}")
+        raise UsageError(f"--seeds must be at least 1, got {seeds}")
     if not modes:
-        raise VslError("no mode to run (symbolic, direct)")
+        raise UsageError("no mode to run (symbolic, direct)")
     for m in modes:
         if m not in MODES:
-            raise VslError(f"unknown mode {m!r} (known: {', '.join(MODES)})")
+            raise UsageError(f"unknown mode {m!r} (known: {', '.join(MODES)})")
     if not variants:
-        raise VslError("no variant to run")
+        raise UsageError("no variant to run")
     if planners:
         from symbolic.planning import PLANNERS
 
         for p in planners:
             if p not in PLANNERS:
-                raise VslError(f"unknown planner {p!r} (known: {', '.join(PLANNERS)})")
+                raise UsageError(f"unknown planner {p!r} (known: {', '.join(PLANNERS)})")
     study_tasks = load_study_tasks(tasks)
     named: dict[str, str] = {}
     for t in study_tasks:
@@ -195,7 +195,7 @@ def check_study(tasks: Sequence[str], seeds: int, variants: Sequence[str], modes
     for v in variants:
         if not any(knows_variant(t.spec, v) for t in study_tasks):
             own = [tv.name for t in study_tasks for tv in getattr(t.spec, "variants", ())]
-            raise VslError(f"unknown variant {v!r} (known: {', '.join(dict.fromkeys([*VARIANTS, *own]))})")
+            raise UsageError(f"unknown variant {v!r} (known: {', '.join(dict.fromkeys([*VARIANTS, *own]))})")
     return study_tasks
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from sim.camera import CameraSpec
-from vsl.errors import VslError
+from vsl.errors import UsageError
 
 
 @dataclass(frozen=True)
@@ -69,4 +69,4 @@ def get_variant(name: str, task=None) -> Variant:
         return VARIANTS[name]
     except KeyError:
         own = [v.name for v in getattr(task, "variants", ())]
-        raise VslError(f"unknown variant {name!r} (known: {', '.join([*VARIANTS, *own])})") from None
+        raise UsageError(f"unknown variant {name!r} (known: {', '.join([*VARIANTS, *own])})") from None

@@ -24,7 +24,8 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line, ``vsl: error: ...``, exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        print(f"vsl: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        verb = "" if self.prog == "vsl" else f"{self.prog}: "
+        print(f"vsl: error: {verb}{message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
 

@@ -15,7 +15,7 @@ import sys
 from typing import Sequence
 
 from vsl.cli import checks as check
-from vsl.errors import VslError
+from vsl.errors import UsageError, VslError
 
 FAMILIES = ("learning", "run", "planning", "study", "bench")
 
@@ -46,6 +46,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             with redirect_stdout(sys.stderr):
                 return int(args.func(args) or 0)
         return int(args.func(args) or 0)
+    except UsageError as e:
+        print(f"vsl: error: vsl {args.command}: {e} (see vsl {args.command} --help)", file=sys.stderr)
+        return check.EXIT_USAGE
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
         return check.EXIT_ERROR

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from vsl.cli import checks as check
-from vsl.errors import VslError
+from vsl.errors import UsageError
 from vsl.cli.learning import _write_json
 
 from vsl.cli.text import run_summary
@@ -21,22 +21,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl"))
     check.output_folder(args.pictures, "--pictures")
     task = load_task(args.task)
+    from sim.experiments.study import knows_variant
+    from symbolic.planning import PLANNERS
+
+    if not knows_variant(task, args.variant):
+        from sim.experiments.variants import get_variant
+
+        get_variant(args.variant, task)  # the one line that names the known ones
+    if args.planner not in PLANNERS:
+        raise UsageError(f"unknown planner {args.planner!r} (known: {', '.join(PLANNERS)})")
     settings = Settings(match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
                         planning=PlanningParams(planner=args.planner))
     config = EpisodeConfig(mode=args.mode, seed=args.seed, settings=settings, classify=args.classify,
                            variant=args.variant, problem_file=args.problem, out=args.out)
     episode = run_episode(task, config, progress=lambda d, n, what: check.progress(f"{task.name}: reproducing")(d, n))
     result = episode.to_dict()
-    steps = episode.run.steps
-    missing = next((st for st in steps if st.missing is not None), None)
     if args.json:
         _write_json(args.json, result, args)
-    folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
-    if args.pictures or missing is not None:
-        _run_pictures(folder, episode)
-    if missing is not None:
-        raise VslError(f"{missing.reason} (see {folder / f'step{missing.index:02d}_not_found.png'})")
-    print(run_summary(result, f"{task.name} {args.mode} seed {args.seed} ({args.variant})"))
+    if args.pictures is not None:
+        _run_pictures(args.pictures, episode)
+    notes = []
+    missing = next((st for st in episode.run.steps if st.missing is not None), None)
+    if missing is not None:  # where a picture shows why, say where it is, or how to get it
+        picture = f"step{missing.index:02d}_not_found.png"
+        notes.append(f"  what step {missing.index} saw: {args.pictures / picture}" if args.pictures is not None
+                     else f"  (--pictures DIR draws what step {missing.index} saw, as {picture})")
+    print(run_summary(result, f"{task.name} {args.mode} seed {args.seed} ({args.variant})", tuple(notes)))
     return 0 if result["success"] else check.EXIT_NOT_ACHIEVED
 
 
