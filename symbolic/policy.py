@@ -16,6 +16,8 @@ the person (:func:`symbolic.bridge.intervention_roles`).
 
 from __future__ import annotations
 
+import logging
+
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -36,6 +38,8 @@ from vsl.settings import Settings
 from vsl.perception.view import TopView
 from vsl.records import ExecutionReport
 
+
+log = logging.getLogger(__name__)
 
 class PlannedPolicy:
     """Reproduce a learned :class:`SymbolicModel` by planning (see the module docstring).
@@ -165,6 +169,8 @@ class PlannedPolicy:
         else:
             task = PlanningTask(*read_task(*paths))
         result = plan(task, self.params.planner, self.params.timeout)
+        log.info("%s: %s in %.2f s (%d objects, %d facts): %s", result.planner, result.status.value, result.seconds,
+                 len(problem.objects), len(problem.init), " ".join(result.labels) or result.message)
         self._pddl = self._pddl or paths
         self._plans.append(result)
         return result, task.domain, task.problem

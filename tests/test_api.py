@@ -150,7 +150,7 @@ def test_a_learned_task_is_never_saved_over_a_demonstration(hanoi_demo, tmp_path
 
     copy = tmp_path / "demo"
     shutil.copytree(hanoi_demo, copy)
-    (copy / "learned.json").write_text('{"format": "vsl-learned/1"}')  # the summary vsl learn writes there
+    (copy / "learned.json").write_text('{"format": "vsl-learned/1"}')  # a saved model's manifest, left there
     learned = vsl.learn_folder(copy)
     with pytest.raises(vsl.VslError, match="demonstration folder"):
         learned.save(copy)

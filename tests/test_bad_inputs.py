@@ -117,7 +117,7 @@ def test_a_new_demonstration_keeps_what_else_is_in_the_folder(tmp_path):
     (folder / "notes.txt").write_text("my notes")
     r = vsl("demo", "alphabet-ordering", "--out", ".", "--seed", 0, cwd=folder)  # from inside it
     assert r.returncode == 0, r.stderr
-    assert (folder / "notes.txt").read_text() == "my notes" and (folder / "learned.json").is_file()
+    assert (folder / "notes.txt").read_text() == "my notes" and (folder / "summary.json").is_file()
     manifest = json.loads((folder / "demo.json").read_text())
     assert len(manifest["operations"]) == 4
     assert not (folder / "op05_pre.png").exists()  # the longer demonstration's own images are gone

@@ -147,3 +147,21 @@ def test_demo_records_the_demonstration_that_run_learns_from(tmp_path):
     import vsl
 
     assert vsl.learn_folder(tmp_path / "d").fiducials is not None
+
+
+def test_learn_save_keeps_the_summary_out_of_the_demonstration(hanoi_demo, tmp_path):
+    import shutil
+
+    demo = tmp_path / "demo"
+    shutil.copytree(hanoi_demo, demo)
+    before = sorted(p.name for p in demo.iterdir())
+    for _ in range(2):  # a second time over the first
+        r = run("learn", str(demo), "--save", str(tmp_path / "learned"))
+        assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in demo.iterdir()) == before  # nothing written into the demonstration
+    saved = tmp_path / "learned"
+    assert json.loads((saved / "learned.json").read_text())["format"].startswith("vsl-learned/")
+    assert len(json.loads((saved / "summary.json").read_text())["operations"]) == 7
+    assert len(list((saved / "overlays").glob("op*.png"))) == 7
+    r = run("pddl", str(saved), "--world", str(demo / "op01_pre.png"), "--out", str(tmp_path / "pddl"))
+    assert r.returncode == 0, r.stderr  # the saved model still loads with the summary beside it

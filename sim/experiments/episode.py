@@ -31,6 +31,7 @@ from vsl.errors import VslError
 from vsl.execution.executive import Progress, Run, Step, reproduce as run_policy
 from vsl.learning.task import LearnedTask, learn
 from vsl.execution.replay import DirectReplay
+from vsl.provenance import provenance
 from vsl.settings import Settings
 from vsl.records import Snapshot
 
@@ -88,7 +89,7 @@ class Episode:
                "variant": self.config.variant, "success": self.success, "exercised": list(self.exercised),
                "tutor": list(self.tutor), "operations": steps, "score": self.score.to_dict(),
                "reproduction": {k: v for k, v in self.run.to_dict().items() if k != "steps"},
-               "timings": self.timings, "settings": self.config.settings.to_dict()}
+               "timings": self.timings, "settings": self.config.settings.to_dict(), "versions": provenance()}
         if self.final_supports is not None:
             out["final_supports"] = self.final_supports
         if self.goal_checks is not None:

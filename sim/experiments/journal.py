@@ -111,7 +111,10 @@ def merge_manifests(old: dict, new: dict) -> dict:
         return list(dict.fromkeys([*a, *b]))
 
     tasks = {**old.get("tasks", {}), **new["tasks"]}
-    return {**new, "tasks": tasks, "variants": union(old.get("variants", []), new["variants"]),
+    earlier = list(old.get("earlier_versions", []))
+    if old.get("versions") and old["versions"] != new.get("versions"):  # resumed on other code or libraries
+        earlier.append(old["versions"])
+    return {**new, "tasks": tasks, **({"earlier_versions": earlier} if earlier else {}), "variants": union(old.get("variants", []), new["variants"]),
             "modes": union(old.get("modes", []), new["modes"]), "planners": union(old.get("planners", []), new["planners"]),
             "seeds": max(int(old.get("seeds", 0)), int(new["seeds"]))}
 

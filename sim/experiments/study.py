@@ -27,6 +27,7 @@ from sim.experiments.variants import VARIANTS
 from sim.taskfile import parse_task, task_text
 from sim.taskspec import TaskSpec
 from vsl.errors import UsageError, VslError
+from vsl.provenance import provenance
 from vsl.settings import Settings
 
 
@@ -211,7 +212,7 @@ def _manifest(tasks: Sequence[StudyTask], seeds: int, variants: Sequence[str], m
     return {"tasks": {t.name: {"source": t.source, "text": t.text, "capabilities": list(t.spec.capabilities)}
                       for t in tasks},
             "seeds": seeds, "variants": list(variants), "modes": list(modes), "planners": list(planners),
-            "settings": settings.to_dict()}
+            "settings": settings.to_dict(), "versions": provenance()}
 
 
 def _study(manifest: dict, episodes: list[dict], wall_s: float) -> dict:

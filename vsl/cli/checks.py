@@ -65,8 +65,42 @@ VERBS: dict[str, tuple[str, str]] = {
 def verb(sub, name: str, summary: str) -> argparse.ArgumentParser:
     """The sub-command ``name``: its one-line ``summary``, its description and an example."""
     description, example = VERBS[name]
-    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
-                          epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
+                       epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    talk(p, argparse.SUPPRESS)  # also after the verb: vsl run TASK -v
+    return p
+
+
+def talk(parser: argparse.ArgumentParser, default: Any = 0) -> None:
+    """``-v`` (more, twice for debugging) and ``-q`` (errors and results only, no progress)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="count", default=default,
+                       help="say more of what is done (-vv: debugging detail)")
+    group.add_argument("-q", "--quiet", action="store_true", default=default if default != 0 else False,
+                       help="only errors and results: no progress, no warnings")
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """The ``vsl`` loggers on stderr, one line a message: warnings by default, ``-v`` info,
+    ``-vv`` debug, ``-q`` errors only."""
+    import logging
+
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[verbose] if verbose < 2 else logging.DEBUG
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("vsl: %(levelname)s: %(message)s" if level > logging.DEBUG
+                                           else "vsl: %(levelname)s: %(name)s: %(message)s"))
+    for name in ("vsl", "symbolic", "sim"):
+        logger = logging.getLogger(name)
+        logger.handlers[:] = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
+
+
+def quiet() -> bool:
+    """Whether ``-q`` was given: progress bars and warnings stay off."""
+    import logging
+
+    return not logging.getLogger("vsl").isEnabledFor(logging.WARNING)
 
 
 def _integer(text: str, low: int, what: str) -> int:
@@ -119,6 +153,8 @@ def resolution(text: str) -> tuple[int, int]:
 def progress(label: str):
     """A progress bar on stderr for (done, total) calls: redrawn on a terminal, else once at the end."""
     def report(done: int, total: int) -> None:
+        if quiet():
+            return
         if sys.stderr.isatty() or done == total:
             bar = "#" * (20 * done // total)
             print(f"\r{label} [{bar:<20}] {done}/{total}", end="\n" if done == total else "",

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import logging
+
 import argparse
-import sys
 import time
 from pathlib import Path
 
 from vsl.cli import checks as check
+
+log = logging.getLogger("vsl.cli")
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
@@ -52,16 +55,26 @@ def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
 
 
+def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple[Path, Path]:
+    """Where ``vsl learn`` writes its summary and overlay pictures: beside ``--json`` (``OUT`` and
+    ``OUT_overlays/``), else into the ``--save`` folder, else into the demonstration folder
+    (``summary.json`` and ``overlays/``). Never ``learned.json``: that name is a saved model's."""
+    if json_out is not None:
+        return json_out, ((demo / "overlays") if json_out == check.STDOUT else
+                          json_out.parent / f"{json_out.stem}_overlays")
+    folder = save if save is not None else demo
+    return folder / "summary.json", folder / "overlays"
+
+
 def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.learning.demonstration import load_demonstration
     from vsl.io import write_png
     from vsl.learning.task import LearningError, learn
 
-    out = args.json or (args.demo / "learned.json")
+    out, pictures = summary_paths(args.demo, args.json, args.save)
     check.output_file(out, "--json")
     check.output_folder(args.save, "--save")
     demo = load_demonstration(args.demo)
-    pictures = (args.demo / "learned_overlays") if out == check.STDOUT else out.parent / f"{out.stem}_overlays"
     try:
         learned = learn(demo)
     except LearningError as e:
@@ -72,21 +85,17 @@ def cmd_learn(args: argparse.Namespace) -> int:
             write_png(picture, failure_overlay(e.pre, e.post, e.change, str(e)))
             raise LearningError(f"{e} (see {picture})", e.operation) from None
         raise
-    from vsl.pictures.overlay import operation_overlay, post_view
-
-    for op in learned.operations:
-        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     for warning in learned.warnings:
-        print(f"vsl: warning: {args.demo}: {warning}", file=sys.stderr)
+        log.warning("%s: %s", args.demo, warning)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
     data["demonstration"] = str(args.demo)
     data["objects"] = typing_report(learned)
-    _write_json(out, data, args)
-    if args.save is not None:
+    if args.save is not None:  # first: the saved folder is written whole, then the summary and pictures into it
         learned.save(args.save)
         print(f"saved what was learned in {args.save}/ (vsl pddl {args.save} --world IMAGE reads it)")
+    _write_json(out, data, args)
     for op in data["operations"]:
         pk, pl = op["pick"], op["place"]
         print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
@@ -94,6 +103,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
               f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches")
     for o in data["objects"]:
         print(f"{o['name']} ({o['type']}, operations {', '.join(map(str, o['operations']))}): {o['why']}")
+    from vsl.pictures.overlay import operation_overlay, post_view
+
+    for op in learned.operations:
+        write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
@@ -112,7 +125,8 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
     p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
+    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default: "
+                   "summary.json in the --save folder, else in DEMO)")
     p.add_argument("--save", type=Path, metavar="DIR",
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)

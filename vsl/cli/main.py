@@ -23,20 +23,28 @@ FAMILIES = ("learning", "run", "planning", "study", "bench")
 def build_parser() -> check.Parser:
     import importlib
 
-    import vsl
-
     parser = check.Parser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
                           "task from one watched demonstration and reproduce it.")
-    parser.add_argument("--version", action="version", version=f"vsl {vsl.__version__}")
+    parser.add_argument("--version", action="version", version=version_text())
+    check.talk(parser)
     sub = parser.add_subparsers(dest="command", required=True)
     for family in FAMILIES:
         importlib.import_module(f"vsl.cli.{family}").register(sub)
     return parser
 
 
+def version_text() -> str:
+    """``vsl 0.1.0`` and, run from a git checkout, its commit."""
+    from vsl.provenance import provenance
+
+    p = provenance()
+    return f"vsl {p['vsl']}" + (f" (commit {p['commit'][:12]})" if p["commit"] else "")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    check.configure_logging(args.verbose, args.quiet)
     args.stdout = sys.stdout
     args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:

@@ -80,7 +80,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
           f"{', '.join(planners)}; {seeds}) on {backend.describe()}", file=sys.stderr, flush=True)
     try:
         study = compare(tasks, args.seeds, variants=variants, modes=modes, planners=planners, backend=backend,
-                        out=args.out, resume=args.resume, progress=ProgressBar(f"{label}: episodes"), log=sys.stderr)
+                        out=args.out, resume=args.resume, progress=None if check.quiet() else ProgressBar(f"{label}: episodes"), log=sys.stderr)
     except StudyInterrupted as e:
         print(f"vsl: {e}", file=sys.stderr)
         if args.out is not None:

@@ -17,6 +17,7 @@ ground truth to say (``sim.experiments`` judges every step of both modes the sam
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Union
@@ -32,6 +33,8 @@ from vsl.execution.world import World
 Progress = Callable[[int, int, str], None]
 TURNS = ("none", "tutor-first", "alternate")
 
+
+log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Intent:
@@ -268,6 +271,9 @@ class _Session:
         self.record(Step(len(self.steps) + 1, decision.label, decision.intent, decision.command, report,
                          bool(report.ok and believed), report.reason or why, perception, execution,
                          decision.replanned, decision.details, self.view, after, decision.grounding))
+        log.info("step %d: %s: %s%s (perception %.2f s, arm %.1f s)", len(self.steps), decision.label,
+                 "done" if self.steps[-1].believed else "not done", f" ({self.steps[-1].reason})"
+                 if self.steps[-1].reason else "", perception, execution)
         self.view = after
         if self.alternate:
             self.next_turn(after)

@@ -14,6 +14,7 @@ context before the object arrived, in a frame 2.5 times that), the observations
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import time
@@ -50,6 +51,8 @@ class LearningError(VslError):
         self.operation = operation
         self.pre, self.post, self.change = pre, post, change  # what shows why, for a picture
 
+
+log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class LearnParams:
@@ -269,6 +272,9 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         thickness = max(params.min_thickness, pick.top - post.height_at(pick.centre))
     else:
         thickness = params.default_thickness
+    log.info("operation %d: picked at (%.1f, %.1f) mm, placed at (%.1f, %.1f) mm, turned %.1f deg; %d features agree",
+             i, 1000 * pick.centre[0], 1000 * pick.centre[1], 1000 * place.centre[0], 1000 * place.centre[1],
+             math.degrees(wrap_angle(rotation)), n_inl)
     return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
                           time.perf_counter() - t0)
 
