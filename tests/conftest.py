@@ -1,7 +1,10 @@
 import numpy as np
 import pytest
 
+from sim.process import tune_for_episodes
 from sim.taskfile import load_task
+
+tune_for_episodes()  # the test process runs episodes, as a study's worker does
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-import sim
 from sim.arm import ARM_JOINTS
 from sim.motion import Plan
 from sim.robot import Panda
@@ -66,8 +65,11 @@ def test_a_held_command_is_not_sent_again_but_a_reset_sends_it():
         p.disconnect(client)
 
 
-def test_numpy_is_left_small_pages():
+def test_numpy_is_left_small_pages_in_a_tuned_process():
     from numpy._core import multiarray
 
-    assert sim.KEEP_FREED
+    from sim.process import KEEP_FREED, tune_for_episodes
+
+    tune_for_episodes()
+    assert KEEP_FREED
     assert multiarray._get_madvise_hugepage() is False

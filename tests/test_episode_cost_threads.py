@@ -1,16 +1,36 @@
-"""What makes an episode cheaper must not change it: OpenCV runs on one thread in the simulator's
-process, and a view's SIFT features are the same on one thread as on several."""
+"""What makes an episode cheaper must not change it: OpenCV runs on one thread in a process tuned
+for episodes, a view's SIFT features are the same on one thread as on several, and importing the
+simulator alone changes nothing process-wide."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import cv2
 import numpy as np
 
-import sim  # noqa: F401  (its import sets OpenCV's threads)
+PROBE = ("import cv2; from numpy._core import multiarray as m; "
+         "before = (cv2.getNumThreads(), m._get_madvise_hugepage()); {step}; "
+         "print(before, (cv2.getNumThreads(), m._get_madvise_hugepage()))")
 
 
-def test_the_simulators_process_runs_opencv_on_one_thread():
-    assert cv2.getNumThreads() == 1
+def _probe(step: str) -> tuple[str, str]:
+    env = {k: v for k, v in __import__("os").environ.items() if not k.startswith(("OPENCV_", "NUMPY_", "VSL_"))}
+    out = subprocess.run([sys.executable, "-c", PROBE.format(step=step)], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    before, after = out.stdout.strip().split(") (")
+    return before + ")", "(" + after
+
+
+def test_importing_the_simulator_changes_nothing_process_wide():
+    before, after = _probe("import sim, sim.world, sim.experiments.episode")
+    assert before == after
+
+
+def test_a_process_tuned_for_episodes_runs_opencv_on_one_thread_with_small_pages():
+    before, after = _probe("import sim.process; sim.process.tune_for_episodes()")
+    assert after == "(1, False)"
 
 
 def test_sift_is_the_same_on_one_thread_as_on_two():

@@ -57,9 +57,9 @@ def hold_to_one_thread() -> None:
         pass
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import cv2
+    from sim.process import tune_for_episodes
 
-    cv2.setNumThreads(1)
+    tune_for_episodes()
 
 
 def _die_with_parent() -> None:
@@ -204,9 +204,9 @@ class RayBackend:
 
 
 def _in_ray_worker(fn: Callable[[Any], Any], item: Any) -> Any:
-    import cv2
+    from sim.process import tune_for_episodes
 
-    cv2.setNumThreads(1)
+    tune_for_episodes()
     return fn(item)
 
 

@@ -349,4 +349,7 @@ def episode(task: str = "tower-of-hanoi", seed: int = 0, modes: tuple[str, ...] 
 if __name__ == "__main__":  # the fresh process of one timed episode (:func:`_run_once`); people use vsl bench
     if sys.argv[1:2] != ["episode-once"]:
         raise SystemExit("this module runs one timed episode for vsl bench episode; use vsl bench episode")
+    from sim.process import tune_for_episodes
+
+    tune_for_episodes()
     print(json.dumps(_episode_once(sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:6] == ["warm"])))

@@ -14,6 +14,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     import sim.experiments.bench as bench
 
     check.output_file(args.json, "--json")
+    from sim.process import tune_for_episodes
+
+    tune_for_episodes()
     t0 = time.perf_counter()
     if args.what == "planning":  # Hanoi of 3 to 8 disks, from the PDDL files to a validated plan
         from sim.experiments.bench_planning import run as planning

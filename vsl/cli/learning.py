@@ -36,6 +36,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     check.output_folder(args.out, "--out")
     task = load_task(args.task)
+    from sim.process import tune_for_episodes
+
+    tune_for_episodes()
     camera = CameraSpec()
     if args.resolution:
         camera = camera.with_resolution(*args.resolution)

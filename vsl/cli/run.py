@@ -21,6 +21,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl"))
     check.output_folder(args.pictures, "--pictures")
     task = load_task(args.task)
+    from sim.process import tune_for_episodes
+
+    tune_for_episodes()
     from sim.experiments.study import knows_variant
     from symbolic.planning import PLANNERS
 
