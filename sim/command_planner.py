@@ -200,19 +200,13 @@ class CommandPlanner:
         transfer = self.motion.plan_segment(seg, q_start, lift.q[-1], settle=True)
         return transfer, reversed_plan(lift, name, low)
 
-    def vertical_plans(self, low: Pose, z_up: float, prefer: np.ndarray | None) -> list[Plan]:
-        """Plans lifting the hand from ``low`` to ``z_up``, one per comfortable configuration at ``low``.
-
-        Each lift is steered towards the nearest comfortable configuration at the top;
-        if no configuration at ``low`` lifts cleanly, descents from the top ones are
-        tried instead (the lift is then that path backwards).
-        """
-        return self.vertical_plans_many([low], z_up, prefer)[0]
-
     def vertical_plans_many(self, lows: list[Pose], z_up: float, prefer: np.ndarray | None) -> list[list[Plan]]:
-        """:meth:`vertical_plans` for each of ``lows``, exactly, with the lifts of all of them
-        planned together (:meth:`sim.motion.MotionPlanner.plan_verticals`): first each free,
-        then, for those that did not plan, each steered towards its goal."""
+        """For each of ``lows``, the plans lifting the hand from it to ``z_up``, one per comfortable
+        configuration there. Each lift is steered towards the nearest comfortable configuration at
+        the top; if no configuration at a low pose lifts cleanly, descents from the top ones are
+        tried instead (the lift is then that path backwards). The lifts of all of them are planned
+        together (:meth:`sim.motion.MotionPlanner.plan_verticals`): first each free, then, for those
+        that did not plan, each steered towards its goal."""
         founds = self.key_configurations_many(lows, [prefer] * len(lows))
         lifts: list[Plan | Abort] = self.motion.plan_verticals(
             "lift", [(lows[i], z_up, q, None) for i, found in enumerate(founds) for q in found])

@@ -197,10 +197,6 @@ class Panda:
         """Gap between the finger pads in metres (0.08 fully open)."""
         return self._gripper.opening()
 
-    def finger_forces(self) -> tuple[float, float]:
-        """Magnitude of the force each finger motor applied during the last step (N)."""
-        return self._gripper.forces()
-
     def step(self, n: int = 1) -> None:
         """Advance the simulation ``n`` steps (the motors keep their last commands)."""
         self._arm.step(n)

@@ -26,10 +26,6 @@ class Shape:
     is_box: bool
 
     @property
-    def footprint_radius(self) -> float:
-        return float(np.max(np.linalg.norm(self.polygon, axis=1)))
-
-    @property
     def extent(self) -> tuple[float, float]:
         span = self.polygon.max(0) - self.polygon.min(0)
         return float(span[0]), float(span[1])
@@ -131,6 +127,12 @@ class Scoring:
 
 @dataclass(frozen=True)
 class TaskSpec:
+    """One task, as its task file says (:mod:`sim.taskfile`; docs/task-files.md): the scene
+    (landmarks and objects with their shapes and looks), the tutor's demonstration (its start and
+    operations), how a reproduction start is drawn, the success relations that ground truth
+    judges, the look-alike groups, what the tutor does during reproduction, and the task's own
+    variants. Lengths in metres, angles in radians (the file's degrees converted)."""
+
     name: str
     description: str
     capabilities: tuple[str, ...]
@@ -154,9 +156,6 @@ class TaskSpec:
             if name in g:
                 return g
         return (name,)
-
-    def body_names(self) -> list[str]:
-        return [b.name for b in self.landmarks] + [o.name for o in self.objects]
 
     def object(self, name: str) -> ObjectSpec:
         for o in self.objects:

@@ -14,11 +14,11 @@ from symbolic.model import Problem
 from symbolic.pddl import domain_text, problem_text, write_pddl
 from symbolic.perceive import Perceived, perceive
 from vsl.camera.calibration import Calibration
-from vsl.errors import VslError
 from vsl.camera.fiducials import calibrate
-from vsl.settings import Settings
+from vsl.errors import VslError
 from vsl.perception.view import TopView
 from vsl.records import Snapshot
+from vsl.settings import Settings
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +60,8 @@ def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | No
     if depth is not None and np.asarray(depth).shape != rgb.shape[:2]:
         raise VslError(f"depth {np.asarray(depth).shape} and image {rgb.shape[:2]} sizes differ")
     calibration = calibration or calibration_for(model, rgb)
+    if model.canvas is None:
+        raise VslError("the model holds no table canvas to perceive a world on (it was not learned from images)")
     view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, model.canvas)
     seen = perceive(view, model, settings=settings)
     problem = problem_for(model, seen)

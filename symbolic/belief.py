@@ -28,9 +28,9 @@ import cv2
 import numpy as np
 
 from symbolic.things import Thing
+from vsl.perception.view import TopView
 from vsl.settings import PerceptionParams, RelationParams
 from vsl.tolerances import Tolerances
-from vsl.perception.view import TopView
 
 
 def surface_inside(view: TopView, polygon: np.ndarray, shrink: float) -> np.ndarray:
@@ -58,7 +58,7 @@ def surface_inside(view: TopView, polygon: np.ndarray, shrink: float) -> np.ndar
     cv2.fillPoly(mask, [np.round(view.to_pixels(polygon) - [c0, r0]).astype(np.int32)], 1)
     k = int(round(shrink / view.canvas.resolution))
     if k > 0:
-        mask = cv2.erode(mask, np.ones((2 * k + 1, 2 * k + 1), np.uint8))
+        mask = np.asarray(cv2.erode(mask, np.ones((2 * k + 1, 2 * k + 1), np.uint8)), np.uint8)
     at = np.round(view.to_pixels(true) - [c0, r0]).astype(int)
     ok = (at[:, 0] >= 0) & (at[:, 1] >= 0) & (at[:, 0] < window.shape[1]) & (at[:, 1] < window.shape[0])
     inside = np.zeros(len(at), bool)

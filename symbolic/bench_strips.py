@@ -130,7 +130,8 @@ def summary(rows: Sequence[Row], planner: str, optimal: str | None, timeout: flo
     if optimal:
         solved = [r for r in rows if r.optimal is not None and r.optimal.solved]
         known = [r for r in solved if r.optimum is not None]
-        equal = sum(1 for r in known if r.optimal is not None and r.optimal.length == r.optimum[0])
+        equal = sum(1 for r in known if r.optimal is not None and r.optimum is not None
+                    and r.optimal.length == r.optimum[0])
         lines.append(f"{optimal}: {len(solved)}/{len(rows)} solved; its lengths against {len(known)} known optima: "
                      f"{equal} equal; the other {len(solved) - len(known)} optimal lengths are computed, not recorded")
     return "\n".join(lines)

@@ -23,8 +23,8 @@ from symbolic.pddl import read_model
 from symbolic.perceive import Perceived, world_goal
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
-from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.execution.grounding import GraspParams, pick_place_command
+from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.perception.matching import NotFoundError
 from vsl.tolerances import DEFAULT, Tolerances
 
@@ -50,10 +50,10 @@ def placement(model: SymbolicModel, perceived: Perceived, action: core.GroundAct
     if gone:
         raise NotFoundError(f"{action.label}: {', '.join(gone)} not in view")
     obj = perceived.things[args["?o"]]
-    if args.get("?to") not in perceived.things:
-        raise NotFoundError(f"{action.label}: the demonstration showed no place on {args.get('?to')} to put "
-                            f"{args['?o']}")
-    ref = perceived.things[args.get("?to")]
+    to = args.get("?to")
+    if to is None or to not in perceived.things:
+        raise NotFoundError(f"{action.label}: the demonstration showed no place on {to} to put {args['?o']}")
+    ref = perceived.things[to]
     relation = relation_of(action.name)
     if relation == "on":
         centre, yaw = ref.to_world(model.offset_on(obj.name, ref.name))

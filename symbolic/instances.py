@@ -20,16 +20,16 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
-from vsl.perception.faces import FaceLikeness, face_likeness, moved
-from vsl.perception.homography import apply
 from vsl.learning.landmarks import Landmark
-from vsl.perception.footprints import Footprint
 from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.perception.faces import FaceLikeness, face_likeness, moved
+from vsl.perception.footprints import Footprint
+from vsl.perception.homography import apply
 from vsl.perception.matching import MatchParams, find_all
+from vsl.perception.view import Features, TopView
 from vsl.pictures.overlay import post_view
 from vsl.settings import TypingParams
 from vsl.tolerances import Tolerances
-from vsl.perception.view import Features, TopView
 
 COLOURS = (("red", 0), ("orange", 20), ("yellow", 35), ("green", 70), ("teal", 90), ("blue", 112),
            ("purple", 145), ("pink", 165), ("red", 180))
@@ -209,7 +209,7 @@ def _at_top(e: _Entry, top: float) -> _Entry:
         core = Features(move(core.xy, obs.height), core.descriptors, core.size, np.full(len(core), top), core.angle)
     face = move(obs.face, obs.height) if obs.face is not None else None
     moved_obs = replace(obs, anchor=move(obs.anchor, obs.height)[0], height=top, core=core, face=face)
-    k = (view.camera.height - top) / (view.camera.height - e.top)
+    k = (view.pose.height - top) / (view.pose.height - e.top)
     return replace(e, observation=moved_obs, polygon=move(e.polygon, e.top), top=top,
                    size=(e.size[0] * k, e.size[1] * k))
 

@@ -26,15 +26,26 @@ from symbolic.model import Domain, ModelError, Predicate, Schema
 from symbolic.things import TABLE, Atom, PlacementKind, Thing, relations, schema_name
 from vsl.camera.calibration import Calibration
 from vsl.camera.fiducials import FiducialLayout
-from vsl.learning.landmarks import Landmark, detect_landmarks
-from vsl.perception.footprints import Footprint
-from vsl.learning.task import LearnedTask
 from vsl.camera.rectification import Canvas
+from vsl.learning.landmarks import Landmark, detect_landmarks
+from vsl.learning.task import LearnedTask
+from vsl.perception.footprints import Footprint
 from vsl.settings import RelationParams, Settings
 
 
 @dataclass(frozen=True, eq=False)
 class SymbolicModel:
+    """A learned task lifted into symbols: the PDDL domain and goal, and what grounds them again.
+
+    ``domain`` holds the typed predicates and lifted action schemas (preconditions: what held in
+    every demonstrated use; effects: what changed); ``instances`` are the symbolic objects B
+    (moved things and landmarks, typed by appearance, each with the observation that finds it in
+    a new image); ``kinds`` are the learned placements beside something (``at1``, ...); ``goal``
+    is the demonstration's final configuration over the instances' names. The offsets, canvas,
+    calibration and fiducials turn a planned action back into poses (:mod:`symbolic.bridge`).
+    Made by :func:`build_model`; a planner reads it through :mod:`symbolic.pddl`.
+    """
+
     domain: Domain
     instances: tuple[Instance, ...]
     kinds: tuple[PlacementKind, ...]
@@ -112,7 +123,8 @@ def _placements(learned: LearnedTask, snapshots: list[dict[str, Thing]], mover: 
         prev = next(a[2] for a in relations(before, (), params) if a[0] == "on" and a[1] == name)
         if support != TABLE:
             out.of_operation[op.index] = ("on", prev, support)
-            local = tuple(float(v) for v in after[support].to_local(after[name].centre, after[name].yaw))
+            lx, ly, lyaw = (float(v) for v in after[support].to_local(after[name].centre, after[name].yaw))
+            local = (lx, ly, lyaw)
             if after[support].kind == "landmark":
                 out.pads.append((name, support, local))
             else:

@@ -27,10 +27,9 @@ from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_
 from vsl.perception.heights import matched_level
 from vsl.perception.homography import apply
 from vsl.perception.matching import MatchParams, candidate_height, find_all
+from vsl.perception.view import TopView
 from vsl.settings import PerceptionParams, Settings
 from vsl.tolerances import Tolerances
-from vsl.perception.view import TopView
-
 
 LEVEL_GAP = 0.006  # without depth, tops closer than this (m) are looked for at one level
 KNOWN_LEVEL = 0.02  # ... and where one was seen or put at a level, there unless its scale says 2 cm more (m)
@@ -78,9 +77,10 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
         for x in [obs.height, *(t.top for t in expected), rep.thickness]:  # those a few mm apart are one
             if all(abs(x - y) > LEVEL_GAP for y in planes):
                 planes.append(float(x))
-    finds = []  # (score, disagreement of the scale, plane, thing)
+    finds: list[tuple[float, float, float | None, Thing]] = []  # (score, disagreement of the scale, plane, thing)
     near = p.duplicate_ratio * min(rep.size)
-    for h in planes or [None]:
+    tries: list[float | None] = [*planes] or [None]  # None: the observation's own plane
+    for h in tries:
         for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True):
             if h is None:
                 finds.append((c.score, 0.0, h, _thing(rep, "", view, c.transform, c.theta,
@@ -288,7 +288,7 @@ def world_goal(model: SymbolicModel, perceived: Perceived, settings: Settings | 
         order = sorted(members, key=lambda t: -t.area)
         below = [chain[0]] + [t.name for t in order[:-1]]
         return frozenset(("on", t.name, b) for t, b in zip(order, below))
-    groups = {}
+    groups: dict[str, list] = {}
     for inst in model.instances:
         groups.setdefault(inst.type, []).append(inst.name)
     groups = {t: ns for t, ns in groups.items() if len(ns) > 1}

@@ -17,7 +17,6 @@ the person (:func:`symbolic.bridge.intervention_roles`).
 from __future__ import annotations
 
 import logging
-
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -28,16 +27,15 @@ from symbolic.learn import SymbolicModel
 from symbolic.model import Domain, Problem
 from symbolic.pddl import read_task, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
-from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
-from symbolic.up_build import buildable, up_problem
+from symbolic.planning import PlanningTask, PlanResult, PlanStatus, plan
 from symbolic.things import TABLE, Atom, Thing, relation_of
+from symbolic.up_build import buildable, up_problem
 from vsl.errors import VslError
 from vsl.execution.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
 from vsl.perception.matching import NotFoundError
-from vsl.settings import Settings
 from vsl.perception.view import TopView
 from vsl.records import ExecutionReport
-
+from vsl.settings import Settings
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +59,7 @@ class PlannedPolicy:
         self.grasp = self.settings.grasp
         self.canvas = model.canvas
         self._scratch = tempfile.TemporaryDirectory(prefix="vsl-pddl-") if folder is None else None
-        self.folder = Path(folder) if folder is not None else Path(self._scratch.name)
+        self.folder = Path(folder if folder is not None else self._scratch.name)  # type: ignore[union-attr]
         self._user_goal: frozenset[Atom] | None = (user_goal(model, self.folder, Path(problem_file))
                                                    if problem_file is not None else None)
         self._reset("none")
@@ -176,6 +174,7 @@ class PlannedPolicy:
         return result, task.domain, task.problem
 
     def _step(self, perceived: Perceived, replanned: bool) -> Decision:
+        assert self._actions is not None  # (a plan was made before any step)
         action = self._actions[self._next]
         try:
             command = ground_step(self.model, perceived, action, self.grasp)

@@ -20,7 +20,7 @@ BINARY = ("on",)
 
 
 def scene_graph(things: dict[str, Thing], atoms: frozenset[Atom], kinds: tuple[str, ...] = ()) -> nx.DiGraph:
-    g = nx.DiGraph()
+    g: nx.DiGraph = nx.DiGraph()
     g.add_node(TABLE, kind="surface", type="surface")
     for t in things.values():
         g.add_node(t.name, kind=t.kind, type=t.type, x=float(t.centre[0]), y=float(t.centre[1]), top=t.top)
@@ -45,7 +45,7 @@ def draw_scene_graph(graph: nx.DiGraph, view: TopView, title: str = "") -> np.nd
     scale = max(0.45, h / 800)
     g = graph.copy()
     g.remove_node(TABLE) if TABLE in g else None
-    level = {}
+    level: dict[str, int] = {}
     for n in (reversed(list(nx.topological_sort(g))) if nx.is_directed_acyclic_graph(g) else g):
         level[n] = 1 + max((level.get(m, 0) for m in g.successors(n)), default=-1)
     xs = {n: d.get("x", 0.0) for n, d in g.nodes(data=True)}

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.settings import RelationParams
 from vsl.geometry import wrap_angle
+from vsl.settings import RelationParams
 
 Atom = tuple[str, ...]
 TABLE = "table"
@@ -114,9 +114,9 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
     objects = [t for t in things.values() if t.kind == "object"]
     supported = set()
     for x in objects:
-        y = support_of(x, things, params)
-        atoms.add(("on", x.name, y))
-        supported.add(y)
+        under = support_of(x, things, params)
+        atoms.add(("on", x.name, under))
+        supported.add(under)
     for x in objects:
         atoms.add(("smaller", x.name, TABLE))  # the table is larger than anything on it
     for y in things.values():

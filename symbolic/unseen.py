@@ -25,9 +25,9 @@ from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Thing, inside, rectangle, support_of
 from vsl.perception.footprints import inside_grown
+from vsl.perception.view import TopView
 from vsl.settings import PerceptionParams
 from vsl.tolerances import Tolerances
-from vsl.perception.view import TopView
 
 UNSEEN = "unseen"  # the type of objects that were not in the demonstration
 
@@ -48,6 +48,8 @@ def renamed(t: Thing, name: str) -> Thing:
 def _unexplained(view: TopView, things: dict[str, Thing], p: PerceptionParams,
                  tol: Tolerances) -> tuple[np.ndarray, np.ndarray]:
     """True table positions and heights of the surface above the table that no thing explains."""
+    if view.height is None:
+        return np.zeros((0, 2)), np.zeros(0)
     h = np.nan_to_num(view.height, nan=0.0)
     rows, cols = np.nonzero((h > tol.same_height) & view.valid)
     heights = h[rows, cols]
@@ -76,7 +78,7 @@ def _pieces(pts: np.ndarray, res: float, p: PerceptionParams) -> list[np.ndarray
 def _rectangle(allpts: np.ndarray, level: float, things: dict[str, Thing], p: PerceptionParams, tol: Tolerances):
     """The footprint of one object's points: their smallest rectangle, or, under something that
     rests on it (only parts show, the camera may see one end only), centred under that."""
-    (cx, cy), (w, l), ang = cv2.minAreaRect(allpts)
+    (cx, cy), (w, h), ang = cv2.minAreaRect(allpts)
     above = [t for t in things.values() if t.kind == "object" and abs(t.bottom - level) < p.resting_gap
              and inside_grown(t.polygon, allpts, tol.same_place).mean() > p.cover_ratio]
     if above:
@@ -87,7 +89,7 @@ def _rectangle(allpts: np.ndarray, level: float, things: dict[str, Thing], p: Pe
         half_w = float(np.abs(rel @ np.array([-d[1], d[0]])).max())
         if half_l > max(t.size) / 2:
             return (float(t.centre[0]), float(t.centre[1])), (2 * half_l, 2 * half_w), float(np.degrees(t.yaw))
-    return (cx, cy), (w, l), ang
+    return (cx, cy), (w, h), ang
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,13 +122,13 @@ def _level_objects(xy: np.ndarray, heights: np.ndarray, view: TopView, things: d
             allpts = np.concatenate(group).astype(np.float32)
             if len(allpts) * res * res < p.unseen_min_area:
                 continue
-            (cx, cy), (w, l), ang = _rectangle(allpts, level, things, p, tol)
-            if min(w, l) < p.min_width or max(w, l) > longest:
+            (cx, cy), (w, h), ang = _rectangle(allpts, level, things, p, tol)
+            if min(w, h) < p.min_width or max(w, h) > longest:
                 continue
             if any(abs(f.level - level) < 2 * p.unseen_level_tol and
                    np.linalg.norm(np.subtract(f.centre, (cx, cy))) < p.next_level_radius for f in found):
                 continue  # the same object, seen at the next level
-            found.append(_Blob(level, allpts, (cx, cy), (w, l), ang))
+            found.append(_Blob(level, allpts, (cx, cy), (w, h), ang))
     return found
 
 
@@ -146,16 +148,16 @@ def unseen_objects(view: TopView, things: dict[str, Thing], model: SymbolicModel
     found = _level_objects(xy, heights, view, things, longest, p, tol)
     out = []
     for k, blob in enumerate(sorted(found, key=lambda f: -f.size[0] * f.size[1])):
-        level, (w, l), ang = blob.level, blob.size, blob.angle_deg
-        yaw = np.radians(ang) if w >= l else np.radians(ang + 90)
+        level, (w, h), ang = blob.level, blob.size, blob.angle_deg
+        yaw = np.radians(ang) if w >= h else np.radians(ang + 90)
         centre = np.array(blob.centre)
         below = [t.top for t in things.values() if t.top < level - p.resting_gap and inside(centre, t.polygon)]
         thickness = level - max(below, default=0.0)
         if chain is not None:
             # what lies under it may not be perceived yet: take the stack's members' thickness
             thickness = float(np.median([model.instance(n).thickness for n in chain[1:]]))
-        poly = rectangle(centre, float(yaw), (max(w, l) / 2, min(w, l) / 2))
-        out.append(Thing(f"{UNSEEN}{k + 1}", UNSEEN, "object", centre, float(yaw), (float(max(w, l)), float(min(w, l))),
+        poly = rectangle(centre, float(yaw), (max(w, h) / 2, min(w, h) / 2))
+        out.append(Thing(f"{UNSEEN}{k + 1}", UNSEEN, "object", centre, float(yaw), (float(max(w, h)), float(min(w, h))),
                          float(level), float(thickness), poly))
     return out
 

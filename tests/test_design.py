@@ -1,4 +1,4 @@
-"""The rules of shared/DESIGN.md on what may import what, checked on every module's syntax tree
+"""The rules of docs/design.md on what may import what, checked on every module's syntax tree
 (imports inside functions count too)."""
 
 import ast
@@ -69,7 +69,7 @@ def test_only_the_simulator_imports_pybullet():
 
 
 def test_modules_and_functions_stay_small():
-    """DESIGN.md: a file does one thing; no module over 400 lines, no function of 80 lines or more."""
+    """docs/design.md: a file does one thing; no module over 400 lines, no function of 80 lines or more."""
     big, long = [], []
     for path in modules():
         text = (ROOT / path).read_text(encoding="utf-8")
@@ -81,7 +81,7 @@ def test_modules_and_functions_stay_small():
     assert not big and not long, big + long
 
 
-# The layers of vsl/, bottom to top (DESIGN.md): a module imports only from its own layer and
+# The layers of vsl/, bottom to top (docs/design.md): a module imports only from its own layer and
 # those below it; pictures and execution are peers that do not import each other.
 LAYERS = {"errors": 0, "tolerances": 0, "io": 0, "geometry": 0, "records": 0, "provenance": 0,
           "camera": 1, "perception": 2, "learning": 3, "pictures": 4, "execution": 4,

@@ -1,7 +1,7 @@
 """vsl: Visuospatial Skill Learning.
 
 Perception and learning work on camera images and a calibration only; nothing in
-this package reads simulator state (see ``DESIGN.md``).
+this package reads simulator state (see ``docs/design.md``).
 
 The public API::
 
@@ -16,18 +16,19 @@ from __future__ import annotations
 
 import os
 
-from vsl.learning.demonstration import Demonstration, load_demonstration
 from vsl.errors import VslError
 from vsl.execution.executive import Policy, Run, Step, reproduce
-from vsl.geometry import PickPlace, Pose
-from vsl.learning.task import LearnedTask, learn
 from vsl.execution.replay import DirectReplay
-from vsl.settings import Settings
-from vsl.records import ExecutionReport, Intrinsics, Snapshot
 from vsl.execution.world import World
+from vsl.geometry import PickPlace, Pose
+from vsl.learning.demonstration import Demonstration, load_demonstration
+from vsl.learning.task import LearnedTask, learn
+from vsl.records import ExecutionReport, Intrinsics, Snapshot
+from vsl.settings import Settings
 
 try:  # the one version, pyproject.toml's, as installed
-    from importlib.metadata import PackageNotFoundError, version as _version
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
 
     __version__ = _version("vsl")
 except PackageNotFoundError:  # run from a source tree that was never installed

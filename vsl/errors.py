@@ -28,7 +28,3 @@ class DemonstrationError(VslError):
 
 class TaskFileError(VslError):
     """A task file is malformed: the message names the file, the key and what is wrong."""
-
-
-class ExecutionError(VslError):
-    """The arm could not carry out a commanded action."""

@@ -7,6 +7,7 @@ of one :class:`Snapshot` and one :class:`Intrinsics`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -44,6 +45,20 @@ class Snapshot:
     intrinsics: Intrinsics | None = None
 
 
+class SnapshotLike(Protocol):
+    """What reading a frame needs of it: a :class:`Snapshot`, or one read from files when asked
+    for (:class:`vsl.learning.demonstration.StoredSnapshot`)."""
+
+    @property
+    def rgb(self) -> np.ndarray: ...
+
+    @property
+    def depth(self) -> np.ndarray | None: ...
+
+    @property
+    def intrinsics(self) -> Intrinsics | None: ...
+
+
 @dataclass(frozen=True)
 class ExecutionReport:
     """What the arm reports after a pick-and-place: success and, if not, why."""
@@ -55,4 +70,4 @@ class ExecutionReport:
     details: dict = field(default_factory=dict)
 
 
-__all__ = ["ExecutionReport", "Intrinsics", "Snapshot"]
+__all__ = ["ExecutionReport", "Intrinsics", "Snapshot", "SnapshotLike"]

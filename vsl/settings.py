@@ -14,13 +14,13 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from vsl.perception.change import ChangeParams
 from vsl.errors import VslError
 from vsl.execution.executive import ExecutiveParams
 from vsl.execution.grounding import GraspParams
 from vsl.execution.interaction import WaitParams
 from vsl.learning.landmarks import LandmarkParams
 from vsl.learning.task import LearnParams
+from vsl.perception.change import ChangeParams
 from vsl.perception.matching import MatchParams
 from vsl.tolerances import Tolerances
 

@@ -222,7 +222,8 @@ def _study(manifest: dict, episodes: list[dict], wall_s: float) -> dict:
             "task_sources": {name: t["source"] for name, t in tasks.items()},
             "task_texts": {name: t["text"] for name, t in tasks.items()},
             "seeds": manifest["seeds"], "variants": list(manifest["variants"]), "modes": list(manifest["modes"]),
-            "planners": list(manifest.get("planners", [])), "wall_s": wall_s}
+            "planners": list(manifest.get("planners", [])), "wall_s": wall_s,
+            "versions": manifest.get("versions"), "earlier_versions": manifest.get("earlier_versions", [])}
 
 
 def order_episodes(episodes: list[dict], manifest: dict) -> list[dict]:

@@ -178,7 +178,7 @@ def detect_fiducials(rgb: np.ndarray, layout: FiducialLayout) -> tuple[np.ndarra
     corners, ids, _ = detector.detectMarkers(image)
     found: dict[int, np.ndarray] = {}
     wanted = set(layout.ids)
-    for c, i in zip(corners, [] if ids is None else ids.ravel().tolist()):
+    for c, i in zip(corners, [] if ids is None else [int(v) for v in ids.ravel()]):
         if i not in wanted:
             continue
         if i in found:

@@ -112,9 +112,6 @@ class Lens:
         mx, my = _distort_maps(self, (image.shape[1], image.shape[0]))
         return cv2.remap(image, mx, my, interpolation, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
 
-    def to_list(self) -> list[float]:
-        return [float(c) for c in self.coefficients]
-
 
 @lru_cache(maxsize=4)
 def _undistort_maps(fx: float, fy: float, cx: float, cy: float, width: int, height: int,

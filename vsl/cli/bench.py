@@ -25,7 +25,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result = [{"disks": r.disks, "emit_s": r.emit_seconds, "plans": [{"planner": x.planner, "status": x.status.value,
                    "length": x.length, "seconds": x.seconds} for x in r.results]} for r in rows]
     elif args.what == "strips":  # the planning competitions' STRIPS problems through vsl plan's library path
-        from symbolic.bench_strips import DEFAULT_FOLDER, run as strips
+        from symbolic.bench_strips import DEFAULT_FOLDER
+        from symbolic.bench_strips import run as strips
 
         rows = strips(args.folder or DEFAULT_FOLDER, args.planner, None if args.optimal == "none" else args.optimal,
                       args.timeout, only=args.domain)

@@ -86,9 +86,13 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     import logging
 
     level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[verbose] if verbose < 2 else logging.DEBUG
+    class OneLine(logging.Formatter):  # "vsl: warning: ...", as "vsl: error: ..." reads
+        def format(self, record: logging.LogRecord) -> str:
+            return f"vsl: {record.levelname.lower()}: " + (f"{record.name}: " if level <= logging.DEBUG else "") + \
+                record.getMessage()
+
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("vsl: %(levelname)s: %(message)s" if level > logging.DEBUG
-                                           else "vsl: %(levelname)s: %(name)s: %(message)s"))
+    handler.setFormatter(OneLine())
     for name in ("vsl", "symbolic", "sim"):
         logger = logging.getLogger(name)
         logger.handlers[:] = [handler]

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import logging
-
 import argparse
+import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from vsl.cli import checks as check
 
@@ -54,7 +54,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
+def _write_json(path: Path, data: Any, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
 
 
@@ -70,8 +70,8 @@ def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from vsl.learning.demonstration import load_demonstration
     from vsl.io import write_png
+    from vsl.learning.demonstration import load_demonstration
     from vsl.learning.task import LearningError, learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
@@ -81,7 +81,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     try:
         learned = learn(demo)
     except LearningError as e:
-        if e.pre is not None and e.change is not None:
+        if e.pre is not None and e.post is not None and e.change is not None:
             from vsl.pictures.overlay import failure_overlay
 
             picture = pictures / f"op{e.operation:02d}_failure.png"

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from vsl.cli import checks as check
-from vsl.errors import VslError
 from vsl.cli.learning import _write_json
+from vsl.errors import VslError
 
 
 def _learned(folder: Path):
@@ -26,8 +26,8 @@ def _learned(folder: Path):
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
-    from vsl.io import write_png
     from vsl.camera.lens import read_world
+    from vsl.io import write_png
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     check.output_file(args.json, "--json")

@@ -6,10 +6,10 @@ import argparse
 from pathlib import Path
 
 from vsl.cli import checks as check
-from vsl.errors import UsageError
 from vsl.cli.learning import _write_json
-
 from vsl.cli.text import run_summary
+from vsl.errors import UsageError
+
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sim.experiments.episode import EpisodeConfig, run_episode

@@ -49,6 +49,8 @@ def register(sub) -> None:
     p.add_argument("--pictures", action="store_true", help="also re-run one episode per task for its pictures "
                    "(TASK-before_after.png, TASK-steps.png, TASK-match.png)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
+    p.add_argument("--doc", type=Path, metavar="FILE", help="also write the results as one documentation page "
+                   "(how the study was run, on which versions, and every table), e.g. docs/results.md")
     p.set_defaults(func=cmd_report)
 
 
@@ -109,8 +111,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     from sim.experiments.study import study_from_folder
 
     check.output_file(args.json, "--json")
+    check.output_file(args.doc, "--doc")
     check.output_folder(args.folder, "DIR")
     study = study_from_folder(args.folder)
+    if args.doc is not None:
+        from sim.experiments.results_page import results_page
+        from vsl.io import atomic_write_text
+
+        atomic_write_text(args.doc, results_page(study, str(args.folder)))
+        print(f"wrote {args.doc}", file=sys.stderr)
     print(f"vsl report: {len(study['episodes'])} episodes in {args.folder}/episodes.jsonl", file=sys.stderr)
     return _report(args, study)
 

@@ -22,13 +22,13 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Union
 
-from vsl.errors import VslError
-from vsl.geometry import PickPlace
-from vsl.execution.interaction import Calibrator, WaitParams, look, wait_for_change
 from vsl.camera.rectification import Canvas
+from vsl.errors import VslError
+from vsl.execution.interaction import Calibrator, WaitParams, look, wait_for_change
+from vsl.execution.world import World
+from vsl.geometry import PickPlace
 from vsl.perception.view import TopView
 from vsl.records import ExecutionReport
-from vsl.execution.world import World
 
 Progress = Callable[[int, int, str], None]
 TURNS = ("none", "tutor-first", "alternate")

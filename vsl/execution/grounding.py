@@ -16,9 +16,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from vsl.perception.footprints import inside_grown
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.learning.task import LearnedOperation
+from vsl.perception.footprints import inside_grown
 from vsl.perception.matching import Match, MatchParams, find_best_match
 from vsl.perception.view import TopView
 

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from vsl.camera.calibration import Calibration
-from vsl.perception.change import Change, ChangeParams, detect_changes
 from vsl.camera.rectification import Canvas
+from vsl.execution.world import World
+from vsl.perception.change import Change, ChangeParams, detect_changes
 from vsl.perception.view import TopView
 from vsl.records import Snapshot
-from vsl.execution.world import World
 
 Calibrator = Callable[[Snapshot], Calibration]
 

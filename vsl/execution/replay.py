@@ -26,22 +26,27 @@ from typing import Iterable, Protocol
 import numpy as np
 
 from vsl.execution.executive import Act, Decision, Done, Intent, Stuck, xy
-from vsl.perception.footprints import dilate
 from vsl.execution.grounding import GraspParams, GroundedAction, ground
-from vsl.perception.homography import apply
 from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.perception.footprints import dilate
+from vsl.perception.homography import apply
 from vsl.perception.matching import Match, MatchParams, NotFoundError, candidate_height, find_all, find_best_match
 from vsl.perception.view import TopView
-from vsl.tolerances import Tolerances
 from vsl.records import ExecutionReport
+from vsl.tolerances import Tolerances
 
 
 class ReplaySettings(Protocol):
     """What replay takes of :class:`vsl.settings.Settings` (which satisfies it)."""
 
-    match: MatchParams
-    grasp: GraspParams
-    tolerances: Tolerances
+    @property
+    def match(self) -> MatchParams: ...
+
+    @property
+    def grasp(self) -> GraspParams: ...
+
+    @property
+    def tolerances(self) -> Tolerances: ...
 
 
 @dataclass(frozen=True)

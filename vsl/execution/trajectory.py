@@ -259,7 +259,7 @@ class PickPlaceTrajectory:
 
     def as_array(self) -> np.ndarray:
         """All tabulated waypoints, ``(t, x, y, z, yaw)`` with ``t`` running over the cycle."""
-        rows = []
+        rows: list[np.ndarray] = []
         offset = 0.0
         for seg in self.segments:
             arr = seg.as_array()

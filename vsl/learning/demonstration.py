@@ -42,10 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
-                    write_png)
 from vsl.camera.lens import Lens, read_calibration
+from vsl.errors import CalibrationError, DemonstrationError
+from vsl.io import atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb, write_png
 from vsl.records import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -116,7 +115,8 @@ def _op_names(i: int) -> dict[str, str]:
 
 def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
     """The demonstration's images and manifest in ``tmp``; returns the images' names."""
-    ops, names_written = [], set()
+    ops: list[dict] = []
+    names_written: set[str] = set()
     for i, op in enumerate(demo.operations):
         names = _op_names(i)
         entry = {"pre": names["pre"], "post": names["post"]}
@@ -216,14 +216,16 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     entries = data.get("operations")
     if not isinstance(entries, list) or not entries:
         raise DemonstrationError(f"{manifest}: operations: expected a non-empty list")
-    ops = []
+    ops: list[Operation] = []
+    first: tuple[int, int] | None = None  # the first operation's image size
     for i, entry in enumerate(entries):
         where = f"operations[{i}]"
         if not isinstance(entry, dict):
             raise DemonstrationError(f"{manifest}: {where}: expected an object with 'pre' and 'post'")
-        snaps = []
+        snaps: list[StoredSnapshot] = []
         for key in ("pre", "post"):
             rgb_path = _image_name(entry, key, where, folder, True)
+            assert rgb_path is not None  # (required)
             depth_path = _image_name(entry, f"{key}_depth", where, folder, False)
             size = image_size(rgb_path)
             if depth_path is not None:
@@ -238,9 +240,10 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
         if snaps[0].size != snaps[1].size:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
         size = snaps[0].size
-        if ops and size != ops[0].pre.size:
+        first = first or size
+        if size != first:
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the first operation's images "
-                                     f"are {ops[0].pre.size[0]}x{ops[0].pre.size[1]}; one camera takes them all")
+                                     f"are {first[0]}x{first[1]}; one camera takes them all")
         k = calibration.intrinsics
         if k is not None and size != (k.width, k.height):
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the calibration's camera "

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.perception.footprints import features_in
 from vsl.learning.task import LearnedTask, Observation
-from vsl.perception.matching import MatchParams, find_best_match
+from vsl.perception.footprints import features_in
 from vsl.perception.view import TopView
 
 
@@ -150,22 +149,4 @@ def _ring(mask: np.ndarray) -> bool:
     """Whether a region encloses a hole (a landmark with something standing on it)."""
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
     return hierarchy is not None and bool((hierarchy[0][:, 3] >= 0).any())
-
-
-@dataclass(frozen=True, eq=False)
-class FoundLandmark:
-    landmark: Landmark
-    transform: np.ndarray  # demonstration table -> world table
-    centre: np.ndarray
-    yaw: float
-    polygon: np.ndarray
-
-
-def find_landmark(world: TopView, landmark: Landmark, match: MatchParams | None = None) -> FoundLandmark:
-    """Where ``landmark`` is in ``world`` (raises NotFoundError if it is not there)."""
-    from vsl.perception.homography import apply
-
-    m = find_best_match(world, landmark.observation, match, what=f"landmark {landmark.index}")
-    t = m.candidate.transform
-    return FoundLandmark(landmark, t, apply(t, landmark.centre), landmark.yaw + m.theta, apply(t, landmark.polygon))
 

@@ -27,14 +27,14 @@ from typing import Any
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.camera.pose import CameraPose
-from vsl.perception.change import Change, Region
-from vsl.errors import VslError
 from vsl.camera.fiducials import FiducialLayout
-from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
-from vsl.perception.footprints import Footprint
-from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.camera.pose import CameraPose
 from vsl.camera.rectification import Canvas
+from vsl.errors import VslError
+from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
+from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.perception.change import Change, Region
+from vsl.perception.footprints import Footprint
 from vsl.perception.view import Features, TopView
 
 FORMAT = "vsl-learned/2"
@@ -123,7 +123,7 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
                         "object_matches": [w.put(f"{key}.matches.pre", op.object_matches[0]),
                                            w.put(f"{key}.matches.post", op.object_matches[1])]})
         buf = io.BytesIO()
-        np.savez_compressed(buf, **w.arrays)
+        np.savez_compressed(buf, **w.arrays)  # type: ignore[arg-type]
         atomic_write_bytes(tmp / ARRAYS, buf.getvalue())
         manifest = {"format": FORMAT, "biggest_object": learned.biggest_object, "seconds": learned.seconds,
                     "calibration": learned.calibration.to_dict() if learned.calibration is not None else None,
@@ -143,8 +143,13 @@ class _Reader:
     def fail(self, where: str, what: str) -> VslError:
         return VslError(f"{self.folder / MANIFEST}: {where}: {what}")
 
-    def array(self, key: Any, where: str, optional: bool = False) -> np.ndarray | None:
-        if key is None and optional:
+    def array(self, key: Any, where: str) -> np.ndarray:
+        if not isinstance(key, str) or key not in self.arrays:
+            raise self.fail(where, f"no array {key!r} in {ARRAYS}")
+        return self.arrays[key]
+
+    def optional_array(self, key: Any, where: str) -> np.ndarray | None:
+        if key is None:
             return None
         if not isinstance(key, str) or key not in self.arrays:
             raise self.fail(where, f"no array {key!r} in {ARRAYS}")
@@ -165,7 +170,7 @@ class _Reader:
             raise self.fail(f"{where}.{key}", f"expected finite numbers of shape {shape}, got {a.shape}")
         return a
 
-    def footprint(self, d: dict, where: str) -> Footprint:
+    def footprint(self, d: Any, where: str) -> Footprint:
         size = self.vector(d, "size", where, (2,))
         return Footprint(self.vector(d, "centre", where, (2,)), self.number(d, "yaw", where), (size[0], size[1]),
                          self.number(d, "top", where), self.vector(d, "polygon", where, (4, 2)))
@@ -204,7 +209,7 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
         cam = v.get("camera")
         camera = None if cam is None else CameraPose(r.vector(cam, "rotation", f"{where}.camera", (3, 3)),
                                                      r.vector(cam, "translation", f"{where}.camera", (3,)))
-        views.append(TopView(read_rgb(folder / v["rgb"]), r.array(v.get("height"), f"{where}.height", optional=True),
+        views.append(TopView(read_rgb(folder / v["rgb"]), r.optional_array(v.get("height"), f"{where}.height"),
                              Canvas.from_dict(v.get("canvas"), f"{manifest_path}: {where}.canvas"), camera))
     if not views:
         raise r.fail("views", "no view")
@@ -220,7 +225,7 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
             view = int(r.number(o, "view", here))
             if not 0 <= view < len(views):
                 raise r.fail(f"{here}.view", f"no view {view}")
-            exclude = r.array(o.get("exclude"), f"{here}.exclude", optional=True)
+            exclude = r.optional_array(o.get("exclude"), f"{here}.exclude")
             return Observation(index, str(o.get("kind")), views[view], r.vector(o, "anchor", here, (2,)),
                                r.number(o, "height", here), r.number(o, "frame", here), r.number(o, "min_frame", here),
                                r.features(o.get("core"), here), None if exclude is None else exclude.astype(bool))

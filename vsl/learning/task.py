@@ -24,20 +24,19 @@ from pathlib import Path
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.perception.change import Change, ChangeParams, Region, detect_changes
-from vsl.learning.demonstration import Demonstration
-from vsl.errors import CalibrationError, VslError
 from vsl.camera.fiducials import FiducialLayout
-from vsl.tolerances import DEFAULT, Tolerances
-from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
-from vsl.geometry import wrap_angle
-from vsl.perception.heights import HeightParams, at_height
-from vsl.learning.without_depth import axis_near, heights_without_depth
-from vsl.perception.homography import decompose
-from vsl.perception.candidates import one_point_consensus, putative_matches
 from vsl.camera.rectification import Canvas
+from vsl.errors import CalibrationError, VslError
+from vsl.geometry import wrap_angle
+from vsl.learning.demonstration import Demonstration
+from vsl.learning.without_depth import axis_near, heights_without_depth
+from vsl.perception.candidates import one_point_consensus, putative_matches
+from vsl.perception.change import Change, ChangeParams, Region, detect_changes
+from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
+from vsl.perception.heights import HeightParams, at_height
+from vsl.perception.homography import decompose
 from vsl.perception.view import Features, TopView, table_canvas
-
+from vsl.tolerances import DEFAULT, Tolerances
 
 FRAME_MARGIN_PX = 8  # features are looked for this far around a frame, so that none on its edge is lost
 
@@ -98,6 +97,15 @@ class Observation:
 
 @dataclass(frozen=True, eq=False)
 class LearnedOperation:
+    """One demonstrated operation as learned from its pre and post images (Algorithm 4.7, Part I).
+
+    ``pick`` and ``place`` are the object's footprints (table metres) where it was taken and where
+    it was put, ``rotation`` the turn between them; ``pre_observation`` is the object as seen
+    before the pick (its appearance, found again at reproduction) and ``post_observation`` the
+    place's context (what the object was put relative to, found again to ground the place).
+    ``change`` and the two regions are the image subtraction that found the operation.
+    """
+
     index: int  # 1-based
     pick: Footprint
     place: Footprint
@@ -118,6 +126,16 @@ class LearnedOperation:
 
 @dataclass(frozen=True, eq=False)
 class LearnedTask:
+    """Everything learned from one demonstration: what the robot keeps to reproduce it.
+
+    The ordered operations (each with its observations), the demonstration's top views on one
+    table canvas, its calibration and the fiducial layout it came from (so that a new image can
+    be calibrated again), and what looked wrong but did not stop learning. Direct replay
+    (:class:`vsl.execution.replay.DirectReplay`) repeats it; :func:`symbolic.build_model` lifts it
+    into a symbolic model. :meth:`save` and :meth:`load` keep it as a folder of JSON and images
+    (no pickles). Nothing in it comes from a simulator: only images and a calibration.
+    """
+
     operations: tuple[LearnedOperation, ...]
     biggest_object: float  # side of the biggest object's bounding square (m)
     views: tuple[TopView, ...]  # the demonstration views, first pre then each post

@@ -33,7 +33,7 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
     """Learning's operations (:class:`vsl.learning.task.OperationParts`) without depth: their thickness
     and tops from :func:`resolve_heights`, their footprints those of the top faces, and the
     place's axis (known modulo its symmetry) the closest to how the features turned."""
-    H = pairs[0][0].camera.height
+    H = pairs[0][0].pose.height
     images = [OperationImages(pre, post, p.pick_region.mask, p.place_region.mask, p.pairs)
               for p, (pre, post) in zip(parts, pairs)]
     out = []

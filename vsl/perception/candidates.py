@@ -45,17 +45,32 @@ class Candidate:
         return decompose(self.transform).theta
 
 
-@dataclass(frozen=True, eq=False)
 class ObservationLike(Protocol):
     """What matching needs of an observation (see :class:`vsl.learning.task.Observation`)."""
 
-    kind: str  # "pre": an object; "post": a place's context
-    view: TopView
-    anchor: np.ndarray
-    height: float
-    min_frame: float
-    core: Features
-    exclude: np.ndarray | None
+    @property
+    def kind(self) -> str: ...  # "pre": an object; "post": a place's context
+
+    @property
+    def view(self) -> TopView: ...
+
+    @property
+    def anchor(self) -> np.ndarray: ...
+
+    @property
+    def height(self) -> float: ...
+
+    @property
+    def frame(self) -> float: ...
+
+    @property
+    def min_frame(self) -> float: ...
+
+    @property
+    def core(self) -> Features: ...
+
+    @property
+    def exclude(self) -> np.ndarray | None: ...
 
 
 class Matcher(Protocol):

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from vsl.perception.sides import SideParams, SideSeen, side_share, side_seen
+from vsl.perception.sides import SideParams, SideSeen, side_seen, side_share
 from vsl.perception.view import Features, TopView
 
 
@@ -143,8 +143,8 @@ class OperationHeights:
 
 def _overlap(a: np.ndarray, b: np.ndarray) -> float:
     """The share of the smaller of two masks that the other covers."""
-    inter = np.count_nonzero(a & b)
-    return inter / max(1, min(np.count_nonzero(a), np.count_nonzero(b)))
+    inter = int(np.count_nonzero(a & b))
+    return inter / max(1, min(int(np.count_nonzero(a)), int(np.count_nonzero(b))))
 
 
 def _objects(ops: list[OperationImages], params: HeightParams) -> list[int]:

@@ -40,10 +40,6 @@ class Decomposition:
     scales: np.ndarray  # (2,), the diagonal of S_v
     projective: np.ndarray  # (3,), the last row of P
 
-    @property
-    def is_reflection(self) -> bool:
-        return bool(self.scales[0] * self.scales[1] < 0)
-
 
 def normalise(t: np.ndarray) -> np.ndarray:
     """``alpha T`` of eq. 4.1."""

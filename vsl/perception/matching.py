@@ -20,13 +20,13 @@ from typing import Callable, Iterator, Sequence
 import cv2
 import numpy as np
 
-from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
 from vsl.errors import VslError
+from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
 from vsl.perception.footprints import features_mask
 from vsl.perception.heights import at_height
 from vsl.perception.homography import apply
-from vsl.tolerances import DEFAULT, Tolerances
 from vsl.perception.view import TopView
+from vsl.tolerances import DEFAULT, Tolerances
 
 
 class NotFoundError(VslError):
@@ -249,7 +249,7 @@ def _whole_frame(observation: ObservationLike) -> ObservationLike:
     feats = at_height(view, view.features(), observation.height).within(observation.anchor, half)
     if observation.exclude is not None and len(feats):
         feats = feats.subset(~features_mask(view, feats, observation.exclude))
-    return replace(observation, core=feats) if len(feats) > len(observation.core) else observation
+    return replace(observation, core=feats) if len(feats) > len(observation.core) else observation  # type: ignore[type-var]
 
 
 def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
@@ -288,7 +288,7 @@ def _verified(world: TopView, observation: ObservationLike, params: MatchParams,
             return name, cands, looks
         tried += cands
         looked += looks
-    return first, tried, looked
+    return first or "", tried, looked
 
 
 def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate], params: MatchParams,

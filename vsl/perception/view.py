@@ -19,9 +19,9 @@ import numpy as np
 
 from vsl.camera.calibration import Calibration
 from vsl.camera.pose import CameraPose, height_map
-from vsl.errors import VslError
 from vsl.camera.rectification import Canvas, rectify
-from vsl.records import Snapshot
+from vsl.errors import VslError
+from vsl.records import SnapshotLike
 
 DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel
 HEIGHT_STEP = 0.002  # the vertical line at a point is searched for its surface this finely (m)
@@ -105,7 +105,7 @@ class TopView:
     _cache: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def from_snapshot(cls, snapshot: Snapshot, calibration: Calibration, canvas: Canvas) -> "TopView":
+    def from_snapshot(cls, snapshot: SnapshotLike, calibration: Calibration, canvas: Canvas) -> "TopView":
         rgb = rectify(snapshot.rgb, calibration, canvas)
         height = camera = None
         if snapshot.depth is not None and calibration.intrinsics is not None:
@@ -229,14 +229,22 @@ class TopView:
             self._cache["ortho"] = None if self.height is None or self.camera is None else self._ortho()
         return self._cache["ortho"]
 
+    @property
+    def pose(self) -> CameraPose:
+        """The camera's pose, which a view with depth or a camera-pose calibration has."""
+        if self.camera is None:
+            raise VslError("this view has no camera pose (a calibration without the camera's intrinsics)")
+        return self.camera
+
     def _ortho(self) -> np.ndarray:
         h = self.height
+        assert h is not None  # (only called with depth)
         out = h.astype(np.float32, copy=True)
         with np.errstate(invalid="ignore"):
             rows, cols = np.nonzero(h >= self._still)
         heights = h[rows, cols].astype(float)
         plane = self.to_table(np.stack([cols, rows], axis=1).astype(float)) if len(rows) else np.zeros((0, 2))
-        move = np.linalg.norm(plane - self.camera.nadir, axis=1) * heights / self.camera.height >= \
+        move = np.linalg.norm(plane - self.pose.nadir, axis=1) * heights / self.pose.height >= \
             0.5 * self.canvas.resolution
         if not move.any():
             return out
@@ -264,8 +272,8 @@ class TopView:
         rows, cols = np.divmod(raised, size[0])
         q = m @ np.stack([cols, rows, np.ones(len(raised))]).astype(float)
         # the scaling about the nadir is one about the nadir's pixel on the canvas too
-        nadir = self.to_pixels(self.camera.nadir)
-        k = self.camera.height / (self.camera.height - np.minimum(level[raised], 0.9 * self.camera.height))
+        nadir = self.to_pixels(self.pose.nadir)
+        k = self.pose.height / (self.pose.height - np.minimum(level[raised], 0.9 * self.pose.height))
         seen = nadir + ((q[:2] / q[2]).T - nadir) * k[:, None]
         return WindowMap(np.flatnonzero(~np.isfinite(level)), raised, seen.astype(np.float32))
 
@@ -274,8 +282,8 @@ class TopView:
         """Surfaces lower than this are seen less than half a pixel from where they are, anywhere."""
         c = self.canvas
         corners = np.array([[c.xmin, c.ymin], [c.xmax, c.ymax], [c.xmin, c.ymax], [c.xmax, c.ymin]])
-        reach = float(np.linalg.norm(corners - self.camera.nadir, axis=1).max())
-        return 0.5 * c.resolution * self.camera.height / reach
+        reach = float(np.linalg.norm(corners - self.pose.nadir, axis=1).max())
+        return 0.5 * c.resolution * self.pose.height / reach
 
     def sample(self, image: np.ndarray, m: np.ndarray, size: tuple[int, int], fill: float = 0,
                where: "WindowMap | None" = None) -> np.ndarray:
@@ -293,9 +301,9 @@ class TopView:
             if len(where.raised):
                 width = 1024  # remap takes maps of at most 32767 columns
                 rows = -(-len(where.raised) // width)
-                grid = np.full((rows * width, 2), -1.0, np.float32)
-                grid[:len(where.raised)] = where.seen
-                grid = grid.reshape(rows, width, 2)
+                flat_grid = np.full((rows * width, 2), -1.0, np.float32)
+                flat_grid[:len(where.raised)] = where.seen
+                grid = flat_grid.reshape(rows, width, 2)
                 vals = cv2.remap(src, grid[..., 0], grid[..., 1], flags, borderMode=cv2.BORDER_CONSTANT,
                                  borderValue=border)
                 flat[where.raised] = vals.reshape(rows * width, -1)[:len(where.raised)]
@@ -376,7 +384,8 @@ class SiftExtractor(FeatureExtractor):
     def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
                 crop: tuple[int, int, int, int] | None = None) -> Features:
         """SIFT of the view, or of the canvas rectangle ``crop`` = (c0, r0, c1, r1) only."""
-        sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold, edgeThreshold=self.edge_threshold)
+        sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold,  # type: ignore[attr-defined]
+                               edgeThreshold=self.edge_threshold)
         gray = view.gray
         if crop is not None:
             c0, r0, c1, r1 = crop

@@ -42,7 +42,7 @@ _ONE = 1 << _SHIFT
 _CAP = 22.0  # cap height in pixels of FONT at scale 1 (thickness 2)
 
 
-def _fix(p: np.ndarray) -> tuple[int, int]:
+def _fix(p: "np.ndarray | tuple[float, float]") -> tuple[int, int]:
     """A float pixel as an OpenCV fixed-point point (``shift=_SHIFT``)."""
     return int(round(float(p[0]) * _ONE)), int(round(float(p[1]) * _ONE))
 
@@ -213,7 +213,7 @@ def draw_dashed_polygon(image: np.ndarray, points: np.ndarray, colour: Colour, t
     period = dash + gap
 
     def at(d: float) -> np.ndarray:
-        i = int(min(np.searchsorted(cum, d, side="right") - 1, len(seg) - 1))
+        i = min(int(np.searchsorted(cum, d, side="right")) - 1, len(seg) - 1)
         return pts[i] + (pts[i + 1] - pts[i]) * ((d - cum[i]) / seg[i] if seg[i] > 0 else 0.0)
 
     for k in range(int(math.ceil(total / period)) if total > 0 else 0):
@@ -247,7 +247,7 @@ def draw_label(image: np.ndarray, text: str, at: np.ndarray, px: int, colour: Co
 def draw_region_outline(image: np.ndarray, mask: np.ndarray, colour: Colour, thickness: int | None = None,
                         grow: int = 0) -> None:
     """The outer contours of a region mask (canvas pixels), grown by ``grow`` pixels first."""
-    m = mask.astype(np.uint8)
+    m: np.ndarray = mask.astype(np.uint8)
     if grow > 0:
         m = cv2.dilate(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
     contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)

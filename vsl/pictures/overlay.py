@@ -25,21 +25,42 @@ anchor's height.
 from __future__ import annotations
 
 import math
+
 import cv2
 import numpy as np
 
-from vsl.perception.change import Change, Region
-from vsl.pictures.drawing import (CAPTION_BG, CAPTION_FG, OUTLINE_COLOUR, TITLE_BG, Colour, as_rgb, caption_bar,
-                         draw_arrow, draw_cross, draw_dashed_polygon, draw_label, draw_match_lines,
-                         draw_polygon, draw_region_outline, draw_ring, font_px, hstack, line_width,
-                         panel_gap, put_text, strip, tint, with_caption)
-from vsl.perception.homography import apply
-from vsl.perception.footprints import Footprint
 from vsl.learning.task import LearnedOperation, LearnedTask
 from vsl.perception.candidates import ObservationLike
+from vsl.perception.change import Change, Region
+from vsl.perception.footprints import Footprint
+from vsl.perception.homography import apply
 from vsl.perception.matching import Match
 from vsl.perception.view import Features, TopView
-
+from vsl.pictures.drawing import (
+    CAPTION_BG,
+    CAPTION_FG,
+    OUTLINE_COLOUR,
+    TITLE_BG,
+    Colour,
+    as_rgb,
+    caption_bar,
+    draw_arrow,
+    draw_cross,
+    draw_dashed_polygon,
+    draw_label,
+    draw_match_lines,
+    draw_polygon,
+    draw_region_outline,
+    draw_ring,
+    font_px,
+    hstack,
+    line_width,
+    panel_gap,
+    put_text,
+    strip,
+    tint,
+    with_caption,
+)
 
 PICK_COLOUR: Colour = (255, 0, 0)  # pick point, pick footprint, pick region tint
 PLACE_COLOUR: Colour = (0, 90, 255)  # place point, place footprint, place region tint
@@ -162,8 +183,8 @@ def change_panel(change: Change, pick: Region | None = None, place: Region | Non
         hull = np.zeros(img.shape[:2], np.uint8)
         contours, _ = cv2.findContours(region.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.fillPoly(hull, [cv2.convexHull(np.vstack(contours))], 1)
-        hull = cv2.dilate(hull, k) > 0
-        tint(img, hull & ~change.mask, colour, alpha)
+        grown = cv2.dilate(hull, k) > 0
+        tint(img, grown & ~change.mask, colour, alpha)
         draw_region_outline(img, hull, colour, max(2, line_width(img)), grow=1)
     return img
 
