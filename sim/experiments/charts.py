@@ -15,6 +15,7 @@ import math
 from pathlib import Path
 from typing import Sequence
 
+from sim.experiments.records import EpisodeRecord, records
 from vsl.geometry import Pose
 from vsl.io import atomic_write_bytes
 
@@ -102,16 +103,16 @@ def _rest_pose() -> Pose:
     return Pose(*ArmConfig().rest_position, 0.0)
 
 
-def representative_pick_place(episodes: Sequence[dict]) -> tuple[Pose, Pose, str]:
+def representative_pick_place(episodes: Sequence[EpisodeRecord | dict]) -> tuple[Pose, Pose, str]:
     """Pick and place poses of the first succeeded operation that has them (successful episodes
     first), else a fixed example; with a caption saying where they come from."""
-    ordered = [e for e in episodes if e.get("success")] + [e for e in episodes if not e.get("success")]
+    recs = records(episodes)
+    ordered = [e for e in recs if e.success] + [e for e in recs if not e.success]
     for e in ordered:
-        for k, op in enumerate(e.get("operations") or [], 1):
-            command = op.get("command")
-            if op.get("succeeded") and isinstance(command, dict):
-                return (Pose.from_dict(command["pick"]), Pose.from_dict(command["place"]),
-                        f"{e['task']} {e['mode']} seed {e['seed']} ({e['variant']}), step {k}")
+        for k, step in enumerate(e.steps, 1):
+            if step.succeeded and step.command is not None and "pick" in step.command and "place" in step.command:
+                return (Pose.from_dict(step.command["pick"]), Pose.from_dict(step.command["place"]),
+                        f"{e.task} {e.mode} seed {e.seed} ({e.variant}), step {k}")
     return EXAMPLE_PICK, EXAMPLE_PLACE, "a fixed example"
 
 

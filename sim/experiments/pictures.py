@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from sim.experiments.records import EpisodeRecord, records
 from vsl.errors import VslError
 from vsl.execution.grounding import GroundedAction
 
@@ -73,10 +74,10 @@ def match_picture(episode: "Episode", pictures: dict[str, np.ndarray] | None = N
                          f"operation {op.index}'s object in what the robot saw first ({episode.config.mode} reproduction)")
 
 
-def picture_episode(episodes: Sequence[dict], task: str) -> dict | None:
+def picture_episode(episodes: Sequence[EpisodeRecord | dict], task: str) -> EpisodeRecord | None:
     """The episode of ``task`` to draw: the first successful symbolic one, else the first one."""
-    mine = [e for e in episodes if e["task"] == task]
-    return next((e for e in mine if e["mode"] == "symbolic" and e.get("success")), mine[0] if mine else None)
+    mine = [e for e in records(episodes) if e.task == task]
+    return next((e for e in mine if e.mode == "symbolic" and e.success), mine[0] if mine else None)
 
 
 def slug(name: str) -> str:
@@ -92,16 +93,16 @@ class PictureJob:
     task: str
     source: str  # a built-in task's name or a task file's path
     text: str | None  # the task file's text (None: read ``source``)
-    episode: dict = field(repr=False)
+    episode: EpisodeRecord = field(repr=False)
 
 
-def rerun_pictures(task: "TaskSpec", episode: dict) -> dict[str, np.ndarray]:
+def rerun_pictures(task: "TaskSpec", episode: EpisodeRecord) -> dict[str, np.ndarray]:
     """Re-run ``episode`` (its mode, seed, variant and settings) in this process and draw it."""
     from sim.experiments.episode import EpisodeConfig, run_episode
     from vsl.settings import Settings
 
-    settings = Settings.from_dict(episode["settings"]) if episode.get("settings") else Settings()
-    again = run_episode(task, EpisodeConfig(mode=episode["mode"], seed=episode["seed"], variant=episode["variant"],
+    settings = Settings.from_dict(dict(episode.settings)) if episode.settings else Settings()
+    again = run_episode(task, EpisodeConfig(mode=episode.mode, seed=episode.seed, variant=episode.variant,
                                             settings=settings))
     pictures = episode_pictures(again)
     out = {name: pictures[name] for name in ("before_after.png", "steps.png") if name in pictures}

@@ -26,9 +26,10 @@ import sys
 from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
+from sim.experiments.records import EpisodeRecord, records
 from sim.experiments.charts import plots_missing, representative_pick_place, save_figure, success_chart, trajectory_plot
 from sim.experiments.pictures import PictureJob, picture_episode, run_picture_job, slug
-from sim.experiments.summary import arm_of, differences, format_table, pivot_table
+from sim.experiments.summary import differences, format_table, pivot_table
 from sim.taskspec import CAPABILITIES
 from vsl.errors import VslError
 from vsl.io import atomic_write_json, atomic_write_text, write_png
@@ -108,49 +109,50 @@ def results_markdown(study: dict) -> str:
         parts += ["## Symbolic against direct", "",
                   "Success rate of symbolic minus that of direct reproduction on the same seeds, "
                   "in percentage points.", "", comparison, ""]
-    broken = [e for e in episodes if "error" in e]
+    broken = [e for e in records(episodes) if e.error is not None]
     if broken:
         parts += ["## Episodes that broke (counted as failures)", ""]
-        parts += [f"- {e['task']} {e['mode']}{' ' + e['planner'] if e.get('planner') else ''} seed {e['seed']} "
-                  f"({e['variant']}): {e['error']}" for e in broken]
+        parts += [f"- {e.task} {e.mode}{' ' + e.planner if e.planner else ''} seed {e.seed} "
+                  f"({e.variant}): {e.error}" for e in broken]
         parts.append("")
     return "\n".join(parts)
 
 
-def exercised(episode: dict, capabilities: dict[str, Sequence[str]] | None = None) -> list[str]:
+def exercised(episode: EpisodeRecord, capabilities: dict[str, Sequence[str]] | None = None) -> list[str]:
     """The capabilities an episode exercised: its ``exercised`` list, else its task file's."""
-    if episode.get("exercised") is not None:
-        return list(episode["exercised"])
-    caps = (capabilities or {}).get(episode["task"])
+    if episode.exercised is not None:
+        return list(episode.exercised)
+    caps = (capabilities or {}).get(episode.task)
     if caps is None:
         try:
             from sim.taskfile import load_task
 
-            caps = load_task(episode["task"]).capabilities
+            caps = load_task(episode.task).capabilities
         except VslError:
             caps = ()
     return list(caps)
 
 
-def capability_matrix(episodes: Sequence[dict], capabilities: dict[str, Sequence[str]] | None = None,
+def capability_matrix(episodes: Sequence[EpisodeRecord | dict], capabilities: dict[str, Sequence[str]] | None = None,
                       tasks: Sequence[str] | None = None) -> dict[str, dict[str, str]]:
     """Table 4.1 from runs: ``matrix[capability][task]`` is ✓ if an episode of the task that
     exercised the capability succeeded, ✗ if some exercised it and none succeeded, − if none
     exercised it. Rows are :data:`sim.taskspec.CAPABILITIES`; columns ``tasks`` (default: the
     episodes' tasks in order). ``capabilities`` (task name: the task file's list) stands in
     for episodes without an ``exercised`` list."""
-    tasks = list(tasks) if tasks is not None else _in_order(e["task"] for e in episodes)
+    recs = records(episodes)
+    tasks = list(tasks) if tasks is not None else _in_order(e.task for e in recs)
     matrix = {c: {t: NONE for t in tasks} for c in CAPABILITIES}
-    for e in episodes:
-        if e["task"] not in tasks:
+    for e in recs:
+        if e.task not in tasks:
             continue
         for c in exercised(e, capabilities):
             if c not in matrix:
                 continue
-            if e.get("success"):
-                matrix[c][e["task"]] = TICK
-            elif matrix[c][e["task"]] == NONE:
-                matrix[c][e["task"]] = CROSS
+            if e.success:
+                matrix[c][e.task] = TICK
+            elif matrix[c][e.task] == NONE:
+                matrix[c][e.task] = CROSS
     return matrix
 
 
@@ -252,7 +254,8 @@ def write_episode_pictures(out: Path, study: dict, log: TextIO | None = None, ba
     written: list[Path] = []
     for job in jobs:
         e = job.episode
-        print(f"pictures: re-running {job.task} {arm_of(e)} seed {e['seed']} ({e['variant']})", file=log, flush=True)
+        print(f"pictures: re-running {job.task} {e.mode}{f' ({e.planner})' if e.planner else ''} seed {e.seed} "
+              f"({e.variant})", file=log, flush=True)
 
     def on_done(k: int, result) -> None:
         if not isinstance(result, dict):  # a picture that cannot be made does not spoil the study's files

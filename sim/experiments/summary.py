@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import math
 import statistics
+from typing import Iterable
+
+from sim.experiments.records import EpisodeRecord, records
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -23,11 +26,9 @@ def _in_order(values) -> list:
     return list(dict.fromkeys(values))
 
 
-def planner_of(episode: dict) -> str:
+def planner_of(episode: EpisodeRecord | dict) -> str:
     """The planner of a symbolic episode (its own field, else its settings); "" for direct replay."""
-    if episode.get("mode") != "symbolic":
-        return ""
-    return episode.get("planner") or ((episode.get("settings") or {}).get("planning") or {}).get("planner", "")
+    return (episode if isinstance(episode, EpisodeRecord) else EpisodeRecord.from_dict(episode)).planner
 
 
 def arm_of(row: dict) -> str:
@@ -38,35 +39,36 @@ def arm_of(row: dict) -> str:
     return row["mode"]
 
 
-def _row(task: str, mode: str, planner: str, variant: str, es: list[dict]) -> dict:
-    wins = sum(bool(e["success"]) for e in es)
-    ops = [len(e.get("operations") or []) for e in es]
-    steps = [o for e in es for o in e.get("operations") or []]
-    failed = sum(not o.get("succeeded", False) for o in steps)
+def _row(task: str, mode: str, planner: str, variant: str, es: list[EpisodeRecord]) -> dict:
+    wins = sum(e.success for e in es)
+    ops = [len(e.steps) for e in es]
+    steps = [s for e in es for s in e.steps]
+    failed = sum(not s.succeeded for s in steps)
     # the robot's belief against ground truth: it believed a step that failed, or doubted one that held
-    believed_failed = sum(bool(o.get("believed")) and not o.get("succeeded", False) for o in steps)
-    doubted_held = sum(not o.get("believed") and bool(o.get("succeeded", False)) for o in steps)
-    planning = [(e.get("reproduction") or {}).get("planning_s", 0.0) for e in es]
-    wall = [e["timings"].get("wall_s", 0.0) for e in es if e.get("timings")]
+    believed_failed = sum(s.believed and not s.succeeded for s in steps)
+    doubted_held = sum(not s.believed and s.succeeded for s in steps)
+    planning = [e.planning_s for e in es]
+    wall = [e.wall_s for e in es if e.error is None]
     lo, hi = wilson(wins, len(es))
     return {"task": task, "mode": mode, "planner": planner, "variant": variant, "episodes": len(es),
             "successes": wins, "success_rate": wins / len(es), "ci95": [lo, hi], "operations_failed": failed,
             "believed_but_failed": believed_failed, "doubted_but_held": doubted_held,
             "operations_total": sum(ops), "mean_operations": statistics.mean(ops) if ops else 0.0,
             "planning_s": statistics.mean(planning) if planning else 0.0,
-            "wall_s": statistics.mean(wall) if wall else 0.0, "broken": sum("error" in e for e in es)}
+            "wall_s": statistics.mean(wall) if wall else 0.0, "broken": sum(e.error is not None for e in es)}
 
 
-def summarise(episodes: list[dict]) -> list[dict]:
+def summarise(episodes: Iterable[EpisodeRecord | dict]) -> list[dict]:
     """One row per task, mode, planner and variant: tasks, then variants, then modes and
     planners in the order the episodes first show them (the order they were asked for). With
     more than one planner, each row says ``planners_compared``."""
-    tasks = _in_order(e["task"] for e in episodes)
-    variants = _in_order(e["variant"] for e in episodes)
-    arms = _in_order((e["mode"], planner_of(e)) for e in episodes)
-    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    episodes = records(episodes)
+    tasks = _in_order(e.task for e in episodes)
+    variants = _in_order(e.variant for e in episodes)
+    arms = _in_order((e.mode, e.planner) for e in episodes)
+    groups: dict[tuple[str, str, str, str], list[EpisodeRecord]] = {}
     for e in episodes:
-        groups.setdefault((e["task"], e["mode"], planner_of(e), e["variant"]), []).append(e)
+        groups.setdefault((e.task, e.mode, e.planner, e.variant), []).append(e)
     keys = sorted(groups, key=lambda k: (tasks.index(k[0]), variants.index(k[3]), arms.index((k[1], k[2]))))
     several = len({p for m, p in arms if m == "symbolic"}) > 1
     rows = [_row(*key, groups[key]) for key in keys]
