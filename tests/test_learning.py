@@ -11,7 +11,8 @@ from sim.taskfile import load_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
 from vsl.learning.demonstration import load_demonstration, save_demonstration
-from vsl.learning.task import LearningError, learn
+from vsl.learning.regions import LearningError
+from vsl.learning.task import learn
 
 
 def recorded(task_name, seed=0):

@@ -72,7 +72,8 @@ def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple
 def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.io import write_png
     from vsl.learning.demonstration import load_demonstration
-    from vsl.learning.task import LearningError, learn
+    from vsl.learning.regions import LearningError
+    from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
     check.output_file(out, "--json")

@@ -29,8 +29,8 @@ from vsl.camera.rectification import Canvas
 from vsl.errors import CalibrationError, VslError
 from vsl.geometry import wrap_angle
 from vsl.learning.demonstration import Demonstration
+from vsl.learning.regions import object_transform, split_regions
 from vsl.learning.without_depth import axis_near, heights_without_depth
-from vsl.perception.candidates import one_point_consensus, putative_matches
 from vsl.perception.change import Change, ChangeParams, Region, detect_changes
 from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.perception.heights import HeightParams, at_height
@@ -39,16 +39,6 @@ from vsl.perception.view import Features, TopView, table_canvas
 from vsl.tolerances import DEFAULT, Tolerances
 
 FRAME_MARGIN_PX = 8  # features are looked for this far around a frame, so that none on its edge is lost
-
-
-class LearningError(VslError):
-    """An operation cannot be learned (nothing moved, several objects moved, ...)."""
-
-    def __init__(self, message: str, operation: int | None = None, pre: TopView | None = None,
-                 post: TopView | None = None, change: Change | None = None):
-        super().__init__(message)
-        self.operation = operation
-        self.pre, self.post, self.change = pre, post, change  # what shows why, for a picture
 
 
 log = logging.getLogger(__name__)
@@ -207,49 +197,7 @@ class LearnedTask:
                 "seconds": self.seconds}
 
 
-def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
-                      params: LearnParams) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
-    """How the object's features moved from the pick region to the place region: the rigid
-    transform, its number of agreeing features, and their (pick, place) positions."""
-    a = features_in(pre, dilate(pick_mask, params.region_margin_px))
-    b = features_in(post, dilate(place_mask, params.region_margin_px))
-    ia, ib = putative_matches(a, b, k=params.match_neighbours)
-    if len(ia) < 3:
-        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], params.match_radius,
-                                 math.radians(params.match_angle_deg))
-    if t is None:
-        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
-
-
 # ------------------------------------------------------------------------- learning
-
-def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: LearnParams,
-                   ) -> tuple[Region, Region]:
-    regions = change.regions
-    name = f"operation {i}"
-    if not regions:
-        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)",
-                            i, pre, post, change)
-    if len(regions) >= 3 and regions[2].area >= params.min_region_ratio * regions[1].area:
-        raise LearningError(f"{name}: more than one object moved ({len(regions)} changed regions); "
-                            "demonstrate one object per operation", i, pre, post, change)
-    if len(regions) == 1:
-        return regions[0], regions[0]
-    r1, r2 = regions[0], regions[1]
-    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > params.depth_change:
-        if r1.height_change < 0 < r2.height_change:
-            return r1, r2
-        if r2.height_change < 0 < r1.height_change:
-            return r2, r1
-        raise LearningError(f"{name}: more than one object moved (both changed regions got "
-                            f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
-    # without depth: the object's features moved from the pick region to the place region
-    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
-    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
-    return (r1, r2) if n12 >= n21 else (r2, r1)
-
 
 @dataclass(frozen=True, eq=False)
 class OperationParts:
@@ -272,10 +220,10 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
     """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
     change = detect_changes(pre, post, params.change)
-    pick_region, place_region = _split_regions(i, pre, post, change, params)
+    pick_region, place_region = split_regions(i, pre, post, change, params)
     pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
     place = footprint(post, place_region.mask, params.top_band, params.top_percentile)
-    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask, params)
+    t, n_inl, pairs = object_transform(pre, post, pick_region.mask, place_region.mask, params)
     if t is not None and n_inl >= params.min_turn_inliers:
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer

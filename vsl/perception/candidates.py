@@ -203,7 +203,7 @@ def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
 def world_features(world: TopView, height: float) -> tuple[Features, float | None]:
     """The world's features where they truly are, and the plane they were put in.
 
-    With depth each feature's own height places it (:class:`~vsl.perception.view.SiftExtractor`).
+    With depth each feature's own height places it (:class:`~vsl.perception.features.SiftExtractor`).
     Without depth every feature was seen where its ray meets the table; the surface looked
     for is taken to lie where it lay in the demonstration, in the plane z = ``height``, and
     the features are moved to where that plane puts them (the plane's homography is a

@@ -21,39 +21,11 @@ from vsl.camera.calibration import Calibration
 from vsl.camera.pose import CameraPose, height_map
 from vsl.camera.rectification import Canvas, rectify
 from vsl.errors import VslError
+from vsl.perception.features import FeatureExtractor, Features, SiftExtractor
 from vsl.records import SnapshotLike
 
 DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel
 HEIGHT_STEP = 0.002  # the vertical line at a point is searched for its surface this finely (m)
-
-
-@dataclass(frozen=True)
-class Features:
-    """Local features φ: true table positions (N, 2) in metres, descriptors (N, D) float32."""
-
-    xy: np.ndarray
-    descriptors: np.ndarray
-    size: np.ndarray  # keypoint diameter in metres
-    height: np.ndarray  # height above the table of each feature (m)
-    angle: np.ndarray  # keypoint orientation in the table frame (radians, counter-clockwise)
-
-    def __len__(self) -> int:
-        return len(self.xy)
-
-    def subset(self, keep: np.ndarray) -> "Features":
-        return Features(self.xy[keep], self.descriptors[keep], self.size[keep], self.height[keep], self.angle[keep])
-
-    def within(self, centre: np.ndarray, half: float) -> "Features":
-        """The features inside the square of half-side ``half`` around ``centre`` (a frame)."""
-        d = np.abs(self.xy - np.asarray(centre)[None, :])
-        return self.subset(np.all(d <= half, axis=1))
-
-    @staticmethod
-    def concatenate(parts: list["Features"]) -> "Features":
-        if not parts:
-            return Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0), np.zeros(0))
-        return Features(*(np.concatenate([getattr(p, f) for p in parts])
-                          for f in ("xy", "descriptors", "size", "height", "angle")))
 
 
 @dataclass(frozen=True, eq=False)
@@ -320,7 +292,7 @@ class TopView:
             self._cache[key] = self.sample(image, np.eye(3), size, 0, self.window_map(np.eye(3), size))
         return self._cache[key]
 
-    def features(self, extractor: "FeatureExtractor | None" = None) -> Features:
+    def features(self, extractor: FeatureExtractor | None = None) -> Features:
         """Local features of the whole view (computed once per view and extractor)."""
         extractor = extractor or SiftExtractor()
         key = ("features", extractor.name)
@@ -328,13 +300,13 @@ class TopView:
             self._cache[key] = extractor.extract(self)
         return self._cache[key]
 
-    def with_features(self, features: Features, extractor: "FeatureExtractor | None" = None) -> "TopView":
+    def with_features(self, features: Features, extractor: FeatureExtractor | None = None) -> "TopView":
         """The same frame whose :meth:`features` are ``features`` (a part of its own, to match there alone)."""
         key = ("features", (extractor or SiftExtractor()).name)
         return TopView(self.rgb, self.height, self.canvas, self.camera, {**self._cache, key: features})
 
     def features_in_pixels(self, c0: int, r0: int, c1: int, r1: int, margin: int = 24,
-                           extractor: "FeatureExtractor | None" = None) -> Features:
+                           extractor: FeatureExtractor | None = None) -> Features:
         """Features of the canvas rectangle [c0, c1) x [r0, r1): the whole view's if known, else
         computed on the rectangle plus ``margin`` alone (learning pays for the regions it looks at)."""
         extractor = extractor or SiftExtractor()
@@ -360,48 +332,6 @@ def _parallax(p: np.ndarray, h: np.ndarray, camera: CameraPose) -> np.ndarray:
     if p.ndim == 2 and h.ndim == 1:
         h = h[:, None]
     return n + (p - n) * (hc - h) / hc
-
-
-class FeatureExtractor:
-    """Computes local features φ of a :class:`TopView`; subclasses name themselves."""
-
-    name = "base"
-
-    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
-                crop: tuple[int, int, int, int] | None = None) -> Features:  # pragma: no cover
-        raise NotImplementedError
-
-
-class SiftExtractor(FeatureExtractor):
-    """SIFT (Lowe 2004) on the rectified grey image; positions corrected for height."""
-
-    name = "sift"
-
-    def __init__(self, contrast_threshold: float = 0.03, edge_threshold: float = 10.0):
-        self.contrast_threshold = contrast_threshold
-        self.edge_threshold = edge_threshold
-
-    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
-                crop: tuple[int, int, int, int] | None = None) -> Features:
-        """SIFT of the view, or of the canvas rectangle ``crop`` = (c0, r0, c1, r1) only."""
-        sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold,  # type: ignore[attr-defined]
-                               edgeThreshold=self.edge_threshold)
-        gray = view.gray
-        if crop is not None:
-            c0, r0, c1, r1 = crop
-            gray = gray[r0:r1, c0:c1]
-            offset = (c0, r0)
-        m = None if mask is None else mask.astype(np.uint8) * 255
-        kps, desc = sift.detectAndCompute(gray, m)
-        if not kps:
-            return Features.concatenate([])
-        pix = np.array([k.pt for k in kps], float) + np.asarray(offset, float)
-        heights = view.heights_at_pixels(pix)
-        xy = view.true_xy(view.to_table(pix), heights)
-        size = np.array([k.size for k in kps]) * view.canvas.resolution
-        # OpenCV measures keypoint angles in the image (rows down); the canvas has +y up
-        angle = -np.radians(np.array([k.angle for k in kps]))
-        return Features(xy, desc.astype(np.float32), size, heights, angle)
 
 
 def require_same_canvas(a: TopView, b: TopView) -> None:
