@@ -103,14 +103,15 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     reader = PDDLReader()
     try:
         return reader.parse_problem(str(domain_path), str(problem_path))
-    except Exception:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
-        culprit = problem_path
+    except Exception as exc:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
+        culprit, error = problem_path, exc
         try:
             PDDLReader().parse_problem(str(domain_path))
         except Exception as domain_exc:
-            culprit, exc = domain_path, domain_exc
-        line = re.search(r"\bline:(\d+)", str(exc))  # pyparsing says where it stopped
-        raise PddlError(f"{culprit}{':' + line[1] if line else ''}: unified-planning cannot read it: {_one_line(exc)}") from exc
+            culprit, error = domain_path, domain_exc
+        line = re.search(r"\bline:(\d+)", str(error))  # pyparsing says where it stopped
+        raise PddlError(f"{culprit}{':' + line[1] if line else ''}: unified-planning cannot read it: "
+                        f"{_one_line(error)}") from error
 
 
 def _text(path: PathLike) -> str:

@@ -185,7 +185,7 @@ def change_panel(change: Change, pick: Region | None = None, place: Region | Non
         cv2.fillPoly(hull, [cv2.convexHull(np.vstack(contours))], 1)
         grown = cv2.dilate(hull, k) > 0
         tint(img, grown & ~change.mask, colour, alpha)
-        draw_region_outline(img, hull, colour, max(2, line_width(img)), grow=1)
+        draw_region_outline(img, grown, colour, max(2, line_width(img)), grow=1)
     return img
 
 
