@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.bridge import problem_for
-from symbolic.learn import SymbolicModel
+from symbolic.learn import SymbolicModel, domain_for
 from symbolic.model import Problem
 from symbolic.pddl import domain_text, problem_text, write_pddl
 from symbolic.perceive import Perceived, perceive
@@ -33,7 +33,7 @@ class PddlTexts:
 
     def write(self, folder: str | os.PathLike) -> tuple[Path, Path]:
         """Write ``domain.pddl`` and ``problem.pddl`` into ``folder`` (each atomically)."""
-        return write_pddl(folder, self.model.domain, self.problem_record)
+        return write_pddl(folder, domain_for(self.model.domain, self.problem_record), self.problem_record)
 
 
 def calibration_for(model: SymbolicModel, rgb: np.ndarray) -> Calibration:
@@ -63,7 +63,8 @@ def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | No
     view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, model.canvas)
     seen = perceive(view, model, settings=settings)
     problem = problem_for(model, seen)
-    return PddlTexts(domain_text(model.domain), problem_text(problem), seen, model, problem)
+    domain = domain_for(model.domain, problem)
+    return PddlTexts(domain_text(domain), problem_text(problem, domain=domain), seen, model, problem)
 
 
 __all__ = ["PddlTexts", "calibration_for", "pddl_for_image"]

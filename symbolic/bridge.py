@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from symbolic import core
-from symbolic.learn import SymbolicModel
-from symbolic.model import Problem
+from symbolic.learn import SymbolicModel, domain_for
+from symbolic.model import Domain, Problem
 from symbolic.pddl import read_model
 from symbolic.perceive import Perceived, world_goal
-from symbolic.things import TABLE, Atom, Thing, relation_of
+from symbolic.things import TABLE, UNSEEN, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.execution.grounding import GraspParams, pick_place_command
@@ -30,7 +30,9 @@ from vsl.tolerances import DEFAULT, Tolerances
 
 
 def problem_for(model: SymbolicModel, perceived: Perceived, goal: frozenset[Atom] | None = None,
-                name: str = "reproduction") -> Problem:
+                name: str | None = None) -> Problem:
+    """The problem of the perceived world: its things, the relations seen, ``goal`` (the
+    demonstrated one by default); named ``name``, by default after the task (``TASK-reproduction``)."""
     objects = [(TABLE, "surface")] + [(t.name, t.type) for t in perceived.things.values()]
     known = {n for n, _ in objects}
     init = frozenset(a for a in perceived.atoms if all(x in known for x in a[1:]))
@@ -38,7 +40,7 @@ def problem_for(model: SymbolicModel, perceived: Perceived, goal: frozenset[Atom
     unknown = sorted({x for a in goal for x in a[1:] if x not in known})
     if unknown:
         raise VslError(f"the goal names {', '.join(unknown)}, which the robot cannot see in the world")
-    return Problem(name, model.domain.name, tuple(objects), init, goal)
+    return Problem(name or f"{model.domain.name}-reproduction", model.domain.name, tuple(objects), init, goal)
 
 
 def placement(model: SymbolicModel, perceived: Perceived, action: core.GroundAction) -> tuple[Thing, Thing]:
@@ -77,6 +79,12 @@ def ground_step(model: SymbolicModel, perceived: Perceived, action: core.GroundA
                               obj.thickness, grasp, known)
 
 
+def with_unseen(model: SymbolicModel) -> Domain:
+    """The learned domain with the type of things the demonstration never showed (a problem a
+    person wrote may name them)."""
+    return domain_for(model.domain, Problem("any", model.domain.name, (("x", UNSEEN),), frozenset(), frozenset()))
+
+
 def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozenset[Atom]:
     """The goal of a problem file a person edited, read against the learned domain."""
     problem_file = Path(problem_file)
@@ -87,7 +95,7 @@ def user_goal(model: SymbolicModel, folder: Path, problem_file: Path) -> frozens
         from symbolic.pddl import domain_text
         from vsl.io import atomic_write_text
 
-        atomic_write_text(domain_path, domain_text(model.domain))
+        atomic_write_text(domain_path, domain_text(with_unseen(model)))
     return read_model(domain_path, problem_file)[1].goal
 
 

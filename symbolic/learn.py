@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -22,8 +23,8 @@ import cv2
 import numpy as np
 
 from symbolic.instances import Instance, Track, track, typed_instances
-from symbolic.model import Domain, ModelError, Predicate, Schema
-from symbolic.things import TABLE, Atom, PlacementKind, Thing, relations, schema_name
+from symbolic.model import Domain, ModelError, Predicate, Problem, Schema, pddl_name
+from symbolic.things import TABLE, UNSEEN, Atom, PlacementKind, Thing, relations, schema_name
 from vsl.camera.calibration import Calibration
 from vsl.camera.fiducials import FiducialLayout
 from vsl.learning.landmarks import Landmark, detect_landmarks
@@ -157,6 +158,13 @@ def _schema(relation: str, uses: list, types: dict[str, str], instances: dict[st
                       if not (travels(a) or (a[0].startswith("free-") and a[0] != f"free-{relation}")))
     add_l = frozenset(a for a in frozenset.intersection(*add_sets) if not travels(a))
     del_l = frozenset(a for a in frozenset.intersection(*del_sets) if not travels(a))
+    if relation != "on":
+        # what is put into a place next to ?to takes that place: no second object may be put there
+        # (however the demonstration's views showed the place once it was filled)
+        slot = (f"free-{relation}", "?to")
+        del_l |= {slot} if slot in pre_l else set()
+        if ("on", "?o", "?from") in del_l:  # taken off what it stood on, it now stands on the table
+            add_l |= {("on", "?o", TABLE), ("clear", "?from")}
     if not add_l and not del_l:
         moved = ", ".join(sorted({name for name, *_ in uses}))
         raise ModelError(f"the demonstrated placement {relation!r} of {moved} changes no relation the robot can "
@@ -166,25 +174,50 @@ def _schema(relation: str, uses: list, types: dict[str, str], instances: dict[st
     return Schema(schema_name(relation), schema_params, pre_l, add_l, del_l)
 
 
-def _domain(instances: dict[str, Instance], kinds: list[PlacementKind], schemas: list[Schema]) -> Domain:
-    # "unseen": objects the demonstration never showed, found in a new world by their shape
-    type_tree = [("movable", None), ("landmark", None), ("surface", None), ("unseen", "movable")]
+ROOT = "thing"  # what every thing on the table is: a parameter that takes any of them is of this type
+DEFAULT_NAME = "vsl-learned"  # the domain's name when the task's is not known
+
+
+def _domain(instances: dict[str, Instance], kinds: list[PlacementKind], schemas: list[Schema], name: str) -> Domain:
+    type_tree = [(ROOT, None), ("movable", ROOT), ("landmark", ROOT), ("surface", ROOT)]
     for inst in instances.values():
         parent = "movable" if inst.kind == "object" else "landmark"
         if (inst.type, parent) not in type_tree:
             type_tree.append((inst.type, parent))
-    predicates = [Predicate("on", (("?x", "movable"), ("?y", "object"))),
-                  Predicate("clear", (("?y", "object"),)),
-                  Predicate("smaller", (("?x", "movable"), ("?y", "object")))]
+    predicates = [Predicate("on", (("?x", "movable"), ("?y", ROOT))),
+                  Predicate("clear", (("?y", ROOT),)),
+                  Predicate("smaller", (("?x", "movable"), ("?y", ROOT)))]
     for k in kinds:
-        predicates.append(Predicate(k.name, (("?x", "movable"), ("?y", "object"))))
-        predicates.append(Predicate(f"free-{k.name}", (("?y", "object"),)))
-    return Domain("vsl-learned", tuple(type_tree), tuple(predicates), tuple(schemas))
+        predicates.append(Predicate(k.name, (("?x", "movable"), ("?y", ROOT))))
+        predicates.append(Predicate(f"free-{k.name}", (("?y", ROOT),)))
+    # the table is a constant where a schema names it (an object taken off a stack onto the table)
+    named = any(TABLE in a[1:] for s in schemas for a in s.pre | s.add | s.delete)
+    return Domain(name, tuple(type_tree), tuple(predicates), tuple(schemas), ((TABLE, "surface"),) if named else ())
 
 
-def build_model(learned: LearnedTask, settings: Settings | None = None) -> SymbolicModel:
+def domain_for(domain: Domain, problem: Problem) -> Domain:
+    """``domain`` with the type of the objects the demonstration never showed (``unseen``) declared
+    when ``problem`` has such objects, and only then (a type nothing has is no part of the files)."""
+    declared = {t for t, _ in domain.types}
+    if UNSEEN in declared or not any(t == UNSEEN for _, t in problem.objects):
+        return domain
+    return dataclasses.replace(domain, types=domain.types + ((UNSEEN, "movable"),))
+
+
+def task_name(text: str | None) -> str:
+    """The PDDL name of the domain of the task called ``text`` (free text): :data:`DEFAULT_NAME` for none."""
+    if not text or not any(ch.isalnum() for ch in text):
+        return DEFAULT_NAME
+    return pddl_name(text)
+
+
+def build_model(learned: LearnedTask, settings: Settings | None = None, name: str | None = None) -> SymbolicModel:
     """Lift a learned demonstration into a typed domain, a goal and the demonstrated states
-    (what it needs of the calibration, where the fiducials lie, travels in ``learned``)."""
+    (what it needs of the calibration, where the fiducials lie, travels in ``learned``).
+
+    The domain is named after the task called ``name`` (free text, made a PDDL name), or
+    ``vsl-learned`` when the task's name is not known.
+    """
     settings = settings or Settings()
     params = settings.relations
     landmarks = detect_landmarks(learned, learned.fiducial_points, settings.landmarks)
@@ -218,7 +251,7 @@ def build_model(learned: LearnedTask, settings: Settings | None = None) -> Symbo
     # how one type sits on another is what the demonstration showed of that pair
     pairs = dict.fromkeys((o, sup) for o, sup, _ in stacked)
     stack_offsets = tuple((o, sup, _offset([off for a, b, off in stacked if (a, b) == (o, sup)])) for o, sup in pairs)
-    return SymbolicModel(_domain(instances, placed.kinds, schemas), tuple(ordered), tuple(placed.kinds), goal, states,
+    return SymbolicModel(_domain(instances, placed.kinds, schemas, task_name(name)), tuple(ordered), tuple(placed.kinds), goal, states,
                          tuple(demo_plan), params, tuple(landmarks), on_offset, stack_offsets, tuple(placed.pads),
                          learned.canvas, learned.calibration, learned.fiducials)
 
@@ -237,7 +270,7 @@ def _common_type(types: set[str], instances: dict[str, Instance]) -> str:
     kinds = {("surface" if t == "surface" else "landmark" if any(i.type == t and i.kind == "landmark"
                                                                    for i in instances.values()) else "movable")
              for t in types}
-    return kinds.pop() if len(kinds) == 1 else "object"
+    return kinds.pop() if len(kinds) == 1 else ROOT
 
 
 def _lift(atoms: frozenset[Atom], sub: dict[str, str]) -> frozenset[Atom]:

@@ -21,12 +21,13 @@ from pathlib import Path
 
 import pddl_templates
 from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, PddlError, Problem, Schema, check_problem
-from symbolic.pddl_read import UNSUPPORTED, blank_comments, domain_name_of, read_model, read_pddl, read_task, to_model
+from symbolic.pddl_read import (UNSUPPORTED, blank_comments, domain_name_of, read_model, read_model_up, read_pddl,
+                                read_task, to_model)
 from vsl.io import atomic_write_texts
 
 __all__ = [
     "PLACEHOLDERS", "UNSUPPORTED", "check_template", "domain_name_of", "domain_text", "problem_text", "read_model",
-    "read_pddl", "read_task", "to_model", "write_pddl",
+    "read_model_up", "read_pddl", "read_task", "to_model", "write_pddl",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -96,6 +97,12 @@ def _fill(name: str, values: dict[str, str], template: PathLike | None) -> str:
     check_template(name, text, where)
     out: list[str] = []
     for line in text.splitlines():
+        code = line.split(";", 1)[0].rstrip()  # a template's comments are for its editors, not for the files
+        if not code.strip():
+            if not line.strip():
+                out.append("")
+            continue
+        line = code
         indent = line[: len(line) - len(line.lstrip())]
 
         def replace(match: re.Match[str]) -> str:
@@ -104,7 +111,7 @@ def _fill(name: str, values: dict[str, str], template: PathLike | None) -> str:
         out.append(_PLACEHOLDER.sub(replace, line))
     # Sections PDDL allows to leave out but some readers refuse empty, e.g. "(:types )".
     text = _EMPTY_SECTION.sub("", "\n".join(out))
-    return "\n".join(ln for ln in text.splitlines() if ln.strip() or not ln) + "\n"
+    return "\n".join(ln for ln in text.splitlines() if ln.strip() or not ln).strip("\n") + "\n"
 
 
 # -- emission ------------------------------------------------------------------------

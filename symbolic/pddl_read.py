@@ -43,7 +43,6 @@ _END = r"(?![\w-])"  # the end of a PDDL word: "-" belongs to names, so r"\b" wo
 
 #: PDDL beyond STRIPS that this project cannot plan or check, as (pattern, what it is).
 UNSUPPORTED = tuple((pattern + _END, what) for pattern, what in (
-    (r"\(\s*either", "'either' types"),
     (r"\(\s*when", "conditional effects ('when')"),
     (r":functions", "numeric fluents (':functions')"),
     (r"\(\s*(increase|decrease|assign|scale-up|scale-down)", "numeric effects"),
@@ -55,6 +54,8 @@ UNSUPPORTED = tuple((pattern + _END, what) for pattern, what in (
     (r"\(\s*(or|imply)", "disjunctive conditions ('or', 'imply')"),
     (r":(constraints|preferences)", "constraints and preferences"),
 ))
+#: What unified-planning's reader is not given (the project's own reader compiles it away).
+UP_UNSUPPORTED = UNSUPPORTED + ((r"\(\s*either" + _END, "'either' types"),)
 #: Patterns that only matter in problem files.
 UNSUPPORTED_IN_PROBLEMS = ((r"\(\s*=(?=[\s(])", "equalities in a problem ('=' in a goal, or numeric values)"),)
 
@@ -75,7 +76,7 @@ def _refuse_unsupported(path: Path, patterns: Iterable[tuple[str, str]] = UNSUPP
         start, what = min(found)
         line = code.count("\n", 0, start) + 1
         raise PddlError(f"{path}:{line}: {what} are not supported (only STRIPS, typed or untyped, with constants, "
-                        "equality and negative preconditions)")
+                        "'either' types, equality and negative preconditions)")
 
 
 def _one_line(exc: BaseException) -> str:
@@ -95,8 +96,8 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     for path in (domain_path, problem_path):
         if not Path(path).is_file():
             raise PddlError(f"{path}: PDDL file is missing")
-    _refuse_unsupported(Path(domain_path))
-    _refuse_unsupported(Path(problem_path), UNSUPPORTED + UNSUPPORTED_IN_PROBLEMS)
+    _refuse_unsupported(Path(domain_path), UP_UNSUPPORTED)
+    _refuse_unsupported(Path(problem_path), UP_UNSUPPORTED + UNSUPPORTED_IN_PROBLEMS)
     named, defined = _problem_domain_of(problem_path), domain_name_of(domain_path)
     if named is not None and named != defined:
         raise PddlError(f"{problem_path}: the problem is for domain {named!r}, but {domain_path} defines {defined!r}")
@@ -175,7 +176,15 @@ def read_task(domain_path: PathLike, problem_path: PathLike) -> tuple[Any, Domai
 
 
 def read_model(domain_path: PathLike, problem_path: PathLike) -> tuple[Domain, Problem]:
-    """The two files as model records (:func:`read_task` without unified-planning's problem)."""
+    """The two files as model records, read by the project's own reader (:mod:`symbolic.pddl_parse`:
+    no unified-planning, ``either`` types compiled away)."""
+    from symbolic.pddl_parse import read_model as read
+
+    return read(domain_path, problem_path)
+
+
+def read_model_up(domain_path: PathLike, problem_path: PathLike) -> tuple[Domain, Problem]:
+    """The two files as model records, read by unified-planning's reader (:func:`read_task`)."""
     return read_task(domain_path, problem_path)[1:]
 
 

@@ -9,7 +9,8 @@ on the table, the height of its top, its frame (centre and yaw). Relations:
 - ``smaller x y``: ``x``'s footprint is smaller than ``y``'s (a size order, static);
 - ``<kind> x y`` for each learned placement relation: ``x`` lies at that kind's offset in
   ``y``'s frame, e.g. to the right of ``y`` or at a slot along a baseline;
-- ``free-<kind> y``: that place next to ``y`` is empty.
+- ``free-<kind> y``: that place next to ``y`` is empty: nothing is at it, and nothing else
+  reaches into it (something nearly at it, that the same action puts right, leaves it free).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from vsl.geometry import wrap_angle
 
 Atom = tuple[str, ...]
 TABLE = "table"
+UNSEEN = "unseen"  # the type of objects that were not in the demonstration
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,9 +137,11 @@ def relations(things: dict[str, Thing], kinds: tuple[PlacementKind, ...] = (),
                 dist = float(np.linalg.norm(x.centre - slot))
                 if dist < params.xy_tol and abs(wrap_angle(x.yaw - slot_yaw)) < params.yaw_tol:
                     atoms.add((k.name, x.name, ref.name))
+                    occupied = True  # what is at the place takes it
                 # something well inside the slot but not quite at it can be put right by the same
                 # action; anything else whose footprint reaches into the slot takes it
-                if 2 * params.xy_tol <= dist and _reaches_into(_outline(x), slot, slot_yaw, k.size, params.slot_overlap):
+                elif 2 * params.xy_tol <= dist and _reaches_into(_outline(x), slot, slot_yaw, k.size,
+                                                                 params.slot_overlap):
                     occupied = True
             if not occupied:
                 atoms.add((f"free-{k.name}", ref.name))

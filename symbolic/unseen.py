@@ -23,13 +23,11 @@ import numpy as np
 
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
-from symbolic.things import TABLE, Thing, inside, rectangle, support_of
+from symbolic.things import TABLE, UNSEEN, Thing, inside, rectangle, support_of
 from vsl.perception.footprints import inside_grown
 from vsl.settings import PerceptionParams
 from vsl.tolerances import Tolerances
 from vsl.perception.view import TopView
-
-UNSEEN = "unseen"  # the type of objects that were not in the demonstration
 
 
 def footprint_at(inst: Instance, centre: np.ndarray, yaw: float) -> np.ndarray:

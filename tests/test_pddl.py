@@ -204,7 +204,8 @@ def test_an_edited_template_is_used(tmp_path):
     domain, problem = hanoi()
     edited = _broken_copy(tmp_path, "domain.pddl", "(:types\n    {types})", "(:types {types}) ; our hierarchy")
     text = pddl.domain_text(domain, template=edited)
-    assert "(:types place - object\n  disk base - place) ; our hierarchy" in text
+    assert "(:types place - object\n  disk base - place)\n" in text
+    assert "our hierarchy" not in text and ";" not in text  # the template's comments stay in the template
     folder = tmp_path / "out"
     paths = pddl.write_pddl(folder, domain, problem, domain_template=edited)
     assert paths[0].read_text() == text

@@ -40,7 +40,7 @@ def test_hanoi_objects_landmarks_and_one_lifted_schema(hanoi_model):
     assert sorted(len(i.operations) for i in objects) == [1, 2, 4]  # the small disk moves four times
     assert [s.name for s in m.domain.schemas] == ["put-on"]
     schema = m.domain.schemas[0]
-    assert [t for _, t in schema.params] == ["movable", "object", "object"]  # typed, not per operation
+    assert [t for _, t in schema.params] == ["movable", "thing", "thing"]  # typed, not per operation
     # what held in every demonstrated move, and the size order that makes it the tower of Hanoi
     assert {("clear", "?o"), ("clear", "?to"), ("on", "?o", "?from"), ("smaller", "?o", "?to")} <= schema.pre
     assert schema.add == {("on", "?o", "?to"), ("clear", "?from")}

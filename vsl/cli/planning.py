@@ -23,6 +23,18 @@ def _learned(folder: Path):
     return vsl.learn_folder(folder)
 
 
+def _task_name(folder: Path) -> str:
+    """What the task is called: the task its demonstration names (``source.task`` in ``demo.json``),
+    else the folder's name."""
+    import json
+
+    try:
+        named = json.loads((folder / "demo.json").read_text(encoding="utf-8-sig")).get("source", {}).get("task")
+    except (OSError, ValueError, AttributeError):
+        named = None
+    return named if isinstance(named, str) and named.strip() else folder.resolve().name
+
+
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
@@ -31,7 +43,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     check.output_file(args.json, "--json")
-    model = build_model(_learned(args.demo))
+    model = build_model(_learned(args.demo), name=_task_name(args.demo))
     rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
     texts = pddl_for_image(model, rgb, depth)
     domain_path, problem_path = texts.write(args.out)
