@@ -93,7 +93,7 @@ def bench_one(problem: BenchProblem, planner: str, optimal: str | None, timeout:
 
 
 HEADER = (f"{'domain':<12} {'problem':<8} {'solved':<8} {'length':>6} {'seconds':>8}  {'up-validator':<13} "
-          f"{'check_plan':<11} {'optimal':>7}  known optimum")
+          f"{'replayed':<11} {'optimal':>7}  known optimum")
 
 
 def row_text(row: Row) -> str:
@@ -125,7 +125,7 @@ def summary(rows: Sequence[Row], planner: str, optimal: str | None, timeout: flo
     lines = [
         f"{planner}: {sum(1 for r in rows if r.result is not None and r.result.solved)}/{len(rows)} problems of "
         f"{domains} domains solved within {timeout:g} s, {sum(1 for r in rows if r.validated)}/{len(rows)} plans accepted "
-        f"again by both unified-planning's validator and check_plan; {refused} refused",
+        f"again by both unified-planning's validator and a replay on the problem as read; {refused} refused",
     ]
     if optimal:
         solved = [r for r in rows if r.optimal is not None and r.optimal.solved]

@@ -118,13 +118,15 @@ def objects_by_type(domain: Domain, problem: Problem) -> dict[str, tuple[str, ..
     }
 
 
-def ground(domain: Domain, problem: Problem) -> list[GroundAction]:
+def ground(domain: Domain, problem: Problem, deadline: float | None = None) -> list[GroundAction]:
     """Every type-correct ground action whose equalities and static preconditions hold.
 
     A static predicate is one no schema adds or deletes; its atoms are true in every
     reachable state exactly when they are true initially, so bindings that violate them
     (or a negative precondition on them, or an equality) are dropped while binding, as
-    soon as all variables of such an atom are bound.
+    soon as all variables of such an atom are bound. Past ``deadline`` (a
+    ``time.perf_counter()`` value) it stops with :class:`PlanningTimeout`: a schema of many
+    parameters over many objects has more bindings than any time allows.
     """
     check_problem(domain, problem)
     candidates = objects_by_type(domain, problem)
@@ -145,12 +147,17 @@ def ground(domain: Domain, problem: Problem) -> list[GroundAction]:
             continue
         domains = [candidates[t] for _, t in schema.params]
 
+        tried = [0]
+
         def extend(depth: int) -> None:
             if depth == len(variables):
                 result.append(instantiate(schema, tuple(binding[v] for v in variables)))
                 return
             var = variables[depth]
             for obj in domains[depth]:
+                tried[0] += 1
+                if deadline is not None and tried[0] % 4096 == 0 and time.perf_counter() > deadline:
+                    raise PlanningTimeout("grounding the actions took all the time there was")
                 binding[var] = obj
                 if all(_holds(a, positive, binding, init) for a, positive in checks[depth]):
                     extend(depth + 1)
@@ -249,12 +256,16 @@ def solve(
     or ``timeout`` seconds pass; the error then says so (the problem is not proven
     unsolvable).
     """
-    actions = ground(domain, problem)
+    deadline = None if timeout is None else time.perf_counter() + timeout
+    check_problem(domain, problem)
     goal, neg_goal = problem.goal, problem.neg_goal
     start = problem.init
     if goal_reached(start, goal, neg_goal):
         return []
-    deadline = None if timeout is None else time.perf_counter() + timeout
+    try:
+        actions = ground(domain, problem, deadline)
+    except PlanningTimeout:
+        raise PlanningTimeout(f"bfs found no plan within {timeout:g} s (grounding the actions took all of it)") from None
     parent: dict[frozenset[Atom], tuple[frozenset[Atom], GroundAction] | None] = {start: None}
     queue: deque[frozenset[Atom]] = deque([start])
     expanded = 0

@@ -6,9 +6,9 @@ this project plans, in milliseconds and with ``FILE:LINE`` in every refusal.
 (``(= ?a ?b)``, ``(not (= ?a ?b))``), negative preconditions and goals, and ``either`` types,
 which it compiles away:
 
-* an ``(either t1 t2 ...)`` whose members share a parent and are in no other ``either``
-  becomes a new type ``either-t1-t2`` between that parent and the members, so the files
-  that are written again have a plain type hierarchy;
+* an ``(either t1 t2 ...)`` whose members share a parent (and are under no other union
+  type: a type has one parent) becomes a new type ``either-t1-t2`` between that parent and
+  the members, so the files that are written again have a plain type hierarchy;
 * any other (members of different parents, or in two different unions) becomes a parameter
   of the members' closest common type and a precondition ``(either-t1-t2 ?x)`` of a new static
   predicate, true in the problem of every object of one of the member types.
@@ -203,17 +203,15 @@ def _ordered(types: _Types) -> _Types:
 def _plan_unions(unions: set[frozenset[str]], types: _Types) -> None:
     """Decide for each union whether it becomes a type (see the module docstring) and name it."""
     taken = set(types.parents)
-    member_of: dict[str, int] = {}
-    for members in unions:
-        for m in members:
-            member_of[m] = member_of.get(m, 0) + 1
+    moved: set[str] = set()  # members already put under a union type (a type has one parent)
     for members in sorted(unions, key=sorted):
         name = "either-" + "-".join(sorted(members))
         while name in taken:
             name += "-x"
         taken.add(name)
-        parents = {types.parents.get(m) for m in members}
-        as_type = (len(parents) == 1 and all(m in types.parents and member_of[m] == 1 for m in members))
+        as_type = len({types.parents.get(m) for m in members}) == 1 and not members & moved
+        if as_type:
+            moved |= members
         types.unions[members] = (name, as_type)
 
 

@@ -2,8 +2,8 @@
 
 In each view the robot perceives the symbolic state (:mod:`symbolic.perceive`), writes the
 learned domain and the perceived problem as PDDL, reads the *files* back and plans on what
-was read (so what is on disk is what was planned), and checks the plan twice
-(:mod:`symbolic.planning`). Each plan step is grounded to poses in the current view
+was read (so what is on disk is what was planned), and checks the plan twice: replayed on
+what was read, and by unified-planning's validator (:mod:`symbolic.planning`). Each plan step is grounded to poses in the current view
 (:func:`symbolic.bridge.ground_step`). After every step it looks again; if the step's
 effects do not hold (a slipped grasp, a person moving something) it replans from what it
 sees, a bounded number of times.
@@ -22,12 +22,11 @@ from pathlib import Path
 
 from symbolic import core
 from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
-from symbolic.learn import SymbolicModel
+from symbolic.learn import SymbolicModel, domain_for
 from symbolic.model import Domain, PlanningError, Problem
-from symbolic.pddl import read_task, write_pddl
+from symbolic.pddl import read_model, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
-from symbolic.up_build import buildable, up_problem
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.execution.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
@@ -155,14 +154,11 @@ class PlannedPolicy:
         return self._step(perceived, replanned=False)
 
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:
-        """Write the files and plan on what they say: the bridge's own typed STRIPS built as
-        reading them back would give it (:mod:`symbolic.up_build`), anything else read back."""
-        paths = write_pddl(self.folder, self.model.domain, problem)
-        if buildable(self.model.domain, problem):
-            task = PlanningTask(up_problem(self.model.domain, problem), self.model.domain, problem)
-        else:
-            task = PlanningTask(*read_task(*paths))
-        result = plan(task, self.params.planner, self.params.timeout)
+        """Write the files, read them back and plan on what they say; the plan is checked on the
+        records read and by unified-planning's validator."""
+        paths = write_pddl(self.folder, domain_for(self.model.domain, problem), problem)
+        task = PlanningTask(*read_model(*paths))
+        result = plan(task, self.params.planner, self.params.timeout, unified_planning=True)
         self._pddl = self._pddl or paths
         self._plans.append(result)
         return result, task.domain, task.problem

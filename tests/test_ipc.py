@@ -1,7 +1,7 @@
 """``vsl plan``'s library path on STRIPS problems of the International Planning Competitions
 (tests/data/ipc, README.md there says where each file comes from): each problem solved by
-``fast-downward`` within 60 s, its plan accepted by unified-planning's validator and by the
-project's own ``check_plan``; the optimal planner's lengths equal to the optima a closed form gives.
+``fast-downward`` within 60 s, its plan accepted by unified-planning's validator and replayed on
+the problem as read (``check_plan``); the optimal planner's lengths equal to the optima a closed form gives.
 
 The first problem of each domain is in the default run; ``python -m pytest -m slow tests/test_ipc.py``
 runs the other twenty.
@@ -38,10 +38,10 @@ EACH = [pytest.param(p, id=_id(p), marks=() if p.name == "p01" else pytest.mark.
 @pytest.mark.parametrize("problem", EACH)
 def test_fast_downward_solves_it_within_a_minute_and_both_validators_accept_the_plan(problem):
     files = (problem.domain_path, problem.problem_path)
-    result = plan(files, "fast-downward", timeout=60)
+    result = plan(files, "fast-downward", timeout=60, unified_planning=True)
     assert result.status is PlanStatus.SOLVED, result.message
     assert result.seconds < 60 and result.length > 0
-    assert "accepted by unified-planning's validator and check_plan" in result.message
+    assert "replayed on the problem as read and accepted by unified-planning's validator" in result.message
     again = validate(files, result.actions)  # each validator on its own, from the files again
     assert again.unified_planning is None
     assert again.check_plan.valid, again.check_plan.reason
@@ -66,17 +66,18 @@ def test_the_benchmark_prints_the_table_and_its_summary():
 
 
 def test_a_problem_the_reader_refuses_is_a_row_of_the_table(tmp_path):
-    folder = tmp_path / "zeno-either"
+    folder = tmp_path / "zeno-fuel"
     folder.mkdir()
     (folder / "domain.pddl").write_text(
         "(define (domain zeno)\n (:requirements :typing)\n (:types person aircraft city - object)\n"
-        " (:predicates (at ?x - (either person aircraft) ?c - city)))\n")
+        " (:functions (fuel ?a - aircraft)))\n")
     (folder / "p01.pddl").write_text("(define (problem z) (:domain zeno) (:objects c - city) (:init) (:goal (and)))\n")
     lines: list[str] = []
     rows = run(tmp_path, optimal=None, say=lines.append)
     assert rows[0].refused and not rows[0].validated
-    assert lines[1] == (f"zeno-either  p01      refused: {folder / 'domain.pddl'}:4: 'either' types are not supported "
-                        "(only STRIPS, typed or untyped, with constants, equality and negative preconditions)")
+    assert lines[1] == (f"zeno-fuel    p01      refused: {folder / 'domain.pddl'}:4: numeric fluents (':functions') are "
+                        "not supported (only STRIPS, typed or untyped, with constants, 'either' types, equality and "
+                        "negative preconditions)")
 
 
 def test_the_readme_says_where_every_domain_comes_from():

@@ -159,7 +159,6 @@ def test_a_record_level_refusal_names_file_and_line(tmp_path):
 # -- what is still refused: one line, naming the construct, the file and the line ---------------------
 
 REFUSED = [
-    ("(:types person aircraft - object)\n (:predicates (in ?x - (either person aircraft)))", "'either' types"),
     ("(:predicates (p) (q))\n (:action a :parameters () :precondition (p) :effect (when (p) (q))))", "conditional effects"),
     ("(:predicates (p))\n (:functions (fuel))", "numeric fluents"),
     ("(:predicates (p))\n (:action a :parameters () :precondition (p) :effect (increase (fuel) 1)))", "numeric effects"),

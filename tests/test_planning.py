@@ -1,4 +1,4 @@
-"""Planning through unified-planning on the hand-written Tower of Hanoi, plans validated twice."""
+"""Planning on the hand-written Tower of Hanoi: each planner started on its own, every plan checked."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_three_disks(planner, hanoi_files, capfd):
     assert result.labels[0].startswith("(move small ")
     domain, problem = pddl.read_model(*hanoi_files)
     assert core.check_plan(domain, problem, list(result.actions)).valid
-    assert "validator and check_plan" in result.message
+    assert "replayed on the problem as read" in result.message and "check_plan" not in result.message
     assert result.seconds > 0
     out, err = capfd.readouterr()
     assert "credits" not in (out + err).lower() and "NOTE: To disable printing" not in out + err
@@ -133,23 +133,29 @@ def test_a_bad_plan_is_never_returned_as_solved(hanoi_files):
     def liar(task, timeout):
         return PlannerOutcome(PlanStatus.SOLVED, tuple(swapped))
 
+    own = "the plan does not hold on the problem as read: step 3 (move large base1 base3): precondition (clear base3) is false"
     result = plan(hanoi_files, "liar", planners={**PLANNERS, "liar": liar})
     assert result.status is PlanStatus.ERROR
     assert result.actions == ()
-    assert "unified-planning's validator rejects the plan: inapplicable action" in result.message
-    assert "check_plan rejects the plan: step 3 (move large base1 base3): precondition (clear base3) is false" in result.message
+    assert result.message == f"liar returned an invalid plan: {own}"
     with pytest.raises(PlanningError):
         result.require()
+    both = plan(hanoi_files, "liar", planners={"liar": liar}, unified_planning=True)
+    assert both.status is PlanStatus.ERROR and both.actions == ()
+    assert "unified-planning's validator rejects the plan: inapplicable action" in both.message
+    assert own in both.message
 
 
 def test_a_plan_naming_unknown_things_is_an_error(hanoi_files):
     def confused(task, timeout):
         return PlannerOutcome(PlanStatus.SOLVED, (("jump", ("small",)),))
 
-    result = plan(hanoi_files, "confused", planners={"confused": confused})
+    result = plan(hanoi_files, "confused", planners={"confused": confused}, unified_planning=True)
     assert result.status is PlanStatus.ERROR
     assert "unified-planning cannot read the plan" in result.message
     assert "unknown action 'jump'" in result.message
+    alone = plan(hanoi_files, "confused", planners={"confused": confused})
+    assert alone.status is PlanStatus.ERROR and "unknown action 'jump'" in alone.message
 
 
 def test_registry_is_read_only():
@@ -185,12 +191,13 @@ def test_an_untyped_domain_with_an_at_predicate_plans_and_validates_twice():
     result = plan((data / "gripper-untyped-domain.pddl", data / "gripper-untyped-problem.pddl"), "fast-downward-opt",
                   timeout=60)
     assert result.status is PlanStatus.SOLVED, result.message
-    assert result.length == 5 and "validator and check_plan" in result.message
+    assert result.length == 5 and "replayed on the problem as read" in result.message
     assert pddl_name("at") == "at-x" and pddl_name("and") == "and-x"
 
 
 @pytest.mark.parametrize("construct,line,says", [
-    ("(:types person aircraft - object)\n (:predicates (in ?x - (either person aircraft)))", 4, "'either' types"),
+    ("(:predicates (p) (q))\n (:action a :parameters () :precondition (or (p) (q)) :effect (p)))", 4,
+     "disjunctive conditions"),
     ("(:predicates (p) (q))\n (:action a :parameters () :precondition (p) :effect (when (p) (q))))", 4,
      "conditional effects"),
     ("(:predicates (p))\n (:functions (fuel))", 4, "numeric fluents"),

@@ -2,11 +2,10 @@
 
 ``vsl bench planning`` prints, per number of disks, the time to emit the
 PDDL text, and per planner the wall time of :func:`symbolic.planning.plan` on the two
-files (reading them with unified-planning, converting back to the model, planning,
-and validating the plan with unified-planning's validator and ``check_plan``) with
-the plan length next to the optimum 2^n - 1 (the median of 3 runs when a run takes
-under 2 s). Planners are warmed up once on 3 disks
-first, so the numbers do not include importing unified-planning (reported
+files (reading them into the model records, planning, and replaying the plan on the
+problem as read) with the plan length next to the optimum 2^n - 1 (the median of 3 runs
+when a run takes under 2 s). Planners are warmed up once on 3 disks
+first, so the numbers do not include the first call's imports (reported
 separately as "cold"). Pyperplan gets its own, shorter timeout.
 """
 

@@ -73,7 +73,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     for path in (args.domain, args.problem):
         if not path.is_file():
             raise VslError(f"{path}: no such PDDL file")
-    result = plan((args.domain, args.problem), args.planner, args.timeout)
+    result = plan((args.domain, args.problem), args.planner, args.timeout, unified_planning=args.unified_planning)
     if result.status is not PlanStatus.SOLVED:
         raise VslError(result.message)
     for label in result.labels:
@@ -99,12 +99,15 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write what was perceived here (- for standard output)")
     p.set_defaults(func=cmd_pddl)
-    p = check.verb(sub, "plan", "plan for a PDDL domain and problem and validate the plan")
+    p = check.verb(sub, "plan", "plan for a PDDL domain and problem and check the plan on the files as read")
     p.add_argument("domain", type=Path)
     p.add_argument("problem", type=Path)
     p.add_argument("--planner", default="fast-downward",
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
-    p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
+    p.add_argument("--timeout", type=check.seconds, default=10.0,
+                   help="seconds for the whole call, reading and checking included (default 10)")
+    p.add_argument("--unified-planning", action="store_true",
+                   help="check the plan with unified-planning's validator too (its start-up takes a second or more)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the plan here (- for standard output)")
     p.add_argument("--out", type=Path, metavar="FILE", help="write the plan as a plan file: an action a line, then "
                    "'; cost = N'")
