@@ -175,7 +175,7 @@ def test_a_thing_at_a_place_takes_it_and_one_nearly_there_leaves_it_free():
     mark = square("mark", "landmark", 0.0, 0.0, 0.06)
     at = relations({"mark": mark, "a": square("a", "object", 0.1, 0.0)}, (right,))
     assert ("at1", "a", "mark") in at and ("free-at1", "mark") not in at
-    near = relations({"mark": mark, "a": square("a", "object", 0.1 + 0.015, 0.0)}, (right,))
+    near = relations({"mark": mark, "a": square("a", "object", 0.1 + 0.03, 0.0)}, (right,))  # xy_tol is 0.02
     assert ("at1", "a", "mark") not in near and ("free-at1", "mark") in near  # the same action puts it right
     away = relations({"mark": mark, "a": square("a", "object", 0.3, 0.0)}, (right,))
     assert ("free-at1", "mark") in away
