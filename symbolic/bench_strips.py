@@ -3,9 +3,9 @@
 ``vsl bench strips [--folder FOLDER]`` (default ``tests/data/ipc``) plans every problem of
 every domain folder in FOLDER with :func:`symbolic.planning.plan` (what ``vsl plan DOMAIN PROBLEM``
 calls) and prints the table domains x problems: solved or not, plan length, the wall time of the
-whole call (reading the files, planning, validating), and each validation on its own, done again
-by :func:`symbolic.planning.validate` (unified-planning's plan validator, then
-:func:`symbolic.core.check_plan` on the model records). An optimal planner (``--optimal``,
+whole call (reading the files, planning, replaying the plan on the problem as read), and each
+validation on its own, done again by :func:`symbolic.planning.validate` (unified-planning's plan
+validator, then :func:`symbolic.core.check_plan` on the model records). An optimal planner (``--optimal``,
 default ``fast-downward-opt``; ``none`` to skip) adds its plan length per problem, compared with
 the optimum where a closed form gives it (:func:`known_optimum`); elsewhere its length is the
 optimum as computed, not as recorded anywhere.

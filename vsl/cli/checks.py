@@ -45,8 +45,9 @@ VERBS: dict[str, tuple[str, str]] = {
              "robot sees there is the initial state, the demonstrated goal the goal.",
              "vsl pddl hanoi-learned --world hanoi-demo/op01_pre.png --world-depth hanoi-demo/op01_pre_depth.png"
              " --out hanoi-pddl"),
-    "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
-             "project's own STRIPS core; prints one action a line.",
+    "plan": ("Plans for a PDDL domain and problem with the planner asked for (only that one is started) and "
+             "replays the plan on the files as read (with --unified-planning, its validator checks it too); "
+             "prints one action a line. --timeout bounds the whole call.",
              "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
     "compare": ("Symbolic against direct reproduction on the same seeds, variants and planners, on local worker "
                 "processes or Ray: the success rates with 95 % intervals, failed operations on ground truth, belief "

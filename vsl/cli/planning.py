@@ -37,6 +37,7 @@ def _task_name(folder: Path) -> str:
 
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
+    from symbolic.learn import domain_for
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
     from vsl.io import write_png
     from vsl.camera.lens import read_world
@@ -51,8 +52,9 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))
     write_png(args.out / "scene_graph.png", draw_scene_graph(graph, seen.view, "perceived scene"))
     problem = texts.problem_record
+    domain = domain_for(model.domain, problem)
     print("placement order: " + ", ".join(n for n in placement_order(graph) if n != "table"))
-    print(f"wrote {domain_path} ({len(model.domain.schemas)} action schemas, {len(model.domain.types)} types) and "
+    print(f"wrote {domain_path} ({len(domain.schemas)} action schemas, {len(domain.types)} types) and "
           f"{problem_path} ({len(problem.objects)} objects, {len(problem.init)} facts, {len(problem.goal)} goal facts)")
     if seen.missing:
         print(f"not seen in the world: {', '.join(seen.missing)}")
