@@ -285,3 +285,32 @@ def test_vsl_plan_starts_no_unified_planning(tmp_path):
     assert run.stdout.splitlines() == ["(go o0 o1)"]
     assert "loaded: []" in run.stderr
     assert "check_plan" not in run.stderr
+
+
+def test_put_at_off_a_stack_stands_the_object_on_the_table():
+    """Demonstrated taken off another object into a place next to a landmark: it no longer stands on
+    what it stood on, stands on the table (a constant of the domain), and takes the place."""
+    from symbolic.learn import _domain, _schema
+    from symbolic.things import PlacementKind
+
+    pre = frozenset({("on", "cup", "box"), ("on", "box", "table"), ("clear", "cup"), ("free-at1", "tray"),
+                     ("smaller", "cup", "box")})
+    post = frozenset({("on", "cup", "table"), ("on", "box", "table"), ("clear", "cup"), ("clear", "box"),
+                      ("at1", "cup", "tray"), ("smaller", "cup", "box")})
+    types = {"cup": "cups", "box": "boxes", "tray": "trays", "table": "surface"}
+    schema = _schema("at1", [("cup", "box", "tray", pre, post)], types, {})
+    assert ("on", "?o", "?from") in schema.delete and ("free-at1", "?to") in schema.delete
+    assert {("on", "?o", "table"), ("clear", "?from"), ("at1", "?o", "?to")} <= schema.add
+    class _Inst:  # what the domain reads of an instance
+        def __init__(self, type_, kind):
+            self.type, self.kind = type_, kind
+
+    domain = _domain({"cup": _Inst("cups", "object"), "box": _Inst("boxes", "object"),
+                      "tray": _Inst("trays", "landmark")}, [PlacementKind("at1", (0.1, 0, 0), (0.04, 0.04))],
+                     [schema], "cups-on-trays")
+    assert domain.constants == (("table", "surface"),)
+    objects = (("table", "surface"), ("cup", "cups"), ("box", "boxes"), ("tray", "trays"))
+    problem = Problem("p", domain.name, objects, pre, frozenset({("at1", "cup", "tray"), ("clear", "box")}))
+    result = plan((domain, problem), "fast-downward", 60)
+    assert result.status is PlanStatus.SOLVED and result.labels == ("(put-at1 cup box tray)",), result.message
+    assert core.check_plan(domain, problem, result.actions).final_state >= {("on", "cup", "table"), ("clear", "box")}
