@@ -30,6 +30,7 @@ from symbolic.model import check_problem
 from symbolic.pddl_read import UNSUPPORTED, UNSUPPORTED_IN_PROBLEMS, _located, _refuse_unsupported, _text, blank_comments
 
 PathLike = str | os.PathLike[str]
+MAX_DEPTH = 100  # STRIPS needs a handful of levels; a file nested deeper is not PDDL anyone wrote by hand
 _TOKEN = re.compile(r"[()]|[^\s()]+")
 
 
@@ -64,6 +65,8 @@ def forms(text: str, path: PathLike) -> Form:
         if top is not None:
             raise PddlError(f"{path}:{line}: text after the end of the definition (unbalanced parentheses?)")
         if token == "(":
+            if len(stack) >= MAX_DEPTH:
+                raise PddlError(f"{path}:{line}: forms nested deeper than {MAX_DEPTH} levels")
             form = Form()
             form.line = line
             if stack:
@@ -241,13 +244,19 @@ def _atom(form: object, path: PathLike, what: str) -> Atom:
 
 def _literals(form: object, path: PathLike, what: str) -> list[tuple[bool, Atom]]:
     """A conjunction of literals as (positive, atom); ``(and)`` and ``()`` are empty."""
-    if isinstance(form, Form) and (not form or form[0] == "and"):
-        return [lit for part in form[1:] for lit in _literals(part, path, what)]
-    if isinstance(form, Form) and form and form[0] == "not":
-        if len(form) != 2:
-            raise _fail(path, form, f"'not' takes one atom in the {what}")
-        return [(False, _atom(form[1], path, what))]
-    return [(True, _atom(form, path, what))]
+    out: list[tuple[bool, Atom]] = []
+    pending = [form]
+    while pending:
+        form = pending.pop()
+        if isinstance(form, Form) and (not form or form[0] == "and"):
+            pending.extend(reversed(form[1:]))
+        elif isinstance(form, Form) and form and form[0] == "not":
+            if len(form) != 2:
+                raise _fail(path, form, f"'not' takes one atom in the {what}")
+            out.append((False, _atom(form[1], path, what)))
+        else:
+            out.append((True, _atom(form, path, what)))
+    return out
 
 
 def _action(section: Form, types: _Types, path: PathLike) -> tuple[str, list, list, list]:
