@@ -122,49 +122,88 @@ def ground(domain: Domain, problem: Problem, deadline: float | None = None) -> l
     """Every type-correct ground action whose equalities and static preconditions hold.
 
     A static predicate is one no schema adds or deletes; its atoms are true in every
-    reachable state exactly when they are true initially, so bindings that violate them
-    (or a negative precondition on them, or an equality) are dropped while binding, as
-    soon as all variables of such an atom are bound. Past ``deadline`` (a
-    ``time.perf_counter()`` value) it stops with :class:`PlanningTimeout`: a schema of many
-    parameters over many objects has more bindings than any time allows.
+    reachable state exactly when they are true initially. So the variables of a schema's
+    positive static preconditions are bound by matching those atoms against the initial
+    facts (a join, as a database does: a 20-place predicate with one fact gives one binding,
+    not every tuple of objects), the others by going through the objects of their types;
+    negative static preconditions and equalities drop a binding as soon as their variables are
+    bound. The actions come in the order of going through every variable's objects in turn.
+    Past ``deadline`` (a ``time.perf_counter()`` value) it stops with :class:`PlanningTimeout`.
     """
     check_problem(domain, problem)
     candidates = objects_by_type(domain, problem)
     static = domain.static_predicates | {EQUALS}
-    init = problem.init
+    facts: dict[str, list[Atom]] = {}
+    for fact in problem.init:
+        facts.setdefault(fact[0], []).append(fact)
     result: list[GroundAction] = []
     for schema in domain.schemas:
-        variables = schema.variables
-        position = {v: i for i, v in enumerate(variables)}
-        # (atom, positive) checked at the depth where the atom's last variable is bound; -1: no variable
-        checks: dict[int, list[tuple[Atom, bool]]] = {i: [] for i in range(-1, len(variables))}
-        for positive, atoms in ((True, schema.pre), (False, schema.neg)):
-            for atom in atoms:
-                if atom[0] in static:
-                    checks[max((position[v] for v in atom[1:] if v in position), default=-1)].append((atom, positive))
-        binding: dict[str, str] = {}
-        if not all(_holds(a, positive, binding, init) for a, positive in checks[-1]):
-            continue
-        domains = [candidates[t] for _, t in schema.params]
-
-        tried = [0]
-
-        def extend(depth: int) -> None:
-            if depth == len(variables):
-                result.append(instantiate(schema, tuple(binding[v] for v in variables)))
-                return
-            var = variables[depth]
-            for obj in domains[depth]:
-                tried[0] += 1
-                if deadline is not None and tried[0] % 4096 == 0 and time.perf_counter() > deadline:
-                    raise PlanningTimeout("grounding the actions took all the time there was")
-                binding[var] = obj
-                if all(_holds(a, positive, binding, init) for a, positive in checks[depth]):
-                    extend(depth + 1)
-            binding.pop(var, None)
-
-        extend(0)
+        order = {v: {o: i for i, o in enumerate(candidates[t])} for v, t in schema.params}
+        found = _bindings(schema, static, facts, problem.init, order, deadline)
+        found.sort(key=lambda args: tuple(order[v][a] for v, a in zip(schema.variables, args)))
+        result.extend(instantiate(schema, args) for args in found)
     return result
+
+
+def _bindings(schema: Schema, static: frozenset[str], facts: dict[str, list[Atom]], init: frozenset[Atom],
+              order: dict[str, dict[str, int]], deadline: float | None) -> list[tuple[str, ...]]:
+    """The bindings of ``schema``'s variables (as argument tuples) that :func:`ground` keeps."""
+    variables = schema.variables
+    joined = sorted((a for a in schema.pre if a[0] in static and a[0] != EQUALS), key=lambda a: len(facts.get(a[0], ())))
+    checks = [(a, True) for a in schema.pre if a[0] == EQUALS] + [(a, False) for a in schema.neg if a[0] in static]
+    binding: dict[str, str] = {}
+    out: list[tuple[str, ...]] = []
+    tried = [0]
+
+    def tick() -> None:
+        tried[0] += 1
+        if deadline is not None and tried[0] % 4096 == 0 and time.perf_counter() > deadline:
+            raise PlanningTimeout("grounding the actions took all the time there was")
+
+    def holds() -> bool:  # the checks whose variables are all bound
+        return all(_holds(a, positive, binding, init) for a, positive in checks
+                   if all(v in binding for v in a[1:] if v.startswith("?")))
+
+    def free(depth: int, rest: list[str]) -> None:
+        if depth == len(rest):
+            out.append(tuple(binding[v] for v in variables))
+            return
+        var = rest[depth]
+        for obj in order[var]:
+            tick()
+            binding[var] = obj
+            if holds():
+                free(depth + 1, rest)
+            del binding[var]
+
+    def join(i: int) -> None:
+        if i == len(joined):
+            free(0, [v for v in variables if v not in binding])
+            return
+        atom = joined[i]
+        for fact in facts.get(atom[0], ()):
+            tick()
+            new: list[str] = []
+            ok = len(fact) == len(atom)
+            for arg, value in zip(atom[1:], fact[1:]) if ok else ():
+                if not arg.startswith("?"):
+                    ok = arg == value  # a constant
+                elif arg in binding:
+                    ok = binding[arg] == value
+                elif value in order[arg]:  # an object of the variable's type
+                    binding[arg] = value
+                    new.append(arg)
+                else:
+                    ok = False
+                if not ok:
+                    break
+            if ok and holds():
+                join(i + 1)
+            for var in new:
+                del binding[var]
+
+    join(0)
+    return out
 
 
 def applicable(state: frozenset[Atom], action: GroundAction) -> bool:

@@ -245,12 +245,14 @@ def test_an_action_that_changes_nothing_is_left_out_and_the_rest_plans(tmp_path,
     assert result.status is PlanStatus.SOLVED and result.labels == ("(switch a)",), result.message
 
 
-def _wide(tmp_path, arity=20, objects=3):
-    """A predicate of ``arity`` places and an action of as many parameters over ``objects`` objects."""
+def _wide(tmp_path, arity=20, objects=3, changing=False):
+    """A predicate of ``arity`` places and an action of as many parameters over ``objects`` objects;
+    ``changing``: another action makes the predicate true of any tuple (it is no longer static)."""
     vs = " ".join(f"?a{i}" for i in range(arity))
+    make = f" (:action make :parameters ({vs} - thing) :precondition (and) :effect (and (p {vs})))\n" if changing else ""
     (tmp_path / "d.pddl").write_text(
         f"(define (domain wide) (:requirements :strips :typing) (:types thing)\n"
-        f" (:predicates (p {vs} - thing) (done))\n"
+        f" (:predicates (p {vs} - thing) (done))\n{make}"
         f" (:action go :parameters ({vs} - thing) :precondition (and (p {vs})) :effect (and (done))))\n")
     names = [f"o{i}" for i in range(objects)]
     fact = " ".join(names[i * objects // arity] for i in range(arity))
@@ -259,15 +261,21 @@ def _wide(tmp_path, arity=20, objects=3):
     return tmp_path / "d.pddl", tmp_path / "p.pddl"
 
 
-def test_a_twenty_place_predicate_plans_or_stops_at_the_timeout(tmp_path):
+@pytest.mark.parametrize("planner", ["fast-downward", "pyperplan", "bfs"])
+def test_a_twenty_place_predicate_plans(tmp_path, planner):
     files = _wide(tmp_path)
-    result = plan(files, "fast-downward", 30)
+    result = plan(files, planner, 30)
     assert result.status is PlanStatus.SOLVED and result.length == 1, result.message
     assert core.check_plan(*pddl.read_model(*files), result.actions).valid
-    # breadth-first search grounds every binding first: 3^20 of them; it stops at the timeout
-    slow = plan(files, "bfs", 1.0)
-    assert slow.status is PlanStatus.TIMEOUT and slow.seconds < 3, slow.message
-    assert re.fullmatch(r"bfs found no plan within 1 s", slow.message), slow.message
+
+
+@pytest.mark.parametrize("planner", ["fast-downward", "bfs"])
+def test_a_twenty_place_predicate_that_any_tuple_can_reach_stops_at_the_timeout(tmp_path, planner):
+    """'make' applies to every one of the 3^20 tuples: grounding it takes longer than any timeout."""
+    files = _wide(tmp_path, changing=True)
+    slow = plan(files, planner, 2.0)
+    assert slow.status is PlanStatus.TIMEOUT and slow.seconds < 4, slow.message
+    assert re.fullmatch(rf"{planner} found no plan within 2 s", slow.message), slow.message
 
 
 def test_vsl_plan_starts_no_unified_planning(tmp_path):
