@@ -161,8 +161,9 @@ def _schema(relation: str, uses: list, types: dict[str, str], instances: dict[st
     if relation != "on":
         # what is put into a place next to ?to takes that place: no second object may be put there
         # (however the demonstration's views showed the place once it was filled)
-        slot = (f"free-{relation}", "?to")
-        del_l |= {slot} if slot in pre_l else set()
+        slot: Atom = (f"free-{relation}", "?to")
+        if slot in pre_l:
+            del_l |= {slot}
         if ("on", "?o", "?from") in del_l:  # taken off what it stood on, it now stands on the table
             add_l |= {("on", "?o", TABLE), ("clear", "?from")}
     if not add_l and not del_l:

@@ -25,9 +25,26 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, ModelError, PddlError, Predicate, Problem, Schema
-from symbolic.model import check_problem
-from symbolic.pddl_read import UNSUPPORTED, UNSUPPORTED_IN_PROBLEMS, _located, _refuse_unsupported, _text, blank_comments
+from symbolic.model import (
+    EQUALS,
+    ROOT_TYPE,
+    Atom,
+    Domain,
+    ModelError,
+    PddlError,
+    Predicate,
+    Problem,
+    Schema,
+    check_problem,
+)
+from symbolic.pddl_read import (
+    UNSUPPORTED,
+    UNSUPPORTED_IN_PROBLEMS,
+    _located,
+    _refuse_unsupported,
+    _text,
+    blank_comments,
+)
 
 PathLike = str | os.PathLike[str]
 MAX_DEPTH = 100  # STRIPS needs a handful of levels; a file nested deeper is not PDDL anyone wrote by hand

@@ -13,6 +13,7 @@ import shutil
 import subprocess
 
 import pytest
+from test_pddl import _translator_command
 
 from sim.experiments.episode import EpisodeConfig, demonstrate
 from sim.taskfile import load_task
@@ -21,7 +22,6 @@ from symbolic.api import pddl_for_image
 from symbolic.learn import build_model
 from symbolic.model import Problem
 from symbolic.planning import PlanStatus, plan
-from test_pddl import _translator_command
 from vsl.learning.task import learn
 
 TASKS = ("tower-of-hanoi", "roof-placement", "alphabet-ordering")
