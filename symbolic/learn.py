@@ -161,11 +161,11 @@ def _schema(relation: str, uses: list, types: dict[str, str], instances: dict[st
     if relation != "on":
         # what is put into a place next to ?to takes that place: no second object may be put there
         # (however the demonstration's views showed the place once it was filled)
-        slot: Atom = (f"free-{relation}", "?to")
-        if slot in pre_l:
-            del_l |= {slot}
+        place: Atom = (f"free-{relation}", "?to")
+        if place in pre_l:
+            del_l = del_l | {place}
         if ("on", "?o", "?from") in del_l:  # taken off what it stood on, it now stands on the table
-            add_l |= {("on", "?o", TABLE), ("clear", "?from")}
+            add_l = add_l | {("on", "?o", TABLE), ("clear", "?from")}
     if not add_l and not del_l:
         moved = ", ".join(sorted({name for name, *_ in uses}))
         raise ModelError(f"the demonstrated placement {relation!r} of {moved} changes no relation the robot can "
