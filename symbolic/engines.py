@@ -33,8 +33,8 @@ from types import MappingProxyType
 from typing import Any
 
 from symbolic import core
-from symbolic.model import EQUALS, Domain, PlanningError, PlanningTimeout, Problem
-from symbolic.pddl import write_pddl
+from symbolic.model import EQUALS, Domain, PlanningError, PlanningTimeout, Problem, check_problem
+from symbolic.pddl import domain_text, problem_text
 
 PlanStep = tuple[str, tuple[str, ...]]
 
@@ -85,8 +85,13 @@ def for_planners(domain: Domain) -> Domain:
 
 
 def planner_files(task: PlanningTask, folder: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """Write the task for a planner into ``folder`` (see :func:`for_planners`); return both paths."""
-    return write_pddl(folder, for_planners(task.domain), task.problem)
+    """Write the task for a planner into the fresh ``folder`` (see :func:`for_planners`); return both paths."""
+    domain = for_planners(task.domain)
+    check_problem(domain, task.problem)
+    paths = (Path(folder) / "domain.pddl", Path(folder) / "problem.pddl")
+    paths[0].write_text(domain_text(domain, negative_goals=bool(task.problem.neg_goal)), encoding="utf-8")
+    paths[1].write_text(problem_text(task.problem, domain=domain), encoding="utf-8")
+    return paths
 
 
 def _unsupported(engine: str, task: PlanningTask) -> None:

@@ -21,9 +21,16 @@ from pathlib import Path
 
 import pddl_templates
 from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, PddlError, Problem, Schema, check_problem
-from symbolic.pddl_read import (UNSUPPORTED, blank_comments, domain_name_of, read_model, read_model_up, read_pddl,
-                                read_task, to_model)
-from vsl.io import atomic_write_texts
+from symbolic.pddl_read import (
+    UNSUPPORTED,
+    blank_comments,
+    domain_name_of,
+    read_model,
+    read_model_up,
+    read_pddl,
+    read_task,
+    to_model,
+)
 
 __all__ = [
     "PLACEHOLDERS", "UNSUPPORTED", "check_template", "domain_name_of", "domain_text", "problem_text", "read_model",
@@ -228,5 +235,7 @@ def write_pddl(
     texts = (domain_text(domain, domain_template, negative_goals=bool(problem.neg_goal)),
              problem_text(problem, problem_template, domain))
     paths = (folder / "domain.pddl", folder / "problem.pddl")
+    from vsl.io import atomic_write_texts  # (OpenCV comes with it: not imported to read or plan)
+
     atomic_write_texts(dict(zip(paths, texts)))  # both or neither: never a new domain beside an old problem
     return paths

@@ -279,13 +279,15 @@ def test_a_twenty_place_predicate_that_any_tuple_can_reach_stops_at_the_timeout(
 
 
 def test_vsl_plan_starts_no_unified_planning(tmp_path):
-    """What makes ``vsl plan`` take seconds: unified-planning's environment and scipy. Neither is
-    imported to plan and check a plan (unless --unified-planning asks for its validator)."""
+    """What made ``vsl plan`` take seconds: unified-planning's environment and scipy; and what the
+    command line loaded for other verbs (OpenCV and numpy, the simulator). None of them is imported
+    to plan and check a plan (unless --unified-planning asks for its validator)."""
     import sys
 
     files = _wide(tmp_path, arity=2, objects=2)
     code = ("import sys; from vsl.cli.main import main; status = main(sys.argv[1:]); "
-            "loaded = [m for m in ('unified_planning', 'scipy', 'ConfigSpace') if m in sys.modules]; "
+            "loaded = [m for m in ('unified_planning', 'scipy', 'ConfigSpace', 'cv2', 'numpy', 'sim') "
+            "if m in sys.modules]; "
             "print('loaded:', loaded, file=sys.stderr); sys.exit(status)")
     run = subprocess.run([sys.executable, "-c", code, "plan", *map(str, files)], capture_output=True, text=True,
                          timeout=120)
@@ -322,3 +324,20 @@ def test_put_at_off_a_stack_stands_the_object_on_the_table():
     result = plan((domain, problem), "fast-downward", 60)
     assert result.status is PlanStatus.SOLVED and result.labels == ("(put-at1 cup box tray)",), result.message
     assert core.check_plan(domain, problem, result.actions).final_state >= {("on", "cup", "table"), ("clear", "box")}
+
+
+def test_each_verb_is_registered_by_the_family_the_command_line_names():
+    """``vsl VERB`` registers only VERB's family: the map must say which family registers each verb."""
+    import argparse
+    import importlib
+
+    from vsl.cli.main import FAMILIES, FAMILY_OF, build_parser
+
+    for family in FAMILIES:
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(f"vsl.cli.{family}").register(sub)
+        assert {v for v, f in FAMILY_OF.items() if f == family} == set(sub.choices), family
+    everything = build_parser()._subparsers._group_actions[0].choices  # no command line: every verb
+    assert set(everything) == set(FAMILY_OF)
+    one = build_parser(["-q", "plan", "d.pddl", "p.pddl"])._subparsers._group_actions[0].choices
+    assert set(one) == {"pddl", "plan"}

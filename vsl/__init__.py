@@ -15,27 +15,62 @@ The public API::
 from __future__ import annotations
 
 import os
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
 
-from vsl.learning.demonstration import Demonstration, load_demonstration
 from vsl.errors import VslError
-from vsl.execution.executive import Policy, Run, Step, reproduce
-from vsl.geometry import PickPlace, Pose
-from vsl.learning.task import LearnedTask, learn
-from vsl.execution.replay import DirectReplay
-from vsl.settings import Settings
-from vsl.records import ExecutionReport, Intrinsics, Snapshot
-from vsl.execution.world import World
 
-try:  # the one version, pyproject.toml's, as installed
-    from importlib.metadata import PackageNotFoundError, version as _version
+# The API is imported when first used: a verb that needs none of it (vsl plan on PDDL files,
+# vsl --help) does not load OpenCV, the learning and the executive (some 0.4 s of CPU).
+_WHERE = {
+    "Demonstration": "vsl.learning.demonstration", "load_demonstration": "vsl.learning.demonstration",
+    "Policy": "vsl.execution.executive", "Run": "vsl.execution.executive", "Step": "vsl.execution.executive",
+    "reproduce": "vsl.execution.executive", "PickPlace": "vsl.geometry", "Pose": "vsl.geometry",
+    "LearnedTask": "vsl.learning.task", "learn": "vsl.learning.task", "DirectReplay": "vsl.execution.replay",
+    "Settings": "vsl.settings", "ExecutionReport": "vsl.records", "Intrinsics": "vsl.records",
+    "Snapshot": "vsl.records", "World": "vsl.execution.world",
+}
 
-    __version__ = _version("vsl")
-except PackageNotFoundError:  # run from a source tree that was never installed
-    __version__ = "0+unknown"
+if TYPE_CHECKING:
+    from vsl.execution.executive import Policy, Run, Step, reproduce
+    from vsl.execution.replay import DirectReplay
+    from vsl.execution.world import World
+    from vsl.geometry import PickPlace, Pose
+    from vsl.learning.demonstration import Demonstration, load_demonstration
+    from vsl.learning.task import LearnedTask, learn
+    from vsl.records import ExecutionReport, Intrinsics, Snapshot
+    from vsl.settings import Settings
+
+    __version__: str
+
+
+def _version() -> str:
+    """The one version, pyproject.toml's, as installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("vsl")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value: Any = _version()
+    elif name in _WHERE:
+        value = getattr(import_module(_WHERE[name]), name)
+    else:
+        raise AttributeError(f"module 'vsl' has no attribute {name!r}")
+    globals()[name] = value
+    return value
 
 
 def learn_folder(path: str | os.PathLike, settings: Settings | None = None) -> LearnedTask:
     """Learn every operation of the demonstration folder at ``path`` (images and ``demo.json``)."""
+    from vsl.learning.demonstration import load_demonstration
+    from vsl.learning.task import learn
+    from vsl.settings import Settings
+
     return learn(load_demonstration(path), (settings or Settings()).learn)
 
 

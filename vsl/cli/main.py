@@ -11,6 +11,7 @@ One module per family of verbs, each with ``register(sub)`` (:data:`FAMILIES`): 
 
 from __future__ import annotations
 
+import argparse
 import sys
 from typing import Sequence
 
@@ -18,17 +19,43 @@ from vsl.cli import checks as check
 from vsl.errors import UsageError, VslError
 
 FAMILIES = ("learning", "run", "planning", "study", "bench")
+#: The family that registers each verb (tests/test_cli.py checks it against what each registers).
+FAMILY_OF = {"tasks": "learning", "demo": "learning", "learn": "learning", "run": "run", "pddl": "planning",
+             "plan": "planning", "compare": "study", "report": "study", "bench": "bench"}
 
 
-def build_parser() -> check.Parser:
+class _Version(argparse.Action):
+    """``--version``: the version text, made only when asked for (it reads every dependency's version)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0,
+                         help=help or "show the version and its commit, and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
+def _verb_of(argv: Sequence[str]) -> str | None:
+    """The verb of a command line, if it names one before any ``-h``: the first word that is no option."""
+    for word in argv:
+        if word in ("-h", "--help") or not word.startswith("-"):
+            return word if word in FAMILY_OF else None
+    return None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> check.Parser:
+    """The parser of every verb; given a command line ``argv`` that names a verb, of that verb's family
+    only (a verb does not pay for importing the others': the simulator's import it to list variants)."""
     import importlib
 
     parser = check.Parser(prog="vsl", description="Visuospatial Skill Learning: learn a tabletop "
                           "task from one watched demonstration and reproduce it.")
-    parser.add_argument("--version", action="version", version=version_text())
+    parser.add_argument("--version", action=_Version)
     check.talk(parser)
     sub = parser.add_subparsers(dest="command", required=True)
-    for family in FAMILIES:
+    verb = _verb_of(argv) if argv is not None else None
+    for family in (FAMILY_OF[verb],) if verb is not None else FAMILIES:
         importlib.import_module(f"vsl.cli.{family}").register(sub)
     return parser
 
@@ -42,7 +69,7 @@ def version_text() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     check.configure_logging(args.verbose, args.quiet)
     args.stdout = sys.stdout
