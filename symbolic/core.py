@@ -261,6 +261,28 @@ def check_plan(domain: Domain, problem: Problem, plan: Sequence[PlanStep]) -> Pl
     return PlanCheck(True, None, f"plan of {len(plan)} step(s) reaches the goal", state)
 
 
+def in_order_of(domain: Domain, problem: Problem, plan: Sequence[PlanStep], rank: dict[PlanStep, int]
+                ) -> list[PlanStep]:
+    """``plan`` with its steps in the order ``rank`` prefers where the plan leaves the order free.
+
+    Step after step, of the steps left it takes the one that applies now and ranks first (steps
+    without a rank after those with one, in the plan's order). The result is kept only if it still
+    reaches the goal (:func:`check_plan`); otherwise, or where nothing left applies, ``plan`` as it was.
+    """
+    schemas = {s.name: s for s in domain.schemas}
+    left = list(enumerate(plan))
+    state, out = problem.init, []
+    while left:
+        ready = [(i, step) for i, step in left if applicable(state, instantiate(schemas[step[0]], step[1]))]
+        if not ready:
+            return list(plan)
+        i, step = min(ready, key=lambda item: (rank.get(item[1], len(rank)), item[0]))
+        left.remove((i, step))
+        out.append(step)
+        state = apply(state, instantiate(schemas[step[0]], step[1]))
+    return out if check_plan(domain, problem, out).valid else list(plan)
+
+
 def relaxed_reachable(init: frozenset[Atom], actions: Iterable[GroundAction]) -> frozenset[Atom]:
     """All atoms reachable from ``init`` when delete lists and negative preconditions are ignored.
 

@@ -139,7 +139,8 @@ class PlannedPolicy:
             self._goal = read_problem.goal
         if result.status is not PlanStatus.SOLVED:
             return Done(False, f"{'planning' if first else 'replanning'} failed: {result.message}")
-        self._actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
+        steps = self._in_demonstrated_order(domain, read_problem, result.actions)
+        self._actions = [core.instantiate(domain.schema(name), args) for name, args in steps]
         self._next, self._deviated = 0, False
         if not self._actions:
             if core.goal_reached(perceived.atoms, self._goal):
@@ -151,13 +152,22 @@ class PlannedPolicy:
         goal = visible_goal(self.model, perceived)
         if core.goal_reached(perceived.atoms, goal):
             return Idle("nothing for the robot to do this turn")
-        result, domain, _ = self._plan(problem_for(self.model, perceived, goal))
+        result, domain, problem = self._plan(problem_for(self.model, perceived, goal))
         if result.status is not PlanStatus.SOLVED or not result.actions:
             self._message = f"no plan at turn {len(self._plans)}: {result.message}"
             return Idle(self._message)
-        self._actions = [core.instantiate(domain.schema(result.actions[0][0]), result.actions[0][1])]
+        first = self._in_demonstrated_order(domain, problem, result.actions)[0]
+        self._actions = [core.instantiate(domain.schema(first[0]), first[1])]
         self._next, self._message = 0, ""
         return self._step(perceived, replanned=False)
+
+    def _in_demonstrated_order(self, domain: Domain, problem: Problem, steps) -> list[tuple[str, tuple[str, ...]]]:
+        """The plan's steps in the order the demonstration took them, where the plan leaves the order
+        free: a planner picks any of the orders of steps that do not depend on each other, but the
+        tutor's order carries what the symbols do not say (a body put down before the neck that abuts
+        it; the person taking turns in that order)."""
+        shown = {step: k for k, step in enumerate(self.model.demo_plan)}
+        return core.in_order_of(domain, problem, steps, shown)
 
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:
         """Write the files, read them back and plan on what they say; the plan is checked on the

@@ -341,3 +341,19 @@ def test_each_verb_is_registered_by_the_family_the_command_line_names():
     assert set(everything) == set(FAMILY_OF)
     one = build_parser(["-q", "plan", "d.pddl", "p.pddl"])._subparsers._group_actions[0].choices
     assert set(one) == {"pddl", "plan"}
+
+
+def test_steps_a_plan_leaves_free_follow_the_order_asked_for_and_forced_ones_stay(tmp_path):
+    from test_symbolic_core import OPTIMAL3, hanoi
+
+    domain, problem = hanoi()
+    steps = [(n, tuple(a)) for n, a in OPTIMAL3]
+    backwards = {s: len(steps) - i for i, s in enumerate(steps)}
+    assert core.in_order_of(domain, problem, steps, backwards) == steps  # every Hanoi move needs the one before
+    (tmp_path / "d.pddl").write_text(NO_OP)
+    (tmp_path / "p.pddl").write_text("(define (problem p) (:domain lamp) (:objects a b c - lamp)"
+                                     " (:init (off a) (off b) (off c)) (:goal (and (on a) (on b))))\n")
+    lamps, both = pddl.read_model(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    planned = [("switch", ("a",)), ("switch", ("b",))]
+    assert core.in_order_of(lamps, both, planned, {("switch", ("b",)): 0}) == planned[::-1]  # either order plans
+    assert core.in_order_of(lamps, both, planned, {}) == planned  # no rank: the plan's order
