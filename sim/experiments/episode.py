@@ -210,8 +210,10 @@ class _JudgedWorld:
         self.verdicts.append(judge_step(self.world.scene, self.task, step, truth, self.before))
 
 
-def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interaction, folder: Path | None):
-    """The policy of ``config.mode``, and the symbolic model it plans on (None in direct mode)."""
+def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interaction, folder: Path | None,
+               name: str | None = None):
+    """The policy of ``config.mode``, and the symbolic model it plans on (None in direct mode), whose
+    PDDL is named after the task called ``name``."""
     s = config.settings
     if config.mode == "direct":
         return DirectReplay(learned, s, classify=config.classify or interaction.classify), None
@@ -220,7 +222,7 @@ def policy_for(learned: LearnedTask, config: EpisodeConfig, interaction: Interac
     from symbolic.learn import build_model
     from symbolic.policy import PlannedPolicy
 
-    model = build_model(learned, s)
+    model = build_model(learned, s, name=name)
     return PlannedPolicy(model, settings=s, folder=folder, problem_file=config.problem_file), model
 
 
@@ -233,7 +235,7 @@ def reproduce(task: TaskSpec, learned: LearnedTask, config: EpisodeConfig,
     judged, variant, interaction = resolve(task, config.variant)
     with _world(judged, config) as world:
         t0 = time.perf_counter()
-        policy, model = policy_for(learned, config, interaction, config.out)
+        policy, model = policy_for(learned, config, interaction, config.out, task.name)
         modelling = time.perf_counter() - t0
         scored = _JudgedWorld(world, judged, variant.depth)
         run = run_policy(scored, policy, FiducialCalibrator(world.scene.fiducials), turns=interaction.turns,
