@@ -28,15 +28,23 @@ TASKS = ("tower-of-hanoi", "roof-placement", "alphabet-ordering")
 
 
 @pytest.fixture(scope="module")
-def learned(tmp_path_factory):
-    """For each task: its symbolic model and the two files written for its first view."""
+def learned(tmp_path_factory, hanoi_demo):
+    """For each task: its symbolic model and the two files written for its demonstration's first
+    image, as ``vsl pddl DEMO --world DEMO/op01_pre.png --world-depth ...`` writes them."""
+    import vsl
+    from vsl.camera.lens import read_world
+    from vsl.learning.demonstration import save_demonstration
+
     out = {}
     for name in TASKS:
-        demo = demonstrate(load_task(name), EpisodeConfig(seed=0))
-        model = build_model(learn(demo), name=name)
-        first = demo.operations[0].pre
-        texts = pddl_for_image(model, first.rgb, first.depth)
-        out[name] = (model, texts.write(tmp_path_factory.mktemp(name)))
+        if name == "tower-of-hanoi":
+            folder = hanoi_demo  # the session's recorded demonstration
+        else:
+            folder = save_demonstration(tmp_path_factory.mktemp(f"{name}-demo"),
+                                        demonstrate(load_task(name), EpisodeConfig(seed=0)))
+        model = build_model(vsl.learn_folder(folder), name=name)
+        rgb, depth = read_world(folder, folder / "op01_pre.png", folder / "op01_pre_depth.png")
+        out[name] = (model, pddl_for_image(model, rgb, depth).write(tmp_path_factory.mktemp(name)))
     return out
 
 
