@@ -22,7 +22,6 @@ from symbolic.api import pddl_for_image
 from symbolic.learn import build_model
 from symbolic.model import Problem
 from symbolic.planning import PlanStatus, plan
-from vsl.learning.task import learn
 
 TASKS = ("tower-of-hanoi", "roof-placement", "alphabet-ordering")
 
