@@ -127,33 +127,35 @@ def _declared_types(section: Form | None, path: PathLike) -> _Types:
     types = _Types()
     if section is None:
         return types
+    declared: set[str] = set()  # the types given a parent (others are only named as parents)
     for name, parent in _typed_list(section[1:], path, "types"):
         if isinstance(parent, frozenset):
             raise _fail(path, section, f"type {name}: a type declared as an 'either' of types is not supported")
         if name == ROOT_TYPE:
             continue
-        types.parents.setdefault(name, None if parent == ROOT_TYPE else parent)
-        if parent != ROOT_TYPE and parent not in types.parents:
-            types.parents[parent] = None
+        kind = None if parent == ROOT_TYPE else parent
+        if name in declared and types.parents[name] != kind:
+            raise _fail(path, section, f"type {name} is declared with two parents, "
+                                       f"{types.parents[name] or ROOT_TYPE} and {parent}")
+        declared.add(name)
+        types.parents[name] = kind
+        if kind is not None and kind not in types.parents:
+            types.parents[kind] = None
     return _ordered(types)
 
 
 def _ordered(types: _Types) -> _Types:
     """The same types with every parent before its children (the records' order)."""
     done: dict[str, str | None] = {}
-
-    def visit(t: str, seen: tuple[str, ...]) -> None:
-        if t in done:
-            return
-        if t in seen:
-            raise ModelError(f"type {t} is its own ancestor (a cycle in the type hierarchy)")
-        parent = types.parents[t]
-        if parent is not None:
-            visit(parent, seen + (t,))
-        done[t] = parent
-
-    for t in list(types.parents):
-        visit(t, ())
+    for t in types.parents:
+        chain: list[str] = []  # t and its ancestors not yet placed, nearest first
+        while t is not None and t not in done:
+            if t in chain:
+                raise ModelError(f"type {t} is its own ancestor (a cycle in the type hierarchy)")
+            chain.append(t)
+            t = types.parents[t]
+        for u in reversed(chain):
+            done[u] = types.parents[u]
     return _Types(done, types.unions)
 
 

@@ -364,3 +364,29 @@ def test_steps_a_plan_leaves_free_follow_the_order_asked_for_and_forced_ones_sta
     planned = [("switch", ("a",)), ("switch", ("b",))]
     assert core.in_order_of(lamps, both, planned, {("switch", ("b",)): 0}) == planned[::-1]  # either order plans
     assert core.in_order_of(lamps, both, planned, {}) == planned  # no rank: the plan's order
+
+
+def test_the_reader_takes_types_in_any_order_and_refuses_cycles_and_depth_in_one_line(tmp_path):
+    """A parent named before it is declared keeps its own parent (as unified-planning reads it); a chain
+    of 3000 types is read without recursion; a cycle and forms nested too deep are one line each."""
+    from symbolic.model import PddlError
+
+    def files(types: str, body: str = "(:predicates (p ?x - t0))", objects: str = "o - t0"):
+        (tmp_path / "d.pddl").write_text(f"(define (domain d) (:requirements :typing) (:types {types}) {body})\n")
+        (tmp_path / "p.pddl").write_text(f"(define (problem q) (:domain d) (:objects {objects}) (:init) (:goal (and)))\n")
+        return tmp_path / "d.pddl", tmp_path / "p.pddl"
+
+    forward = files("t0 - t1 t2 - object t1 - t2")
+    assert pddl.read_model(*forward)[0].types == (("t2", None), ("t1", "t2"), ("t0", "t1"))
+    assert pddl.read_model(*forward) == pddl.read_model_up(*forward)
+    chain = files(" ".join(f"t{i} - t{i + 1}" for i in range(3000)))
+    domain, _ = pddl.read_model(*chain)
+    assert len(domain.types) == 3001 and domain.is_subtype("t0", "t3000")
+    with pytest.raises(PddlError, match=r"d\.pddl:1: type t\d is its own ancestor"):
+        pddl.read_model(*files("t0 - t1 t1 - t0"))
+    with pytest.raises(PddlError, match=r"d\.pddl:1: type t0 is declared with two parents, t1 and t2"):
+        pddl.read_model(*files("t0 - t1 t0 - t2"))
+    deep = files("t0", "(:predicates (p)) (:action a :parameters () :precondition " + "(and " * 500 + "(p)"
+                 + ")" * 500 + " :effect (p))")
+    with pytest.raises(PddlError, match=r"d\.pddl:1: forms nested deeper than 100 levels"):
+        pddl.read_model(*deep)
