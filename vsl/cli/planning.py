@@ -23,15 +23,28 @@ def _learned(folder: Path):
     return vsl.learn_folder(folder)
 
 
+def _task_name(folder: Path) -> str:
+    """What the task is called: the task its demonstration names (``source.task`` in ``demo.json``),
+    else the folder's name."""
+    import json
+
+    try:
+        named = json.loads((folder / "demo.json").read_text(encoding="utf-8-sig")).get("source", {}).get("task")
+    except (OSError, ValueError, AttributeError):
+        named = None
+    return named if isinstance(named, str) and named.strip() else folder.resolve().name
+
+
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
+    from symbolic.learn import domain_for
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
     from vsl.camera.lens import read_world
     from vsl.io import write_png
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     check.output_file(args.json, "--json")
-    model = build_model(_learned(args.demo))
+    model = build_model(_learned(args.demo), name=_task_name(args.demo))
     rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
     texts = pddl_for_image(model, rgb, depth)
     domain_path, problem_path = texts.write(args.out)
@@ -39,8 +52,9 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))
     write_png(args.out / "scene_graph.png", draw_scene_graph(graph, seen.view, "perceived scene"))
     problem = texts.problem_record
+    domain = domain_for(model.domain, problem)
     print("placement order: " + ", ".join(n for n in placement_order(graph) if n != "table"))
-    print(f"wrote {domain_path} ({len(model.domain.schemas)} action schemas, {len(model.domain.types)} types) and "
+    print(f"wrote {domain_path} ({len(domain.schemas)} action schemas, {len(domain.types)} types) and "
           f"{problem_path} ({len(problem.objects)} objects, {len(problem.init)} facts, {len(problem.goal)} goal facts)")
     if seen.missing:
         print(f"not seen in the world: {', '.join(seen.missing)}")
@@ -61,7 +75,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     for path in (args.domain, args.problem):
         if not path.is_file():
             raise VslError(f"{path}: no such PDDL file")
-    result = plan((args.domain, args.problem), args.planner, args.timeout)
+    result = plan((args.domain, args.problem), args.planner, args.timeout, unified_planning=args.unified_planning)
     if result.status is not PlanStatus.SOLVED:
         raise VslError(result.message)
     for label in result.labels:
@@ -87,12 +101,15 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write what was perceived here (- for standard output)")
     p.set_defaults(func=cmd_pddl)
-    p = check.verb(sub, "plan", "plan for a PDDL domain and problem and validate the plan")
+    p = check.verb(sub, "plan", "plan for a PDDL domain and problem and check the plan on the files as read")
     p.add_argument("domain", type=Path)
     p.add_argument("problem", type=Path)
     p.add_argument("--planner", default="fast-downward",
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
-    p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
+    p.add_argument("--timeout", type=check.seconds, default=10.0,
+                   help="seconds for the whole call, reading and checking included (default 10)")
+    p.add_argument("--unified-planning", action="store_true",
+                   help="check the plan with unified-planning's validator too (its start-up takes a second or more)")
     p.add_argument("--json", type=Path, metavar="FILE", help="write the plan here (- for standard output)")
     p.add_argument("--out", type=Path, metavar="FILE", help="write the plan as a plan file: an action a line, then "
                    "'; cost = N'")
