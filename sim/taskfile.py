@@ -102,9 +102,11 @@ def parse_task(text: str, source: str) -> TaskSpec:
     variants = _variants(r, names, movable)
     scoring = _scoring(r)
     groups = _interchangeable(r, names)
-    return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
+    task = TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
                     demo_start, ops, repro_start, tuple(success), scoring, source, groups,
                     interaction, variants)
+    _check_on_table(r, task)
+    return task
 
 
 def _body_name(r: TaskReader) -> str:
@@ -183,8 +185,13 @@ def _variants(r: TaskReader, names: set[str], movable: set[str]) -> tuple[TaskVa
 def _scoring(r: TaskReader) -> Scoring:
     sc = r.sub("scoring") if r.has("scoring") else TaskReader(r.source, {}, "scoring")
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
-    return Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
-                   sc.get("z_tol", float, 0.006))
+    tolerances = {key: sc.get(key, float, default) for key, default in
+                  (("xy_tol", 0.015), ("yaw_tol_deg", 8.0), ("z_tol", 0.006))}
+    for key, value in tolerances.items():
+        if value <= 0:
+            raise sc.fail(f"expected a tolerance above 0 ({'degrees' if key == 'yaw_tol_deg' else 'metres'}), "
+                          f"got {value!r}", key)
+    return Scoring(tolerances["xy_tol"], math.radians(tolerances["yaw_tol_deg"]), tolerances["z_tol"])
 
 
 def _interchangeable(r: TaskReader, names: set[str]) -> tuple[tuple[str, ...], ...]:
@@ -247,6 +254,51 @@ def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> l
             off = (dx, dy, math.radians(dyaw))
         success.append(SuccessRelation(rel, obj, ref, off))
     return success
+
+
+def _laid_out(r: TaskReader, steps: tuple[Placement | Sample, ...], where: str, table: set[str]) -> set[str]:
+    """The bodies on the table after ``steps`` (starting from ``table``); a placement onto or
+    near a body that is not on the table is refused."""
+    table = set(table)
+    for k, step in enumerate(steps):
+        if isinstance(step, Sample):
+            table.update(step.names)
+            continue
+        ref = step.on or step.near
+        if ref is not None and ref not in table:
+            raise r.fail(f"{ref!r} is not on the table yet (lay it out earlier in this list)",
+                         f"{where}[{k}].{'on' if step.on else 'near'}")
+        table.add(step.object)
+    return table
+
+
+def _check_on_table(r: TaskReader, task: TaskSpec) -> None:
+    """What the tutor moves in the demonstration, and what the success relations name in each
+    reproduction, must be on the table: laid out by the start (else it lies off the table,
+    out of the camera's view), or, in reproduction, brought in by the tutor."""
+    landmarks = {b.name for b in task.landmarks}
+    table = _laid_out(r, task.demo_start, "demonstration.start", landmarks)
+    for k, op in enumerate(task.demo_operations):
+        ref = op.on or op.near
+        for key, name in (("object", op.object), ("on" if op.on else "near", ref)):
+            if name is not None and name not in table:
+                raise r.fail(f"{name!r} is not on the table when the tutor moves {op.object!r} "
+                             "(lay it out in demonstration.start)", f"demonstration.operations[{k}].{key}")
+    reproductions = [("success", "reproduction.start", task.repro_start, task.interaction, task.success)]
+    for k, v in enumerate(task.variants):
+        reproductions.append((f"variants[{k}].success" if v.success else "success",
+                              f"variants[{k}].start" if v.start else "reproduction.start",
+                              v.start or task.repro_start, v.interaction, v.success or task.success))
+    for judged_by, where, start, interaction, success in reproductions:
+        table = _laid_out(r, start, where, landmarks) - set(interaction.hidden)
+        for move in interaction.tutor:
+            step = move.placement
+            table.update(step.names if isinstance(step, Sample) else (step.object,))
+        for k, rel in enumerate(success):
+            for key, name in (("object", rel.object), ("support" if rel.relation == "on" else "ref", rel.reference)):
+                if name not in table:
+                    raise r.fail(f"{name!r} is not on the table in the reproduction that starts from {where} "
+                                 "(lay it out there, or have the tutor bring it in)", f"{judged_by}[{k}].{key}")
 
 
 def _read_task_file(path: Path) -> str:

@@ -21,7 +21,10 @@ name = "a"
 shape = { box = [0.05, 0.04, 0.02] }
 look = { pattern = "letter", text = "A" }
 [demonstration]
+start = [ { object = "a", at = [0.15, 0.1, 0] } ]
 operations = [ { object = "a", on = "pad" } ]
+[reproduction]
+start = [ { sample = ["a"], region = [0.1, 0.05, 0.25, 0.2], yaw = [-30, 30] } ]
 [[success]]
 relation = "on"
 object = "a"
@@ -72,6 +75,23 @@ def test_minimal_parses_with_defaults():
     ('name = "a"', 'name = ""', "objects[0].name: expected a name of letters, digits, '-' and '_'"),
     ('name = "pad"', 'name = "two words"', "landmarks[0].name: expected a name of letters, digits"),
     ('name = "a"', 'name = "a(b)"', "objects[0].name: expected a name of letters, digits"),
+    # numbers out of range
+    ('pose = [0, 0, 0]', 'pose = [150, 0, 0]', "landmarks[0].pose: [150, 0] is off the table"),
+    ('at = [0.15, 0.1, 0]', 'at = [0.15, 0.6, 0]', "demonstration.start[0].at: [0.15, 0.6] is off the table"),
+    ('region = [0.1, 0.05, 0.25, 0.2]', 'region = [0.1, 0.05, 0.25, 2]', "reproduction.start[0].region: the region "
+     "is off the table"),
+    ('yaw = [-30, 30]', 'yaw = [30, -30]', "reproduction.start[0].yaw: expected [lowest, highest] degrees"),
+    ('yaw = [-30, 30]', 'yaw = [-30, 30], gap = -0.01', "reproduction.start[0].gap: expected a gap of 0 or more"),
+    ('at = [0.15, 0.1, 0]', 'at = [0.15, 0.1, 0], offset = [0, 0, 0]', "demonstration.start[0].offset: an offset "
+     "goes with 'on' or 'near'"),
+    ('[[success]]', '[scoring]\nxy_tol = 0\n[[success]]', "scoring.xy_tol: expected a tolerance above 0"),
+    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { box = [0.05, 0.04, 0.02] }\nmass = 0', "objects[0].mass: "
+     "expected a positive mass"),
+    # what is moved or judged must be on the table
+    ('start = [ { object = "a", at = [0.15, 0.1, 0] } ]', '', "demonstration.operations[0].object: 'a' is not on "
+     "the table when the tutor moves 'a'"),
+    ('start = [ { sample = ["a"], region = [0.1, 0.05, 0.25, 0.2], yaw = [-30, 30] } ]', '',
+     "success[0].object: 'a' is not on the table in the reproduction that starts from reproduction.start"),
 ])
 def test_malformed_file_names_file_key_and_reason(old, new, expect):
     assert old in MINIMAL
@@ -79,6 +99,31 @@ def test_malformed_file_names_file_key_and_reason(old, new, expect):
         parse_task(MINIMAL.replace(old, new, 1), "bad.toml")
     assert str(e.value).startswith("bad.toml: ")
     assert expect in str(e.value)
+
+
+def test_what_the_tutor_brings_in_counts_as_on_the_table_and_what_is_hidden_does_not():
+    brought = MINIMAL.replace('[reproduction]', '[reproduction]\nhidden = ["a"]\n'
+                              'tutor = [ { after = 0, object = "a", at = [0.1, 0.1, 0] } ]')
+    assert parse_task(brought, "t.toml").interaction.hidden == ("a",)
+    with pytest.raises(TaskFileError, match=r"^t.toml: success\[0\].object: 'a' is not on the table"):
+        parse_task(MINIMAL.replace('[reproduction]', '[reproduction]\nhidden = ["a"]'), "t.toml")
+
+
+def test_a_variant_is_checked_against_its_own_start():
+    variant = MINIMAL + ('[[variants]]\nname = "v"\nstart = [ { object = "a", on = "b" } ]\n')
+    with pytest.raises(TaskFileError, match=r"variants\[0\].start\[0\].on: unknown body 'b'"):
+        parse_task(variant, "t.toml")
+    stacked = MINIMAL.replace('name = "a"', 'name = "b"').replace('"a"', '"b"') + """
+[[objects]]
+name = "a"
+shape = { box = [0.05, 0.04, 0.02] }
+look = { pattern = "letter", text = "A" }
+[[variants]]
+name = "v"
+start = [ { object = "a", on = "b" } ]
+"""
+    with pytest.raises(TaskFileError, match=r"variants\[0\].start\[0\].on: 'b' is not on the table yet"):
+        parse_task(stacked, "t.toml")
 
 
 def test_invalid_toml_and_missing_file(tmp_path):
