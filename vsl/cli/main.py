@@ -5,7 +5,7 @@ errors exit with 2 and a task that ran but was not achieved with 3 (:mod:`vsl.cl
 Output paths are checked before any work starts.
 
 One module per family of verbs, each with ``register(sub)`` (:data:`FAMILIES`): :mod:`vsl.cli.learning`
-(tasks, demo, learn), :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan), :mod:`vsl.cli.study`
+(tasks, demo, learn), :mod:`vsl.cli.check`, :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan), :mod:`vsl.cli.study`
 (compare, report) and :mod:`vsl.cli.bench`.
 """
 
@@ -17,7 +17,7 @@ from typing import Sequence
 from vsl.cli import checks as check
 from vsl.errors import UsageError, VslError
 
-FAMILIES = ("learning", "run", "planning", "study", "bench")
+FAMILIES = ("learning", "check", "run", "planning", "study", "bench")
 
 
 def build_parser() -> check.Parser:
