@@ -1,61 +1,9 @@
 """Tasks are data: one TOML file per task, validated into the typed records of :mod:`sim.taskspec`.
 
-A malformed file raises :class:`vsl.errors.TaskFileError` whose message names the
-file, the key and what is wrong, e.g.
+The format, every key with its units and default, is docs/task-files.md (``vsl check FILE``
+validates a file and says what it will do). A malformed file raises
+:class:`vsl.errors.TaskFileError`, one line naming the file, the key and what is wrong, e.g.
 ``tower-of-hanoi.toml: objects[1].shape.box: expected 3 positive numbers (metres), got [0.1, 0.04]``.
-
-File layout (all lengths in metres, angles in degrees)::
-
-    name = "tower-of-hanoi"
-    description = "one line"
-    capabilities = ["relative-positioning", ...]
-
-    [[landmarks]]                     # seen, never moved by the robot
-    name = "base1"
-    shape = { box = [0.12, 0.09, 0.004] }        # or { polygon = [[x, y], ...], height = h }
-    look = { pattern = "label", color = "#d8c8a0", text = "1", seed = 1 }
-    pose = [x, y, yaw]
-    solid = true                      # false: paint on the table, no collision
-    dynamic = false                   # true: the tutor may move it before reproduction
-
-    [[objects]]                       # what the tutor (and then the robot) moves
-    name = "small"
-    shape = { box = [0.06, 0.04, 0.02] }
-    look = { pattern = "blobs", color = "#3070c0", seed = 11 }
-    mass = 0.1
-    symmetry_deg = 180                # the yaw period of the shape for scoring
-
-    [demonstration]
-    start = [ {object = "large", on = "base1"}, ... ]      # placements, in order
-    operations = [ {object = "small", on = "base2"}, ... ] # what the tutor does
-
-    [reproduction]
-    start = [ {sample = ["base1", "base2"], region = [x0, y0, x1, y1], yaw = [-15, 15], gap = 0.03},
-              {object = "large", on = "base1"}, ... ]
-
-    [[success]]
-    relation = "on"                   # or "near" with ref and offset = [dx, dy, dyaw]
-    object = "small"
-    support = "medium"
-
-    interchangeable = [["roof1", "roof2"]]   # look-alikes: success up to swapping them
-
-    [reproduction]                    # the tutor during reproduction (all optional)
-    turns = "alternate"               # "none", "tutor-first" or "alternate" (turn-taking)
-    hidden = ["cat"]                  # off the table at the start
-    tutor = [ {after = 0, object = "cat", at = [0.1, 0.15, 0]}, ... ]  # after the robot's n-th turn
-    classify = true                   # the robot classifies what it sees (animals versus machines)
-
-    [[variants]]                      # named variants of this task, as `vsl run --variant NAME`
-    name = "user-intervention"
-    description = "..."
-    turns = "tutor-first"
-    tutor = [ {after = 0, object = "small", on = "base3"} ]
-    success = [ {relation = "on", object = "large", support = "base3"}, ... ]  # judged by these instead
-
-A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``),
-``{object, near, offset}`` (a pose in the frame of ``near``, resting on the table) or
-``{object, at = [x, y, yaw]}`` (an absolute table pose).
 """
 
 from __future__ import annotations
