@@ -10,7 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from photos import Camera, CardPose, card_face, photograph, random_shot, slot, _table_texture
+from photos import Camera, CardPose, _table_texture, card_face, photograph, random_shot, slot
 from vsl.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,0 +1,23 @@
+"""docs/README.md links every page of docs/, and every link in docs/ leads to a file that exists."""
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+
+def links(page: Path) -> list[str]:
+    return [t.split("#")[0] for t in re.findall(r"\]\(([^)\s]+)\)", page.read_text(encoding="utf-8"))
+            if not t.startswith(("http:", "https:", "#"))]
+
+
+def test_the_index_links_every_page():
+    index = set(links(DOCS / "README.md"))
+    pages = {p.name for p in DOCS.glob("*.md") if p.name != "README.md"}
+    assert pages and not sorted(pages - index)
+
+
+def test_every_link_in_docs_leads_somewhere():
+    broken = [f"{page.name}: {t}" for page in DOCS.glob("*.md") for t in links(page) if t and not (page.parent / t).exists()]
+    assert not broken
