@@ -126,6 +126,9 @@ def read_shape(r: TaskReader) -> Shape:
             raise r.fail("expected a list of [x, y] points", "polygon") from None
         if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
             raise r.fail("expected at least 3 [x, y] points", "polygon")
+        x, y = poly[:, 0], poly[:, 1]
+        if abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) / 2 < 1e-6:  # below 1 mm^2
+            raise r.fail("the points enclose less than 1 mm^2 (are they on one line?)", "polygon")
         (h,) = (r.get("height", float),)
         if h <= 0:
             raise r.fail("expected a positive height (metres)", "height")

@@ -87,6 +87,8 @@ def test_minimal_parses_with_defaults():
     ('[[success]]', '[scoring]\nxy_tol = 0\n[[success]]', "scoring.xy_tol: expected a tolerance above 0"),
     ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { box = [0.05, 0.04, 0.02] }\nmass = 0', "objects[0].mass: "
      "expected a positive mass"),
+    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { polygon = [[0, 0], [0.05, 0], [0.1, 0]], height = 0.02 }',
+     "objects[0].shape.polygon: the points enclose less than 1 mm^2"),
     # what is moved or judged must be on the table
     ('start = [ { object = "a", at = [0.15, 0.1, 0] } ]', '', "demonstration.operations[0].object: 'a' is not on "
      "the table when the tutor moves 'a'"),

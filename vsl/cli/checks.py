@@ -38,10 +38,9 @@ VERBS: dict[str, tuple[str, str]] = {
     "learn": ("Learns every operation of a demonstration folder from its images alone (a folder of photographs "
               "works) and writes the poses as JSON and an overlay picture per operation; --save keeps everything "
               "learned, for vsl pddl without learning again.", "vsl learn hanoi-demo --save hanoi-learned"),
-    "check": ("Reads each task file with the simulator's own reader (a problem is one line naming the file and "
-              "the key, exit 1) and says what it will do: its bodies, the demonstration's operations, how the "
-              "reproduction starts, what success is, the tutor's part, its variants and capabilities "
-              "(docs/task-files.md). --demonstrate also lets the tutor perform the demonstration in the simulator "
+    "check": ("Each file is read by the simulator's own reader (a problem is one line naming the file and the "
+              "key, exit 1) and said in words: its bodies, the demonstration's operations, how the reproduction "
+              "starts, what success is, the tutor's part, its variants and capabilities (docs/task-files.md). --demonstrate also lets the tutor perform the demonstration in the simulator "
               "and judges on ground truth whether it reaches the task's own success.",
               "vsl check my-task.toml --demonstrate"),
     "run": ("One episode in the simulator: demonstrate, learn, lay the world out anew, reproduce (symbolic: plan "
