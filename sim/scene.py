@@ -18,13 +18,14 @@ import pybullet as p
 from sim.camera import CameraSpec
 from sim.meshes import MeshFiles, rectangle, write_prism
 from sim.rendering import LayeredCamera, file_digest
-from sim.taskspec import TABLE_SIZE, LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
+from sim.taskspec import LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
 from sim.textures import Look
 from vsl.errors import VslError
 from vsl.camera.fiducials import FiducialLayout, default_layout
 from vsl.geometry import Pose
 from vsl.records import Snapshot
 
+TABLE_SIZE = (1.4, 1.1)
 TABLE_RGBA = (0.80, 0.78, 0.72, 1.0)
 OBJECT_FRICTION = 1.0
 PAINT_THICKNESS = 0.0008

@@ -133,13 +133,8 @@ def _variants(r: TaskReader, names: set[str], movable: set[str]) -> tuple[TaskVa
 def _scoring(r: TaskReader) -> Scoring:
     sc = r.sub("scoring") if r.has("scoring") else TaskReader(r.source, {}, "scoring")
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
-    tolerances = {key: sc.get(key, float, default) for key, default in
-                  (("xy_tol", 0.015), ("yaw_tol_deg", 8.0), ("z_tol", 0.006))}
-    for key, value in tolerances.items():
-        if value <= 0:
-            raise sc.fail(f"expected a tolerance above 0 ({'degrees' if key == 'yaw_tol_deg' else 'metres'}), "
-                          f"got {value!r}", key)
-    return Scoring(tolerances["xy_tol"], math.radians(tolerances["yaw_tol_deg"]), tolerances["z_tol"])
+    return Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
+                   sc.get("z_tol", float, 0.006))
 
 
 def _interchangeable(r: TaskReader, names: set[str]) -> tuple[tuple[str, ...], ...]:

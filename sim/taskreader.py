@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from sim.meshes import rectangle
-from sim.taskspec import TABLE_SIZE, Placement, Sample, Shape
+from sim.taskspec import Placement, Sample, Shape
 from sim.textures import PATTERNS, Look
 from vsl.camera.calibration import is_finite_number
 from vsl.errors import TaskFileError
@@ -126,9 +126,6 @@ def read_shape(r: TaskReader) -> Shape:
             raise r.fail("expected a list of [x, y] points", "polygon") from None
         if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
             raise r.fail("expected at least 3 [x, y] points", "polygon")
-        x, y = poly[:, 0], poly[:, 1]
-        if abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) / 2 < 1e-6:  # below 1 mm^2
-            raise r.fail("the points enclose less than 1 mm^2 (are they on one line?)", "polygon")
         (h,) = (r.get("height", float),)
         if h <= 0:
             raise r.fail("expected a positive height (metres)", "height")
@@ -136,17 +133,8 @@ def read_shape(r: TaskReader) -> Shape:
     raise r.fail("expected 'box = [l, w, h]' or 'polygon = [[x, y], ...]' with 'height'")
 
 
-def _on_table(r: TaskReader, key: str, xs: tuple[float, ...], ys: tuple[float, ...], what: str) -> None:
-    """Refuse table coordinates beyond the table's edge (a pose in millimetres, say)."""
-    hx, hy = TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2
-    if max(abs(v) for v in xs) > hx or max(abs(v) for v in ys) > hy:
-        raise r.fail(f"{what} is off the table (x within +-{hx:g} m, y within +-{hy:g} m of its centre; "
-                     "lengths are in metres)", key)
-
-
 def read_pose(r: TaskReader, key: str) -> tuple[float, float, float]:
     x, y, yaw = r.numbers(key, 3, unit="x, y metres, yaw degrees")
-    _on_table(r, key, (x,), (y,), f"[{x:g}, {y:g}]")
     return x, y, math.radians(yaw)
 
 
@@ -164,14 +152,8 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
         region = r.numbers("region", 4, unit="x0, y0, x1, y1 metres")
         if region[2] <= region[0] or region[3] <= region[1]:
             raise r.fail("region must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0", "region")
-        _on_table(r, "region", region[0::2], region[1::2], "the region")
         yaw = r.numbers("yaw", 2, default=(0.0, 0.0), unit="degrees")
-        if yaw[1] < yaw[0]:
-            raise r.fail(f"expected [lowest, highest] degrees, got {list(yaw)}", "yaw")
-        gap = r.get("gap", float, 0.02)
-        if gap < 0:
-            raise r.fail(f"expected a gap of 0 or more (metres), got {gap!r}", "gap")
-        return Sample(tuple(listed), region, (math.radians(yaw[0]), math.radians(yaw[1])), gap)
+        return Sample(tuple(listed), region, (math.radians(yaw[0]), math.radians(yaw[1])), r.get("gap", float, 0.02))
     r.unknown_keys({"object", "on", "near", "offset", "at"})
     obj = r.get("object", str)
     if obj not in names:

@@ -17,8 +17,6 @@ from sim.textures import Look
 CAPABILITIES = ("relative-positioning", "absolute-positioning", "classification",
                 "turn-taking", "user-intervention")
 RELATIONS = ("on", "near")
-#: The table top, x by y (m), centred on the origin of the table frame: what a pose or a region may reach.
-TABLE_SIZE = (1.4, 1.1)
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,8 @@ def test_a_task_is_said_in_words_with_sizes_in_millimetres(capsys):
 
 @pytest.mark.parametrize("old,new,expect", [
     ('name = "cup"\n', '', "objects[1].name: missing"),
-    ('pose = [0.10, -0.08, 0.3]', 'pose = [100, -80, 0.3]', "landmarks[0].pose: [100, -80] is off the table"),
+    ('box = [0.07, 0.05, 0.03]', 'box = [0.07, -0.05, 0.03]', "objects[0].shape.box: expected 3 positive numbers "
+     "(metres), got [0.07, -0.05, 0.03]"),
     ('{ object = "cup", on = "crate" }', '{ object = "cup", on = "crates" }',
      "demonstration.operations[1].on: unknown body 'crates'"),
 ])
@@ -66,10 +67,10 @@ def test_a_broken_file_is_one_line_naming_the_file_and_the_key(tmp_path, capsys,
 
 def test_one_broken_file_among_good_ones_fails_the_whole_check(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
-    bad.write_text(CRATE.replace('name = "crate"\n', 'name = "crate"\nmass = -1\n', 1), encoding="utf-8")
+    bad.write_text(CRATE.replace('name = "crate"\n', 'name = "crate"\nsymmetry_deg = 400\n', 1), encoding="utf-8")
     assert main(["check", "domino", str(bad), "tall-tower"]) == 1
     out, err = capsys.readouterr()
-    assert errors(err) == [f"vsl: error: {bad}: objects[0].mass: expected a positive mass (kg)"]
+    assert errors(err) == [f"vsl: error: {bad}: objects[0].symmetry_deg: expected a yaw period in (0, 360] degrees"]
     assert "domino: a valid task file" in out and "tall-tower: a valid task file" in out
     assert "2 of 3 task files passed" in out
 

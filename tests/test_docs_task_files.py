@@ -45,7 +45,7 @@ def test_the_example_is_a_valid_task_and_every_toml_block_is_toml():
 
 def test_the_error_lines_on_the_page_are_the_readers():
     shown = [line for line in PAGE.splitlines() if line.startswith("vsl: error: my-task.toml: ")]
-    edits = [("box = [0.07, 0.04, 0.03]", "box = [0.07, 0.04]"), ("pose = [0.10, -0.05, 0]", "pose = [100, -50, 0]"),
+    edits = [("box = [0.07, 0.04, 0.03]", "box = [0.07, 0.04]"), ("symmetry_deg = 180", "symmetry_deg = 400"),
              ('{ object = "block", on = "tray" }', '{ object = "block", on = "trays" }')]
     assert len(shown) == len(edits)
     for line, (old, new) in zip(shown, edits):

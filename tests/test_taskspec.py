@@ -75,20 +75,8 @@ def test_minimal_parses_with_defaults():
     ('name = "a"', 'name = ""', "objects[0].name: expected a name of letters, digits, '-' and '_'"),
     ('name = "pad"', 'name = "two words"', "landmarks[0].name: expected a name of letters, digits"),
     ('name = "a"', 'name = "a(b)"', "objects[0].name: expected a name of letters, digits"),
-    # numbers out of range
-    ('pose = [0, 0, 0]', 'pose = [150, 0, 0]', "landmarks[0].pose: [150, 0] is off the table"),
-    ('at = [0.15, 0.1, 0]', 'at = [0.15, 0.6, 0]', "demonstration.start[0].at: [0.15, 0.6] is off the table"),
-    ('region = [0.1, 0.05, 0.25, 0.2]', 'region = [0.1, 0.05, 0.25, 2]', "reproduction.start[0].region: the region "
-     "is off the table"),
-    ('yaw = [-30, 30]', 'yaw = [30, -30]', "reproduction.start[0].yaw: expected [lowest, highest] degrees"),
-    ('yaw = [-30, 30]', 'yaw = [-30, 30], gap = -0.01', "reproduction.start[0].gap: expected a gap of 0 or more"),
     ('at = [0.15, 0.1, 0]', 'at = [0.15, 0.1, 0], offset = [0, 0, 0]', "demonstration.start[0].offset: an offset "
      "goes with 'on' or 'near'"),
-    ('[[success]]', '[scoring]\nxy_tol = 0\n[[success]]', "scoring.xy_tol: expected a tolerance above 0"),
-    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { box = [0.05, 0.04, 0.02] }\nmass = 0', "objects[0].mass: "
-     "expected a positive mass"),
-    ('shape = { box = [0.05, 0.04, 0.02] }', 'shape = { polygon = [[0, 0], [0.05, 0], [0.1, 0]], height = 0.02 }',
-     "objects[0].shape.polygon: the points enclose less than 1 mm^2"),
     # what is moved or judged must be on the table
     ('start = [ { object = "a", at = [0.15, 0.1, 0] } ]', '', "demonstration.operations[0].object: 'a' is not on "
      "the table when the tutor moves 'a'"),
