@@ -1,61 +1,9 @@
 """Tasks are data: one TOML file per task, validated into the typed records of :mod:`sim.taskspec`.
 
-A malformed file raises :class:`vsl.errors.TaskFileError` whose message names the
-file, the key and what is wrong, e.g.
+The format, every key with its units and default, is docs/task-files.md (``vsl check FILE``
+validates a file and says what it will do). A malformed file raises
+:class:`vsl.errors.TaskFileError`, one line naming the file, the key and what is wrong, e.g.
 ``tower-of-hanoi.toml: objects[1].shape.box: expected 3 positive numbers (metres), got [0.1, 0.04]``.
-
-File layout (all lengths in metres, angles in degrees)::
-
-    name = "tower-of-hanoi"
-    description = "one line"
-    capabilities = ["relative-positioning", ...]
-
-    [[landmarks]]                     # seen, never moved by the robot
-    name = "base1"
-    shape = { box = [0.12, 0.09, 0.004] }        # or { polygon = [[x, y], ...], height = h }
-    look = { pattern = "label", color = "#d8c8a0", text = "1", seed = 1 }
-    pose = [x, y, yaw]
-    solid = true                      # false: paint on the table, no collision
-    dynamic = false                   # true: the tutor may move it before reproduction
-
-    [[objects]]                       # what the tutor (and then the robot) moves
-    name = "small"
-    shape = { box = [0.06, 0.04, 0.02] }
-    look = { pattern = "blobs", color = "#3070c0", seed = 11 }
-    mass = 0.1
-    symmetry_deg = 180                # the yaw period of the shape for scoring
-
-    [demonstration]
-    start = [ {object = "large", on = "base1"}, ... ]      # placements, in order
-    operations = [ {object = "small", on = "base2"}, ... ] # what the tutor does
-
-    [reproduction]
-    start = [ {sample = ["base1", "base2"], region = [x0, y0, x1, y1], yaw = [-15, 15], gap = 0.03},
-              {object = "large", on = "base1"}, ... ]
-
-    [[success]]
-    relation = "on"                   # or "near" with ref and offset = [dx, dy, dyaw]
-    object = "small"
-    support = "medium"
-
-    interchangeable = [["roof1", "roof2"]]   # look-alikes: success up to swapping them
-
-    [reproduction]                    # the tutor during reproduction (all optional)
-    turns = "alternate"               # "none", "tutor-first" or "alternate" (turn-taking)
-    hidden = ["cat"]                  # off the table at the start
-    tutor = [ {after = 0, object = "cat", at = [0.1, 0.15, 0]}, ... ]  # after the robot's n-th turn
-    classify = true                   # the robot classifies what it sees (animals versus machines)
-
-    [[variants]]                      # named variants of this task, as `vsl run --variant NAME`
-    name = "user-intervention"
-    description = "..."
-    turns = "tutor-first"
-    tutor = [ {after = 0, object = "small", on = "base3"} ]
-    success = [ {relation = "on", object = "large", support = "base3"}, ... ]  # judged by these instead
-
-A placement is ``{object, on}`` (stacked on a support, centred unless ``offset``),
-``{object, near, offset}`` (a pose in the frame of ``near``, resting on the table) or
-``{object, at = [x, y, yaw]}`` (an absolute table pose).
 """
 
 from __future__ import annotations
@@ -102,9 +50,11 @@ def parse_task(text: str, source: str) -> TaskSpec:
     variants = _variants(r, names, movable)
     scoring = _scoring(r)
     groups = _interchangeable(r, names)
-    return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
+    task = TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
                     demo_start, ops, repro_start, tuple(success), scoring, source, groups,
                     interaction, variants)
+    _check_on_table(r, task)
+    return task
 
 
 def _body_name(r: TaskReader) -> str:
@@ -247,6 +197,51 @@ def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> l
             off = (dx, dy, math.radians(dyaw))
         success.append(SuccessRelation(rel, obj, ref, off))
     return success
+
+
+def _laid_out(r: TaskReader, steps: tuple[Placement | Sample, ...], where: str, table: set[str]) -> set[str]:
+    """The bodies on the table after ``steps`` (starting from ``table``); a placement onto or
+    near a body that is not on the table is refused."""
+    table = set(table)
+    for k, step in enumerate(steps):
+        if isinstance(step, Sample):
+            table.update(step.names)
+            continue
+        ref = step.on or step.near
+        if ref is not None and ref not in table:
+            raise r.fail(f"{ref!r} is not on the table yet (lay it out earlier in this list)",
+                         f"{where}[{k}].{'on' if step.on else 'near'}")
+        table.add(step.object)
+    return table
+
+
+def _check_on_table(r: TaskReader, task: TaskSpec) -> None:
+    """What the tutor moves in the demonstration, and what the success relations name in each
+    reproduction, must be on the table: laid out by the start (else it lies off the table,
+    out of the camera's view), or, in reproduction, brought in by the tutor."""
+    landmarks = {b.name for b in task.landmarks}
+    table = _laid_out(r, task.demo_start, "demonstration.start", landmarks)
+    for k, op in enumerate(task.demo_operations):
+        ref = op.on or op.near
+        for key, name in (("object", op.object), ("on" if op.on else "near", ref)):
+            if name is not None and name not in table:
+                raise r.fail(f"{name!r} is not on the table when the tutor moves {op.object!r} "
+                             "(lay it out in demonstration.start)", f"demonstration.operations[{k}].{key}")
+    reproductions = [("success", "reproduction.start", task.repro_start, task.interaction, task.success)]
+    for k, v in enumerate(task.variants):
+        reproductions.append((f"variants[{k}].success" if v.success else "success",
+                              f"variants[{k}].start" if v.start else "reproduction.start",
+                              v.start or task.repro_start, v.interaction, v.success or task.success))
+    for judged_by, where, start, interaction, success in reproductions:
+        table = _laid_out(r, start, where, landmarks) - set(interaction.hidden)
+        for move in interaction.tutor:
+            step = move.placement
+            table.update(step.names if isinstance(step, Sample) else (step.object,))
+        for k, rel in enumerate(success):
+            for key, name in (("object", rel.object), ("support" if rel.relation == "on" else "ref", rel.reference)):
+                if name not in table:
+                    raise r.fail(f"{name!r} is not on the table in the reproduction that starts from {where} "
+                                 "(lay it out there, or have the tutor bring it in)", f"{judged_by}[{k}].{key}")
 
 
 def _read_task_file(path: Path) -> str:
