@@ -66,7 +66,7 @@ def _broken(tmp_path, hanoi_demo, edit):
 
 
 @pytest.mark.parametrize("edit,expect", [
-    (lambda f: (f / "op03_post.png").unlink(), "op03_post.png: image file is missing"),
+    (lambda f: (f / "op03_post.png").unlink(), "op03_post.png: no such image file"),
     (lambda f: (f / "op02_pre.png").write_bytes(b"\x89PNG garbage"), "op02_pre.png: not a readable image"),
     (lambda f: (f / "demo.json").write_text((f / "demo.json").read_text().replace(FORMAT, "vsl-demonstration/9")),
      "format is 'vsl-demonstration/9'"),

@@ -1,7 +1,11 @@
 """Atomic writes and image reading.
 
 A write goes to a temporary file in the destination folder, which is then renamed
-over the target, so a crash never leaves half a file.
+over the target, so a crash never leaves half a file; a write that fails (a full disk, a
+file-size limit, a read-only file system) removes its temporary file and is one
+:class:`~vsl.errors.VslError` naming the file. Images are read as bytes (bounded,
+:mod:`vsl.paths`) and decoded in memory, and encoded in memory and written as bytes: OpenCV
+is never handed a file name (a name whose bytes are not UTF-8 crashed it).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import cv2
 import numpy as np
 
 from vsl.errors import VslError
+from vsl.paths import name_max, os_error, read_bytes, regular_file
 
 
 def _umask() -> int:
@@ -27,31 +32,62 @@ def _umask() -> int:
     return mask
 
 
+def _prefix(path: Path, extra: int) -> str:
+    """A hidden temporary name's prefix for ``path``: its name, cut so that the temporary name
+    (``extra`` bytes more) still fits the file system."""
+    room = name_max(path.parent) - extra - 2
+    name = os.fsencode(path.name)[:max(room, 1)]
+    return "." + os.fsdecode(name) + "."
+
+
+def make_folder(folder: Path) -> None:
+    """``folder`` and its parents, or one line saying why not."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise VslError(f"{folder}: a file is in the way of this folder") from None
+    except OSError as e:
+        raise os_error(e.filename or folder, e, "make the folder") from None
+
+
 def _stage(path: Path, data: bytes) -> str:
     """``data`` in a complete temporary file beside ``path`` (with an ordinary write's permissions)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    make_folder(path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=_prefix(path, 14), suffix=".tmp", dir=path.parent)
+    except OSError as e:
+        raise os_error(path, e, "write") from None
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # what an ordinary write would give, not mkstemp's 0600
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-    except BaseException:
+    except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, OSError):
+            raise os_error(path, e, "write") from None
         raise
     return tmp
+
+
+def _replace(tmp: str | Path, path: Path) -> None:
+    """Rename the finished ``tmp`` over ``path``; on failure ``tmp`` is removed."""
+    try:
+        os.replace(tmp, path)
+    except BaseException as e:
+        Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, IsADirectoryError):
+            raise VslError(f"{path}: is a folder, not a file that can be replaced") from None
+        if isinstance(e, OSError):
+            raise os_error(path, e, "write") from None
+        raise
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file renamed over it."""
     path = Path(path)
-    tmp = _stage(path, data)
-    try:
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    _replace(_stage(path, data), path)
 
 
 def atomic_write_texts(texts: dict[Path, str]) -> None:
@@ -62,7 +98,7 @@ def atomic_write_texts(texts: dict[Path, str]) -> None:
         for path, text in texts.items():
             staged.append((_stage(Path(path), text.encode("utf-8")), Path(path)))
         for tmp, path in staged:
-            os.replace(tmp, path)
+            _replace(tmp, path)
     except BaseException:
         for tmp, _ in staged:
             Path(tmp).unlink(missing_ok=True)
@@ -89,9 +125,12 @@ def folder_in_place(folder: str | os.PathLike, manifest: str, error: type[VslErr
             raise error(f"{folder}: exists and is not a folder")
         if any(folder.iterdir()) and not (folder / manifest).is_file():
             raise error(f"{folder}: exists, is not empty and holds no {manifest}; not overwriting it")
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-    os.chmod(tmp, 0o777 & ~_umask())  # what an ordinary mkdir would give, not mkdtemp's 0700
+    make_folder(folder.parent)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=_prefix(folder, 8), dir=folder.parent))
+        os.chmod(tmp, 0o777 & ~_umask())  # what an ordinary mkdir would give, not mkdtemp's 0700
+    except OSError as e:
+        raise os_error(folder, e, "write") from None
     try:
         yield tmp
         replace_folder(tmp, folder)
@@ -104,13 +143,20 @@ def replace_folder(new: str | os.PathLike, folder: str | os.PathLike) -> None:
     """Put the finished folder ``new`` (a sibling of ``folder``) in ``folder``'s place by renames;
     what was at ``folder`` before is removed only once the new folder is in place."""
     new, folder = Path(new), Path(folder)
-    if folder.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=folder.parent))
-        os.replace(folder, old / "d")
-        os.replace(new, folder)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(new, folder)
+    try:
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=_prefix(folder, 12) + "old.", dir=folder.parent))
+            os.replace(folder, old / "d")
+            try:
+                os.replace(new, folder)
+            except BaseException:
+                os.replace(old / "d", folder)  # what was there is put back
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(new, folder)
+    except OSError as e:
+        raise os_error(folder, e, "write") from None
 
 
 def encode_png(image: np.ndarray) -> bytes:
@@ -131,35 +177,39 @@ def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
 MAX_IMAGE_PIXELS = 100_000_000  # an image larger than this is not a camera frame
 
 
-def _png_size(path: Path) -> tuple[int, int] | None:
-    """Width and height from a PNG file's header, before anything is decoded (None if not a PNG)."""
-    with open(path, "rb") as f:
-        head = f.read(24)
+def _png_size(head: bytes) -> tuple[int, int] | None:
+    """Width and height from a PNG file's first 24 bytes, before anything is decoded (None if not a PNG)."""
     if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         return None
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
-def _check_image_file(path: Path, kind: str) -> tuple[int, int] | None:
-    """Refuse what cannot be an image file; the size its PNG header gives (None if not a PNG)."""
-    if path.is_dir():
-        raise VslError(f"{path}: is a folder, not {'an image' if kind == 'image' else 'a ' + kind} file")
-    if not path.exists():
-        raise VslError(f"{path}: {kind} file is missing")
-    if not path.is_file():
-        raise VslError(f"{path}: not a regular file (a pipe or device?)")
-    size = _png_size(path)
+def _kind(kind: str) -> str:
+    return "image" if kind == "image" else "depth"
+
+
+def _check_size(path: Path, size: tuple[int, int] | None) -> tuple[int, int] | None:
     if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
         raise VslError(f"{path}: a PNG of {size[0]}x{size[1]} pixels is beyond what this reads "
                        f"({MAX_IMAGE_PIXELS // 1_000_000} megapixels)")
     return size
 
 
+def _head(path: Path, kind: str) -> bytes:
+    """The first bytes of an image file that :func:`vsl.paths.regular_file` takes."""
+    regular_file(path, _kind(kind))
+    try:
+        with open(path, "rb") as f:
+            return f.read(24)
+    except OSError as e:
+        raise os_error(path, e) from None
+
+
 def image_size(path: str | os.PathLike, kind: str = "image") -> tuple[int, int]:
     """Width and height of the image at ``path``: from a PNG's header without decoding it, else by
     decoding it; what cannot be read is a :class:`VslError`."""
     path = Path(path)
-    size = _check_image_file(path, kind)
+    size = _check_size(path, _png_size(_head(path, kind)))
     if size is not None:
         return size
     img = _imread(path, cv2.IMREAD_UNCHANGED, kind)[1]
@@ -167,10 +217,12 @@ def image_size(path: str | os.PathLike, kind: str = "image") -> tuple[int, int]:
 
 
 def _imread(path: str | os.PathLike, flags: int, kind: str) -> tuple[Path, np.ndarray]:
-    """The image at ``path``; ``kind`` ("image", "depth") names it in the errors."""
+    """The image at ``path``; ``kind`` ("image", "depth") names it in the errors. The file is read
+    here and decoded in memory (OpenCV never sees its name)."""
     path = Path(path)
-    _check_image_file(path, kind)
-    img = cv2.imread(str(path), flags)
+    data = read_bytes(path, _kind(kind))
+    _check_size(path, _png_size(data[:24]))
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), flags) if data else None
     if img is None:
         image = "image" if kind == "image" else f"{kind} image"
         raise VslError(f"{path}: not a readable {image} (corrupt or unsupported format)")

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 from vsl.cli.learning import _write_json
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     import sim.experiments.bench as bench
 
-    check.output_file(args.json, "--json")
     t0 = time.perf_counter()
     if args.what == "planning":  # Hanoi of 3 to 8 disks, from the PDDL files to a validated plan
         from sim.experiments.bench_planning import run as planning
@@ -44,25 +43,34 @@ def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, perception, an episode, planning")
     p.add_argument("what", choices=["arm", "perception", "episode", "planning", "strips"])
-    p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
-    p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
-    p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed; episode: the episode's (default 0)")
-    p.add_argument("--variant", default="standard", help="perception: the variant of every episode (default "
-                   "standard; colour-only: no depth)")
-    p.add_argument("--mode", choices=["direct", "symbolic"], default="direct",
+    arm, perception, episode = {"what": ("arm",)}, {"what": ("perception",)}, {"what": ("episode",)}
+    strips, timed = {"what": ("strips",)}, {"what": ("planning", "strips")}
+    p.add_argument("--trials", type=check.count, default=50, only=arm, help="arm: pick-and-place trials (default 50)")
+    p.add_argument("--seeds", type=check.count, default=5, only=perception,
+                   help="perception: seeds per task and world size (default 5)")
+    p.add_argument("--seed", type=check.seed, default=0, only={"what": ("arm", "episode")},
+                   help="arm: random seed; episode: the episode's (default 0)")
+    p.add_argument("--variant", default="standard", only=perception, help="perception: the variant of every "
+                   "episode (default standard; colour-only: no depth)")
+    p.add_argument("--mode", choices=["direct", "symbolic"], default="direct", only=perception,
                    help="perception: the reproductions' mode (default direct)")
-    p.add_argument("--against", type=Path, help="episode: another checkout of the code (e.g. a git worktree of an "
-                   "earlier version), each episode run on it right before this one, for a side-by-side ratio")
-    p.add_argument("--repeats", type=check.count, default=1, help="episode: episodes per mode (and code) (default 1)")
-    p.add_argument("--warm", action="store_true", help="episode: time each episode after an untimed one in the same "
-                   "process, as a study's worker runs its later episodes (what a process builds once left out)")
-    p.add_argument("--folder", type=Path, help="strips: domain folders with domain.pddl and pNN.pddl "
-                   "(default: the competition problems in tests/data/ipc)")
-    p.add_argument("--planner", default="fast-downward", help="strips: the planner (default fast-downward)")
-    p.add_argument("--optimal", default="fast-downward-opt", help="strips: an optimal planner to compare lengths "
-                   "with, or none (default fast-downward-opt)")
-    p.add_argument("--domain", action="append", default=[], help="strips: only this domain (repeatable)")
-    p.add_argument("--timeout", type=check.seconds, default=30.0, help="planning, strips: seconds per planner call "
-                   "(default 30)")
-    p.add_argument("--json", type=Path, help="write the measurements here")
+    p.add_argument("--against", type=paths.checkout, only=episode, help="episode: another checkout of the code "
+                   "(e.g. a git worktree of an earlier version), each episode run on it right before this one, for a "
+                   "side-by-side ratio")
+    p.add_argument("--repeats", type=check.count, default=1, only=episode,
+                   help="episode: episodes per mode (and code) (default 1)")
+    p.add_argument("--warm", action="store_true", only=episode, help="episode: time each episode after an untimed "
+                   "one in the same process, as a study's worker runs its later episodes (what a process builds once "
+                   "left out)")
+    p.add_argument("--folder", type=paths.domains, only=strips, help="strips: domain folders with domain.pddl and "
+                   "pNN.pddl (default: the competition problems in tests/data/ipc)")
+    p.add_argument("--planner", default="fast-downward", only=strips, help="strips: the planner (default "
+                   "fast-downward)")
+    p.add_argument("--optimal", default="fast-downward-opt", only=strips, help="strips: an optimal planner to "
+                   "compare lengths with, or none (default fast-downward-opt)")
+    p.add_argument("--domain", action="append", default=[], only=strips, help="strips: only this domain "
+                   "(repeatable)")
+    p.add_argument("--timeout", type=check.seconds, default=30.0, only=timed, help="planning, strips: seconds per "
+                   "planner call (default 30)")
+    p.add_argument("--json", type=paths.json_out, help="write the measurements here")
     p.set_defaults(func=cmd_bench)

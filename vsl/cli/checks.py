@@ -1,5 +1,10 @@
 """What the command line checks at its boundary, before any work starts: numbers in their
-range, output paths that can be written, and usage errors on one line.
+range, paths (:mod:`vsl.cli.gate`), options the chosen mode would ignore, and usage errors on
+one line.
+
+An option that only some values of another option use says so where it is declared,
+``p.add_argument("--problem", ..., only={"mode": ("symbolic",)})``; given with any other
+value it is a usage error, not silently ignored (:func:`check_applicable`).
 
 Exit statuses: 0 done, 1 an error the input caused (``vsl: error: ...``), 2 a usage error
 (a bad option or value), 3 the task ran but was not achieved (``vsl run``), 130 interrupted.
@@ -9,23 +14,66 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
+from vsl.cli import gate as paths
+from vsl.cli.gate import STDOUT
 from vsl.errors import VslError
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED = 1, 2, 3, 130
-STDOUT = Path("-")  # an output path of "-" is standard output
+GIVEN = "_given_options"  # the namespace's set of the options given on the command line
+_RECORDING: dict[type, type] = {}
+
+
+def _recording(base: type) -> type:
+    """``base`` (an argparse action class) that also notes, in the namespace, that it was given."""
+    if base not in _RECORDING:
+        def __call__(self, parser, namespace, values, option_string=None):
+            given = getattr(namespace, GIVEN, None)
+            if given is None:
+                given = set()
+                setattr(namespace, GIVEN, given)
+            given.add(self.dest)
+            base.__call__(self, parser, namespace, values, option_string)
+        _RECORDING[base] = type(base.__name__, (base,), {"__call__": __call__})
+    return _RECORDING[base]
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line, ``vsl: error: ...``, exit status 2."""
+    """An argument parser whose usage errors are one line, ``vsl: error: ...``, exit status 2, and
+    whose options may say which values of another option they are for (``only=``)."""
 
     def error(self, message: str) -> NoReturn:
         print(f"vsl: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
+
+    def add_argument(self, *args: Any, only: dict[str, tuple] | None = None, **kwargs: Any) -> argparse.Action:
+        action = super().add_argument(*args, **kwargs)
+        action.only = only or {}  # type: ignore[attr-defined]
+        action.__class__ = _recording(type(action))
+        return action
+
+
+def _option(parser: argparse.ArgumentParser, dest: str) -> str:
+    for a in parser._actions:
+        if a.dest == dest:
+            return max(a.option_strings, key=len) if a.option_strings else ""
+    return dest
+
+
+def check_applicable(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """A usage error for an option given that the chosen value of another (``only=``) ignores."""
+    given = getattr(args, GIVEN, set())
+    for action in parser._actions:
+        for key, allowed in getattr(action, "only", {}).items():
+            value = getattr(args, key, None)
+            if action.dest in given and value not in allowed:
+                other = _option(parser, key)
+                chosen = f"{other} {value}" if other else f"{parser.prog} {value}"
+                wanted = " or ".join(f"{other} {v}" if other else f"{parser.prog} {v}" for v in allowed)
+                parser.error(f"{max(action.option_strings, key=len)} is for {wanted}; with {chosen} it would do nothing")
 
 
 #: Per verb: what it does, at more length than its one-line help, and an example.
@@ -125,40 +173,16 @@ def progress(label: str):
     return report
 
 
-def _writable_ancestor(path: Path, what: str) -> None:
-    """The nearest folder that exists on the way to ``path`` must be a folder we may write in."""
-    probe = path.absolute().parent
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise VslError(f"{what} {path}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise VslError(f"{what} {path}: cannot write in {probe} (permission denied)")
-
-
 def output_file(path: Path | None, what: str) -> None:
-    """Refuse, before any work, an output file that cannot be written (``-`` is standard output)."""
-    if path is None or path == STDOUT:
-        return
-    if path.is_dir():
-        raise VslError(f"{what} {path}: is a folder; name a file")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise VslError(f"{what} {path}: cannot be overwritten (permission denied)")
-    _writable_ancestor(path, what)
+    """Refuse, before any work, an output file that cannot be written or that would write over
+    what the command reads (``-`` is standard output)."""
+    paths.current().output(path, paths.json_out, what)
 
 
 def output_folder(path: Path | None, what: str, files: tuple[str, ...] = ()) -> None:
-    """Refuse, before any work, an output folder that cannot be written, or whose ``files`` are folders."""
-    if path is None:
-        return
-    if path.exists() and not path.is_dir():
-        raise VslError(f"{what} {path}: exists and is not a folder")
-    if path.is_dir() and not os.access(path, os.W_OK | os.X_OK):
-        raise VslError(f"{what} {path}: cannot write in it (permission denied)")
-    _writable_ancestor(path if not path.exists() else path / "x", what)
-    for name in files:
-        if (path / name).is_dir():
-            raise VslError(f"{what} {path}: {path / name} is a folder, not a file that can be replaced")
+    """Refuse, before any work, an output folder that cannot be written, whose ``files`` are
+    folders, or that would write over what the command reads."""
+    paths.current().output(path, paths.PathArg("out", "folder", "output", files=files), what)
 
 
 def write_json(path: Path, data: Any, stdout: TextIO) -> None:
@@ -174,5 +198,6 @@ def write_json(path: Path, data: Any, stdout: TextIO) -> None:
     atomic_write_json(path, data)
 
 
-__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "count",
+__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "check_applicable",
+           "count", "paths",
            "VERBS", "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "verb", "workers", "write_json"]

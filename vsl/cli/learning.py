@@ -8,12 +8,12 @@ import time
 from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
-    check.output_file(args.json, "--json")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
@@ -31,7 +31,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from sim.taskfile import load_task
     from vsl.learning.demonstration import save_demonstration
 
-    check.output_folder(args.out, "--out")
     task = load_task(args.task)
     camera = CameraSpec()
     if args.resolution:
@@ -58,10 +57,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.learning.task import LearningError, learn
 
     out = args.json or (args.demo / "learned.json")
-    check.output_file(out, "--json")
-    check.output_folder(args.save, "--save")
-    demo = load_demonstration(args.demo)
+    args.gate.output(out, paths.json_out, "--json")
     pictures = (args.demo / "learned_overlays") if out == check.STDOUT else out.parent / f"{out.stem}_overlays"
+    args.gate.output(pictures, paths.pictures_out, "the overlays' folder")
+    demo = load_demonstration(args.demo)
     try:
         learned = learn(demo)
     except LearningError as e:
@@ -102,17 +101,18 @@ def cmd_learn(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "tasks", "list the built-in tasks")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the catalogue here (- for standard output)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
-    p.add_argument("task", help="built-in task name or path to a task file")
-    p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
+    p.add_argument("task", type=paths.task, help="built-in task name or path to a task file")
+    p.add_argument("--out", required=True, type=paths.demonstration_out, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
-    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
-    p.add_argument("--save", type=Path, metavar="DIR",
+    p.add_argument("demo", type=paths.demonstration, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=paths.json_out, help="where to write a summary of what was learned (default "
+                   "DEMO/learned.json)")
+    p.add_argument("--save", type=paths.learned_out, metavar="DIR",
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)

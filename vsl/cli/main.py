@@ -34,12 +34,25 @@ def build_parser() -> check.Parser:
     return parser
 
 
+def _names_as_given() -> None:
+    """File names whose bytes are not UTF-8 are printed back as the bytes they are, not refused
+    by the terminal's encoding."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.reconfigure(errors="surrogateescape")
+        except (AttributeError, ValueError):
+            pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _names_as_given()
     parser = build_parser()
     args = parser.parse_args(argv)
+    check.check_applicable(check.paths.verb_parser(parser, args.command), args)
     args.stdout = sys.stdout
     args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:
+        args.gate = check.paths.open_gate(parser, args)  # every path, before any work
         if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
             from contextlib import redirect_stdout
 

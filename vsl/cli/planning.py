@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 from vsl.errors import VslError
 from vsl.cli.learning import _write_json
 
@@ -29,8 +30,6 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     from vsl.io import write_png
     from vsl.camera.lens import read_world
 
-    check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
-    check.output_file(args.json, "--json")
     model = build_model(_learned(args.demo))
     rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
     texts = pddl_for_image(model, rgb, depth)
@@ -56,11 +55,6 @@ def cmd_pddl(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     from symbolic.planning import PlanStatus, plan
 
-    check.output_file(args.json, "--json")
-    check.output_file(args.out, "--out")
-    for path in (args.domain, args.problem):
-        if not path.is_file():
-            raise VslError(f"{path}: no such PDDL file")
     result = plan((args.domain, args.problem), args.planner, args.timeout)
     if result.status is not PlanStatus.SOLVED:
         raise VslError(result.message)
@@ -81,19 +75,21 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "pddl", "write domain.pddl and problem.pddl for a demonstration and a world image")
-    p.add_argument("demo", type=Path, help="demonstration folder, or a learned task saved by vsl learn --save")
-    p.add_argument("--world", type=Path, required=True, help="image of the world to plan in (RGB PNG)")
-    p.add_argument("--world-depth", type=Path, help="its depth, 16-bit PNG in millimetres (optional)")
-    p.add_argument("--out", type=Path, default=Path("."), help="folder for the two files (default: here)")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write what was perceived here (- for standard output)")
+    p.add_argument("demo", type=paths.demonstration_or_learned, help="demonstration folder, or a learned task saved "
+                   "by vsl learn --save")
+    p.add_argument("--world", type=paths.image, required=True, help="image of the world to plan in (RGB PNG)")
+    p.add_argument("--world-depth", type=paths.depth, help="its depth, 16-bit PNG in millimetres (optional)")
+    p.add_argument("--out", type=paths.pddl_out, default=Path("."), help="folder for the two files (default: here)")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write what was perceived here (- for "
+                   "standard output)")
     p.set_defaults(func=cmd_pddl)
     p = check.verb(sub, "plan", "plan for a PDDL domain and problem and validate the plan")
-    p.add_argument("domain", type=Path)
-    p.add_argument("problem", type=Path)
+    p.add_argument("domain", type=paths.pddl)
+    p.add_argument("problem", type=paths.pddl)
     p.add_argument("--planner", default="fast-downward",
                    help="fast-downward (default), fast-downward-opt, pyperplan, pyperplan-opt or bfs")
     p.add_argument("--timeout", type=check.seconds, default=10.0, help="seconds (default 10)")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the plan here (- for standard output)")
-    p.add_argument("--out", type=Path, metavar="FILE", help="write the plan as a plan file: an action a line, then "
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the plan here (- for standard output)")
+    p.add_argument("--out", type=paths.plan_out, metavar="FILE", help="write the plan as a plan file: an action a line, then "
                    "'; cost = N'")
     p.set_defaults(func=cmd_plan)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 from vsl.errors import VslError
 from vsl.cli.learning import _write_json
 
@@ -17,10 +18,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from vsl.perception.matching import MatchParams
     from vsl.settings import PlanningParams, Settings
 
-    check.output_file(args.json, "--json")
-    check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl"))
-    check.output_folder(args.pictures, "--pictures")
     task = load_task(args.task)
+    folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
+    args.gate.output(folder, paths.pictures_out, "the pictures' folder")
     settings = Settings(match=MatchParams(matcher=args.matcher, adaptive=not args.fixed_frame),
                         planning=PlanningParams(planner=args.planner))
     config = EpisodeConfig(mode=args.mode, seed=args.seed, settings=settings, classify=args.classify,
@@ -31,7 +31,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     missing = next((st for st in steps if st.missing is not None), None)
     if args.json:
         _write_json(args.json, result, args)
-    folder = args.pictures or Path(f"vsl-pictures-{task.name}-seed{args.seed}")
     if args.pictures or missing is not None:
         _run_pictures(folder, episode)
     if missing is not None:
@@ -55,20 +54,24 @@ def register(sub) -> None:
     from sim.experiments.variants import VARIANTS
 
     p = check.verb(sub, "run", "demonstrate, learn, reproduce and score a task in the simulator")
-    p.add_argument("task", help="built-in task name or path to a task file")
+    symbolic = {"mode": ("symbolic",)}
+    p.add_argument("task", type=paths.task, help="built-in task name or path to a task file")
     p.add_argument("--mode", choices=["symbolic", "direct"], default="symbolic",
                    help="symbolic (plan with PDDL, default) or direct (replay the demonstration)")
-    p.add_argument("--planner", default="fast-downward-opt", help="planner for symbolic mode (default "
-                   "fast-downward-opt, optimal plans; also fast-downward, pyperplan, pyperplan-opt, bfs)")
-    p.add_argument("--problem", type=Path, help="symbolic mode: execute this (edited) problem file")
-    p.add_argument("--out", type=Path, help="symbolic mode: write domain.pddl and problem.pddl here")
+    p.add_argument("--planner", default="fast-downward-opt", only=symbolic, help="planner for symbolic mode "
+                   "(default fast-downward-opt, optimal plans; also fast-downward, pyperplan, pyperplan-opt, bfs)")
+    p.add_argument("--problem", type=paths.pddl, only=symbolic, help="symbolic mode: execute this (edited) problem "
+                   "file")
+    p.add_argument("--out", type=paths.pddl_out, only=symbolic, help="symbolic mode: write domain.pddl and "
+                   "problem.pddl here")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
-    p.add_argument("--json", type=Path, help="write the episode result here")
-    p.add_argument("--pictures", type=Path, help="write match overlays per step and a before/after strip here")
+    p.add_argument("--json", type=paths.json_out, help="write the episode result here")
+    p.add_argument("--pictures", type=paths.pictures_out, help="write match overlays per step and a before/after "
+                   "strip here")
     p.add_argument("--matcher", default="auto", help="matcher: sift, template or auto (default)")
     p.add_argument("--fixed-frame", action="store_true", help="turn the adaptive frame off")
     p.add_argument("--variant", default="standard",
                    help=f"perturbation of the reproduction: {', '.join(VARIANTS)}, or one the task file defines")
-    p.add_argument("--classify", action="store_true",
+    p.add_argument("--classify", action="store_true", only={"mode": ("direct",)},
                    help="classification mode: pick the best-matching learned operation at each turn")
     p.set_defaults(func=cmd_run)

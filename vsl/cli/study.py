@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 from vsl.errors import VslError
 
 
@@ -20,7 +21,7 @@ def register(sub) -> None:
     from sim.experiments.backends import BACKENDS
 
     p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
-    p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
+    p.add_argument("tasks", nargs="*", metavar="TASK", type=paths.task, help="built-in task names or task files")
     p.add_argument("--all", action="store_true", help="every built-in task")
     p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
     p.add_argument("--variants", default="standard", metavar="V1,V2,...",
@@ -34,21 +35,21 @@ def register(sub) -> None:
                    help="parallel episodes (default: the cores this process may use; on a Ray cluster, its CPUs)")
     p.add_argument("--backend", choices=BACKENDS, default="pool",
                    help="where episodes run: local worker processes (default) or Ray tasks")
-    p.add_argument("--address", metavar="ADDR", help="--backend ray: an existing Ray cluster (auto, or "
+    p.add_argument("--address", metavar="ADDR", only={"backend": ("ray",)}, help="--backend ray: an existing Ray cluster (auto, or "
                    "ray://HOST:10001); without it a local Ray is started for the run")
-    p.add_argument("--out", type=Path, metavar="DIR",
+    p.add_argument("--out", type=paths.study_out, metavar="DIR",
                    help="keep every finished episode in DIR/episodes.jsonl and write the study's tables and pictures")
     p.add_argument("--resume", action="store_true", help="carry on the study in --out DIR: run only the episodes "
                    "not in its episodes.jsonl yet")
     p.add_argument("--no-pictures", action="store_true", help="leave out the pictures' episode re-runs")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the summary and every episode here")
     p.set_defaults(func=cmd_compare)
 
     p = check.verb(sub, "report", "write a study folder's tables, charts and pictures from its episodes")
-    p.add_argument("folder", type=Path, metavar="DIR", help="a study folder written by vsl compare --out")
+    p.add_argument("folder", type=paths.study, metavar="DIR", help="a study folder written by vsl compare --out")
     p.add_argument("--pictures", action="store_true", help="also re-run one episode per task for its pictures "
                    "(TASK-before_after.png, TASK-steps.png, TASK-match.png)")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the summary and every episode here")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the summary and every episode here")
     p.set_defaults(func=cmd_report)
 
 
@@ -69,8 +70,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
     tasks = list(catalogue()) if args.all else list(dict.fromkeys(args.tasks))
     variants, modes, planners = _names(args.variants), _names(args.modes), _names(args.planner)
     study_tasks = check_study(tasks, args.seeds, variants, modes, planners)  # every complaint before any work
-    check.output_file(args.json, "--json")
-    check.output_folder(args.out, "--out")
     check_out(args.out, args.resume)
     backend = make_backend(args.backend, args.workers, args.address)
     n = len(jobs_for(study_tasks, args.seeds, variants, modes, planners))
@@ -108,8 +107,6 @@ def _report(args: argparse.Namespace, study: dict, backend=None) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from sim.experiments.study import study_from_folder
 
-    check.output_file(args.json, "--json")
-    check.output_folder(args.folder, "DIR")
     study = study_from_folder(args.folder)
     print(f"vsl report: {len(study['episodes'])} episodes in {args.folder}/episodes.jsonl", file=sys.stderr)
     return _report(args, study)
