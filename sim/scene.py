@@ -25,7 +25,7 @@ from vsl.camera.fiducials import FiducialLayout, default_layout
 from vsl.geometry import Pose
 from vsl.records import Snapshot
 
-TABLE_SIZE = (1.4, 1.1)
+from sim.taskspec import TABLE_SIZE  # noqa: E402  (the table's size is part of what a task file may say)
 TABLE_RGBA = (0.80, 0.78, 0.72, 1.0)
 OBJECT_FRICTION = 1.0
 PAINT_THICKNESS = 0.0008

@@ -69,19 +69,33 @@ from pathlib import Path
 from sim.taskreader import TaskReader, read_look, read_placement, read_pose, read_shape
 from sim.taskspec import (CAPABILITIES, RELATIONS, TURNS, Interaction, LandmarkSpec, ObjectSpec, Placement, Sample,
                           Scoring, SuccessRelation, TaskSpec, TaskVariant, TutorMove)
-from vsl.errors import TaskFileError
+from vsl.errors import TaskFileError, VslError
+from vsl.paths import MAX_NESTING, check_nesting, depth_of, read_text
+
+
+def _toml(text: str, source: str) -> dict:
+    """The TOML ``text`` parsed, within the nesting bound of :mod:`vsl.paths` (a byte-order mark taken)."""
+    text = text.removeprefix("\ufeff")
+    try:
+        check_nesting(text, source, "toml")
+        data = tomllib.loads(text)
+    except VslError as e:
+        raise TaskFileError(str(e)) from None
+    except tomllib.TOMLDecodeError as e:
+        raise TaskFileError(f"{source}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise TaskFileError(f"{source}: nested too deeply to be a task file") from None
+    if depth_of(data) > MAX_NESTING:
+        raise TaskFileError(f"{source}: nested more than {MAX_NESTING} levels deep, more than a task file may be")
+    return data
 
 
 def parse_task(text: str, source: str) -> TaskSpec:
     """Parse and validate the TOML ``text`` of a task; ``source`` names it in errors."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise TaskFileError(f"{source}: not valid TOML: {e}") from None
-    r = TaskReader(source, data)
+    r = TaskReader(source, _toml(text, source))
     r.unknown_keys({"name", "description", "capabilities", "landmarks", "objects",
                     "demonstration", "reproduction", "success", "scoring", "interchangeable", "variants"})
-    name = r.get("name", str)
+    name = _word(r, "name")
     caps = r.get("capabilities", list, [])
     for c in caps:
         if c not in CAPABILITIES:
@@ -101,20 +115,24 @@ def parse_task(text: str, source: str) -> TaskSpec:
         raise r.fail("a task needs at least one success relation", "success")
     variants = _variants(r, names, movable)
     scoring = _scoring(r)
-    groups = _interchangeable(r, names)
+    groups = _interchangeable(r, names, movable)
     return TaskSpec(name, r.get("description", str), tuple(caps), tuple(landmarks), tuple(objects),
                     demo_start, ops, repro_start, tuple(success), scoring, source, groups,
                     interaction, variants)
 
 
-def _body_name(r: TaskReader) -> str:
-    """A landmark's or object's name: a word of letters, digits, ``-`` and ``_`` (it names the body
-    in messages, results and pictures' file names)."""
-    name = r.get("name", str)
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
-        raise r.fail(f"expected a name of letters, digits, '-' and '_' (starting with a letter or digit), "
-                     f"got {name!r}", "name")
+def _word(r: TaskReader, key: str) -> str:
+    """A name of a task, body or variant: a word of letters, digits, ``-`` and ``_`` of at most 64
+    (it names the task or body in messages, results, study rows and pictures' file names)."""
+    name = r.get(key, str)
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", name):
+        raise r.fail(f"expected a name of letters, digits, '-' and '_' (starting with a letter or digit, at most "
+                     f"64), got {name[:70]!r}", key)
     return name
+
+
+def _body_name(r: TaskReader) -> str:
+    return _word(r, "name")
 
 
 def _landmarks(r: TaskReader) -> list[LandmarkSpec]:
@@ -173,7 +191,7 @@ def _variants(r: TaskReader, names: set[str], movable: set[str]) -> tuple[TaskVa
     variants = []
     for vr in r.items("variants", []):
         vr.unknown_keys({"name", "description", "turns", "tutor", "hidden", "classify", "success", "start"})
-        variants.append(TaskVariant(vr.get("name", str), vr.get("description", str, ""),
+        variants.append(TaskVariant(_word(vr, "name"), vr.get("description", str, ""),
                                     _interaction(vr, names, movable),
                                     tuple(_success(vr.items("success", []), names, movable)),
                                     tuple(read_placement(p, names, movable) for p in vr.items("start", []))))
@@ -183,12 +201,21 @@ def _variants(r: TaskReader, names: set[str], movable: set[str]) -> tuple[TaskVa
 def _scoring(r: TaskReader) -> Scoring:
     sc = r.sub("scoring") if r.has("scoring") else TaskReader(r.source, {}, "scoring")
     sc.unknown_keys({"xy_tol", "yaw_tol_deg", "z_tol"})
-    return Scoring(sc.get("xy_tol", float, 0.015), math.radians(sc.get("yaw_tol_deg", float, 8.0)),
-                   sc.get("z_tol", float, 0.006))
+
+    def above_zero(key: str, default: float, high: float, what: str) -> float:
+        value = sc.get(key, float, default)
+        if not 0 < value <= high:
+            raise sc.fail(f"{what} must be above 0 and at most {high:g}, got {value:g}", key)
+        return value
+
+    return Scoring(above_zero("xy_tol", 0.015, 1.0, "a tolerance (metres)"),
+                   math.radians(above_zero("yaw_tol_deg", 8.0, 180.0, "a tolerance (degrees)")),
+                   above_zero("z_tol", 0.006, 1.0, "a tolerance (metres)"))
 
 
-def _interchangeable(r: TaskReader, names: set[str]) -> tuple[tuple[str, ...], ...]:
-    """The groups of look-alike bodies; a body is in at most one."""
+def _interchangeable(r: TaskReader, names: set[str], movable: set[str]) -> tuple[tuple[str, ...], ...]:
+    """The groups of look-alike bodies: two or more, all objects or all landmarks (the robot moves
+    one and not the other), each named once; a body is in at most one group."""
     groups = []
     for k, g in enumerate(r.get("interchangeable", list, [])):
         if not isinstance(g, list) or len(g) < 2 or not all(isinstance(n, str) for n in g):
@@ -196,8 +223,16 @@ def _interchangeable(r: TaskReader, names: set[str]) -> tuple[tuple[str, ...], .
         for n in g:
             if n not in names:
                 raise r.fail(f"unknown body {n!r}", f"interchangeable[{k}]")
+            if g.count(n) > 1:
+                raise r.fail(f"{n!r} is named twice in the group", f"interchangeable[{k}]")
             if any(n in other for other in groups):
                 raise r.fail(f"{n!r} is in two groups", f"interchangeable[{k}]")
+        kinds = {n in movable for n in g}
+        if len(kinds) > 1:
+            landmark = next(n for n in g if n not in movable)
+            thing = next(n for n in g if n in movable)
+            raise r.fail(f"mixes the landmark {landmark!r} with the object {thing!r}: look-alikes are all objects "
+                         "or all landmarks", f"interchangeable[{k}]")
         groups.append(tuple(g))
     return tuple(groups)
 
@@ -211,8 +246,8 @@ def _interaction(r: TaskReader, names: set[str], movable: set[str]) -> Interacti
         if not isinstance(tr.data, dict):
             raise tr.fail("expected a table such as {after = 0, object = \"a\", on = \"b\"}")
         after = tr.data.get("after", 0)
-        if not isinstance(after, int) or isinstance(after, bool) or after < 0:
-            raise tr.fail(f"expected a turn count >= 0, got {after!r}", "after")
+        if not isinstance(after, int) or isinstance(after, bool) or not 0 <= after < 10_000:
+            raise tr.fail(f"expected a turn count from 0 to 9999, got {after!r}", "after")
         body = TaskReader(tr.source, {k: v for k, v in tr.data.items() if k != "after"}, tr.path)
         placement = read_placement(body, names, movable)
         if (placement.names if isinstance(placement, Sample) else (placement.object,)) and not all(
@@ -250,13 +285,13 @@ def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> l
 
 
 def _read_task_file(path: Path) -> str:
+    """A task file's text: a regular file of at most :data:`vsl.paths.LIMITS` ``["task"]`` bytes of UTF-8."""
     try:
-        return path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise TaskFileError(f"{path}: cannot read task file: {e.strerror}") from None
-    except UnicodeDecodeError as e:
-        raise TaskFileError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start:e.start + 1]!r}); "
-                            "save the task file as UTF-8") from None
+        return read_text(path, "task")
+    except TaskFileError:
+        raise
+    except VslError as e:
+        raise TaskFileError(str(e)) from None
 
 
 def load_task_file(path: str | Path) -> TaskSpec:
@@ -273,10 +308,15 @@ def catalogue() -> dict[str, str]:
     return out
 
 
+def is_task_path(name_or_path: str) -> bool:
+    """Whether a task is given by its file's path (else it is a built-in task's name)."""
+    return name_or_path.endswith(".toml") or "/" in name_or_path
+
+
 def task_text(name_or_path: str) -> tuple[str, str]:
     """The TOML text of a built-in task (by name) or of a task file (by path), and what names it
     in errors (the file's name or path)."""
-    if name_or_path.endswith(".toml") or "/" in name_or_path:
+    if is_task_path(name_or_path):
         return _read_task_file(Path(name_or_path)), str(name_or_path)
     entry = resources.files("sim.tasks").joinpath(f"{name_or_path}.toml")
     if not entry.is_file():

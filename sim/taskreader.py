@@ -1,6 +1,11 @@
 """Reading a parsed TOML task file: a reader that names the file and key path in every
 complaint, and readers of the values task files are made of (colours, looks, shapes,
 poses and placements).
+
+Every number is finite and in its range: lengths and poses fit the table
+(:data:`~sim.taskspec.TABLE_SIZE`), seeds are whole numbers from 0 to 2**32 - 1, gaps are
+not negative, a range is written low to high. A footprint polygon is simple (no edge
+crosses another: a bow tie has no inside), of at most :data:`MAX_POLYGON_VERTICES` corners.
 """
 
 from __future__ import annotations
@@ -11,10 +16,17 @@ from typing import Any
 import numpy as np
 
 from sim.meshes import rectangle
-from sim.taskspec import Placement, Sample, Shape
+from sim.taskspec import TABLE_SIZE, Placement, Sample, Shape
 from sim.textures import PATTERNS, Look
 from vsl.camera.calibration import is_finite_number
 from vsl.errors import TaskFileError
+
+#: The most corners a footprint polygon may have (a circle of 64 is smooth at a table's scale);
+#: more is refused at once rather than triangulated for minutes.
+MAX_POLYGON_VERTICES = 256
+MAX_TEXT = 64  # characters of a label's text
+HALF = (TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2)
+REACH = math.hypot(*TABLE_SIZE)  # the farthest two points of the table are apart
 
 
 class TaskReader:
@@ -77,6 +89,28 @@ class TaskReader:
             raise self.fail(f"expected {count}{sign}numbers{f' ({unit})' if unit else ''}, got {value!r}", key)
         return tuple(float(v) for v in value)
 
+    def within(self, key: str, value: float, low: float, high: float, what: str) -> float:
+        """``value`` of ``key`` if ``low <= value <= high``."""
+        if not low <= value <= high:
+            raise self.fail(f"{what} must be from {low:g} to {high:g}, got {value:g}", key)
+        return value
+
+    def whole(self, key: str, default: int, low: int = 0, high: int = 2 ** 32 - 1) -> int:
+        """A whole number from ``low`` to ``high`` (a seed, a count)."""
+        value = self.get(key, int, default)
+        if not low <= value <= high:
+            raise self.fail(f"expected a whole number from {low} to {high}, got {value}", key)
+        return value
+
+    def span(self, key: str, default: tuple[float, float], low: float, high: float, unit: str) -> tuple[float, float]:
+        """A range ``[low, high]`` of numbers written low to high, within ``low``..``high``."""
+        a, b = self.numbers(key, 2, default=default, unit=unit)
+        if a > b:
+            raise self.fail(f"a range is written low to high, got [{a:g}, {b:g}]", key)
+        self.within(key, a, low, high, "the range")
+        self.within(key, b, low, high, "the range")
+        return a, b
+
     def items(self, key: str, default: Any = ...) -> list["TaskReader"]:
         value = self.get(key, list, default)
         if value is default and default is not ...:
@@ -110,31 +144,87 @@ def read_look(r: TaskReader) -> Look:
     if pattern not in PATTERNS:
         raise r.fail(f"unknown pattern {pattern!r} (one of {', '.join(PATTERNS)})", "pattern")
     side = _color(r, "side_color", (0, 0, 0)) if r.has("side_color") else None
-    return Look(pattern, _color(r, "color", (200, 200, 200)), r.get("seed", int, 0), r.get("text", str, ""), side)
+    text = r.get("text", str, "")
+    if len(text) > MAX_TEXT:
+        raise r.fail(f"a label's text is at most {MAX_TEXT} characters, got {len(text)}", "text")
+    return Look(pattern, _color(r, "color", (200, 200, 200)), r.whole("seed", 0), text, side)
+
+
+def _crossing(poly: np.ndarray) -> tuple[int, int] | None:
+    """Two edges of the closed polygon that meet other than at their shared corner, or None
+    (every pair at once: 256 corners are 32,640 pairs)."""
+    n = len(poly)
+    a, b = poly, np.roll(poly, -1, axis=0)
+    i, j = np.triu_indices(n, 1)
+    keep = ~((j == i + 1) | ((i == 0) & (j == n - 1)))  # neighbours share a corner
+    i, j = i[keep], j[keep]
+
+    def side(p, q, r):
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+    d1, d2 = side(a[i], b[i], a[j]), side(a[i], b[i], b[j])
+    d3, d4 = side(a[j], b[j], a[i]), side(a[j], b[j], b[i])
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+
+    def on(p, q, r, d):  # r on segment pq, given it is collinear
+        return (d == 0) & (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0]) & (r[..., 0] <= np.maximum(p[..., 0], q[..., 0])) \
+            & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1]) & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
+
+    touch = on(a[i], b[i], a[j], d1) | on(a[i], b[i], b[j], d2) | on(a[j], b[j], a[i], d3) | on(a[j], b[j], b[i], d4)
+    bad = np.flatnonzero(proper | touch)
+    return None if not len(bad) else (int(i[bad[0]]), int(j[bad[0]]))
+
+
+def _polygon(r: TaskReader) -> np.ndarray:
+    pts = r.get("polygon", list)
+    if len(pts) > MAX_POLYGON_VERTICES:
+        raise r.fail(f"a footprint polygon has at most {MAX_POLYGON_VERTICES} corners, got {len(pts)}", "polygon")
+    try:
+        poly = np.array(pts, float)
+    except (TypeError, ValueError, OverflowError):
+        raise r.fail("expected a list of [x, y] points", "polygon") from None
+    if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
+        raise r.fail("expected at least 3 [x, y] points", "polygon")
+    span = poly.max(0) - poly.min(0)
+    if span[0] > TABLE_SIZE[0] or span[1] > TABLE_SIZE[1]:
+        raise r.fail(f"a footprint of {span[0]:g} x {span[1]:g} m is larger than the table "
+                     f"({TABLE_SIZE[0]:g} x {TABLE_SIZE[1]:g} m)", "polygon")
+    if np.any(np.all(poly == np.roll(poly, -1, axis=0), axis=1)):
+        raise r.fail("a corner is given twice in a row", "polygon")
+    crossing = _crossing(poly)
+    if crossing is not None:
+        k, m = crossing
+        raise r.fail(f"edges {k} and {m} cross or touch: a footprint is a simple polygon (no bow tie)", "polygon")
+    x, y = poly[:, 0], poly[:, 1]
+    if abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) < 1e-10:
+        raise r.fail("the polygon has no area", "polygon")
+    return poly
 
 
 def read_shape(r: TaskReader) -> Shape:
     r.unknown_keys({"box", "polygon", "height"})
     if r.has("box"):
         l, w, h = r.numbers("box", 3, positive=True, unit="metres")
+        if l > TABLE_SIZE[0] or w > TABLE_SIZE[1] or h > 1.0:
+            raise r.fail(f"a box of {l:g} x {w:g} x {h:g} m does not fit the table ({TABLE_SIZE[0]:g} x "
+                         f"{TABLE_SIZE[1]:g} m, at most 1 m high)", "box")
         return Shape(rectangle(l, w), h, True)
     if r.has("polygon"):
-        pts = r.get("polygon", list)
-        try:
-            poly = np.array(pts, float)
-        except (TypeError, ValueError):
-            raise r.fail("expected a list of [x, y] points", "polygon") from None
-        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
-            raise r.fail("expected at least 3 [x, y] points", "polygon")
-        (h,) = (r.get("height", float),)
-        if h <= 0:
-            raise r.fail("expected a positive height (metres)", "height")
+        poly = _polygon(r)
+        h = r.get("height", float)
+        if not 0 < h <= 1.0:
+            raise r.fail(f"expected a height above 0 and at most 1 m, got {h:g}", "height")
         return Shape(poly, h, False)
     raise r.fail("expected 'box = [l, w, h]' or 'polygon = [[x, y], ...]' with 'height'")
 
 
 def read_pose(r: TaskReader, key: str) -> tuple[float, float, float]:
+    """A pose on the table: x, y (m) within its edges, yaw (degrees)."""
     x, y, yaw = r.numbers(key, 3, unit="x, y metres, yaw degrees")
+    if abs(x) > HALF[0] or abs(y) > HALF[1]:
+        raise r.fail(f"({x:g}, {y:g}) is off the table (x within {HALF[0]:g}, y within {HALF[1]:g} of its "
+                     "centre)", key)
+    r.within(key, yaw, -3600, 3600, "a yaw (degrees)")
     return x, y, math.radians(yaw)
 
 
@@ -149,11 +239,17 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
                 raise r.fail(f"expected body names, got {n!r}", "sample")
             if n not in names:
                 raise r.fail(f"unknown body {n!r}", "sample")
+        if len(set(listed)) != len(listed):
+            raise r.fail("a body is sampled twice", "sample")
         region = r.numbers("region", 4, unit="x0, y0, x1, y1 metres")
         if region[2] <= region[0] or region[3] <= region[1]:
             raise r.fail("region must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0", "region")
-        yaw = r.numbers("yaw", 2, default=(0.0, 0.0), unit="degrees")
-        return Sample(tuple(listed), region, (math.radians(yaw[0]), math.radians(yaw[1])), r.get("gap", float, 0.02))
+        if max(abs(region[0]), abs(region[2])) > HALF[0] or max(abs(region[1]), abs(region[3])) > HALF[1]:
+            raise r.fail(f"the region reaches off the table (x within {HALF[0]:g}, y within {HALF[1]:g} of its "
+                         "centre)", "region")
+        yaw = r.span("yaw", (0.0, 0.0), -360.0, 360.0, "degrees")
+        gap = r.within("gap", r.get("gap", float, 0.02), 0.0, REACH, "a gap (metres)")
+        return Sample(tuple(listed), region, (math.radians(yaw[0]), math.radians(yaw[1])), gap)
     r.unknown_keys({"object", "on", "near", "offset", "at"})
     obj = r.get("object", str)
     if obj not in names:
@@ -161,6 +257,8 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
     offset = (0.0, 0.0, 0.0)
     if r.has("offset"):
         dx, dy, dyaw = r.numbers("offset", 3, unit="dx, dy metres, dyaw degrees")
+        if math.hypot(dx, dy) > REACH or abs(dyaw) > 3600:
+            raise r.fail(f"an offset of ({dx:g}, {dy:g}) m, {dyaw:g} degrees is beyond the table", "offset")
         offset = (dx, dy, math.radians(dyaw))
     modes = [k for k in ("on", "near", "at") if r.has(k)]
     if len(modes) != 1:

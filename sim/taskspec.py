@@ -14,6 +14,7 @@ import numpy as np
 
 from sim.textures import Look
 
+TABLE_SIZE = (1.4, 1.1)  # the table's length (x) and width (y), metres; its centre is the origin
 CAPABILITIES = ("relative-positioning", "absolute-positioning", "classification",
                 "turn-taking", "user-intervention")
 RELATIONS = ("on", "near")

@@ -84,7 +84,7 @@ def test_malformed_file_names_file_key_and_reason(old, new, expect):
 def test_invalid_toml_and_missing_file(tmp_path):
     with pytest.raises(TaskFileError, match="not valid TOML"):
         parse_task("name = ", "broken.toml")
-    with pytest.raises(TaskFileError, match="cannot read task file"):
+    with pytest.raises(TaskFileError, match="nope.toml: no such task file"):
         load_task_file(tmp_path / "nope.toml")
     with pytest.raises(TaskFileError, match="unknown task 'nope'.*tower-of-hanoi"):
         load_task("nope")

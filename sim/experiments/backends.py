@@ -131,6 +131,9 @@ class PoolBackend:
             except KeyboardInterrupt:
                 self._stop(pool)
                 raise StudyInterrupted("interrupted") from None
+            except BaseException:  # what was finished could not be kept (a full disk): stop the rest
+                self._stop(pool)
+                raise
             pool.shutdown(wait=True)
 
     @staticmethod
@@ -194,10 +197,12 @@ class RayBackend:
                         except Exception as e:  # the worker died or the node was lost
                             result = JobLost(f"{type(e).__name__}: {e}")
                         on_done(refs[ref], result)
-            except KeyboardInterrupt:
+            except BaseException as e:
                 for ref in pending:
                     ray.cancel(ref, force=True, recursive=True)
-                raise StudyInterrupted("interrupted") from None
+                if isinstance(e, KeyboardInterrupt):
+                    raise StudyInterrupted("interrupted") from None
+                raise
         finally:
             if started:
                 ray.shutdown()

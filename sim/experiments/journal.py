@@ -6,10 +6,17 @@ process leaves at most one partial last line, which :func:`read_episodes` skips.
 episode carries its ``key`` (:func:`episode_key`): a hash of what decides the episode (the
 task file's text, mode, variant, seed, planner and settings), so that ``--resume`` runs
 only the episodes whose key is not in the file yet.
+
+One study at a time in a folder: :class:`StudyLock` holds an exclusive ``flock`` on
+``study.lock`` while the study runs; a second study on the folder is refused in one line.
+The kernel lets the lock go when the process ends, however it ends, so a killed study
+leaves no lock behind (the file stays, unlocked, and says which process held it last).
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import json
 import os
@@ -17,11 +24,60 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from vsl.errors import VslError
-from vsl.io import atomic_write_json
+from vsl.io import atomic_write_json, make_folder
+from vsl.paths import LIMITS, os_error, parse_json, read_json
 
 EPISODES = "episodes.jsonl"
 MANIFEST = "study.json"
+LOCK = "study.lock"
 FORMAT = "vsl-study/1"
+
+
+_HELD: dict[str, list] = {}  # the locks this process holds: real path -> [descriptor, depth]
+
+
+class StudyLock:
+    """An exclusive lock on a study folder for as long as the study runs (see the module docstring);
+    taken again by the process that holds it, it is the same lock."""
+
+    def __init__(self, folder: Path):
+        self.path = Path(folder) / LOCK
+        self._key = ""
+
+    def __enter__(self) -> "StudyLock":
+        make_folder(self.path.parent)
+        self._key = os.path.realpath(self.path)
+        if self._key in _HELD:
+            _HELD[self._key][1] += 1
+            return self
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        except OSError as e:
+            raise os_error(self.path, e, "lock") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as e:
+            holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip() or "another process"
+            os.close(fd)
+            if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise VslError(f"{self.path.parent}: a study is running in this folder ({holder}); wait for it to "
+                               "finish, or give another --out") from None
+            raise os_error(self.path, e, "lock") from None
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()}\n".encode(), 0)
+        except OSError:
+            pass  # (a full disk: the lock holds all the same, it only cannot say whose it is)
+        _HELD[self._key] = [fd, 1]
+        return self
+
+    def __exit__(self, *exc) -> None:
+        held = _HELD.get(self._key)
+        if held is not None:
+            held[1] -= 1
+            if held[1] == 0:
+                os.close(held[0])  # the lock goes with the descriptor
+                del _HELD[self._key]
 
 
 def episode_key(task_text: str, mode: str, variant: str, seed: int, planner: str | None,
@@ -39,23 +95,34 @@ class EpisodeLog:
         self.path = Path(folder) / EPISODES
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._repair()
-        self._file = open(self.path, "a", encoding="utf-8")
+        try:
+            self._file = open(self.path, "ab")
+        except OSError as e:
+            raise os_error(self.path, e, "append to") from None
 
     def _repair(self) -> None:
         """An earlier crash may have left a partial last line: end it, so that the next episode
         starts a line of its own (the reader skips the partial one)."""
-        if self.path.exists() and self.path.stat().st_size:
-            with open(self.path, "rb") as f:
-                f.seek(-1, os.SEEK_END)
-                last = f.read(1)
-            if last != b"\n":
-                with open(self.path, "ab") as f:
-                    f.write(b"\n")
+        try:
+            if self.path.exists() and self.path.stat().st_size:
+                with open(self.path, "rb") as f:
+                    f.seek(-1, os.SEEK_END)
+                    last = f.read(1)
+                if last != b"\n":
+                    with open(self.path, "ab") as f:
+                        f.write(b"\n")
+        except OSError as e:
+            raise os_error(self.path, e, "append to") from None
 
     def append(self, episode: dict) -> None:
-        self._file.write(json.dumps(episode, separators=(",", ":"), allow_nan=False) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        line = (json.dumps(episode, separators=(",", ":"), allow_nan=False) + "\n").encode("utf-8")
+        view = memoryview(line)
+        try:
+            while view:  # a line is whole, or is the last and cut short (what the reader skips)
+                view = view[os.write(self._file.fileno(), view):]
+            os.fsync(self._file.fileno())
+        except OSError as e:
+            raise os_error(self.path, e, "append an episode to") from None
 
     def close(self) -> None:
         self._file.close()
@@ -75,16 +142,36 @@ def read_episodes(folder: Path) -> list[dict]:
     if not path.exists():
         return []
     by_key: dict[str, dict] = {}
-    with open(path, encoding="utf-8", errors="replace") as f:
-        for line in f:
-            try:
-                e = json.loads(line)
-            except ValueError:
-                continue
-            if isinstance(e, dict) and isinstance(e.get("key"), str):
-                by_key.pop(e["key"], None)
-                by_key[e["key"]] = e
+    for line in _lines(path):
+        try:
+            e = parse_json(line.decode("utf-8"), str(path))
+        except (VslError, UnicodeDecodeError):
+            continue
+        if isinstance(e, dict) and isinstance(e.get("key"), str):
+            by_key.pop(e["key"], None)
+            by_key[e["key"]] = e
     return list(by_key.values())
+
+
+def _lines(path: Path):
+    """The lines of ``path``, each of at most ``LIMITS["episode line"]`` bytes (a longer one is
+    skipped as broken, without holding it in memory)."""
+    limit = LIMITS["episode line"]
+    if not path.is_file():
+        raise VslError(f"{path}: not a regular file")
+    try:
+        with open(path, "rb") as f:
+            while True:
+                line = f.readline(limit + 1)
+                if not line:
+                    return
+                if len(line) > limit and not line.endswith(b"\n"):
+                    while line and not line.endswith(b"\n"):  # the rest of the too long line
+                        line = f.readline(1 << 20)
+                    continue
+                yield line
+    except OSError as e:
+        raise os_error(path, e) from None
 
 
 def write_manifest(folder: Path, manifest: dict) -> None:
@@ -93,14 +180,21 @@ def write_manifest(folder: Path, manifest: dict) -> None:
 
 def read_manifest(folder: Path) -> dict:
     path = Path(folder) / MANIFEST
-    if not path.is_file():
+    if not path.exists():
         raise VslError(f"{folder}: no {MANIFEST} (not the folder of a study written by vsl compare --out)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (ValueError, UnicodeDecodeError) as e:
-        raise VslError(f"{path}: not a study manifest ({e})") from None
+        data = read_json(path, "study manifest")
+    except VslError as e:
+        raise VslError(f"{e} (not a study manifest)") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise VslError(f"{path}: not a {FORMAT} study manifest")
+    for key, kind in (("tasks", dict), ("seeds", int), ("variants", list), ("modes", list)):
+        if not isinstance(data.get(key), kind) or isinstance(data.get(key), bool):
+            raise VslError(f"{path}: {key}: missing or not a {kind.__name__} (not a study manifest)")
+    for name, t in data["tasks"].items():
+        if not isinstance(t, dict) or not all(isinstance(t.get(k), want) for k, want in
+                                              (("source", str), ("text", str), ("capabilities", list))):
+            raise VslError(f"{path}: tasks.{name}: expected its source, text and capabilities")
     return data
 
 
@@ -116,5 +210,5 @@ def merge_manifests(old: dict, new: dict) -> dict:
             "seeds": max(int(old.get("seeds", 0)), int(new["seeds"]))}
 
 
-__all__ = ["EPISODES", "MANIFEST", "EpisodeLog", "episode_key", "read_episodes", "read_manifest", "write_manifest",
+__all__ = ["EPISODES", "LOCK", "MANIFEST", "EpisodeLog", "StudyLock", "episode_key", "read_episodes", "read_manifest", "write_manifest",
            "merge_manifests"]

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import sys
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence, TextIO
 
 from sim.experiments.backends import JobLost, PoolBackend, StudyInterrupted
 from sim.experiments.episode import MODES, EpisodeConfig, run_episode
-from sim.experiments.journal import (EPISODES, EpisodeLog, episode_key, merge_manifests, read_episodes,
+from sim.experiments.journal import (EPISODES, EpisodeLog, StudyLock, episode_key, merge_manifests, read_episodes,
                                      read_manifest, write_manifest)
 from sim.experiments.summary import summarise
 from sim.experiments.variants import VARIANTS
@@ -264,13 +265,20 @@ def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("s
     variants, modes = tuple(dict.fromkeys(variants)), tuple(dict.fromkeys(modes))
     planners = tuple(dict.fromkeys(planners)) or (settings.planning.planner,)
     study_tasks = check_study(tasks, seeds, variants, modes, planners)
+    with StudyLock(out) if out is not None else nullcontext():  # one study at a time in a folder
+        return _run_study(study_tasks, seeds, variants, modes, planners, settings, backend, workers, out, resume,
+                          progress, log, t0)
+
+
+def _run_study(study_tasks: list[StudyTask], seeds: int, variants: Sequence[str], modes: Sequence[str],
+               planners: Sequence[str], settings: Settings, backend, workers: int, out: Path | None, resume: bool,
+               progress: Callable[[int, int], None] | None, log: TextIO | None, t0: float) -> dict:
     check_out(out, resume)
     jobs = jobs_for(study_tasks, seeds, variants, modes, planners, settings)
     manifest = _manifest(study_tasks, seeds, variants, modes, planners, settings)
     done_before = {e["key"]: e for e in read_episodes(out)} if out is not None else {}
     todo = [j for j in jobs if j.key not in done_before]
     if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
         try:
             manifest = merge_manifests(read_manifest(out), manifest) if done_before else manifest
         except VslError:
@@ -291,13 +299,18 @@ def compare(task: str | Sequence[str], seeds: int, variants: Sequence[str] = ("s
             progress(len(finished), len(todo))
 
     backend = backend if backend is not None else PoolBackend(workers)
+
+    def kept() -> str:
+        return (f"{len(done_before) + len(finished)} of {len(jobs)} episodes are in {out}/{EPISODES}; "
+                "the same command with --resume runs the rest") if out is not None else \
+            f"{len(finished)} of {len(jobs)} episodes had finished (with --out they are kept)"
+
     try:
         backend.run(run_job, todo, on_done)
     except StudyInterrupted:
-        kept = (f"{len(done_before) + len(finished)} of {len(jobs)} episodes are in {out}/{EPISODES}; "
-                "the same command with --resume runs the rest") if out is not None else \
-            f"{len(finished)} of {len(jobs)} episodes had finished (with --out they are kept)"
-        raise StudyInterrupted(f"interrupted: {kept}") from None
+        raise StudyInterrupted(f"interrupted: {kept()}") from None
+    except VslError as e:  # the journal could not be written (a full disk): the study stops there
+        raise VslError(f"{e}; {kept()}") from None
     finally:
         if journal is not None:
             journal.close()

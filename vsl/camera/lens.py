@@ -22,7 +22,6 @@ undistorted with :meth:`Lens.undistort_points`.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -230,13 +229,15 @@ def read_calibration(d: Any, source: str) -> tuple[Calibration, Lens | None]:
 def folder_lens(folder: str | os.PathLike) -> Lens | None:
     """The lens a demonstration folder's ``demo.json`` gives, None if it gives none (or if
     ``folder`` holds no demonstration, as a folder of what was learned)."""
+    from vsl.paths import read_json
+
     manifest = Path(folder) / "demo.json"
     if not manifest.is_file():
         return None
     try:
-        data = json.loads(manifest.read_text(encoding="utf-8"))
-    except (ValueError, UnicodeDecodeError, RecursionError):
-        raise DemonstrationError(f"{manifest}: not valid JSON") from None
+        data = read_json(manifest, "demonstration manifest")
+    except VslError as e:
+        raise DemonstrationError(str(e)) from None
     calibration = data.get("calibration") if isinstance(data, dict) else None
     return read_calibration(calibration, f"{manifest}: calibration")[1]
 

@@ -7,7 +7,8 @@ An option that only some values of another option use says so where it is declar
 value it is a usage error, not silently ignored (:func:`check_applicable`).
 
 Exit statuses: 0 done, 1 an error the input caused (``vsl: error: ...``), 2 a usage error
-(a bad option or value), 3 the task ran but was not achieved (``vsl run``), 130 interrupted.
+(a bad option or value), 3 the task ran but was not achieved (``vsl run``), 130 interrupted
+(Ctrl-C), 143 stopped by SIGTERM.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from vsl.cli import gate as paths
 from vsl.cli.gate import STDOUT
 from vsl.errors import VslError
 
-EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED = 1, 2, 3, 130
+EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 2, 3, 130, 143
 GIVEN = "_given_options"  # the namespace's set of the options given on the command line
 _RECORDING: dict[type, type] = {}
 
@@ -198,6 +199,6 @@ def write_json(path: Path, data: Any, stdout: TextIO) -> None:
     atomic_write_json(path, data)
 
 
-__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_USAGE", "Parser", "STDOUT", "check_applicable",
-           "count", "paths",
-           "VERBS", "output_file", "output_folder", "progress", "resolution", "seconds", "seed", "verb", "workers", "write_json"]
+__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
+           "VERBS", "check_applicable", "count", "output_file", "output_folder", "paths", "progress", "resolution",
+           "seconds", "seed", "verb", "workers", "write_json"]

@@ -44,7 +44,9 @@ def _members(kind: str, folder: Path) -> tuple[Path, ...]:
 
 def is_task_path(name: str) -> bool:
     """Whether a task given by name is a task file's path (else a built-in task's name)."""
-    return name.endswith(".toml") or "/" in name
+    from sim.taskfile import is_task_path as path
+
+    return path(name)
 
 
 @dataclass(frozen=True)

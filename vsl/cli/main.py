@@ -44,8 +44,36 @@ def _names_as_given() -> None:
             pass
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as Ctrl-C is: what runs is stopped (a study's workers and their planners with
+    it), temporary files are removed, what finished is kept; the exit status is 143 (128 + 15)."""
+
+
+_SIGNALLED: list[int] = []  # SIGTERM, once received
+
+
+def _on_terminate(signum, frame) -> None:
+    _SIGNALLED.append(signum)
+    raise Terminated()
+
+
+def _handle_sigterm() -> None:
+    import signal
+
+    try:
+        signal.signal(signal.SIGTERM, _on_terminate)
+    except ValueError:  # main() called from a thread other than the main one: left as it is
+        pass
+
+
+def _stopped(status: int) -> int:
+    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it."""
+    return check.EXIT_TERMINATED if status == check.EXIT_INTERRUPTED and _SIGNALLED else status
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     _names_as_given()
+    _handle_sigterm()
     parser = build_parser()
     args = parser.parse_args(argv)
     check.check_applicable(check.paths.verb_parser(parser, args.command), args)
@@ -57,11 +85,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from contextlib import redirect_stdout
 
             with redirect_stdout(sys.stderr):
-                return int(args.func(args) or 0)
-        return int(args.func(args) or 0)
+                return _stopped(int(args.func(args) or 0))
+        return _stopped(int(args.func(args) or 0))
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
         return check.EXIT_ERROR
     except KeyboardInterrupt:
-        print("vsl: interrupted", file=sys.stderr)
-        return check.EXIT_INTERRUPTED
+        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
+        return _stopped(check.EXIT_INTERRUPTED)

@@ -59,8 +59,10 @@ def _resume_command(argv: list[str]) -> str:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from sim.experiments.backends import StudyInterrupted, make_backend
-    from sim.experiments.study import ProgressBar, check_out, check_study, compare, jobs_for
+    from contextlib import nullcontext
+
+    from sim.experiments.journal import StudyLock
+    from sim.experiments.study import check_study
     from sim.taskfile import catalogue
 
     if args.all and args.tasks:
@@ -70,6 +72,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     tasks = list(catalogue()) if args.all else list(dict.fromkeys(args.tasks))
     variants, modes, planners = _names(args.variants), _names(args.modes), _names(args.planner)
     study_tasks = check_study(tasks, args.seeds, variants, modes, planners)  # every complaint before any work
+    with StudyLock(args.out) if args.out is not None else nullcontext():  # one study at a time in a folder,
+        return _compare(args, tasks, study_tasks, variants, modes, planners)  # held until its report is written
+
+
+def _compare(args: argparse.Namespace, tasks: list[str], study_tasks: list, variants: list[str], modes: list[str],
+             planners: list[str]) -> int:
+    from sim.experiments.backends import StudyInterrupted, make_backend
+    from sim.experiments.study import ProgressBar, check_out, compare, jobs_for
+
     check_out(args.out, args.resume)
     backend = make_backend(args.backend, args.workers, args.address)
     n = len(jobs_for(study_tasks, args.seeds, variants, modes, planners))

@@ -32,7 +32,6 @@ renamed into place, so a crash never leaves half a demonstration.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -42,14 +41,16 @@ from pathlib import Path
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.errors import CalibrationError, DemonstrationError
+from vsl.errors import CalibrationError, DemonstrationError, VslError
 from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
                     write_png)
 from vsl.camera.lens import Lens, read_calibration
+from vsl.paths import os_error, read_json
 from vsl.records import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
 MANIFEST = "demo.json"
+READ_AS = "demonstration manifest"  # its size bound (vsl.paths.LIMITS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,10 +138,10 @@ def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
 def _listed_images(folder: Path) -> set[str]:
     """The image names an existing manifest lists (none if it cannot be read)."""
     try:
-        manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        manifest = read_json(folder / MANIFEST, READ_AS)
         return {v for op in manifest["operations"] for k, v in op.items()
                 if k in ("pre", "post", "pre_depth", "post_depth") and isinstance(v, str) and Path(v).name == v}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
+    except (VslError, KeyError, TypeError, AttributeError):
         return set()
 
 
@@ -158,14 +159,19 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
             _write_files(tmp, demo)
         return folder
     stale = _listed_images(folder)
-    tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
     try:
-        written = _write_files(tmp, demo)
+        tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
+    except OSError as e:
+        raise os_error(folder, e, "write in") from None
+    try:
+        written = _write_files(tmp, demo)  # every file whole before any is put in place
         for name in sorted(written):
             os.replace(tmp / name, folder / name)
         for name in stale - written:
             (folder / name).unlink(missing_ok=True)
         os.replace(tmp / MANIFEST, folder / MANIFEST)
+    except OSError as e:
+        raise os_error(folder, e, "write in") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return folder
@@ -191,14 +197,14 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     manifest = folder / MANIFEST
     if not folder.is_dir():
         raise DemonstrationError(f"{folder}: no such demonstration folder")
-    if not manifest.is_file():
+    if not manifest.exists():
         raise DemonstrationError(f"{manifest}: missing (not a demonstration folder)")
     try:
-        data = json.loads(manifest.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DemonstrationError(f"{manifest}: not valid JSON: {e}") from None
-    except RecursionError:
-        raise DemonstrationError(f"{manifest}: nested too deeply to be a demonstration") from None
+        data = read_json(manifest, READ_AS)  # bounded in size and depth, a byte-order mark taken
+    except DemonstrationError:
+        raise
+    except VslError as e:
+        raise DemonstrationError(str(e)) from None
     if not isinstance(data, dict):
         raise DemonstrationError(f"{manifest}: expected a JSON object at the top level")
     fmt = data.get("format")

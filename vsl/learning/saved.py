@@ -17,9 +17,10 @@ folder is left alone and reported.
 from __future__ import annotations
 
 import io
-import json
 import math
 import os
+import zipfile
+import zlib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ from vsl.perception.change import Change, Region
 from vsl.errors import VslError
 from vsl.camera.fiducials import FiducialLayout
 from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
+from vsl.paths import MAX_INFLATED, read_bytes, read_json, require
 from vsl.perception.footprints import Footprint
 from vsl.learning.task import LearnedOperation, LearnedTask, Observation
 from vsl.camera.rectification import Canvas
@@ -41,6 +43,27 @@ FORMAT = "vsl-learned/2"
 MANIFEST = "learned.json"
 ARRAYS = "arrays.npz"
 _FEATURE_FIELDS = ("xy", "descriptors", "size", "height", "angle")
+#: What a saved learned task must hold (``views`` and ``operations`` not empty).
+REQUIRED = ("format", "biggest_object", "seconds", "views", "operations")
+
+
+def read_arrays(path: Path) -> dict[str, np.ndarray]:
+    """Every array of an ``arrays.npz``, read without pickle: a file cut short, not a zip, with
+    an object array (a pickle's payload, never run) or inflating beyond :data:`vsl.paths.MAX_INFLATED`
+    is one line."""
+    data = read_bytes(path, "learned arrays")
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            inflated = sum(i.file_size for i in z.infolist())
+            if inflated > MAX_INFLATED:
+                raise VslError(f"{path}: its arrays would take {inflated >> 20} MB, more than {MAX_INFLATED >> 20} MB")
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            return {k: npz[k] for k in npz.files}
+    except VslError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as e:
+        raise VslError(f"{path}: cannot be read ({type(e).__name__}: {str(e)[:120]}); save the learned task "
+                       "again") from None
 
 
 class _Writer:
@@ -78,8 +101,8 @@ def _check_replaceable(folder: Path) -> None:
     if (folder / "demo.json").exists():
         raise VslError(f"{folder}: a demonstration folder; save what was learned in a folder of its own")
     try:
-        found = json.loads((folder / MANIFEST).read_text(encoding="utf-8")).get("format")
-    except (OSError, ValueError, AttributeError, RecursionError):
+        found = read_json(folder / MANIFEST, "learned manifest").get("format")
+    except (VslError, AttributeError):
         found = None
     if found != FORMAT:
         raise VslError(f"{folder}: its {MANIFEST} is not a saved learned task ({FORMAT}); not overwriting it")
@@ -182,20 +205,14 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
     """Read a folder that :func:`save_learned` wrote; every problem names the file and key."""
     folder = Path(folder)
     manifest_path = folder / MANIFEST
-    if not manifest_path.is_file():
+    if not manifest_path.exists():
         raise VslError(f"{folder}: not a learned task (no {MANIFEST})")
-    try:
-        m = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
-        raise VslError(f"{manifest_path}: not valid JSON ({e})") from None
+    m = read_json(manifest_path, "learned manifest")
     if not isinstance(m, dict) or m.get("format") != FORMAT:
         found = m.get("format") if isinstance(m, dict) else None
         raise VslError(f"{manifest_path}: format {found!r} is not {FORMAT!r}")
-    try:
-        arrays = dict(np.load(folder / ARRAYS, allow_pickle=False))
-    except (OSError, ValueError) as e:
-        raise VslError(f"{folder / ARRAYS}: cannot be read ({e})") from None
-    r = _Reader(folder, arrays)
+    require(m, REQUIRED, str(manifest_path), non_empty=("views", "operations"))
+    r = _Reader(folder, read_arrays(folder / ARRAYS))
     views = []
     for k, v in enumerate(m.get("views") or []):
         where = f"views[{k}]"
