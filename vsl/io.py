@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from vsl.errors import VslError
-from vsl.paths import name_max, os_error, read_bytes, regular_file
+from vsl.paths import DiskError, name_max, os_error, read_bytes, regular_file
 
 
 def _umask() -> int:
@@ -40,22 +40,40 @@ def _prefix(path: Path, extra: int) -> str:
     return "." + os.fsdecode(name) + "."
 
 
-def make_folder(folder: Path) -> None:
-    """``folder`` and its parents, or one line saying why not."""
+def make_folder(folder: Path) -> list[Path]:
+    """``folder`` and its parents, or one line saying why not; returns the folders it made,
+    outermost first."""
+    made = []
+    probe = Path(folder)
+    while not probe.exists() and probe != probe.parent:
+        made.append(probe)
+        probe = probe.parent
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
         raise VslError(f"{folder}: a file is in the way of this folder") from None
     except OSError as e:
         raise os_error(e.filename or folder, e, "make the folder") from None
+    return made[::-1]
+
+
+def _unmake(made: list[Path]) -> None:
+    """Remove the folders :func:`make_folder` made, innermost first, where they are still empty."""
+    for folder in reversed(made):
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 def _stage(path: Path, data: bytes) -> str:
-    """``data`` in a complete temporary file beside ``path`` (with an ordinary write's permissions)."""
-    make_folder(path.parent)
+    """``data`` in a complete temporary file beside ``path`` (with an ordinary write's permissions);
+    on failure nothing is left, not even the folders made for it."""
+    made = make_folder(path.parent)
     try:
         fd, tmp = tempfile.mkstemp(prefix=_prefix(path, 14), suffix=".tmp", dir=path.parent)
     except OSError as e:
+        _unmake(made)
         raise os_error(path, e, "write") from None
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # what an ordinary write would give, not mkstemp's 0600
@@ -65,6 +83,7 @@ def _stage(path: Path, data: bytes) -> str:
             os.fsync(f.fileno())
     except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        _unmake(made)
         if isinstance(e, OSError):
             raise os_error(path, e, "write") from None
         raise
@@ -125,17 +144,21 @@ def folder_in_place(folder: str | os.PathLike, manifest: str, error: type[VslErr
             raise error(f"{folder}: exists and is not a folder")
         if any(folder.iterdir()) and not (folder / manifest).is_file():
             raise error(f"{folder}: exists, is not empty and holds no {manifest}; not overwriting it")
-    make_folder(folder.parent)
+    made = make_folder(folder.parent)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=_prefix(folder, 8), dir=folder.parent))
         os.chmod(tmp, 0o777 & ~_umask())  # what an ordinary mkdir would give, not mkdtemp's 0700
     except OSError as e:
+        _unmake(made)
         raise os_error(folder, e, "write") from None
     try:
         yield tmp
         replace_folder(tmp, folder)
-    except BaseException:
+    except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
+        _unmake(made)
+        if isinstance(e, DiskError):  # named by the folder, not by its temporary sibling
+            raise DiskError(f"{folder}: cannot write it: {e.why}", e.why) from None
         raise
 
 

@@ -51,7 +51,15 @@ def _megabytes(n: int) -> str:
     return f"{n / MB:.0f} MB" if n >= MB else f"{n} bytes"
 
 
-def os_error(path: Path | str, e: OSError, doing: str = "read") -> VslError:
+class DiskError(VslError):
+    """What the system said when a file could not be read or written; ``why`` in words."""
+
+    def __init__(self, message: str, why: str):
+        super().__init__(message)
+        self.why = why
+
+
+def os_error(path: Path | str, e: OSError, doing: str = "read") -> DiskError:
     """One line for what the system said about ``path``."""
     reasons = {errno.ENOENT: "no such file or folder", errno.EACCES: "permission denied",
                errno.EPERM: "permission denied", errno.ENAMETOOLONG: "the name is longer than the file system allows",
@@ -61,7 +69,7 @@ def os_error(path: Path | str, e: OSError, doing: str = "read") -> VslError:
                errno.EDQUOT: "the disk quota is used up", errno.EROFS: "the file system is read-only",
                errno.EIO: "an input/output error of the disk"}
     why = reasons.get(e.errno, e.strerror or str(e))
-    return VslError(f"{path}: cannot {doing} it: {why}")
+    return DiskError(f"{path}: cannot {doing} it: {why}", why)
 
 
 def name_max(folder: Path) -> int:
@@ -361,6 +369,6 @@ def clash(uses: Iterable[Use]) -> str | None:
     return None
 
 
-__all__ = ["LIMITS", "MAX_NESTING", "MAX_PDDL_NESTING", "Use", "check_name", "check_nesting", "clash",
+__all__ = ["DiskError", "LIMITS", "MAX_NESTING", "MAX_PDDL_NESTING", "Use", "check_name", "check_nesting", "clash",
            "decode_text", "depth_of", "folder_members", "name_max", "nesting", "os_error", "parse_json", "read_bytes", "read_json",
            "read_text", "regular_file", "require"]

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from vsl.errors import VslError
-from vsl.paths import Use, check_name, clash, folder_members, regular_file
+from vsl.paths import Use, check_name, check_nesting, clash, folder_members, read_text, regular_file
 
 STDOUT = Path("-")  # an output path of "-" is standard output
 
@@ -115,6 +115,11 @@ def _writable_ancestor(path: Path, what: str) -> None:
         raise VslError(f"{what} {path}: cannot write in {probe} (permission denied)")
 
 
+#: Files of these kinds are text of this syntax, checked for nesting at the gate (their readers
+#: are libraries that recurse).
+SYNTAX = {"PDDL": "pddl"}
+
+
 def check_input(use: Use, kind: str) -> None:
     """An input that is there, of the right form, readable and (a file) within its size bound."""
     check_name(use.path, use.what)
@@ -122,6 +127,8 @@ def check_input(use: Use, kind: str) -> None:
         regular_file(use.path, kind)
         if not os.access(use.path, os.R_OK):
             raise VslError(f"{use.what} {use.path}: cannot read it (permission denied)")
+        if kind in SYNTAX:
+            check_nesting(read_text(use.path, kind), str(use.path), SYNTAX[kind])
         return
     if not use.path.exists():
         raise VslError(f"{use.what} {use.path}: no such {kind} folder")
