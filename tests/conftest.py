@@ -20,3 +20,24 @@ def hanoi_demo(tmp_path_factory, hanoi_task):
         world.lay_out_demonstration(np.random.default_rng(0))
         demo = record_demonstration(world.scene, hanoi_task)
     return save_demonstration(tmp_path_factory.mktemp("demos") / "hanoi", demo)
+
+
+@pytest.fixture(scope="session")
+def user_demo(tmp_path_factory):
+    """A demonstration folder as a user makes one (``vsl demo alphabet-ordering --seed 0``), for the
+    tests of bad input that only read it."""
+    from faults import accepted, vsl
+
+    folder = tmp_path_factory.mktemp("user") / "demo"
+    accepted(vsl("demo", "alphabet-ordering", "--out", folder, "--seed", 0))
+    return folder
+
+
+@pytest.fixture(scope="session")
+def user_learned(user_demo, tmp_path_factory):
+    """What ``vsl learn --save`` keeps of :func:`user_demo`."""
+    from faults import accepted, vsl
+
+    base = tmp_path_factory.mktemp("user-learned")
+    accepted(vsl("learn", user_demo, "--save", base / "learned", "--json", base / "summary.json"))
+    return base / "learned"

@@ -76,12 +76,21 @@ def name_max(folder: Path) -> int:
     """The longest file name (in bytes) the file system of ``folder`` (or of its nearest
     existing ancestor) takes."""
     probe = folder
-    while not probe.exists() and probe != probe.parent:
+    while not exists(probe) and probe != probe.parent:
         probe = probe.parent
     try:
         return int(os.pathconf(probe, "PC_NAME_MAX"))
     except (OSError, ValueError):
         return 255
+
+
+def exists(path: Path) -> bool:
+    """Whether ``path`` names something (False, not an error, for a name the system cannot take)."""
+    try:
+        os.stat(path)
+        return True
+    except (OSError, ValueError):
+        return False
 
 
 def check_name(path: Path, what: str = "") -> None:
@@ -261,7 +270,7 @@ def folder_members(folder: Path, fixed: Iterable[str], manifest: str, kind: str)
     of its ``manifest`` (a JSON file, read as ``kind``) names. A manifest that cannot be read
     names none (its reader refuses it later)."""
     folder = Path(folder)
-    names = {n for n in fixed if (folder / n).exists()} | {manifest}
+    names = {n for n in fixed if exists(folder / n)} | {manifest}
     try:
         data = read_json(folder / manifest, kind)
     except VslError:
@@ -370,5 +379,5 @@ def clash(uses: Iterable[Use]) -> str | None:
 
 
 __all__ = ["DiskError", "LIMITS", "MAX_NESTING", "MAX_PDDL_NESTING", "Use", "check_name", "check_nesting", "clash",
-           "decode_text", "depth_of", "folder_members", "name_max", "nesting", "os_error", "parse_json", "read_bytes", "read_json",
+           "decode_text", "depth_of", "exists", "folder_members", "name_max", "nesting", "os_error", "parse_json", "read_bytes", "read_json",
            "read_text", "regular_file", "require"]

@@ -13,13 +13,16 @@ the parser and refuses a path option without one.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from vsl.errors import VslError
-from vsl.paths import Use, check_name, check_nesting, clash, folder_members, read_text, regular_file
+from vsl.paths import (Use, check_name, check_nesting, clash, exists, folder_members, kind_of, os_error, read_text,
+                       regular_file)
 
 STDOUT = Path("-")  # an output path of "-" is standard output
 
@@ -80,7 +83,7 @@ class PathArg:
         if value is None or value == STDOUT or (self.is_path is not None and not self.is_path(str(value))):
             return None
         path = Path(value)
-        members = _members(self.kind, path) if self.form == "folder" and self.role != "out" else ()
+        members = _members(self.kind, path) if self.form == "folder" and self.role != "out" and exists(path) else ()
         return Use(path, self.role, self.form, what, members, self.files, self.whole)
 
 
@@ -104,10 +107,22 @@ demonstration_out = PathArg("out", "folder", "demonstration", files=("demo.json"
 learned_out = PathArg("out", "folder", "learned task", whole=True)
 
 
+def _status(path: Path, what: str) -> os.stat_result | None:
+    """``path``'s status, None if nothing is there; what else the system says is one line."""
+    try:
+        return os.stat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        if e.errno == errno.ENOTDIR:
+            return None  # (a file on the way: said of the ancestor below)
+        raise os_error(f"{what} {path}", e, "look at") from None
+
+
 def _writable_ancestor(path: Path, what: str) -> None:
     """The nearest folder that exists on the way to ``path`` must be a folder we may write in."""
     probe = Path(os.path.abspath(path)).parent
-    while not probe.exists() and probe != probe.parent:
+    while _status(probe, what) is None and probe != probe.parent:
         probe = probe.parent
     if not probe.is_dir():
         raise VslError(f"{what} {path}: {probe} is not a folder")
@@ -130,10 +145,11 @@ def check_input(use: Use, kind: str) -> None:
         if kind in SYNTAX:
             check_nesting(read_text(use.path, kind), str(use.path), SYNTAX[kind])
         return
-    if not use.path.exists():
+    st = _status(use.path, use.what)
+    if st is None:
         raise VslError(f"{use.what} {use.path}: no such {kind} folder")
-    if not use.path.is_dir():
-        raise VslError(f"{use.what} {use.path}: not a folder (a {kind} is a folder)")
+    if not stat.S_ISDIR(st.st_mode):
+        raise VslError(f"{use.what} {use.path}: {kind_of(st.st_mode)}, not a folder (a {kind} is a folder)")
     if not os.access(use.path, os.R_OK | os.X_OK):
         raise VslError(f"{use.what} {use.path}: cannot read it (permission denied)")
 
@@ -142,21 +158,22 @@ def check_output(use: Use) -> None:
     """An output that can be written: of the right form where it exists, in a folder we may write in."""
     path, what = use.path, use.what
     check_name(path, what)
+    st = _status(path, what)
     if use.form == "file":
-        if path.is_dir():
+        if st is not None and stat.S_ISDIR(st.st_mode):
             raise VslError(f"{what} {path}: is a folder; name a file")
-        if path.exists() and not path.is_file():
-            raise VslError(f"{what} {path}: exists and is not a regular file (a device or a pipe?); name a file"
-                           + (", or - for standard output" if what == "--json" else ""))
-        if path.exists() and not os.access(path, os.W_OK):
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise VslError(f"{what} {path}: {kind_of(st.st_mode)}, not a regular file; name a file"
+                           + (", or - for standard output" if use.path != STDOUT and what == "--json" else ""))
+        if st is not None and not os.access(path, os.W_OK):
             raise VslError(f"{what} {path}: cannot be overwritten (permission denied)")
         _writable_ancestor(path, what)
         return
-    if path.exists() and not path.is_dir():
+    if st is not None and not stat.S_ISDIR(st.st_mode):
         raise VslError(f"{what} {path}: exists and is not a folder")
-    if path.is_dir() and not os.access(path, os.W_OK | os.X_OK):
+    if st is not None and not os.access(path, os.W_OK | os.X_OK):
         raise VslError(f"{what} {path}: cannot write in it (permission denied)")
-    _writable_ancestor(path if not path.exists() else path / "x", what)
+    _writable_ancestor(path if st is None else path / "x", what)
     for name in use.files:
         if not any(c in name for c in "*?[") and (path / name).is_dir():
             raise VslError(f"{what} {path}: {path / name} is a folder, not a file that can be replaced")
