@@ -116,12 +116,18 @@ class EpisodeLog:
 
     def append(self, episode: dict) -> None:
         line = (json.dumps(episode, separators=(",", ":"), allow_nan=False) + "\n").encode("utf-8")
+        fd = self._file.fileno()
+        size = os.fstat(fd).st_size
         view = memoryview(line)
         try:
-            while view:  # a line is whole, or is the last and cut short (what the reader skips)
-                view = view[os.write(self._file.fileno(), view):]
-            os.fsync(self._file.fileno())
-        except OSError as e:
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        except OSError as e:  # (a full disk) the part that was written is taken back
+            try:
+                os.ftruncate(fd, size)
+            except OSError:
+                pass  # a partial last line, which the reader skips
             raise os_error(self.path, e, "append an episode to") from None
 
     def close(self) -> None:

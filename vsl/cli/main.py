@@ -40,7 +40,7 @@ def _names_as_given() -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.reconfigure(errors="surrogateescape")
-        except (AttributeError, ValueError):
+        except (AttributeError, ValueError, OSError):  # not a text stream that can be changed: left as it is
             pass
 
 
