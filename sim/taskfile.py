@@ -66,7 +66,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from sim.taskreader import TaskReader, read_look, read_placement, read_pose, read_shape
+from sim.taskreader import TaskReader, read_look, read_offset, read_placement, read_pose, read_shape
 from sim.taskspec import (CAPABILITIES, RELATIONS, TURNS, Interaction, LandmarkSpec, ObjectSpec, Placement, Sample,
                           Scoring, SuccessRelation, TaskSpec, TaskVariant, TutorMove)
 from vsl.errors import TaskFileError, VslError
@@ -150,8 +150,8 @@ def _objects(r: TaskReader) -> list[ObjectSpec]:
     for orr in r.items("objects"):
         orr.unknown_keys({"name", "shape", "look", "mass", "symmetry_deg"})
         mass = orr.get("mass", float, 0.1)
-        if mass <= 0:
-            raise orr.fail("expected a positive mass (kg)", "mass")
+        if not 0 < mass <= 10:
+            raise orr.fail(f"expected a mass above 0 and at most 10 kg (what the arm may lift), got {mass:g}", "mass")
         sym = orr.get("symmetry_deg", float, 360.0)
         if sym <= 0 or sym > 360:
             raise orr.fail("expected a yaw period in (0, 360] degrees", "symmetry_deg")
@@ -276,10 +276,7 @@ def _success(items: list["TaskReader"], names: set[str], movable: set[str]) -> l
         ref = sr.get("support" if rel == "on" else "ref", str)
         if ref not in names:
             raise sr.fail(f"unknown body {ref!r}", "support" if rel == "on" else "ref")
-        off = (0.0, 0.0, 0.0)
-        if sr.has("offset"):
-            dx, dy, dyaw = sr.numbers("offset", 3)
-            off = (dx, dy, math.radians(dyaw))
+        off = read_offset(sr) if sr.has("offset") else (0.0, 0.0, 0.0)
         success.append(SuccessRelation(rel, obj, ref, off))
     return success
 

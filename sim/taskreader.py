@@ -228,6 +228,14 @@ def read_pose(r: TaskReader, key: str) -> tuple[float, float, float]:
     return x, y, math.radians(yaw)
 
 
+def read_offset(r: TaskReader, key: str = "offset") -> tuple[float, float, float]:
+    """An offset in a reference's frame: dx, dy (m) within the table's reach, dyaw (degrees)."""
+    dx, dy, dyaw = r.numbers(key, 3, unit="dx, dy metres, dyaw degrees")
+    if math.hypot(dx, dy) > REACH or abs(dyaw) > 3600:
+        raise r.fail(f"an offset of ({dx:g}, {dy:g}) m, {dyaw:g} degrees is beyond the table", key)
+    return dx, dy, math.radians(dyaw)
+
+
 def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placement | Sample:
     if not isinstance(r.data, dict):
         raise r.fail("expected a table such as {object = \"a\", on = \"b\"}")
@@ -256,10 +264,7 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
         raise r.fail(f"unknown body {obj!r}", "object")
     offset = (0.0, 0.0, 0.0)
     if r.has("offset"):
-        dx, dy, dyaw = r.numbers("offset", 3, unit="dx, dy metres, dyaw degrees")
-        if math.hypot(dx, dy) > REACH or abs(dyaw) > 3600:
-            raise r.fail(f"an offset of ({dx:g}, {dy:g}) m, {dyaw:g} degrees is beyond the table", "offset")
-        offset = (dx, dy, math.radians(dyaw))
+        offset = read_offset(r)
     modes = [k for k in ("on", "near", "at") if r.has(k)]
     if len(modes) != 1:
         raise r.fail("a placement needs exactly one of 'on', 'near' or 'at'")

@@ -64,7 +64,7 @@ class Case:
     verb: str
     label: str
     argv: list[str]
-    expect: str  # refuse, usage, accept, either; signals: stop
+    expect: str  # refuse, usage, accept, done (exit 0 or 3: ran, achieved or not), either; signals: stop
     keep: tuple[str, ...] = ()  # files and folders whose files must keep their bytes
     fsize: int | None = None
     fill: bool = False  # on a full disk
@@ -193,6 +193,8 @@ def selectors(a: argparse.Action) -> dict[str, Any]:
 # ============================================================================ the classes
 
 def _paths(name, p, fx) -> Iterator[Case]:
+    here = fx.folder()  # a control: the verb's command line as the sweep makes it, which its cases vary
+    yield Case("paths", name, "(control) as given", argv_for(name, p, fx, here, {}), "done", timeout=600)
     acts = path_actions(p)
     for a in acts:
         arg, sel = a.type, selectors(a)

@@ -172,7 +172,7 @@ def run_signal(case: Case) -> dict:
             "seconds": stopped, "left": left, "sent": sent}
 
 
-EXITS = {"refuse": (1,), "usage": (2,), "accept": (0,), "either": (0, 1, 2, 3)}
+EXITS = {"refuse": (1,), "usage": (2,), "accept": (0,), "done": (0, 3), "either": (0, 1, 2, 3)}
 
 
 def judge(case: Case, r: dict, before: dict, after: dict, new_hidden: set[str]) -> str:

@@ -144,9 +144,10 @@ def test_a_broken_line_in_the_middle_is_skipped_by_report_and_run_again_by_resum
     assert essence(episodes) == essence(whole)
 
 
-def test_a_full_disk_under_compare_out(tmp_path):
+@pytest.mark.parametrize("size", ["12k", "24k"])  # full at the first episode's line, or at the tables
+def test_a_full_disk_under_compare_out(tmp_path, size):
     mount = tmp_path / "disk"
-    r = on_small_disk(mount, [*STUDY[:3], "--modes", "direct", *STUDY[3:], "--out", mount / "study"], size="24k")
+    r = on_small_disk(mount, [*STUDY, "--modes", "direct", "--out", mount / "study"], size=size)
     lines_ = r["stderr"].strip().splitlines()
     print(f"\nfull disk under compare --out: exit {r['rc']}: {lines_[-1]}")
     assert r["rc"] == 1 and "Traceback" not in r["stderr"] and lines_[-1].startswith("vsl: error: ")

@@ -1,162 +1,75 @@
-"""A sweep of bad inputs of every kind a user hands over: task files, demonstration manifests,
-calibrations, PDDL files and command-line values, each mutated many ways. Every one must end
-in a :class:`vsl.VslError` (the CLI's one line) or be accepted; none in another exception.
+"""The sweep of hostile input by class (:mod:`sweep`), found from the parser: every verb that can
+meet a class meets it, and no case ends in a traceback, a crash, a time-out, a silent accept, a
+changed file of the user's, half a file, or more than one line.
 
-``python -m pytest -m slow tests/test_sweep.py -s`` prints the counts."""
+The whole sweep is slow (``python -m pytest -m slow tests/test_sweep.py -s`` prints its table of
+cases per class and verb); a sample of it, a few cases of each class, runs by default.
+"""
 
-import copy
-import json
-import math
-import subprocess
 import sys
+from collections import Counter, defaultdict
 from pathlib import Path
 
 import pytest
 
-from vsl.errors import VslError
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-ROOT = Path(__file__).resolve().parents[1]
-WEIRD = [None, True, -1, 0, 1e400, -1e400, float("nan"), 10 ** 400, "", "x", [], [[1]], {}, {"a": 1}, [None],
-         "../../etc/passwd", "\x00", 3.5, [1, 2], ["a", "b", "c", "d"]]
+import sweep  # noqa: E402
+import sweep_run  # noqa: E402
 
-
-def _toml_value(v):
-    if v is None:
-        return None
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        parts = [_toml_value(x) for x in v]
-        return None if None in parts else "[" + ", ".join(parts) + "]"
-    if isinstance(v, dict):
-        parts = [f"{k} = {_toml_value(x)}" for k, x in v.items()]
-        return "{ " + ", ".join(parts) + " }"
-    return None
+BAD = ("traceback", "crash", "timeout", "silent accept", "wrong exit", "changed", "half-written", "not one line",
+       "processes left")
 
 
-def task_file_cases():
-    """Each built-in task file with one value line replaced by each weird value, or deleted."""
-    for path in sorted((ROOT / "sim" / "tasks").glob("*.toml")):
-        lines = path.read_text().splitlines()
-        for k, line in enumerate(lines):
-            if "=" not in line or line.lstrip().startswith(("#", "[")) or line.startswith(" "):
-                continue
-            key = line.split("=", 1)[0].strip()
-            yield f"{path.name}:{k + 1} deleted", "\n".join(lines[:k] + lines[k + 1:])
-            for v in WEIRD[:12]:
-                text = _toml_value(v)
-                if text is not None:
-                    yield f"{path.name}:{k + 1} {key} = {text[:20]}", "\n".join(
-                        lines[:k] + [f"{key} = {text}"] + lines[k + 1:])
+def test_every_path_option_says_what_it_is():
+    """A path option declared as a bare ``type=Path`` is invisible to the gate (and to this sweep)."""
+    untyped = {name: sweep.untyped_paths(p) for name, p in sweep.verbs().items()}
+    assert not any(untyped.values()), {k: v for k, v in untyped.items() if v}
+    assert sum(len(sweep.path_actions(p)) for p in sweep.verbs().values()) >= 28
 
 
-def manifest_cases(manifest: dict):
-    """A demonstration manifest with one key at a time replaced by each weird value or removed."""
-    paths = [("format",), ("calibration",), ("calibration", "image_points"), ("calibration", "table_points"),
-             ("calibration", "intrinsics"), ("calibration", "intrinsics", "fx"), ("calibration", "intrinsics", "width"),
-             ("operations",), ("operations", 0), ("operations", 0, "pre"), ("operations", 0, "post_depth"),
-             ("depth_unit",), ("source",)]
-    for where in paths:
-        for v in [*WEIRD, "remove"]:
-            m = copy.deepcopy(manifest)
-            node = m
-            for key in where[:-1]:
-                node = node[key]
-            if v == "remove":
-                if isinstance(node, dict):
-                    node.pop(where[-1], None)
-                else:
-                    del node[where[-1]]
-            else:
-                node[where[-1]] = v
-            yield f"{'.'.join(map(str, where))} = {str(v)[:20]}", m
+@pytest.fixture(scope="module")
+def fx(user_demo, user_learned, tmp_path_factory):
+    import tempfile
+
+    root = Path(tempfile.mkdtemp(prefix="vsl-sweep-", dir=tmp_path_factory.getbasetemp().parent.parent))
+    root.chmod(0o755)  # the permissions' class runs as an unprivileged user, who must reach the fixtures
+    yield sweep_run.fixtures(root / "sweep", user_demo, user_learned)
+    import shutil
+
+    shutil.rmtree(root, ignore_errors=True)
 
 
-PDDL_DOMAIN = """(define (domain d) (:requirements :strips :typing) (:types block)
- (:predicates (on ?x - block ?y - block) (clear ?x - block))
- (:action move :parameters (?x - block ?y - block)
-  :precondition (and (clear ?x) (clear ?y)) :effect (and (on ?x ?y) (not (clear ?y)))))"""
-PDDL_PROBLEM = """(define (problem p) (:domain d) (:objects a b - block)
- (:init (clear a) (clear b)) (:goal (on a b)))"""
+def _report(results) -> Counter:
+    print("\n" + sweep_run.table(results))
+    return Counter(outcome for _, outcome, _ in results)
 
 
-def pddl_cases():
-    """The domain and problem with a token deleted, doubled or replaced, and constructs not supported."""
-    for which, text in (("domain", PDDL_DOMAIN), ("problem", PDDL_PROBLEM)):
-        tokens = text.replace("(", " ( ").replace(")", " ) ").split()
-        for k in range(0, len(tokens), 3):
-            for change in ("drop", "double", "junk"):
-                t = list(tokens)
-                if change == "drop":
-                    del t[k]
-                elif change == "double":
-                    t.insert(k, t[k])
-                else:
-                    t[k] = "(either"
-                yield f"{which} token {k} {change}", which, " ".join(t)
-
-
-def run_case(fn):
-    try:
-        fn()
-    except VslError:
-        return "refused"
-    except Exception as e:  # anything else is a traceback for a user
-        return f"{type(e).__name__}: {e}"
-    return "accepted"
-
-
-def sweep(tmp: Path) -> dict:
-    from sim.experiments.episode import EpisodeConfig, demonstrate
-    from sim.taskfile import load_task, parse_task
-    from symbolic.pddl import read_model
-    from vsl.learning.demonstration import load_demonstration, save_demonstration
-
-    results: dict[str, str] = {}
-    for name, text in task_file_cases():
-        results[f"task {name}"] = run_case(lambda: parse_task(text, name))
-    folder = tmp / "demo"
-    save_demonstration(folder, demonstrate(load_task("alphabet-ordering"), EpisodeConfig(seed=0)))
-    manifest = json.loads((folder / "demo.json").read_text())
-    for name, m in manifest_cases(manifest):
-        (folder / "demo.json").write_text(json.dumps(m))
-        results[f"demo {name}"] = run_case(lambda: load_demonstration(folder))
-    for name, which, text in pddl_cases():
-        d, p = tmp / "d.pddl", tmp / "p.pddl"
-        d.write_text(text if which == "domain" else PDDL_DOMAIN)
-        p.write_text(text if which == "problem" else PDDL_PROBLEM)
-        results[f"pddl {name}"] = run_case(lambda: read_model(d, p))
-    return results
-
-
-def cli_cases():
-    return [["run", "tower-of-hanoi", "--seed", v] for v in ("-1", "1e3", "nan", "", "9" * 30)] + \
-        [["compare", "tower-of-hanoi", "--seeds", v] for v in ("0", "-2", "x")] + \
-        [["plan", "a", "b", "--timeout", v] for v in ("nan", "inf", "-1", "0", "1e400")] + \
-        [["bench", "arm", "--trials", v] for v in ("0", "-1", "1.5")] + \
-        [["demo", "tower-of-hanoi", "--out", "x", "--resolution", v] for v in ("0x0", "99999x2", "axb", "640")] + \
-        [["learn", "/nonexistent"], ["pddl", "/nonexistent", "--world", "/nonexistent.png"], ["tasks", "extra"],
-         ["run", "no-such-task"], ["compare", "--all", "tower-of-hanoi"], ["plan", "/dev/null", "/dev/null"]]
+def test_a_sample_of_the_sweep(fx):
+    """Two cases of each class and verb, cheap ones (refused before any work), on the default run."""
+    picked, per = [], defaultdict(int)
+    for case in sweep.cases(fx, ("paths", "encodings", "sizes", "numbers", "structure")):
+        key = (case.cls, case.verb)
+        if case.expect in ("refuse", "usage") and per[key] < 2 and not case.fill and case.worker == "plain":
+            per[key] += 1
+            picked.append(case)
+    results = sweep_run.run(picked, fx, log=sys.stdout)
+    counts = _report(results)
+    assert {c for c, _ in per} == {"paths", "encodings", "sizes", "numbers", "structure"}
+    assert len({v for _, v in per}) == len(sweep.verbs())  # every verb
+    assert not {k: n for k, n in counts.items() if k in BAD}, counts
 
 
 @pytest.mark.slow
-def test_no_bad_input_ends_in_a_traceback(tmp_path):
-    results = sweep(tmp_path)
-    vsl = [str(Path(sys.executable).parent / "vsl")]
-    for args in cli_cases():
-        r = subprocess.run(vsl + args, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
-        ok = r.returncode in (1, 2) and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
-        results["cli " + " ".join(args)] = "refused" if ok else f"exit {r.returncode}: {r.stderr[-300:]}"
-    crashes = {k: v for k, v in results.items() if v not in ("refused", "accepted")}
-    counts = {kind: sum(v == kind for v in results.values()) for kind in ("refused", "accepted")}
-    print(f"\nsweep: {len(results)} bad inputs, {counts['refused']} refused with a VslError, "
-          f"{counts['accepted']} accepted, {len(crashes)} tracebacks")
-    for k, v in list(crashes.items())[:40]:
-        print(f"  {k}: {v[:160]}")
-    assert not crashes
+def test_the_whole_sweep(fx):
+    cases = list(sweep.cases(fx))
+    met = defaultdict(set)
+    for case in cases:
+        met[case.cls].add(case.verb)
+    every = set(sweep.verbs())
+    for cls in ("paths", "signals", "disk", "permissions"):  # every verb meets these
+        assert met[cls] == every, (cls, every - met[cls])
+    results = sweep_run.run(cases, fx, log=sys.stdout)
+    counts = _report(results)
+    print(f"{len(results)} cases: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+    assert not {k: n for k, n in counts.items() if k in BAD}, counts
