@@ -365,16 +365,13 @@ def clash(uses: Iterable[Use]) -> str | None:
                     if o is i:
                         return f"{o.what} {o.path}: writing it would replace {target}, which it reads"
                     return f"{o.what} {o.path}: would write over {target}{own}, which this command reads"
-    for k, a in enumerate(outs):
+    for k, a in enumerate(outs):  # (what a command writes into a folder it also writes whole is its own doing)
         for b in outs[k + 1:]:
             if a.form == "file" and b.form == "file" and _same(a.real, b.real):
                 return f"{a.what} and {b.what} both name {a.path}"
             for x, y in ((a, b), (b, a)):
-                if x.form == "file" and y.form == "folder" and y.overwrites(x.real):
+                if x.form == "file" and y.form == "folder" and not y.whole and y.overwrites(x.real):
                     return f"{x.what} {x.path}: {y.what} {y.path} writes that file too"
-                if x.form == "folder" and y.form == "folder" and y.whole and (_same(x.real, y.real) or
-                                                                            y.real in x.real.parents):
-                    return f"{x.what} {x.path}: inside {y.what} {y.path}, which is written whole"
     return None
 
 
