@@ -44,11 +44,11 @@ def test_a_folder_name_that_is_not_utf8_is_learned_not_a_crash(tmp_path, demo):
     before = snapshot(folder)
     r = vsl("learn", folder)  # was: killed by SIGSEGV inside cv2.imread
     out = accepted(r)
-    assert "learned 4 operations" in out and b"demo-\xff/learned.json" in r.stdout  # named by its own bytes
-    data = json.loads((folder / "learned.json").read_text())
+    assert "learned 4 operations" in out and b"demo-\xff/summary.json" in r.stdout  # named by its own bytes
+    data = json.loads((folder / "summary.json").read_text())
     assert len(data["operations"]) == 4 and os.fsencode(data["demonstration"]).endswith(b"demo-\xff")
     assert {k: v for k, v in snapshot(folder).items() if k in before} == before
-    assert len(list((folder / "learned_overlays").glob("op0*.png"))) == 4
+    assert len(list((folder / "overlays").glob("op0*.png"))) == 4
 
 
 def test_the_library_reads_images_of_such_a_folder(tmp_path, demo):
