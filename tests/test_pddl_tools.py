@@ -335,13 +335,13 @@ def test_put_at_off_a_stack_stands_the_object_on_the_table():
 
 def test_each_verb_is_registered_by_the_family_the_command_line_names():
     """``vsl VERB`` registers only VERB's family: the map must say which family registers each verb."""
-    import argparse
     import importlib
 
+    from vsl.cli import checks as check
     from vsl.cli.main import FAMILIES, FAMILY_OF, build_parser
 
     for family in FAMILIES:
-        sub = argparse.ArgumentParser().add_subparsers()
+        sub = check.Parser(prog="vsl").add_subparsers()
         importlib.import_module(f"vsl.cli.{family}").register(sub)
         assert {v for v, f in FAMILY_OF.items() if f == family} == set(sub.choices), family
     everything = build_parser()._subparsers._group_actions[0].choices  # no command line: every verb
