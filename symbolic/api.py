@@ -16,6 +16,7 @@ from symbolic.perceive import Perceived, perceive
 from vsl.camera.calibration import Calibration
 from vsl.errors import VslError
 from vsl.camera.fiducials import calibrate
+from vsl.camera.markers import calibrate_from_markers
 from vsl.settings import Settings
 from vsl.perception.view import TopView
 from vsl.records import Snapshot
@@ -36,9 +37,13 @@ class PddlTexts:
         return write_pddl(folder, self.model.domain, self.problem_record)
 
 
-def calibration_for(model: SymbolicModel, rgb: np.ndarray) -> Calibration:
-    """The calibration of a new image: from the fiducials it shows, else the demonstration's."""
+def calibration_for(model: SymbolicModel, rgb: np.ndarray, name: str = "the world image") -> Calibration:
+    """The calibration of a new image: from the printed sheet's markers it shows (at least 4,
+    else an error naming ``name``), or from the fiducials it shows, else the demonstration's."""
     base = model.calibration
+    if model.fiducials is not None and model.fiducials.sheet is not None:
+        return calibrate_from_markers(rgb, model.fiducials, intrinsics=base.intrinsics if base is not None else None,
+                                      name=name)
     if model.fiducials is not None:
         try:  # the camera may have moved: recalibrate from the fiducials in the image
             return calibrate(rgb, model.fiducials, base.intrinsics if base is not None else None)
@@ -50,16 +55,17 @@ def calibration_for(model: SymbolicModel, rgb: np.ndarray) -> Calibration:
 
 
 def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | None = None,
-                   calibration: Calibration | None = None, settings: Settings | None = None) -> PddlTexts:
+                   calibration: Calibration | None = None, settings: Settings | None = None,
+                   name: str = "the world image") -> PddlTexts:
     """The learned domain and the problem of the world in ``rgb`` (and, if given, ``depth`` in
     metres): what the robot perceives there is the initial state, the demonstrated goal
-    (over the things seen) the goal."""
+    (over the things seen) the goal. ``name`` names the image in a calibration error."""
     rgb = np.asarray(rgb)
     if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
         raise VslError(f"expected an RGB image (H, W, 3) of uint8, got {rgb.shape} {rgb.dtype}")
     if depth is not None and np.asarray(depth).shape != rgb.shape[:2]:
         raise VslError(f"depth {np.asarray(depth).shape} and image {rgb.shape[:2]} sizes differ")
-    calibration = calibration or calibration_for(model, rgb)
+    calibration = calibration or calibration_for(model, rgb, name)
     view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, model.canvas)
     seen = perceive(view, model, settings=settings)
     problem = problem_for(model, seen)

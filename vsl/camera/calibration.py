@@ -227,6 +227,8 @@ class Calibration:
     ``image_points`` (N, 2) are pixels ``(u, v)``; ``table_points`` (N, 2) are the
     same points on the table, ``(x, y)`` in metres. ``intrinsics`` (optional) are
     needed for :meth:`camera_pose` and :func:`vsl.camera.pose.height_map`.
+    ``workspace`` (optional, ``(xmin, ymin, xmax, ymax)`` in metres) is the part of the
+    table the robot watches; without it, the rectangle the table points span.
     ``homography`` (image -> table) and ``inverse`` (table -> image) are computed on
     construction. Instances compare by identity; compare :meth:`to_dict` outputs for
     equality of content.
@@ -235,12 +237,15 @@ class Calibration:
     image_points: np.ndarray
     table_points: np.ndarray
     intrinsics: Intrinsics | None = None
+    workspace: tuple[float, float, float, float] | None = None
     homography: np.ndarray = field(init=False, repr=False)
     inverse: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.intrinsics is not None and not isinstance(self.intrinsics, Intrinsics):
             raise CalibrationError(f"intrinsics must be an Intrinsics, got {type(self.intrinsics).__name__}")
+        if self.workspace is not None:
+            object.__setattr__(self, "workspace", workspace_from(self.workspace, "workspace"))
         image = _as_points(self.image_points, "image points")
         table = _as_points(self.table_points, "table points")
         if image.size and np.isfinite(image).all() and np.abs(image).max() > MAX_PIXEL:
@@ -269,6 +274,14 @@ class Calibration:
         """Image pixels (u, v) of table points (x, y); (2,) or (N, 2) in, same shape out."""
         return map_points(self.inverse, points)
 
+    def area(self) -> tuple[np.ndarray, np.ndarray]:
+        """The lower and upper table corners (x, y) of the part of the table the robot watches:
+        the workspace, or the rectangle the table points span."""
+        if self.workspace is not None:
+            x0, y0, x1, y1 = self.workspace
+            return np.array([x0, y0]), np.array([x1, y1])
+        return self.table_points.min(0), self.table_points.max(0)
+
     def residuals_mm(self) -> np.ndarray:
         """Per pair, the distance (mm) between the mapped image point and its table point."""
         return 1000.0 * np.linalg.norm(self.image_to_table(self.image_points) - self.table_points, axis=1)
@@ -284,6 +297,8 @@ class Calibration:
         d: dict = {"image_points": self.image_points.tolist(), "table_points": self.table_points.tolist()}
         if self.intrinsics is not None:
             d["intrinsics"] = self.intrinsics.to_dict()
+        if self.workspace is not None:
+            d["workspace"] = list(self.workspace)
         return d
 
     @classmethod
@@ -291,7 +306,7 @@ class Calibration:
         """Inverse of :meth:`to_dict`; errors name ``source`` and the offending key."""
         if not isinstance(d, dict):
             raise CalibrationError(f"{source}: expected a mapping, got {type(d).__name__}")
-        allowed = {"image_points", "table_points", "intrinsics"}
+        allowed = {"image_points", "table_points", "intrinsics", "workspace"}
         unknown = sorted(set(d) - allowed)
         if unknown:
             raise CalibrationError(f"{source}.{unknown[0]}: unknown key (expected {', '.join(sorted(allowed))})")
@@ -303,8 +318,9 @@ class Calibration:
         intrinsics = None
         if "intrinsics" in d:
             intrinsics = intrinsics_from_dict(d["intrinsics"], f"{source}.intrinsics")
+        workspace = workspace_from(d["workspace"], f"{source}.workspace") if "workspace" in d else None
         try:
-            return cls(image, table, intrinsics)
+            return cls(image, table, intrinsics, workspace)
         except CalibrationError as e:
             raise CalibrationError(f"{source}: {e}") from None
 
@@ -317,6 +333,20 @@ def is_finite_number(value: Any) -> bool:
         return math.isfinite(value)
     except OverflowError:  # an integer of hundreds of digits
         return False
+
+
+def workspace_from(value: Any, where: str) -> tuple[float, float, float, float]:
+    """``[xmin, ymin, xmax, ymax]`` in metres, a rectangle of a table; errors name ``where``."""
+    if (not isinstance(value, (list, tuple)) or len(value) != 4 or not all(is_finite_number(v) for v in value)):
+        raise CalibrationError(f"{where}: expected [xmin, ymin, xmax, ymax] in metres, got {value!r}")
+    x0, y0, x1, y1 = (float(v) for v in value)
+    if not (x0 < x1 and y0 < y1):
+        raise CalibrationError(f"{where}: [{x0:g}, {y0:g}, {x1:g}, {y1:g}] is empty: xmin < xmax and ymin < ymax "
+                               "are needed")
+    if max(abs(x0), abs(y0), abs(x1), abs(y1)) > MAX_TABLE_M:
+        raise CalibrationError(f"{where}: reaches {max(abs(x0), abs(y0), abs(x1), abs(y1)):.3g}; it is in metres and "
+                               f"a table is at most {MAX_TABLE_M:.0f} m across (millimetres given?)")
+    return x0, y0, x1, y1
 
 
 def pairs_from_dict(d: dict, key: str, shape: str, source: str) -> np.ndarray:

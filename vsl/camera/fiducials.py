@@ -5,8 +5,13 @@ table positions; the pairs give the image -> table calibration, so the robot can
 calibrate itself from one picture.
 
 A marker is laid on the table with its image's "up" pointing to +y and its
-"right" to +x. ``Marker.size`` is the side of the black square only (its black
-border included); the white quiet zone around it, needed for detection, is extra.
+"right" to +x (turned by ``Marker.yaw`` counter-clockwise, if given). ``Marker.size``
+is the side of the black square only (its black border included); the white quiet
+zone around it, needed for detection, is extra.
+
+A layout printed on one sheet (:mod:`vsl.camera.sheet`, ``vsl markers``) carries the
+sheet's outline (:class:`Sheet`): the table frame is then the sheet's, and every image
+is calibrated from the markers it shows (:mod:`vsl.camera.markers`).
 """
 
 from __future__ import annotations
@@ -23,11 +28,15 @@ from vsl.errors import CalibrationError
 from vsl.records import Intrinsics
 
 
-def _dictionary(name: str) -> "cv2.aruco.Dictionary":
+def aruco_dictionary(name: str) -> "cv2.aruco.Dictionary":
     code = getattr(cv2.aruco, name, None) if isinstance(name, str) and name.startswith("DICT_") else None
     if not isinstance(code, int):
         raise CalibrationError(f"unknown ArUco dictionary {name!r} (expected a name such as 'DICT_4X4_50')")
     return cv2.aruco.getPredefinedDictionary(code)
+
+
+#: an image must show this many of a printed sheet's markers whole
+SHEET_MIN_MARKERS = 4
 
 
 def _finite(value: Any) -> bool:
@@ -36,12 +45,14 @@ def _finite(value: Any) -> bool:
 
 @dataclass(frozen=True)
 class Marker:
-    """One marker: ArUco ``id``, centre ``(x, y)`` on the table and side ``size`` (metres)."""
+    """One marker: ArUco ``id``, centre ``(x, y)`` on the table and side ``size`` (metres);
+    ``yaw`` (radians, counter-clockwise) turns the marker's "up" away from +y."""
 
     id: int
     x: float
     y: float
     size: float
+    yaw: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, int) or isinstance(self.id, bool) or self.id < 0:
@@ -50,29 +61,58 @@ class Marker:
             raise CalibrationError(f"marker {self.id}: position must be finite numbers, got ({self.x!r}, {self.y!r})")
         if not _finite(self.size) or self.size <= 0:
             raise CalibrationError(f"marker {self.id}: size must be a positive number of metres, got {self.size!r}")
+        if not _finite(self.yaw):
+            raise CalibrationError(f"marker {self.id}: yaw must be a finite number of radians, got {self.yaw!r}")
 
     def table_corners(self) -> np.ndarray:
         """(4, 2) table corners of the black square in ArUco order: top-left, top-right,
-        bottom-right, bottom-left of the marker image (image-up is +y)."""
+        bottom-right, bottom-left of the marker image (image-up is +y, turned by ``yaw``)."""
         h = self.size / 2.0
-        return np.array([[self.x - h, self.y + h], [self.x + h, self.y + h],
-                         [self.x + h, self.y - h], [self.x - h, self.y - h]])
+        square = np.array([[-h, h], [h, h], [h, -h], [-h, -h]])
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return square @ np.array([[c, s], [-s, c]]) + [self.x, self.y]
 
     def to_dict(self) -> dict:
-        return {"id": self.id, "x": self.x, "y": self.y, "size": self.size}
+        d = {"id": self.id, "x": self.x, "y": self.y, "size": self.size}
+        if self.yaw:
+            d["yaw"] = self.yaw
+        return d
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """The printed sheet a layout's markers are on: its ``paper`` and its ``outline`` (4, 2)
+    in table metres (the table frame is the sheet's)."""
+
+    paper: str
+    outline: tuple[tuple[float, float], ...]
+
+    def __post_init__(self) -> None:
+        outline = tuple((float(x), float(y)) for x, y in self.outline)
+        if len(outline) < 3 or not all(_finite(v) for p in outline for v in p):
+            raise CalibrationError(f"a sheet's outline needs at least 3 corners of finite numbers, got {self.outline!r}")
+        object.__setattr__(self, "outline", outline)
+
+    def polygon(self) -> np.ndarray:
+        return np.array(self.outline, dtype=float)
+
+    def to_dict(self) -> dict:
+        return {"paper": self.paper, "outline": [list(p) for p in self.outline]}
 
 
 @dataclass(frozen=True)
 class FiducialLayout:
-    """The markers on the table and the ArUco ``dictionary`` (an OpenCV name) they come from."""
+    """The markers on the table and the ArUco ``dictionary`` (an OpenCV name) they come from;
+    ``sheet``, for markers printed on one sheet, the sheet they are on."""
 
     dictionary: str = "DICT_4X4_50"
     markers: tuple[Marker, ...] = ()
+    sheet: Sheet | None = None
 
     def __post_init__(self) -> None:
         markers = tuple(self.markers)
         object.__setattr__(self, "markers", markers)
-        size = _dictionary(self.dictionary).bytesList.shape[0]
+        size = aruco_dictionary(self.dictionary).bytesList.shape[0]
         if not markers:
             raise CalibrationError("a fiducial layout needs at least one marker")
         for m in markers:
@@ -84,6 +124,15 @@ class FiducialLayout:
                 raise CalibrationError(f"fiducial layout lists marker id {m.id} more than once")
             if m.id >= size:
                 raise CalibrationError(f"marker id {m.id} is not in {self.dictionary} (ids 0..{size - 1})")
+        if self.sheet is not None and len(markers) < SHEET_MIN_MARKERS:
+            raise CalibrationError(f"a marker sheet needs at least {SHEET_MIN_MARKERS} markers, this one has "
+                                   f"{len(markers)}")
+
+    @property
+    def min_markers(self) -> int:
+        """How many of its markers an image must show: 4 of a printed sheet (16 corners, so that
+        one marker that is wrongly found shows), 2 of the simulator's table fiducials."""
+        return SHEET_MIN_MARKERS if self.sheet is not None else 2
 
     @property
     def ids(self) -> list[int]:
@@ -105,7 +154,7 @@ class FiducialLayout:
         the whole picture covers ``size * (1 + 2 * quiet_zone)`` of table.
         """
         marker = self.marker(marker_id)
-        dictionary = _dictionary(self.dictionary)
+        dictionary = aruco_dictionary(self.dictionary)
         cells = dictionary.markerSize + 2
         if not isinstance(pixels, int) or pixels < cells:
             raise CalibrationError(f"marker image needs at least {cells} pixels per side, got {pixels!r}")
@@ -117,7 +166,10 @@ class FiducialLayout:
         return cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB)
 
     def to_dict(self) -> dict:
-        return {"dictionary": self.dictionary, "markers": [m.to_dict() for m in self.markers]}
+        d: dict = {"dictionary": self.dictionary, "markers": [m.to_dict() for m in self.markers]}
+        if self.sheet is not None:
+            d["sheet"] = self.sheet.to_dict()
+        return d
 
     @classmethod
     def from_dict(cls, d: Any, source: str = "fiducials") -> "FiducialLayout":
@@ -136,18 +188,30 @@ class FiducialLayout:
             where = f"{source}.markers[{i}]"
             if not isinstance(m, dict):
                 raise CalibrationError(f"{where}: expected a mapping with id, x, y, size")
-            for key in ("id", "x", "y", "size"):
+            for key in ("id", "x", "y", "size", "yaw"):
                 if key not in m:
+                    if key == "yaw":
+                        continue
                     raise CalibrationError(f"{where}.{key}: missing")
                 if not _finite(m[key]) or (key == "id" and m[key] != int(m[key])):
                     raise CalibrationError(f"{where}.{key}: expected a {'whole' if key == 'id' else 'finite'} "
                                            f"number, got {m[key]!r}")
             try:
-                markers.append(Marker(int(m["id"]), float(m["x"]), float(m["y"]), float(m["size"])))
+                markers.append(Marker(int(m["id"]), float(m["x"]), float(m["y"]), float(m["size"]),
+                                      float(m.get("yaw", 0.0))))
             except CalibrationError as e:
                 raise CalibrationError(f"{where}: {e}") from None
+        sheet = None
+        if d.get("sheet") is not None:
+            s = d["sheet"]
+            if not isinstance(s, dict) or not isinstance(s.get("paper"), str) or not isinstance(s.get("outline"), list):
+                raise CalibrationError(f"{source}.sheet: expected a mapping with paper and outline")
+            try:
+                sheet = Sheet(s["paper"], tuple(tuple(p) for p in s["outline"]))
+            except (TypeError, ValueError, CalibrationError):
+                raise CalibrationError(f"{source}.sheet.outline: expected a list of [x, y] corners") from None
         try:
-            return cls(dictionary, tuple(markers))
+            return cls(dictionary, tuple(markers), sheet)
         except CalibrationError as e:
             raise CalibrationError(f"{source}: {e}") from None
 
@@ -156,6 +220,30 @@ def default_layout() -> FiducialLayout:
     """Four 5 cm markers, ids 0..3, near the corners of a 0.76 x 0.56 m area centred at the origin."""
     centres = [(-0.33, -0.235), (0.33, -0.235), (0.33, 0.235), (-0.33, 0.235)]
     return FiducialLayout("DICT_4X4_50", tuple(Marker(i, x, y, 0.05) for i, (x, y) in enumerate(centres)))
+
+
+def find_markers(rgb: np.ndarray, layout: FiducialLayout) -> dict[int, np.ndarray]:
+    """The layout's markers an image shows whole: id -> its (4, 2) image corners in ArUco
+    order, refined to sub-pixel accuracy. Marker ids not in the layout are ignored; one seen
+    twice raises :class:`CalibrationError`."""
+    image = np.asarray(rgb)
+    if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (3, 4)):
+        raise CalibrationError(f"fiducial detection needs an RGB or grey uint8 image, got {image.dtype} {image.shape}")
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY)
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    detector = cv2.aruco.ArucoDetector(aruco_dictionary(layout.dictionary), params)
+    corners, ids, _ = detector.detectMarkers(image)
+    found: dict[int, np.ndarray] = {}
+    wanted = set(layout.ids)
+    for c, i in zip(corners, [] if ids is None else ids.ravel().tolist()):
+        if i not in wanted:
+            continue
+        if i in found:
+            raise CalibrationError(f"fiducial marker id {i} appears more than once in the image")
+        found[i] = np.asarray(c, dtype=float).reshape(4, 2)
+    return found
 
 
 def detect_fiducials(rgb: np.ndarray, layout: FiducialLayout) -> tuple[np.ndarray, np.ndarray]:
@@ -167,23 +255,7 @@ def detect_fiducials(rgb: np.ndarray, layout: FiducialLayout) -> tuple[np.ndarra
     Raises :class:`CalibrationError` if fewer than 2 markers are found, or if a
     marker id is seen twice.
     """
-    image = np.asarray(rgb)
-    if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (3, 4)):
-        raise CalibrationError(f"fiducial detection needs an RGB or grey uint8 image, got {image.dtype} {image.shape}")
-    if image.ndim == 3:
-        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY)
-    params = cv2.aruco.DetectorParameters()
-    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-    detector = cv2.aruco.ArucoDetector(_dictionary(layout.dictionary), params)
-    corners, ids, _ = detector.detectMarkers(image)
-    found: dict[int, np.ndarray] = {}
-    wanted = set(layout.ids)
-    for c, i in zip(corners, [] if ids is None else ids.ravel().tolist()):
-        if i not in wanted:
-            continue
-        if i in found:
-            raise CalibrationError(f"fiducial marker id {i} appears more than once in the image")
-        found[i] = np.asarray(c, dtype=float).reshape(4, 2)
+    found = find_markers(rgb, layout)
     seen = [m for m in layout.markers if m.id in found]
     if len(seen) < 2:
         raise CalibrationError(

@@ -227,6 +227,27 @@ def read_calibration(d: Any, source: str) -> tuple[Calibration, Lens | None]:
     return Calibration.from_dict({**plain, "image_points": points.tolist()}, source), lens
 
 
+def read_calibration_entry(d: Any, source: str, folder: str | os.PathLike | None = None):
+    """A demonstration's ``calibration`` entry as a calibrator (a callable giving each image's
+    calibration) of its undistorted images, and its lens (None without one): a
+    :class:`~vsl.camera.calibrators.FixedCalibrator` of clicked point pairs
+    (:func:`read_calibration`), or, where it names a printed marker layout, a
+    :class:`~vsl.camera.markers.MarkerCalibrator` that calibrates every image from the markers
+    it shows (:func:`~vsl.camera.markers.read_marker_entry`; a layout file is read from ``folder``)."""
+    from vsl.camera.calibrators import FixedCalibrator
+    from vsl.camera.markers import MarkerCalibrator, read_marker_entry
+
+    if not (isinstance(d, dict) and "markers" in d):
+        calibration, lens = read_calibration(d, source)
+        return FixedCalibrator(calibration), lens
+    layout, intrinsics, workspace = read_marker_entry(d, source, folder)
+    lens = None
+    intr = d.get("intrinsics")
+    if intrinsics is not None and isinstance(intr, dict) and "distortion" in intr:
+        lens = lens_from_intrinsics(intrinsics, intr["distortion"], f"{source}.intrinsics.distortion")
+    return MarkerCalibrator(layout, intrinsics, workspace), lens
+
+
 def folder_lens(folder: str | os.PathLike) -> Lens | None:
     """The lens a demonstration folder's ``demo.json`` gives, None if it gives none (or if
     ``folder`` holds no demonstration, as a folder of what was learned)."""
@@ -238,7 +259,7 @@ def folder_lens(folder: str | os.PathLike) -> Lens | None:
     except (ValueError, UnicodeDecodeError, RecursionError):
         raise DemonstrationError(f"{manifest}: not valid JSON") from None
     calibration = data.get("calibration") if isinstance(data, dict) else None
-    return read_calibration(calibration, f"{manifest}: calibration")[1]
+    return read_calibration_entry(calibration, f"{manifest}: calibration", folder)[1]
 
 
 def read_world(folder: str | os.PathLike, rgb_path: str | os.PathLike,

@@ -33,7 +33,7 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     check.output_file(args.json, "--json")
     model = build_model(_learned(args.demo))
     rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
-    texts = pddl_for_image(model, rgb, depth)
+    texts = pddl_for_image(model, rgb, depth, name=args.world.name)
     domain_path, problem_path = texts.write(args.out)
     seen = texts.perceived
     graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))

@@ -18,6 +18,13 @@ Layout::
                      "pre_depth": "op01_pre_depth.png", "post_depth": "op01_post_depth.png"}, ...],
      "source": {...}}
 
+Instead of clicked ``image_points`` and ``table_points``, ``calibration`` may name the layout
+of a printed marker sheet, ``{"markers": "markers.json", "intrinsics": {...}}`` (a file in the
+folder, as ``vsl markers`` writes it, or its contents inline; :mod:`vsl.camera.markers`):
+every image is then calibrated from the markers it shows, and the table frame is the
+sheet's. ``demo.calibration`` is then the first image's calibration, and
+:meth:`Demonstration.calibration_of` gives each image's.
+
 Images are RGB PNGs; depth (optional) is a 16-bit PNG in millimetres, 0 = unknown.
 Table points are metres on the table plane. ``intrinsics``, depth and ``source`` are
 optional, so a folder of photographs from a real camera with hand-clicked point pairs
@@ -41,11 +48,14 @@ from pathlib import Path
 
 import numpy as np
 
+from typing import Any, Callable
+
 from vsl.camera.calibration import Calibration
+from vsl.camera.markers import MarkerCalibrator
 from vsl.errors import CalibrationError, DemonstrationError
 from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
                     write_png)
-from vsl.camera.lens import Lens, read_calibration
+from vsl.camera.lens import Lens, read_calibration_entry
 from vsl.records import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
@@ -98,14 +108,24 @@ class Operation:
 
 @dataclass(frozen=True)
 class Demonstration:
-    calibration: Calibration
+    calibration: Calibration  # of its first image (of every image, without a calibrator)
     operations: tuple[Operation, ...]
     source: dict = field(default_factory=dict)
     root: Path | None = None
     lens: Lens | None = None  # the lens its images were undistorted for (as read, they are undistorted)
+    calibrator: Callable[[Any], Calibration] | None = None  # each image's calibration, where each has its own
 
     def __len__(self) -> int:
         return len(self.operations)
+
+    def calibration_of(self, snapshot: Snapshot | StoredSnapshot) -> Calibration:
+        """The calibration of one of its images: from the markers it shows, with a marker layout."""
+        return self.calibration if self.calibrator is None else self.calibrator(snapshot)
+
+    @property
+    def markers(self):
+        """The printed marker layout every image is calibrated from, or None."""
+        return self.calibrator.layout if isinstance(self.calibrator, MarkerCalibrator) else None
 
 
 def _op_names(i: int) -> dict[str, str]:
@@ -128,7 +148,9 @@ def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
                 entry[key] = names[key]
         ops.append(entry)
         names_written.update(v for k, v in entry.items())
-    manifest = {"format": FORMAT, "calibration": demo.calibration.to_dict(), "depth_unit": "mm",
+    calibration = demo.calibrator.to_dict() if isinstance(demo.calibrator, MarkerCalibrator) \
+        else demo.calibration.to_dict()
+    manifest = {"format": FORMAT, "calibration": calibration, "depth_unit": "mm",
                 "operations": ops, "source": demo.source}
     atomic_write_json(tmp / MANIFEST, manifest)
     return names_written
@@ -207,9 +229,11 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     if "calibration" not in data:
         raise DemonstrationError(f"{manifest}: missing 'calibration'")
     try:
-        calibration, lens = read_calibration(data["calibration"], f"{manifest}: calibration")
+        calibrator, lens = read_calibration_entry(data["calibration"], f"{manifest}: calibration", folder)
     except CalibrationError as e:
         raise DemonstrationError(str(e)) from None
+    calibration = getattr(calibrator, "calibration", None)  # clicked points: one for all images
+    intrinsics = calibration.intrinsics if calibration is not None else calibrator.intrinsics
     unit = data.get("depth_unit", "mm")
     if unit != "mm":
         raise DemonstrationError(f"{manifest}: depth_unit: only 'mm' is supported, got {unit!r}")
@@ -227,24 +251,28 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
             depth_path = _image_name(entry, f"{key}_depth", where, folder, False)
             size = image_size(rgb_path)
             if depth_path is not None:
-                if calibration.intrinsics is None:
+                if intrinsics is None:
                     raise DemonstrationError(f"{manifest}: {where}.{key}_depth: depth needs the camera's intrinsics "
                                              "(calibration.intrinsics) to become heights; give them or leave depth out")
                 depth_size = image_size(depth_path, "depth")
                 if depth_size != size:
                     raise DemonstrationError(f"{depth_path}: depth is {depth_size[0]}x{depth_size[1]}, "
                                              f"image is {size[0]}x{size[1]}")
-            snaps.append(StoredSnapshot(rgb_path, depth_path, calibration.intrinsics, size, lens))
+            snaps.append(StoredSnapshot(rgb_path, depth_path, intrinsics, size, lens))
         if snaps[0].size != snaps[1].size:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
         size = snaps[0].size
         if ops and size != ops[0].pre.size:
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the first operation's images "
                                      f"are {ops[0].pre.size[0]}x{ops[0].pre.size[1]}; one camera takes them all")
-        k = calibration.intrinsics
+        k = intrinsics
         if k is not None and size != (k.width, k.height):
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the calibration's camera "
                                      f"takes {k.width}x{k.height} images")
         ops.append(Operation(snaps[0], snaps[1], entry["pre"], entry["post"]))
     source = data.get("source", {})
+    if calibration is None:  # a marker layout: every image calibrated from its markers, the first one now
+        calibration = calibrator(ops[0].pre)
+        return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder, lens,
+                             calibrator)
     return Demonstration(calibration, tuple(ops), source if isinstance(source, dict) else {}, folder, lens)

@@ -27,6 +27,7 @@ class LandmarkParams:
     min_height: float = 0.002  # anything this high above the table is not bare table (m)
     min_area: float = 6e-4  # m^2
     fiducial_clearance: float = 0.045  # regions this close to a calibration point are the fiducials (m)
+    sheet_margin: float = 0.005  # a printed marker sheet, and this much around it, holds no landmark (m)
     min_solidity: float = 0.35  # an outline filling less of its hull than this (an L, a ring) is kept as it is
     raised: float = 0.006  # a landmark's part this much above what surrounds it is its top (m)
     frame_margin: float = 1.05  # a landmark's observation frame is its length times this
@@ -93,6 +94,7 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (9, 9))
     touched = cv2.dilate(touched.astype(np.uint8), k) > 0
     static &= ~touched
+    static &= ~_sheet_mask(learned, params)
     static = cv2.morphologyEx(static.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(static, connectivity=8)
     res = first.canvas.resolution
@@ -144,6 +146,19 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
     found.sort(key=lambda lm: -lm.area)
     return [Landmark(k + 1, lm.polygon, lm.centre, lm.yaw, lm.size, lm.top, lm.observation)
             for k, lm in enumerate(found)]
+
+
+def _sheet_mask(learned: LearnedTask, params: LandmarkParams) -> np.ndarray:
+    """The canvas pixels of the printed marker sheet the calibration came from (and a margin):
+    it is the robot's, not the task's."""
+    canvas = learned.canvas
+    mask = np.zeros((canvas.height, canvas.width), np.uint8)
+    sheet = learned.fiducials.sheet if learned.fiducials is not None else None
+    if sheet is not None:
+        cv2.fillPoly(mask, [np.round(canvas.table_to_canvas(sheet.polygon())).astype(np.int32)], 1)
+        r = max(1, round(params.sheet_margin / canvas.resolution))
+        mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
+    return mask.astype(bool)
 
 
 def _ring(mask: np.ndarray) -> bool:

@@ -129,15 +129,12 @@ class LearnedTask:
         return self.views[0].canvas
 
     def calibrator(self):
-        """How to calibrate a new image: from the fiducials it shows (the camera may have moved),
-        or, without a known layout, with the demonstration's calibration."""
-        from vsl.camera.calibrators import FiducialCalibrator, FixedCalibrator
+        """How to calibrate a new image: from the markers or fiducials it shows (the camera may
+        have moved), or, without a known layout, with the demonstration's calibration
+        (:func:`vsl.camera.calibrators.calibrator_for`)."""
+        from vsl.camera.calibrators import calibrator_for
 
-        if self.fiducials is not None:
-            return FiducialCalibrator(self.fiducials)
-        if self.calibration is None:
-            raise VslError("the learned task holds no calibration to reproduce with")
-        return FixedCalibrator(self.calibration)
+        return calibrator_for(self.fiducials, self.calibration)
 
     @property
     def fiducial_points(self) -> np.ndarray | None:
@@ -330,12 +327,12 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         if last is not None and _same_frame(op.pre, last[0]):
             pre = last[1]
         else:
-            pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
+            pre = TopView.from_snapshot(op.pre, demo.calibration_of(op.pre), canvas)
             views.append(pre)
             if last is not None and detect_changes(last[1], pre, params.change).regions:
                 warnings.append(f"operation {k + 1}'s pre-action image differs from operation {k}'s post-action "
                                 "image: something moved between the two operations, or pre and post are swapped")
-        post = TopView.from_snapshot(op.post, demo.calibration, canvas)
+        post = TopView.from_snapshot(op.post, demo.calibration_of(op.post), canvas)
         views.append(post)
         pairs.append((pre, post))
         last = (op.post, post)
@@ -369,7 +366,10 @@ def _same_frame(a, b) -> bool:
 
 
 def _layout(demo: Demonstration) -> FiducialLayout | None:
-    """The fiducial layout a demonstration names in its source, if any."""
+    """The marker layout its images were calibrated from, or the fiducial layout a
+    demonstration names in its source, if any."""
+    if demo.markers is not None:
+        return demo.markers
     data = demo.source.get("fiducials") if isinstance(demo.source, dict) else None
     if data is None:
         return None

@@ -69,7 +69,7 @@ class WindowMap:
 
 def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0,
                  max_height: float = 0.0) -> Canvas:
-    """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``.
+    """The canvas spanning the calibration's area (the area the robot knows), plus ``margin``.
 
     A surface at height ``h`` is seen where its ray meets the table, farther from the nadir
     by ``H / (H - h)`` (``H`` the camera's height). With ``max_height`` and the camera's
@@ -77,8 +77,8 @@ def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTIO
     seen, as far as the camera image reaches, so that the top of a tall tower near the edge
     is not cut off.
     """
-    lo = calibration.table_points.min(0) - margin
-    hi = calibration.table_points.max(0) + margin
+    lo, hi = calibration.area()
+    lo, hi = lo - margin, hi + margin
     if max_height > 0 and calibration.intrinsics is not None:
         pose = calibration.camera_pose()
         k = pose.height / (pose.height - min(max_height, 0.5 * pose.height))

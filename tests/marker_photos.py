@@ -1,0 +1,363 @@
+"""Photo-like frames of a printed marker sheet and of a ChArUco board, through a known lens.
+
+:func:`sheet_card_demonstration` writes a ``vsl-demonstration/1`` folder like
+:func:`photos.card_demonstration` (distinct cards laid one an operation into slots along a dark
+baseline, a tilted pinhole camera, changing light, blur, noise, optionally a lens with OpenCV's
+``k1, k2, p1, p2``), but with no clicked points: a marker sheet that ``vsl markers`` drew lies
+taped down beside the cards at a random place and turn, and ``demo.json`` names its
+``markers.json``. The table frame vsl learns in is the sheet's; the truth comes back in it.
+A cup may stand on one of the sheet's markers throughout, a hand may cover some in one frame,
+and the camera may be held in a hand (moved a little before every shot).
+
+:func:`board_photos` photographs the ChArUco board that ``vsl markers --board charuco`` draws,
+at many poses, through a known lens, for ``vsl calibrate``.
+
+The camera is :class:`photos.Camera`: a pinhole ``K [R | -R C]`` whose raw image is distorted
+by the lens. A raw pixel shows what the pinhole image shows at its undistorted position,
+found by iterating OpenCV's model to 1e-12.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from photos import CARD, CARD_PX_PER_M, Camera, CardPose, card_face, random_camera, random_shot
+from vsl.camera.board import CharucoSpec, draw_board
+from vsl.camera.sheet import SheetDesign, draw_sheet, sheet_json
+
+WORLD = (-0.7, -0.55, 0.7, 0.55)  # the drawn table, beyond every view (m)
+TEXTURE_PX_PER_M = 1000.0
+SHEET_DPI = 50.8  # the sheet is drawn at 2 px per mm, about what the camera resolves
+PAPER = np.array([246.0, 246.0, 240.0])
+INK = np.array([28.0, 28.0, 30.0])
+SKIN = (196, 150, 120)
+SLOT_PITCH = 0.085
+
+
+def slot(k: int) -> CardPose:
+    return CardPose(-0.30 + k * SLOT_PITCH, -0.17, 0.0)
+
+
+def scattered(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> list[CardPose]:
+    """``n`` card poses at random left of the sheet, apart from each other and from ``avoid``."""
+    poses: list[CardPose] = []
+    for _ in range(20000):
+        if len(poses) == n:
+            return poses
+        p = CardPose(rng.uniform(-0.30, 0.04), rng.uniform(0.0, 0.22), rng.uniform(-math.pi, math.pi))
+        if all(math.hypot(p.x - q.x, p.y - q.y) > 0.1 for q in [*poses, *avoid]):
+            poses.append(p)
+    raise RuntimeError("no room for the cards")
+
+
+@dataclass(frozen=True)
+class SheetPose:
+    """Where the sheet is taped down: its centre in the world (m) and its turn (radians)."""
+
+    x: float
+    y: float
+    yaw: float
+
+    def to_world(self) -> np.ndarray:
+        """3x3: sheet (table frame of vsl) metres -> world metres."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, self.x], [s, c, self.y], [0, 0, 1.0]])
+
+    def pose_in_sheet(self, p: CardPose) -> CardPose:
+        x, y, _ = np.linalg.inv(self.to_world()) @ [p.x, p.y, 1.0]
+        return CardPose(float(x), float(y), p.yaw - self.yaw)
+
+
+def random_sheet_pose(rng: np.random.Generator) -> SheetPose:
+    """Right of the cards, its long side across the table, turned by up to 20 degrees either way
+    (and either end up)."""
+    turn = math.radians(rng.uniform(-20, 20)) + (math.pi / 2 if rng.random() < 0.5 else -math.pi / 2)
+    return SheetPose(rng.uniform(0.26, 0.29), rng.uniform(-0.06, 0.06), turn)
+
+
+# ============================================================================ drawing
+
+def _table_texture(rng: np.random.Generator) -> np.ndarray:
+    """A wooden-looking table with a dark L-shaped baseline below the slots."""
+    x0, y0, x1, y1 = WORLD
+    w, h = int((x1 - x0) * TEXTURE_PX_PER_M), int((y1 - y0) * TEXTURE_PX_PER_M)
+    base = np.array([205, 186, 160], np.float32) + rng.uniform(-10, 10, 3)
+    grain = cv2.resize(rng.normal(0, 1, (h // 40, w // 8)).astype(np.float32), (w, h), interpolation=cv2.INTER_CUBIC)
+    fine = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2)
+    img = np.clip(base[None, None, :] + (5.0 * grain + 2.5 * fine)[:, :, None], 0, 255).astype(np.uint8)
+
+    def px(x, y):
+        return int(round((x - x0) * TEXTURE_PX_PER_M)), int(round((y1 - y) * TEXTURE_PX_PER_M))
+
+    cv2.rectangle(img, px(-0.362, -0.22), px(0.05, -0.232), (38, 38, 42), -1)
+    cv2.rectangle(img, px(-0.362, -0.10), px(-0.35, -0.232), (38, 38, 42), -1)
+    return img
+
+
+@lru_cache(maxsize=2)
+def sheet_picture(design: SheetDesign) -> np.ndarray:
+    """The printed sheet, RGB: what ``vsl markers`` draws, in ink on slightly warm paper."""
+    grey = draw_sheet(design, SHEET_DPI).astype(np.float32)[:, :, None] / 255.0
+    return (PAPER * grey + INK * (1 - grey)).astype(np.uint8)
+
+
+def _picture_to_plane(width_m: float, height_m: float, shape: tuple[int, int]) -> np.ndarray:
+    """3x3: pixels of a centred picture of ``shape`` (rows, cols), +y up, to its plane's metres.
+    Pixel centres are at integers, so the picture's edges are at -0.5 and n - 0.5."""
+    rows, cols = shape
+    sx, sy = width_m / cols, height_m / rows
+    return np.array([[sx, 0, sx * 0.5 - width_m / 2], [0, -sy, height_m / 2 - sy * 0.5], [0, 0, 1.0]])
+
+
+def _card_to_world(pose: CardPose) -> np.ndarray:
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    rows, cols = int(CARD[1] * CARD_PX_PER_M), int(CARD[0] * CARD_PX_PER_M)
+    return np.array([[c, -s, pose.x], [s, c, pose.y], [0, 0, 1.0]]) @ _picture_to_plane(CARD[0], CARD[1], (rows, cols))
+
+
+@lru_cache(maxsize=4)
+def _raw_to_pinhole(key: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """For each raw pixel of a lens, where the pinhole image shows it (iterated to 1e-12)."""
+    fx, fy, cx, cy, w, h, dist = key
+    k = np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    pts = np.column_stack([xx.ravel(), yy.ravel()]).reshape(-1, 1, 2)
+    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+    und = cv2.undistortPoints(pts, k, np.array(dist), R=None, P=k, criteria=criteria).reshape(h, w, 2).astype(np.float32)
+    return np.ascontiguousarray(und[:, :, 0]), np.ascontiguousarray(und[:, :, 1])
+
+
+def through_lens(img: np.ndarray, camera: Camera, border=(120, 110, 100)) -> np.ndarray:
+    """The raw image the lens gives of the pinhole image ``img``."""
+    if camera.distortion is None:
+        return img
+    K = camera.K
+    key = (K[0, 0], K[1, 1], K[0, 2], K[1, 2], camera.size[0], camera.size[1], tuple(map(float, camera.distortion)))
+    mx, my = _raw_to_pinhole(key)
+    return cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=border)
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A flat picture lying on the table at ``height``: its pixels to world metres."""
+
+    picture: np.ndarray
+    to_world: np.ndarray
+    height: float = 0.0
+    shadow: bool = False
+
+
+def photograph(camera: Camera, table: np.ndarray, layers: list[Layer], rng: np.random.Generator) -> np.ndarray:
+    """What the camera sees: the table, then each layer, then light, blur, noise, the lens."""
+    w, h = camera.size
+    x0, _, _, y1 = WORLD
+    tex_to_world = np.array([[1 / TEXTURE_PX_PER_M, 0, x0], [0, -1 / TEXTURE_PX_PER_M, y1], [0, 0, 1.0]])
+    img = cv2.warpPerspective(table, camera.plane_homography(0.0) @ tex_to_world, (w, h), flags=cv2.INTER_LINEAR,
+                              borderValue=(120, 110, 100))
+    for layer in layers:
+        H = camera.plane_homography(layer.height) @ layer.to_world
+        warped = cv2.warpPerspective(layer.picture, H, (w, h), flags=cv2.INTER_LINEAR)
+        mask = cv2.warpPerspective(np.full(layer.picture.shape[:2], 255, np.uint8), H, (w, h), flags=cv2.INTER_LINEAR)
+        if layer.shadow:
+            shadow = cv2.GaussianBlur(cv2.warpAffine(mask, np.float32([[1, 0, 3], [0, 1, 4]]), (w, h)), (0, 0), 3)
+            img = (img * (1 - 0.25 * shadow[:, :, None] / 255.0)).astype(np.uint8)
+        a = mask[:, :, None].astype(np.float32) / 255.0
+        img = (img * (1 - a) + warped * a).astype(np.uint8)
+    shot = random_shot(rng)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    light = shot.gain * (1 + shot.gradient[0] * (xx / w - 0.5) + shot.gradient[1] * (yy / h - 0.5))
+    out = cv2.GaussianBlur(img.astype(np.float32) * light[:, :, None], (0, 0), shot.blur)
+    out = np.clip(out + rng.normal(0, shot.noise, out.shape), 0, 255).astype(np.uint8)
+    return through_lens(out, camera)
+
+
+def moved(camera: Camera, rng: np.random.Generator, shift: float = 0.015, turn_deg: float = 0.8) -> Camera:
+    """The camera held in a hand: moved by about ``shift`` and turned by about ``turn_deg``."""
+    axis = rng.normal(0, 1, 3)
+    rot, _ = cv2.Rodrigues(axis / np.linalg.norm(axis) * math.radians(rng.normal(0, turn_deg)))
+    return Camera(camera.K, rot @ camera.R, camera.C + rng.normal(0, shift, 3), camera.size, camera.distortion)
+
+
+# ============================================================================ the demonstration
+
+def _hand(design: SheetDesign, sheet: SheetPose, ids: list[int]) -> list[Layer]:
+    """Skin-coloured patches over the sheet's markers ``ids`` (and their white margin)."""
+    out = []
+    for m in design.layout().markers:
+        if m.id in ids:
+            side = 1.5 * m.size
+            to_world = sheet.to_world() @ np.array([[1, 0, m.x], [0, 1, m.y], [0, 0, 1.0]]) @ \
+                _picture_to_plane(side, side, (20, 20))
+            out.append(Layer(np.full((20, 20, 3), SKIN, np.uint8), to_world, 0.03))
+    return out
+
+
+def _cup(design: SheetDesign, sheet: SheetPose, marker_id: int) -> Layer:
+    """A round brown coaster on one of the sheet's markers, there in every frame."""
+    picture = np.zeros((60, 60, 3), np.uint8)
+    cv2.circle(picture, (30, 30), 29, (120, 70, 40), -1, cv2.LINE_AA)
+    m = design.layout().marker(marker_id)
+    to_world = sheet.to_world() @ np.array([[1, 0, m.x + 0.01], [0, 1, m.y - 0.005], [0, 0, 1.0]]) @ \
+        _picture_to_plane(0.06, 0.06, (60, 60))
+    return Layer(picture, to_world, 0.0)
+
+
+@dataclass
+class SheetCardSet:
+    """A generated demonstration, the truth in the sheet's frame, and how to photograph more."""
+
+    folder: Path
+    camera: Camera
+    sheet: SheetPose
+    design: SheetDesign
+    letters: list[str]
+    truth: list[dict]  # per operation: card index, its pose before and after (sheet frame)
+    faces: list[np.ndarray]
+    table: np.ndarray
+    statics: list[Layer] = field(default_factory=list)
+
+    def layers(self, poses: list[CardPose]) -> list[Layer]:
+        sheet = Layer(sheet_picture(self.design), self.sheet.to_world() @ _picture_to_plane(
+            *(v / 1000 for v in self.design.size_mm), draw_sheet_shape(self.design)))
+        cards = [Layer(f, _card_to_world(p), 0.0015, True) for f, p in zip(self.faces, poses)]
+        return [sheet, *self.statics, *cards]
+
+    def world_photo(self, placed: int, rng: np.random.Generator, camera: Camera | None = None
+                    ) -> tuple[np.ndarray, list[CardPose]]:
+        """A new photograph (by ``camera``, else the demonstration's): the first ``placed`` cards
+        in their slots, the others about the table; the poses in the sheet's frame."""
+        done = [slot(k) for k in range(placed)]
+        poses = done + scattered(rng, len(self.letters) - placed, done)
+        image = photograph(camera or self.camera, self.table, self.layers(poses), rng)
+        return image, [self.sheet.pose_in_sheet(p) for p in poses]
+
+    def homography(self, camera: Camera | None = None) -> np.ndarray:
+        """The true table (sheet frame, m) -> undistorted image homography of ``camera``."""
+        return (camera or self.camera).plane_homography(0.0) @ self.sheet.to_world()
+
+
+@lru_cache(maxsize=2)
+def draw_sheet_shape(design: SheetDesign) -> tuple[int, int]:
+    return draw_sheet(design, SHEET_DPI).shape[:2]
+
+
+def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[int, int] = (1280, 960),
+                             distortion: np.ndarray | None = None, handheld: bool = False, cup: bool = True,
+                             hand: dict[str, int] | None = None, intrinsics: bool | None = None,
+                             design: SheetDesign = SheetDesign()) -> SheetCardSet:
+    """Write a demonstration folder; see the module docstring. ``hand`` maps a frame ("op02_post")
+    to how many of the sheet's markers a hand covers in it; ``intrinsics`` (default: with a lens)
+    puts the camera's intrinsics (and the lens's distortion) in ``demo.json``."""
+    rng = np.random.default_rng([seed, 78])
+    camera = random_camera(rng, size, distortion)
+    sheet = random_sheet_pose(rng)
+    letters = list(rng.choice(list("ABCDEFGHJKLMNPRSTUVWXYZ"), n_cards, replace=False))
+    faces = [card_face(letter, rng) for letter in letters]
+    ids = [m.id for m in design.layout().markers]
+    statics = [_cup(design, sheet, int(rng.choice(ids)))] if cup else []
+    card_set = SheetCardSet(Path(folder), camera, sheet, design, letters, [], faces, _table_texture(rng), statics)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    poses = scattered(rng, n_cards)
+    ops = []
+    for k in range(n_cards):
+        pre = list(poses)
+        poses[k] = slot(k)
+        for name, state in ((f"op{k + 1:02d}_pre", pre), (f"op{k + 1:02d}_post", poses)):
+            layers = card_set.layers(state)
+            if hand and name in hand:
+                layers += _hand(design, sheet, list(rng.choice(ids, hand[name], replace=False)))
+            shot_camera = moved(camera, rng) if handheld else camera
+            image = photograph(shot_camera, card_set.table, layers, rng)
+            cv2.imwrite(str(folder / f"{name}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        ops.append({"pre": f"op{k + 1:02d}_pre.png", "post": f"op{k + 1:02d}_post.png"})
+        card_set.truth.append({"card": k, "pre": sheet.pose_in_sheet(pre[k]), "post": sheet.pose_in_sheet(poses[k])})
+    (folder / "markers.json").write_text(json.dumps(sheet_json(design, SHEET_DPI), indent=1))
+    calibration: dict = {"markers": "markers.json"}
+    if intrinsics if intrinsics is not None else distortion is not None:
+        K = camera.K
+        calibration["intrinsics"] = {"fx": K[0, 0], "fy": K[1, 1], "cx": K[0, 2], "cy": K[1, 2], "width": size[0],
+                                     "height": size[1]}
+        if distortion is not None:
+            calibration["intrinsics"]["distortion"] = [float(d) for d in distortion]
+    manifest = {"format": "vsl-demonstration/1", "calibration": calibration, "operations": ops,
+                "source": {"generator": "tests/marker_photos.py", "seed": seed, "cards": letters}}
+    (folder / "demo.json").write_text(json.dumps(manifest, indent=1))
+    return card_set
+
+
+# ============================================================================ a ChArUco board
+
+@dataclass(frozen=True)
+class BoardPhotos:
+    paths: list[Path]
+    K: np.ndarray
+    distortion: np.ndarray
+    size: tuple[int, int]
+
+
+def _board_pose(rng: np.random.Generator, k: int, n: int, size: tuple[int, int], K: np.ndarray,
+                page_m: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """A pose of the page (its centre's camera position t, rotation R): 0.45-0.7 m away, tilted
+    20-45 degrees a different way each time, its centre spread over the image."""
+    w, h = size
+    angle = 2 * math.pi * k / n + rng.uniform(-0.3, 0.3)
+    reach = 0.15 + 0.2 * (k % 3) / 2
+    u, v = w / 2 + reach * w * math.cos(angle), h / 2 + reach * h * math.sin(angle)
+    z = rng.uniform(0.45, 0.7)
+    t = z * np.linalg.solve(K, [u, v, 1.0])
+    tilt = math.radians(rng.uniform(20, 45))
+    axis = np.array([math.cos(angle + math.pi / 2), math.sin(angle + math.pi / 2), 0.0])
+    tilt_r, _ = cv2.Rodrigues(axis * tilt)
+    spin, _ = cv2.Rodrigues(np.array([0, 0, rng.uniform(-0.5, 0.5)]))
+    return t, tilt_r @ spin
+
+
+def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (1280, 960),
+                 distortion: np.ndarray = np.array([-0.22, 0.07, 0.001, -0.001]),
+                 spec: CharucoSpec = CharucoSpec(), dpi: float = 127.0) -> BoardPhotos:
+    """``n`` photographs of the page ``vsl markers --board charuco`` draws for ``spec``, through a
+    camera of known intrinsics and ``distortion``, written as ``board01.png``...; supersampled
+    twice in each direction, then light, blur and noise."""
+    rng = np.random.default_rng([seed, 79])
+    w, h = size
+    f = rng.uniform(0.95, 1.15) * w
+    K = np.array([[f, 0, w / 2 - 0.5 + rng.uniform(-12, 12)], [0, f * rng.uniform(0.995, 1.005),
+                                                               h / 2 - 0.5 + rng.uniform(-12, 12)], [0, 0, 1.0]])
+    page = draw_board(spec, "a4", dpi)
+    page_m = (page.shape[1] * 0.0254 / dpi, page.shape[0] * 0.0254 / dpi)
+    # each raw pixel of the twice-finer grid, undistorted to its normalised ray (x, y, 1)
+    yy, xx = np.mgrid[0:2 * h, 0:2 * w].astype(np.float64)
+    pts = np.column_stack([(xx.ravel() + 0.5) / 2 - 0.5, (yy.ravel() + 0.5) / 2 - 0.5]).reshape(-1, 1, 2)
+    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+    rays = cv2.undistortPoints(pts, K, distortion, criteria=criteria).reshape(-1, 2)
+    rays = np.column_stack([rays, np.ones(len(rays))])
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    # page pixels (col, row; centres at integers) -> page plane metres, centred, x right, y down
+    s = 0.0254 / dpi
+    to_plane = np.array([[s, 0, s * 0.5 - page_m[0] / 2], [0, s, s * 0.5 - page_m[1] / 2], [0, 0, 1.0]])
+    for k in range(n):
+        t, R = _board_pose(rng, k, n, size, K, page_m)
+        plane_to_ray = np.column_stack([R[:, 0], R[:, 1], t])  # (X, Y, 1) on the page -> ray
+        ray_to_page = np.linalg.inv(plane_to_ray @ to_plane)
+        q = rays @ ray_to_page.T
+        mx = (q[:, 0] / q[:, 2]).reshape(2 * h, 2 * w).astype(np.float32)
+        my = (q[:, 1] / q[:, 2]).reshape(2 * h, 2 * w).astype(np.float32)
+        seen = cv2.remap(page, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=90)
+        seen = cv2.resize(seen, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
+        seen = seen * rng.uniform(0.75, 1.0) + rng.uniform(0, 20)
+        seen = cv2.GaussianBlur(seen, (0, 0), rng.uniform(0.5, 0.9))
+        seen = np.clip(seen + rng.normal(0, 2.0, seen.shape), 0, 255).astype(np.uint8)
+        path = folder / f"board{k + 1:02d}.png"
+        cv2.imwrite(str(path), seen)
+        paths.append(path)
+    return BoardPhotos(paths, K, np.asarray(distortion, float), size)
