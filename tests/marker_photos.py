@@ -122,16 +122,39 @@ def _card_to_world(pose: CardPose) -> np.ndarray:
     return np.array([[c, -s, pose.x], [s, c, pose.y], [0, 0, 1.0]]) @ _picture_to_plane(CARD[0], CARD[1], (rows, cols))
 
 
+def undistorted_grid(K: np.ndarray, distortion: np.ndarray, width: int, height: int, fine: int = 1,
+                     step: int = 4, pixels: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """For each pixel of a raw image ``fine`` times finer than ``width`` x ``height``, its undistorted
+    position: in pixels of ``K`` (or, ``pixels=False``, normalised). OpenCV's model is iterated to
+    1e-12 on a grid every ``step`` fine pixels, reaching one step past the border, and
+    interpolated between (the map is smooth: a few thousandths of a pixel off)."""
+    W, H = width * fine, height * fine
+    cols, rows = np.arange(-step, W + 2 * step, step), np.arange(-step, H + 2 * step, step)
+    gx, gy = np.meshgrid(cols, rows)
+    raw = np.column_stack([(gx.ravel() + 0.5) / fine - 0.5, (gy.ravel() + 0.5) / fine - 0.5]).reshape(-1, 1, 2)
+    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+    und = cv2.undistortPoints(raw, K, np.asarray(distortion, float), R=None, P=K if pixels else None,
+                              criteria=criteria).reshape(len(rows), len(cols), 2)
+
+    def between(n: int) -> tuple[np.ndarray, np.ndarray]:  # each fine pixel's node below it and how far on
+        at = np.arange(n) / step + 1.0
+        below = np.floor(at).astype(int)
+        return below, (at - below)
+
+    jx, tx = between(W)
+    jy, ty = between(H)
+    out = []
+    for k in range(2):  # bilinear, separably, in float64 (cv2.remap rounds its positions to 1/32 of a node)
+        along = und[:, jx, k] * (1 - tx) + und[:, jx + 1, k] * tx
+        out.append((along[jy] * (1 - ty)[:, None] + along[jy + 1] * ty[:, None]).astype(np.float32))
+    return out[0], out[1]
+
+
 @lru_cache(maxsize=4)
 def _raw_to_pinhole(key: tuple) -> tuple[np.ndarray, np.ndarray]:
-    """For each raw pixel of a lens, where the pinhole image shows it (iterated to 1e-12)."""
+    """For each raw pixel of a lens, where the pinhole image shows it."""
     fx, fy, cx, cy, w, h, dist = key
-    k = np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
-    pts = np.column_stack([xx.ravel(), yy.ravel()]).reshape(-1, 1, 2)
-    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
-    und = cv2.undistortPoints(pts, k, np.array(dist), R=None, P=k, criteria=criteria).reshape(h, w, 2).astype(np.float32)
-    return np.ascontiguousarray(und[:, :, 0]), np.ascontiguousarray(und[:, :, 1])
+    return undistorted_grid(np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]]), np.array(dist), w, h)
 
 
 def through_lens(img: np.ndarray, camera: Camera, border=(120, 110, 100)) -> np.ndarray:
@@ -334,11 +357,7 @@ def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (
     page = draw_board(spec, "a4", dpi)
     page_m = (page.shape[1] * 0.0254 / dpi, page.shape[0] * 0.0254 / dpi)
     # each raw pixel of the twice-finer grid, undistorted to its normalised ray (x, y, 1)
-    yy, xx = np.mgrid[0:2 * h, 0:2 * w].astype(np.float64)
-    pts = np.column_stack([(xx.ravel() + 0.5) / 2 - 0.5, (yy.ravel() + 0.5) / 2 - 0.5]).reshape(-1, 1, 2)
-    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-12)
-    rays = cv2.undistortPoints(pts, K, distortion, criteria=criteria).reshape(-1, 2)
-    rays = np.column_stack([rays, np.ones(len(rays))])
+    rx, ry = undistorted_grid(K, distortion, w, h, fine=2, pixels=False)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -348,10 +367,9 @@ def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (
     for k in range(n):
         t, R = _board_pose(rng, k, n, size, K, page_m)
         plane_to_ray = np.column_stack([R[:, 0], R[:, 1], t])  # (X, Y, 1) on the page -> ray
-        ray_to_page = np.linalg.inv(plane_to_ray @ to_plane)
-        q = rays @ ray_to_page.T
-        mx = (q[:, 0] / q[:, 2]).reshape(2 * h, 2 * w).astype(np.float32)
-        my = (q[:, 1] / q[:, 2]).reshape(2 * h, 2 * w).astype(np.float32)
+        m = np.linalg.inv(plane_to_ray @ to_plane).astype(np.float32)
+        q = [m[i, 0] * rx + m[i, 1] * ry + m[i, 2] for i in range(3)]
+        mx, my = q[0] / q[2], q[1] / q[2]
         seen = cv2.remap(page, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=90)
         seen = cv2.resize(seen, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
         seen = seen * rng.uniform(0.75, 1.0) + rng.uniform(0, 20)
@@ -361,3 +379,70 @@ def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (
         cv2.imwrite(str(path), seen)
         paths.append(path)
     return BoardPhotos(paths, K, np.asarray(distortion, float), size)
+
+
+# ============================================================================ scoring
+
+def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.ndarray | None = None,
+                    handheld: bool = False, planner: str = "fast-downward") -> dict:
+    """Generate one set, learn it, and plan from a new photograph (taken from elsewhere, as a
+    camera held in a hand would) with some cards already in place; as :func:`photos.score_set`."""
+    import vsl
+    from photos import pose_errors
+    from symbolic.api import pddl_for_image
+    from symbolic.learn import build_model
+    from symbolic.planning import plan
+    from vsl.camera.lens import read_world
+
+    card_set = sheet_card_demonstration(folder, seed, n_cards, distortion=distortion, handheld=handheld)
+    learned = vsl.learn_folder(folder)
+    mm, deg = pose_errors(card_set, learned)
+    model = build_model(learned)
+    objects = [i for i in model.instances if i.kind == "object"]
+    rng = np.random.default_rng([seed, 98])
+    placed = int(rng.integers(0, n_cards))
+    photo, _ = card_set.world_photo(placed, rng, moved(card_set.camera, rng, 0.04, 2.0))
+    cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
+    rgb, _ = read_world(folder, Path(folder) / "world.png")  # as vsl pddl DEMO --world world.png does
+    texts = pddl_for_image(model, rgb, name="world.png")
+    texts.write(Path(folder) / "pddl")
+    result = plan((Path(folder) / "pddl" / "domain.pddl", Path(folder) / "pddl" / "problem.pddl"), planner, 60.0)
+    return {"seed": seed, "cards": n_cards, "lens": distortion is not None, "worst_mm": mm, "worst_deg": deg,
+            "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
+            "types": len({i.type for i in objects}), "objects": len(objects), "placed": placed,
+            "plan": result.length, "solved": result.status.name, "remaining": n_cards - placed}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python tests/marker_photos.py [--sets N] [--out DIR]``: N sets calibrated from the marker
+    sheet alone (every other one through a barrel lens, every third held in a hand): the worst
+    learned pose error, the thickness learned, and the plan from a new photograph."""
+    import argparse
+    import tempfile
+
+    from photos import BARREL
+
+    p = argparse.ArgumentParser(description=main.__doc__)
+    p.add_argument("--sets", type=int, default=20)
+    p.add_argument("--cards", type=int, default=4)
+    p.add_argument("--out", type=Path, default=None)
+    args = p.parse_args(argv)
+    out = args.out or Path(tempfile.mkdtemp(prefix="vsl-marker-photos-"))
+    rows = []
+    print("| set | lens | camera | worst mm | worst deg | thickness (mm) | objects | types | in place | plan | moves left |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for seed in range(args.sets):
+        r = score_sheet_set(out / f"set{seed:02d}", seed, args.cards, BARREL if seed % 2 else None,
+                            handheld=seed % 3 == 2)
+        rows.append(r)
+        print(f"| {seed} | {'barrel' if r['lens'] else 'none'} | {'hand' if seed % 3 == 2 else 'fixed'} | "
+              f"{r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {', '.join(map(str, r['thickness_mm']))} | "
+              f"{r['objects']} | {r['types']} | {r['placed']} | {r['plan']} | {r['remaining']} |", flush=True)
+    good = sum(r["worst_mm"] <= 2 and r["worst_deg"] <= 1 and r["types"] == r["objects"] == args.cards
+               and r["plan"] == r["remaining"] for r in rows)
+    print(f"{good} of {len(rows)} sets: poses within 2 mm and 1 deg, every card its own type, the plan the moves left")
+    return 0 if good == len(rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

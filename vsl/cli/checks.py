@@ -58,6 +58,16 @@ VERBS: dict[str, tuple[str, str]] = {
                "episode per task is re-run.", "vsl report study"),
     "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
               "vsl bench arm --trials 50 --json arm.json"),
+    "markers": ("A sheet of ArUco markers along the edges of the paper, as a PNG at the given dpi and a PDF, and "
+                "markers.json beside them: the dictionary, each marker's corners in millimetres and where the "
+                "sheet's frame is. Taped down where the camera sees it, it calibrates every photo of a "
+                "demonstration whose demo.json names it. With --board charuco, a ChArUco board for vsl calibrate.",
+                "vsl markers --out sheet --paper a4 --dpi 300 --marker-mm 40"),
+    "calibrate": ("The camera's intrinsics and its lens's distortion (OpenCV's k1, k2, p1, p2) from photos of a "
+                  "printed ChArUco board, and the RMS reprojection error; refused above 1 px, with too few views, "
+                  "or where the board is not found. Writes the intrinsics block of demo.json's calibration.",
+                  "vsl calibrate board/*.png --board charuco --squares 7x5 --square-mm 30 --marker-mm 22 "
+                  "--out intrinsics.json"),
 }
 
 

@@ -78,6 +78,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         write_png(pictures / f"op{op.index:02d}.png", operation_overlay(op, post_view(learned, op)))
     for warning in learned.warnings:
         print(f"vsl: warning: {args.demo}: {warning}", file=sys.stderr)
+    _print_marker_fits(demo)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
@@ -97,6 +98,26 @@ def cmd_learn(args: argparse.Namespace) -> int:
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
+
+
+def _print_marker_fits(demo) -> None:
+    """What the printed markers in each image gave, for a demonstration calibrated from them."""
+    fits = getattr(demo.calibrator, "fits", None)
+    if not fits:
+        return
+    import numpy as np
+
+    last = {f.name: f for f in fits}  # an image calibrated twice (the first, at loading) counts once
+    used = [len(f.used) for f in last.values()]
+    worst = max(last.values(), key=lambda f: f.residual_mm)
+    res = [f.residual_mm for f in last.values()]
+    print(f"calibrated each of {len(last)} images from the markers it shows: {min(used)}-{max(used)} of "
+          f"{worst.of} markers, worst corner {float(np.median(res)):.2f} mm off the fit (median image), "
+          f"{worst.residual_mm:.2f} mm in {worst.name}")
+    for f in last.values():
+        if f.rejected:
+            print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
+                  f"{', '.join(f'marker {i}' for i in f.rejected)}")
 
 
 def register(sub) -> None:

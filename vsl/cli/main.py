@@ -6,7 +6,7 @@ Output paths are checked before any work starts.
 
 One module per family of verbs, each with ``register(sub)`` (:data:`FAMILIES`): :mod:`vsl.cli.learning`
 (tasks, demo, learn), :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan), :mod:`vsl.cli.study`
-(compare, report) and :mod:`vsl.cli.bench`.
+(compare, report), :mod:`vsl.cli.bench` and :mod:`vsl.cli.camera` (markers, calibrate).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Sequence
 from vsl.cli import checks as check
 from vsl.errors import VslError
 
-FAMILIES = ("learning", "run", "planning", "study", "bench")
+FAMILIES = ("learning", "run", "planning", "study", "bench", "camera")
 
 
 def build_parser() -> check.Parser:
