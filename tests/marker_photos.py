@@ -6,7 +6,7 @@ baseline, a tilted pinhole camera, changing light, blur, noise, optionally a len
 ``k1, k2, p1, p2``), but with no clicked points: a marker sheet that ``vsl markers`` drew lies
 taped down beside the cards at a random place and turn, and ``demo.json`` names its
 ``markers.json``. The table frame vsl learns in is the sheet's; the truth comes back in it.
-A cup may stand on one of the sheet's markers throughout, a hand may cover some in one frame,
+A coaster may lie on one of the sheet's markers throughout, a hand may cover some in one frame,
 and the camera may be held in a hand (moved a little before every shot).
 
 :func:`board_photos` photographs the ChArUco board that ``vsl markers --board charuco`` draws,
@@ -42,7 +42,7 @@ SLOT_PITCH = 0.085
 
 
 def slot(k: int) -> CardPose:
-    return CardPose(-0.30 + k * SLOT_PITCH, -0.17, 0.0)
+    return CardPose(-0.27 + k * SLOT_PITCH, -0.13, 0.0)
 
 
 def scattered(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> list[CardPose]:
@@ -51,7 +51,7 @@ def scattered(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> l
     for _ in range(20000):
         if len(poses) == n:
             return poses
-        p = CardPose(rng.uniform(-0.30, 0.04), rng.uniform(0.0, 0.22), rng.uniform(-math.pi, math.pi))
+        p = CardPose(rng.uniform(-0.27, -0.01), rng.uniform(0.0, 0.20), rng.uniform(-math.pi, math.pi))
         if all(math.hypot(p.x - q.x, p.y - q.y) > 0.1 for q in [*poses, *avoid]):
             poses.append(p)
     raise RuntimeError("no room for the cards")
@@ -79,7 +79,7 @@ def random_sheet_pose(rng: np.random.Generator) -> SheetPose:
     """Right of the cards, its long side across the table, turned by up to 20 degrees either way
     (and either end up)."""
     turn = math.radians(rng.uniform(-20, 20)) + (math.pi / 2 if rng.random() < 0.5 else -math.pi / 2)
-    return SheetPose(rng.uniform(0.26, 0.29), rng.uniform(-0.06, 0.06), turn)
+    return SheetPose(rng.uniform(0.20, 0.23), rng.uniform(-0.05, 0.05), turn)
 
 
 # ============================================================================ drawing
@@ -96,8 +96,8 @@ def _table_texture(rng: np.random.Generator) -> np.ndarray:
     def px(x, y):
         return int(round((x - x0) * TEXTURE_PX_PER_M)), int(round((y1 - y) * TEXTURE_PX_PER_M))
 
-    cv2.rectangle(img, px(-0.362, -0.22), px(0.05, -0.232), (38, 38, 42), -1)
-    cv2.rectangle(img, px(-0.362, -0.10), px(-0.35, -0.232), (38, 38, 42), -1)
+    cv2.rectangle(img, px(-0.33, -0.178), px(0.06, -0.19), (38, 38, 42), -1)
+    cv2.rectangle(img, px(-0.33, -0.06), px(-0.318, -0.19), (38, 38, 42), -1)
     return img
 
 
@@ -223,12 +223,14 @@ def _hand(design: SheetDesign, sheet: SheetPose, ids: list[int]) -> list[Layer]:
 
 
 def _cup(design: SheetDesign, sheet: SheetPose, marker_id: int) -> Layer:
-    """A round brown coaster on one of the sheet's markers, there in every frame."""
-    picture = np.zeros((60, 60, 3), np.uint8)
-    cv2.circle(picture, (30, 30), 29, (120, 70, 40), -1, cv2.LINE_AA)
+    """A round brown coaster, 5 cm across, on one of the sheet's markers (a little towards the
+    sheet's middle, all of it on the sheet), there in every frame."""
+    picture = np.zeros((50, 50, 3), np.uint8)
+    cv2.circle(picture, (25, 25), 24, (120, 70, 40), -1, cv2.LINE_AA)
     m = design.layout().marker(marker_id)
-    to_world = sheet.to_world() @ np.array([[1, 0, m.x + 0.01], [0, 1, m.y - 0.005], [0, 0, 1.0]]) @ \
-        _picture_to_plane(0.06, 0.06, (60, 60))
+    inward = -0.01 * np.array([m.x, m.y]) / math.hypot(m.x, m.y)
+    to_world = sheet.to_world() @ np.array([[1, 0, m.x + inward[0]], [0, 1, m.y + inward[1]], [0, 0, 1.0]]) @ \
+        _picture_to_plane(0.05, 0.05, (50, 50))
     return Layer(picture, to_world, 0.0)
 
 
@@ -245,6 +247,7 @@ class SheetCardSet:
     faces: list[np.ndarray]
     table: np.ndarray
     statics: list[Layer] = field(default_factory=list)
+    cup_id: int | None = None  # the marker a coaster stands on throughout
 
     def layers(self, poses: list[CardPose]) -> list[Layer]:
         sheet = Layer(sheet_picture(self.design), self.sheet.to_world() @ _picture_to_plane(
@@ -252,13 +255,35 @@ class SheetCardSet:
         cards = [Layer(f, _card_to_world(p), 0.0015, True) for f, p in zip(self.faces, poses)]
         return [sheet, *self.statics, *cards]
 
-    def world_photo(self, placed: int, rng: np.random.Generator, camera: Camera | None = None
-                    ) -> tuple[np.ndarray, list[CardPose]]:
+    def in_view(self, camera: Camera) -> list[int]:
+        """The sheet's markers the camera sees whole (a few pixels inside its raw image), the cup's not."""
+        w, h = camera.size
+        seen = []
+        for m in self.design.layout().markers:
+            corners = camera.project((np.c_[m.table_corners(), np.ones(4)] @ self.sheet.to_world().T)[:, :2])
+            if m.id != self.cup_id and (corners > 6).all() and (corners < [w - 7, h - 7]).all():
+                seen.append(m.id)
+        return seen
+
+    def photo(self, poses: list[CardPose], rng: np.random.Generator, camera: Camera | None = None,
+              markers_left: int | None = None) -> np.ndarray:
+        """A photograph of the cards at ``poses`` (world frame); with ``markers_left``, a hand covers
+        all of the sheet's markers but that many of those in view."""
+        camera = camera or self.camera
+        layers = self.layers(poses)
+        if markers_left is not None:
+            seen = self.in_view(camera)
+            keep = set(rng.choice(seen, min(markers_left, len(seen)), replace=False).tolist())
+            layers += _hand(self.design, self.sheet, [m.id for m in self.design.layout().markers if m.id not in keep])
+        return photograph(camera, self.table, layers, rng)
+
+    def world_photo(self, placed: int, rng: np.random.Generator, camera: Camera | None = None,
+                    markers_left: int | None = None) -> tuple[np.ndarray, list[CardPose]]:
         """A new photograph (by ``camera``, else the demonstration's): the first ``placed`` cards
         in their slots, the others about the table; the poses in the sheet's frame."""
         done = [slot(k) for k in range(placed)]
         poses = done + scattered(rng, len(self.letters) - placed, done)
-        image = photograph(camera or self.camera, self.table, self.layers(poses), rng)
+        image = self.photo(poses, rng, camera, markers_left)
         return image, [self.sheet.pose_in_sheet(p) for p in poses]
 
     def homography(self, camera: Camera | None = None) -> np.ndarray:
@@ -276,16 +301,18 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
                              hand: dict[str, int] | None = None, intrinsics: bool | None = None,
                              design: SheetDesign = SheetDesign()) -> SheetCardSet:
     """Write a demonstration folder; see the module docstring. ``hand`` maps a frame ("op02_post")
-    to how many of the sheet's markers a hand covers in it; ``intrinsics`` (default: with a lens)
-    puts the camera's intrinsics (and the lens's distortion) in ``demo.json``."""
+    to how many of the sheet's markers in view a hand leaves uncovered in it; ``intrinsics``
+    (default: with a lens) puts the camera's intrinsics (and the lens's distortion) in ``demo.json``."""
     rng = np.random.default_rng([seed, 78])
     camera = random_camera(rng, size, distortion)
     sheet = random_sheet_pose(rng)
     letters = list(rng.choice(list("ABCDEFGHJKLMNPRSTUVWXYZ"), n_cards, replace=False))
     faces = [card_face(letter, rng) for letter in letters]
     ids = [m.id for m in design.layout().markers]
-    statics = [_cup(design, sheet, int(rng.choice(ids)))] if cup else []
-    card_set = SheetCardSet(Path(folder), camera, sheet, design, letters, [], faces, _table_texture(rng), statics)
+    cup_id = int(rng.choice(ids)) if cup else None
+    statics = [_cup(design, sheet, cup_id)] if cup_id is not None else []
+    card_set = SheetCardSet(Path(folder), camera, sheet, design, letters, [], faces, _table_texture(rng), statics,
+                            cup_id)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     poses = scattered(rng, n_cards)
@@ -294,11 +321,8 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
         pre = list(poses)
         poses[k] = slot(k)
         for name, state in ((f"op{k + 1:02d}_pre", pre), (f"op{k + 1:02d}_post", poses)):
-            layers = card_set.layers(state)
-            if hand and name in hand:
-                layers += _hand(design, sheet, list(rng.choice(ids, hand[name], replace=False)))
             shot_camera = moved(camera, rng) if handheld else camera
-            image = photograph(shot_camera, card_set.table, layers, rng)
+            image = card_set.photo(state, rng, shot_camera, (hand or {}).get(name))
             cv2.imwrite(str(folder / f"{name}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
         ops.append({"pre": f"op{k + 1:02d}_pre.png", "post": f"op{k + 1:02d}_post.png"})
         card_set.truth.append({"card": k, "pre": sheet.pose_in_sheet(pre[k]), "post": sheet.pose_in_sheet(poses[k])})
@@ -385,14 +409,15 @@ def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (
 
 def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.ndarray | None = None,
                     handheld: bool = False, planner: str = "fast-downward") -> dict:
-    """Generate one set, learn it, and plan from a new photograph (taken from elsewhere, as a
-    camera held in a hand would) with some cards already in place; as :func:`photos.score_set`."""
+    """Generate one set, learn it, and plan from a new photograph (by the same camera, or, held in
+    a hand, from a little elsewhere) with some cards already in place; as :func:`photos.score_set`."""
     import vsl
     from photos import pose_errors
     from symbolic.api import pddl_for_image
     from symbolic.learn import build_model
     from symbolic.planning import plan
     from vsl.camera.lens import read_world
+    from vsl.errors import VslError
 
     card_set = sheet_card_demonstration(folder, seed, n_cards, distortion=distortion, handheld=handheld)
     learned = vsl.learn_folder(folder)
@@ -401,16 +426,20 @@ def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.nd
     objects = [i for i in model.instances if i.kind == "object"]
     rng = np.random.default_rng([seed, 98])
     placed = int(rng.integers(0, n_cards))
-    photo, _ = card_set.world_photo(placed, rng, moved(card_set.camera, rng, 0.04, 2.0))
+    photo, _ = card_set.world_photo(placed, rng, moved(card_set.camera, rng) if handheld else None)
     cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
     rgb, _ = read_world(folder, Path(folder) / "world.png")  # as vsl pddl DEMO --world world.png does
-    texts = pddl_for_image(model, rgb, name="world.png")
+    row = {"seed": seed, "cards": n_cards, "lens": distortion is not None, "worst_mm": mm, "worst_deg": deg,
+           "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
+           "types": len({i.type for i in objects}), "objects": len(objects), "placed": placed,
+           "remaining": n_cards - placed}
+    try:
+        texts = pddl_for_image(model, rgb, name="world.png")
+    except VslError as e:
+        return {**row, "plan": None, "solved": f"vsl pddl: {e}"}
     texts.write(Path(folder) / "pddl")
     result = plan((Path(folder) / "pddl" / "domain.pddl", Path(folder) / "pddl" / "problem.pddl"), planner, 60.0)
-    return {"seed": seed, "cards": n_cards, "lens": distortion is not None, "worst_mm": mm, "worst_deg": deg,
-            "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
-            "types": len({i.type for i in objects}), "objects": len(objects), "placed": placed,
-            "plan": result.length, "solved": result.status.name, "remaining": n_cards - placed}
+    return {**row, "plan": result.length, "solved": result.status.name}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -437,7 +466,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(r)
         print(f"| {seed} | {'barrel' if r['lens'] else 'none'} | {'hand' if seed % 3 == 2 else 'fixed'} | "
               f"{r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {', '.join(map(str, r['thickness_mm']))} | "
-              f"{r['objects']} | {r['types']} | {r['placed']} | {r['plan']} | {r['remaining']} |", flush=True)
+              f"{r['objects']} | {r['types']} | {r['placed']} | {r['plan'] if r['plan'] is not None else r['solved']} | "
+              f"{r['remaining']} |", flush=True)
     good = sum(r["worst_mm"] <= 2 and r["worst_deg"] <= 1 and r["types"] == r["objects"] == args.cards
                and r["plan"] == r["remaining"] for r in rows)
     print(f"{good} of {len(rows)} sets: poses within 2 mm and 1 deg, every card its own type, the plan the moves left")

@@ -263,16 +263,18 @@ def folder_lens(folder: str | os.PathLike) -> Lens | None:
 
 
 def read_world(folder: str | os.PathLike, rgb_path: str | os.PathLike,
-               depth_path: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+               depth_path: str | os.PathLike | None = None, lens: Lens | None = None
+               ) -> tuple[np.ndarray, np.ndarray | None]:
     """A world image (and its depth in metres, 0 = unknown) taken by the camera of the
-    demonstration in ``folder``, undistorted with that demonstration's lens if it has one."""
+    demonstration in ``folder``, undistorted with ``lens`` (by default, that demonstration's
+    lens) if there is one."""
     from vsl.io import read_depth_mm, read_rgb
 
     rgb = read_rgb(rgb_path)
     depth = read_depth_mm(depth_path) if depth_path is not None else None
     if depth is not None and depth.shape != rgb.shape[:2]:
         raise VslError(f"{depth_path}: depth and image sizes differ")
-    lens = folder_lens(folder)
+    lens = lens if lens is not None else folder_lens(folder)
     if lens is None:
         return rgb, depth
     rgb = lens.undistort_rgb(rgb, str(rgb_path))

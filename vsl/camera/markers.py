@@ -36,10 +36,9 @@ from vsl.records import Intrinsics, Snapshot
 if TYPE_CHECKING:
     from vsl.camera.lens import Lens
 
-#: a marker whose corners lie farther than this (mm) from where the other markers' fit puts them ...
-OUTLIER_MM = 2.0
-#: ... and this many times farther than the median marker does, is left out as wrongly found
-OUTLIER_RATIO = 5.0
+#: a marker whose corners lie farther than this (mm) from where the other markers' fit puts them
+#: is left out as wrongly found (a lens whose distortion is not given puts good markers 0.3-2 mm off)
+OUTLIER_MM = 5.0
 #: without a given workspace, the table is watched as far as the image shows it, up to this
 #: far (m) from the sheet's centre in x and in y
 MAX_REACH_M = 1.0
@@ -133,16 +132,21 @@ def _leave_one_out(image: dict[int, np.ndarray], table: dict[int, np.ndarray]) -
     return out
 
 
-def _consistent(image: dict[int, np.ndarray], table: dict[int, np.ndarray], need: int) -> list[int]:
-    """The markers left when, one at a time, the one that disagrees most with the others' fit
-    (beyond :data:`OUTLIER_MM` and :data:`OUTLIER_RATIO` times the median) is left out."""
+def _consistent(image: dict[int, np.ndarray], table: dict[int, np.ndarray], need: int, name: str) -> list[int]:
+    """The markers to leave out: one at a time, the one that disagrees most with the others' fit,
+    while it disagrees by more than :data:`OUTLIER_MM`. Raises where that would leave fewer than
+    ``need`` that agree."""
     kept = dict(image)
-    rejected = []
-    while len(kept) > max(need, 3):
+    rejected: list[int] = []
+    while len(kept) >= 4:
         errors = _leave_one_out(kept, table)
         worst = max(errors, key=errors.__getitem__)
-        if errors[worst] <= max(OUTLIER_MM, OUTLIER_RATIO * float(np.median(list(errors.values())))):
+        if errors[worst] <= OUTLIER_MM:
             break
+        if len(kept) <= need:
+            raise CalibrationError(
+                f"the markers found in {name} disagree with each other (marker {worst} is {errors[worst]:.0f} mm off "
+                "where the others put it): is the sheet flat and whole, and the lens's distortion given?")
         rejected.append(worst)
         del kept[worst]
     return rejected
@@ -193,7 +197,10 @@ def fit_markers(rgb: np.ndarray, layout: FiducialLayout, lens: "Lens | None" = N
     image = {m.id: refine_corners(grey, found[m.id], cells, lens) for m in layout.markers if m.id in found}
     table = {m.id: m.table_corners() for m in layout.markers}
     need = layout.min_markers
-    rejected = _consistent(image, table, need) if len(image) > need else []
+    if len(image) < need:
+        raise CalibrationError(f"{len(image)} of {len(layout.markers)} markers found in {name}; at least {need} "
+                               "are needed")
+    rejected = _consistent(image, table, need, name)
     used = [i for i in image if i not in rejected]
     if len(used) < need:
         raise CalibrationError(f"{len(used)} of {len(layout.markers)} markers found in {name}; at least {need} "

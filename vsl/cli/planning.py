@@ -31,8 +31,10 @@ def cmd_pddl(args: argparse.Namespace) -> int:
 
     check.output_folder(args.out, "--out", ("domain.pddl", "problem.pddl", "scene_graph.png"))
     check.output_file(args.json, "--json")
-    model = build_model(_learned(args.demo))
-    rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
+    learned = _learned(args.demo)
+    model = build_model(learned)
+    # undistorted with the lens of the demonstration's camera (kept with what was learned, too)
+    rgb, depth = read_world(args.demo, args.world, args.world_depth, learned.lens)
     texts = pddl_for_image(model, rgb, depth, name=args.world.name)
     domain_path, problem_path = texts.write(args.out)
     seen = texts.perceived

@@ -129,6 +129,8 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
                     "calibration": learned.calibration.to_dict() if learned.calibration is not None else None,
                     "fiducials": learned.fiducials.to_dict() if learned.fiducials is not None else None,
                     "warnings": list(learned.warnings),
+                    "lens": None if learned.lens is None else {"intrinsics": learned.lens.intrinsics.to_dict(),
+                                                               "distortion": learned.lens.to_list()},
                     "views": views, "operations": ops, "summary": learned.to_dict()}
         atomic_write_json(tmp / MANIFEST, manifest)
     return folder
@@ -245,7 +247,20 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
                        r.number(m, "seconds", "learned"),
                        None if calibration is None else Calibration.from_dict(calibration, f"{manifest_path}: calibration"),
                        None if fiducials is None else FiducialLayout.from_dict(fiducials, f"{manifest_path}: fiducials"),
-                       tuple(str(w) for w in m.get("warnings") or ()))
+                       tuple(str(w) for w in m.get("warnings") or ()), _lens(m.get("lens"), f"{manifest_path}: lens"))
+
+
+def _lens(value, where: str):
+    """The lens saved with what was learned (the camera's, for new images of it), or None."""
+    if value is None:
+        return None
+    from vsl.camera.calibration import intrinsics_from_dict
+    from vsl.camera.lens import lens_from_intrinsics
+
+    if not isinstance(value, dict) or "intrinsics" not in value or "distortion" not in value:
+        raise VslError(f"{where}: expected a mapping with intrinsics and distortion")
+    return lens_from_intrinsics(intrinsics_from_dict(value["intrinsics"], f"{where}.intrinsics"),
+                                value["distortion"], f"{where}.distortion")
 
 
 __all__ = ["FORMAT", "load_learned", "save_learned"]

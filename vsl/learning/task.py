@@ -27,6 +27,7 @@ from vsl.perception.change import Change, ChangeParams, Region, detect_changes
 from vsl.learning.demonstration import Demonstration
 from vsl.errors import CalibrationError, VslError
 from vsl.camera.fiducials import FiducialLayout
+from vsl.camera.lens import Lens
 from vsl.tolerances import DEFAULT, Tolerances
 from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.geometry import wrap_angle
@@ -122,6 +123,7 @@ class LearnedTask:
     calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
     fiducials: FiducialLayout | None = None  # the markers it was computed from, to recalibrate a moved camera
     warnings: tuple[str, ...] = ()  # what looked wrong in the demonstration but did not stop learning
+    lens: Lens | None = None  # the lens its camera's images were undistorted for; a new image of it needs the same
 
     @property
     def canvas(self) -> Canvas:
@@ -352,7 +354,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     ops = [_with_observations(p, pre, dilate(moving, params.mover_margin_px), biggest, world_side, params)
            for p, (pre, _), moving in zip(parts, pairs, movers)]
     return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
-                       _layout(demo), tuple(warnings))
+                       _layout(demo), tuple(warnings), demo.lens)
 
 
 def _same_frame(a, b) -> bool:
