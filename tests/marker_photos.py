@@ -1,4 +1,4 @@
-"""Photo-like frames of a printed marker sheet and of a ChArUco board, through a known lens.
+"""Photo-like frames of a printed marker sheet, through a known lens.
 
 :func:`sheet_card_demonstration` writes a ``vsl-demonstration/1`` folder like
 :func:`photos.card_demonstration` (distinct cards laid one an operation into slots along a dark
@@ -9,8 +9,8 @@ taped down beside the cards at a random place and turn, and ``demo.json`` names 
 A coaster may lie on one of the sheet's markers throughout, a hand may cover some in one frame,
 and the camera may be held in a hand (moved a little before every shot).
 
-:func:`board_photos` photographs the ChArUco board that ``vsl markers --board charuco`` draws,
-at many poses, through a known lens, for ``vsl calibrate``.
+(:mod:`board_photos` photographs the ChArUco board that ``vsl markers --board charuco`` draws,
+for ``vsl calibrate``.)
 
 The camera is :class:`photos.Camera`: a pinhole ``K [R | -R C]`` whose raw image is distorted
 by the lens. A raw pixel shows what the pinhole image shows at its undistorted position,
@@ -29,7 +29,6 @@ import cv2
 import numpy as np
 
 from photos import CARD, CARD_PX_PER_M, Camera, CardPose, card_face, random_camera, random_shot
-from vsl.camera.board import CharucoSpec, draw_board
 from vsl.camera.sheet import SheetDesign, draw_sheet, sheet_json
 
 WORLD = (-0.7, -0.55, 0.7, 0.55)  # the drawn table, beyond every view (m)
@@ -338,141 +337,3 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
                 "source": {"generator": "tests/marker_photos.py", "seed": seed, "cards": letters}}
     (folder / "demo.json").write_text(json.dumps(manifest, indent=1))
     return card_set
-
-
-# ============================================================================ a ChArUco board
-
-@dataclass(frozen=True)
-class BoardPhotos:
-    paths: list[Path]
-    K: np.ndarray
-    distortion: np.ndarray
-    size: tuple[int, int]
-
-
-def _board_pose(rng: np.random.Generator, k: int, n: int, size: tuple[int, int], K: np.ndarray,
-                page_m: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """A pose of the page (its centre's camera position t, rotation R): 0.45-0.7 m away, tilted
-    20-45 degrees a different way each time, its centre spread over the image."""
-    w, h = size
-    angle = 2 * math.pi * k / n + rng.uniform(-0.3, 0.3)
-    reach = 0.15 + 0.2 * (k % 3) / 2
-    u, v = w / 2 + reach * w * math.cos(angle), h / 2 + reach * h * math.sin(angle)
-    z = rng.uniform(0.45, 0.7)
-    t = z * np.linalg.solve(K, [u, v, 1.0])
-    tilt = math.radians(rng.uniform(20, 45))
-    axis = np.array([math.cos(angle + math.pi / 2), math.sin(angle + math.pi / 2), 0.0])
-    tilt_r, _ = cv2.Rodrigues(axis * tilt)
-    spin, _ = cv2.Rodrigues(np.array([0, 0, rng.uniform(-0.5, 0.5)]))
-    return t, tilt_r @ spin
-
-
-def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (1280, 960),
-                 distortion: np.ndarray = np.array([-0.22, 0.07, 0.001, -0.001]),
-                 spec: CharucoSpec = CharucoSpec(), dpi: float = 127.0) -> BoardPhotos:
-    """``n`` photographs of the page ``vsl markers --board charuco`` draws for ``spec``, through a
-    camera of known intrinsics and ``distortion``, written as ``board01.png``...; supersampled
-    twice in each direction, then light, blur and noise."""
-    rng = np.random.default_rng([seed, 79])
-    w, h = size
-    f = rng.uniform(0.95, 1.15) * w
-    K = np.array([[f, 0, w / 2 - 0.5 + rng.uniform(-12, 12)], [0, f * rng.uniform(0.995, 1.005),
-                                                               h / 2 - 0.5 + rng.uniform(-12, 12)], [0, 0, 1.0]])
-    page = draw_board(spec, "a4", dpi)
-    page_m = (page.shape[1] * 0.0254 / dpi, page.shape[0] * 0.0254 / dpi)
-    # each raw pixel of the twice-finer grid, undistorted to its normalised ray (x, y, 1)
-    rx, ry = undistorted_grid(K, distortion, w, h, fine=2, pixels=False)
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    # page pixels (col, row; centres at integers) -> page plane metres, centred, x right, y down
-    s = 0.0254 / dpi
-    to_plane = np.array([[s, 0, s * 0.5 - page_m[0] / 2], [0, s, s * 0.5 - page_m[1] / 2], [0, 0, 1.0]])
-    for k in range(n):
-        t, R = _board_pose(rng, k, n, size, K, page_m)
-        plane_to_ray = np.column_stack([R[:, 0], R[:, 1], t])  # (X, Y, 1) on the page -> ray
-        m = np.linalg.inv(plane_to_ray @ to_plane).astype(np.float32)
-        q = [m[i, 0] * rx + m[i, 1] * ry + m[i, 2] for i in range(3)]
-        mx, my = q[0] / q[2], q[1] / q[2]
-        seen = cv2.remap(page, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=90)
-        seen = cv2.resize(seen, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
-        seen = seen * rng.uniform(0.75, 1.0) + rng.uniform(0, 20)
-        seen = cv2.GaussianBlur(seen, (0, 0), rng.uniform(0.5, 0.9))
-        seen = np.clip(seen + rng.normal(0, 2.0, seen.shape), 0, 255).astype(np.uint8)
-        path = folder / f"board{k + 1:02d}.png"
-        cv2.imwrite(str(path), seen)
-        paths.append(path)
-    return BoardPhotos(paths, K, np.asarray(distortion, float), size)
-
-
-# ============================================================================ scoring
-
-def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.ndarray | None = None,
-                    handheld: bool = False, planner: str = "fast-downward") -> dict:
-    """Generate one set, learn it, and plan from a new photograph (by the same camera, or, held in
-    a hand, from a little elsewhere) with some cards already in place; as :func:`photos.score_set`."""
-    import vsl
-    from photos import pose_errors
-    from symbolic.api import pddl_for_image
-    from symbolic.learn import build_model
-    from symbolic.planning import plan
-    from vsl.camera.lens import read_world
-    from vsl.errors import VslError
-
-    card_set = sheet_card_demonstration(folder, seed, n_cards, distortion=distortion, handheld=handheld)
-    learned = vsl.learn_folder(folder)
-    mm, deg = pose_errors(card_set, learned)
-    model = build_model(learned)
-    objects = [i for i in model.instances if i.kind == "object"]
-    rng = np.random.default_rng([seed, 98])
-    placed = int(rng.integers(0, n_cards))
-    photo, _ = card_set.world_photo(placed, rng, moved(card_set.camera, rng) if handheld else None)
-    cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
-    rgb, _ = read_world(folder, Path(folder) / "world.png")  # as vsl pddl DEMO --world world.png does
-    row = {"seed": seed, "cards": n_cards, "lens": distortion is not None, "worst_mm": mm, "worst_deg": deg,
-           "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
-           "types": len({i.type for i in objects}), "objects": len(objects), "placed": placed,
-           "remaining": n_cards - placed}
-    try:
-        texts = pddl_for_image(model, rgb, name="world.png")
-    except VslError as e:
-        return {**row, "plan": None, "solved": f"vsl pddl: {e}"}
-    texts.write(Path(folder) / "pddl")
-    result = plan((Path(folder) / "pddl" / "domain.pddl", Path(folder) / "pddl" / "problem.pddl"), planner, 60.0)
-    return {**row, "plan": result.length, "solved": result.status.name}
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python tests/marker_photos.py [--sets N] [--out DIR]``: N sets calibrated from the marker
-    sheet alone (every other one through a barrel lens, every third held in a hand): the worst
-    learned pose error, the thickness learned, and the plan from a new photograph."""
-    import argparse
-    import tempfile
-
-    from photos import BARREL
-
-    p = argparse.ArgumentParser(description=main.__doc__)
-    p.add_argument("--sets", type=int, default=20)
-    p.add_argument("--cards", type=int, default=4)
-    p.add_argument("--out", type=Path, default=None)
-    args = p.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="vsl-marker-photos-"))
-    rows = []
-    print("| set | lens | camera | worst mm | worst deg | thickness (mm) | objects | types | in place | plan | moves left |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for seed in range(args.sets):
-        r = score_sheet_set(out / f"set{seed:02d}", seed, args.cards, BARREL if seed % 2 else None,
-                            handheld=seed % 3 == 2)
-        rows.append(r)
-        print(f"| {seed} | {'barrel' if r['lens'] else 'none'} | {'hand' if seed % 3 == 2 else 'fixed'} | "
-              f"{r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {', '.join(map(str, r['thickness_mm']))} | "
-              f"{r['objects']} | {r['types']} | {r['placed']} | {r['plan'] if r['plan'] is not None else r['solved']} | "
-              f"{r['remaining']} |", flush=True)
-    good = sum(r["worst_mm"] <= 2 and r["worst_deg"] <= 1 and r["types"] == r["objects"] == args.cards
-               and r["plan"] == r["remaining"] for r in rows)
-    print(f"{good} of {len(rows)} sets: poses within 2 mm and 1 deg, every card its own type, the plan the moves left")
-    return 0 if good == len(rows) else 1
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,5 +1,5 @@
 """vsl calibrate: intrinsics and distortion from photos of the ChArUco board vsl markers draws,
-photographed by tests/marker_photos.py at 12 poses through a known lens."""
+photographed by tests/board_photos.py at 12 poses through a known lens."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import re
 import numpy as np
 import pytest
 
-from marker_photos import board_photos, sheet_card_demonstration
+from board_photos import board_photos
+from marker_photos import sheet_card_demonstration
 from vsl.cli.main import main
 
 TRUE_DISTORTION = np.array([-0.22, 0.07, 0.001, -0.001])
