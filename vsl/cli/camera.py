@@ -4,11 +4,13 @@ print) and ``vsl calibrate`` (a camera's intrinsics and lens distortion from boa
 from __future__ import annotations
 
 import argparse
-import sys
+import logging
 from pathlib import Path
 
 from vsl.cli import checks as check
 from vsl.errors import VslError
+
+log = logging.getLogger("vsl.cli")
 
 
 def _mm(text: str) -> float:
@@ -59,7 +61,7 @@ def _write_pictures(out: Path, stem: str, image, size_mm: tuple[float, float], d
     try:
         atomic_write_bytes(out / f"{stem}.pdf", pdf_bytes(image, size_mm, dpi))
     except VslError as e:
-        print(f"vsl: warning: {e}", file=sys.stderr)
+        log.warning("%s", e)
         return f"{out / stem}.png ({image.shape[1]} x {image.shape[0]} px at {dpi:g} dpi; no PDF)"
     return (f"{out / stem}.png ({image.shape[1]} x {image.shape[0]} px at {dpi:g} dpi), {out / stem}.pdf "
             f"({size_mm[0]:g} x {size_mm[1]:g} mm)")
@@ -106,7 +108,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     photos = [(str(p), read_rgb(p)) for p in args.photos]
     result = calibrate_lens(photos, spec, fit_k3=args.k3)
     for name, why in result.skipped:
-        print(f"vsl: warning: {name}: not used: {why}", file=sys.stderr)
+        log.warning("%s: not used: %s", name, why)
     k, s = result.intrinsics, result.std
     print(f"{spec.describe()}: found in {len(result.used)} of {len(photos)} photos, {result.corners} corners")
     print(f"fx {k.fx:.2f}  fy {k.fy:.2f}  cx {k.cx:.2f}  cy {k.cy:.2f} px  (standard deviations "
