@@ -86,3 +86,12 @@ def test_photos_of_two_cameras_are_refused(board, tmp_path, capsys):
     cv2.imwrite(str(small), cv2.resize(cv2.imread(str(board.paths[0])), (640, 480)))
     assert main(["calibrate", *map(str, board.paths[:5]), str(small)]) == 1
     assert "small.png is 640x480" in capsys.readouterr().err
+
+
+def test_photos_that_no_one_lens_explains_are_refused_above_a_pixel(board, tmp_path, capsys):
+    """Half the photos through the barrel lens, half through a pincushion one of the same camera
+    matrix and resolution (two zooms, say): no one lens fits both, and the fit says so."""
+    other = board_photos(tmp_path / "other", 0, n=6, distortion=np.array([0.25, -0.05, 0.0, 0.0]))
+    assert main(["calibrate", *map(str, board.paths[:6]), *map(str, other.paths)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.match(r"vsl: error: RMS reprojection error \d+\.\d\d px is above 1 px: ", err)

@@ -91,15 +91,26 @@ def test_a_camera_held_in_a_hand_is_calibrated_anew_in_every_frame(lens_set):
         assert _error_mm(lens_set, calibrate_from_markers(image, layout, lens), camera) < 0.5
 
 
-def test_learned_from_the_markers_alone_through_a_lens(lens_set, capsys):
+@pytest.fixture(scope="module")
+def saved(lens_set):
+    """``vsl learn SET --save DIR`` on the set: the folder and what it printed."""
+    from contextlib import redirect_stdout
+    from io import StringIO
+
+    from vsl.cli.main import main
+
+    save, out = lens_set.folder.parent / "learned", StringIO()
+    with redirect_stdout(out):
+        assert main(["learn", str(lens_set.folder), "--save", str(save)]) == 0
+    return save, out.getvalue()
+
+
+def test_learned_from_the_markers_alone_through_a_lens(lens_set, saved):
     """vsl learn on the set: the calibration of every image, and the picks and places (the flat
     cards' heights are learning's, not the calibration's)."""
-    from vsl.cli.main import main
     from vsl.learning.task import LearnedTask
 
-    save = lens_set.folder.parent / "learned"
-    assert main(["learn", str(lens_set.folder), "--save", str(save)]) == 0
-    out = capsys.readouterr().out
+    save, out = saved
     line = next(line for line in out.splitlines() if line.startswith("calibrated each of 8 images"))
     assert "of 10 markers" in line
     learned = LearnedTask.load(save)
@@ -109,16 +120,30 @@ def test_learned_from_the_markers_alone_through_a_lens(lens_set, capsys):
     assert learned.lens is not None and learned.lens.coefficients == tuple(BARREL)  # kept for new photos
 
 
-def test_pddl_from_a_photo_by_the_camera_moved_a_little_plans_the_moves_left(lens_set, tmp_path, capsys):
+def test_reproduction_calibrates_each_view_from_its_markers(lens_set, saved):
+    from vsl.camera.markers import MarkerCalibrator
+    from vsl.learning.task import LearnedTask
+    from vsl.records import Snapshot
+
+    learned = LearnedTask.load(saved[0])
+    calibrator = learned.calibrator()
+    assert isinstance(calibrator, MarkerCalibrator)
+    rng = np.random.default_rng(8)
+    camera = moved(lens_set.camera, rng)
+    view = learned.lens.undistort_rgb(lens_set.photo([slot(k) for k in range(4)], rng, camera))
+    assert _error_mm(lens_set, calibrator(Snapshot(view)), camera) < 0.5
+    hidden = learned.lens.undistort_rgb(lens_set.photo(scattered(rng, 4), rng, camera, markers_left=2))
+    with pytest.raises(CalibrationError, match="^2 of 10 markers found in the camera image; at least 4 are needed$"):
+        calibrator(Snapshot(hidden))
+
+
+def test_pddl_from_a_photo_by_the_camera_moved_a_little_plans_the_moves_left(lens_set, saved, tmp_path, capsys):
     from vsl.cli.main import main
 
-    save = lens_set.folder.parent / "learned"
-    if not save.exists():
-        assert main(["learn", str(lens_set.folder), "--save", str(save)]) == 0
     rng = np.random.default_rng(21)
     photo, _ = lens_set.world_photo(2, rng, moved(lens_set.camera, rng))
     cv2.imwrite(str(tmp_path / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
-    assert main(["pddl", str(save), "--world", str(tmp_path / "world.png"), "--out", str(tmp_path / "pddl")]) == 0
+    assert main(["pddl", str(saved[0]), "--world", str(tmp_path / "world.png"), "--out", str(tmp_path / "pddl")]) == 0
     capsys.readouterr()
     assert main(["plan", str(tmp_path / "pddl" / "domain.pddl"), str(tmp_path / "pddl" / "problem.pddl")]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 2  # the two cards not yet in their slots

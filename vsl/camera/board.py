@@ -190,7 +190,8 @@ def calibrate_lens(photos: list[tuple[str, np.ndarray]], spec: CharucoSpec, fit_
     intrinsics = Intrinsics(float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]), size[0], size[1])
     if rms > MAX_RMS_PX:
         raise CalibrationError(f"RMS reprojection error {rms:.2f} px is above {MAX_RMS_PX:g} px: blurred photos, a "
-                               "board that is not flat, or a lens this model does not describe")
+                               "board that is not flat, photos of more than one camera or zoom, or a lens this model "
+                               "does not describe" + ("" if fit_k3 else " (try --k3)"))
     worst = max(std["fx"] / intrinsics.fx, std["fy"] / intrinsics.fy)
     if not worst <= MAX_FOCAL_UNCERTAINTY:
         raise CalibrationError(f"the {len(used)} views leave the focal length uncertain by {100 * worst:.1f} % "

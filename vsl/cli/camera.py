@@ -48,8 +48,8 @@ def _squares(text: str) -> tuple[int, int]:
 def _spec(args: argparse.Namespace):
     from vsl.camera.board import CharucoSpec
 
-    return CharucoSpec(args.squares, args.square_mm, args.marker_mm if args.marker_mm is not None else 22.0,
-                       args.dictionary)
+    return CharucoSpec(args.squares, args.square_mm if args.square_mm is not None else 30.0,
+                       args.marker_mm if args.marker_mm is not None else 22.0, args.dictionary)
 
 
 def _write_pictures(out: Path, stem: str, image, size_mm: tuple[float, float], dpi: float) -> str:
@@ -71,7 +71,7 @@ def cmd_markers(args: argparse.Namespace) -> int:
     from vsl.camera.sheet import PAPERS, SheetDesign, draw_sheet, sheet_json
     from vsl.io import atomic_write_json
 
-    if args.board is None and args.squares is not None:
+    if args.board is None and (args.squares is not None or args.square_mm is not None):
         raise VslError("--squares and --square-mm describe a ChArUco board: give --board charuco too")
     stem = "charuco" if args.board else "markers"
     check.output_folder(args.out, "--out", (f"{stem}.png", f"{stem}.pdf", f"{stem}.json"))
@@ -140,7 +140,7 @@ def register(sub) -> None:
     p.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (default DICT_4X4_50)")
     p.add_argument("--board", choices=["charuco"], help="a ChArUco board for vsl calibrate instead of a sheet")
     p.add_argument("--squares", type=_squares, help="the board's squares, COLUMNSxROWS (default 7x5)")
-    p.add_argument("--square-mm", type=_mm, default=30.0, help="the board's square side (default 30)")
+    p.add_argument("--square-mm", type=_mm, help="the board's square side (default 30)")
     p.set_defaults(func=cmd_markers)
     p = check.verb(sub, "calibrate", "measure a camera's intrinsics and lens distortion from ChArUco board photos")
     p.add_argument("photos", type=Path, nargs="+", help="photos of the board (10 or more, from different sides)")
