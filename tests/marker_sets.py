@@ -48,9 +48,10 @@ def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.nd
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python tests/marker_sets.py [--sets N] [--out DIR]``: N sets calibrated from the marker
-    sheet alone (every other one through a barrel lens, every third held in a hand): the worst
-    learned pose error, the thickness learned, and the plan from a new photograph."""
+    """``python tests/marker_sets.py [--sets N] [--lens every|alternate] [--out DIR]``: N sets
+    calibrated from the marker sheet alone (through a barrel lens, every one or every other one;
+    every third held in a hand): the worst learned pose error, the thickness learned, and the plan
+    from a new photograph."""
     import argparse
     import tempfile
 
@@ -59,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=main.__doc__)
     p.add_argument("--sets", type=int, default=20)
     p.add_argument("--cards", type=int, default=4)
+    p.add_argument("--lens", choices=["every", "alternate"], default="alternate")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="vsl-marker-photos-"))
@@ -66,8 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     print("| set | lens | camera | worst mm | worst deg | thickness (mm) | objects | types | in place | plan | moves left |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in range(args.sets):
-        r = score_sheet_set(out / f"set{seed:02d}", seed, args.cards, BARREL if seed % 2 else None,
-                            handheld=seed % 3 == 2)
+        lens = BARREL if args.lens == "every" or seed % 2 else None
+        r = score_sheet_set(out / f"set{seed:02d}", seed, args.cards, lens, handheld=seed % 3 == 2)
         rows.append(r)
         print(f"| {seed} | {'barrel' if r['lens'] else 'none'} | {'hand' if seed % 3 == 2 else 'fixed'} | "
               f"{r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {', '.join(map(str, r['thickness_mm']))} | "

@@ -208,3 +208,10 @@ def test_the_installed_vsl_refuses_a_frame_with_three_markers_in_one_line(tmp_pa
     assert run.returncode == 1
     assert run.stderr == "vsl: error: 2 of 10 markers found in world.png; at least 4 are needed\n"
     assert not (tmp_path / "pddl" / "problem.pddl").exists()
+
+
+@pytest.mark.slow
+def test_twenty_sets_through_a_lens_from_the_markers_alone():
+    from marker_sets import main
+
+    assert main(["--sets", "20", "--lens", "every"]) == 0

@@ -162,7 +162,8 @@ def image_size(path: str | os.PathLike, kind: str = "image") -> tuple[int, int]:
     size = _check_image_file(path, kind)
     if size is not None:
         return size
-    img = _imread(path, cv2.IMREAD_UNCHANGED, kind)[1]
+    # a colour photo as read_rgb reads it: turned as its EXIF orientation says (a phone's JPEG)
+    img = _imread(path, cv2.IMREAD_COLOR if kind == "image" else cv2.IMREAD_UNCHANGED, kind)[1]
     return img.shape[1], img.shape[0]
 
 

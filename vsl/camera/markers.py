@@ -29,7 +29,7 @@ import numpy as np
 
 from vsl.camera.calibration import Calibration, fit_homography, intrinsics_from_dict, map_points, workspace_from
 from vsl.camera.fiducials import FiducialLayout, aruco_dictionary, find_markers
-from vsl.camera.sheet import layout_from_json
+from vsl.camera.sheet import layout_from_json, layout_json
 from vsl.errors import CalibrationError
 from vsl.records import Intrinsics, Snapshot
 
@@ -50,8 +50,8 @@ EDGE_CONTRAST = 20.0  # grey levels between a marker's black and its white margi
 
 @dataclass(frozen=True)
 class MarkerFit:
-    """The markers one image showed: the ids used, those left out as disagreeing, and each used
-    marker's worst corner residual (mm) against the fit of all of them."""
+    """What the markers of one image gave: the ids used, those left out as disagreeing with the
+    others, how many the layout has, and the worst corner's distance (mm) from the fit."""
 
     name: str
     used: tuple[int, ...]
@@ -245,8 +245,6 @@ class MarkerCalibrator:
 
     def to_dict(self) -> dict:
         """The ``calibration`` entry of a ``demo.json`` of the undistorted images, layout inline."""
-        from vsl.camera.sheet import layout_json
-
         d: dict = {"markers": layout_json(self.layout)}
         if self.intrinsics is not None:
             d["intrinsics"] = self.intrinsics.to_dict()

@@ -113,29 +113,31 @@ def draw_text(img: np.ndarray, text: str, x_mm: float, y_mm: float, height_mm: f
 
 
 def _checks(img: np.ndarray, design: SheetDesign, dpi: float) -> None:
-    """The middle of the sheet: a 100 mm scale bar, the frame's axes and what to print at."""
+    """The middle of the sheet, between the rows of markers: what to print at, the frame's axes
+    (as long as there is room, up to 20 mm) and a 100 mm scale bar."""
     w, h = design.size_mm
-    m = design.marker_mm
+    top = h / 2 - MARGIN_MM - design.marker_mm - 7  # below the top row's ids
     line = max(1, mm_to_px(0.5, dpi))
-    # the frame: x and y arrows 20 mm long from the origin
-    o = (mm_to_px(w / 2, dpi), mm_to_px(h / 2, dpi))
-    for tip, label, at in (((mm_to_px(w / 2 + 20, dpi), o[1]), "x", (23, -3)),
-                           ((o[0], mm_to_px(h / 2 - 20, dpi)), "y", (3, 23))):
-        cv2.arrowedLine(img, o, tip, 0, line, cv2.LINE_AA, tipLength=0.15)
-        draw_text(img, label, at[0], at[1], 4, dpi, (w, h))
-    # scale bar: 100 mm with a tick every 10 mm, below the origin
-    y_bar = -h / 2 + MARGIN_MM + m + 14
-    x0 = -50.0
-    row = mm_to_px(h / 2 - y_bar, dpi)
+    draw_text(img, f"vsl marker sheet  {design.paper.upper()}  {design.dictionary}  markers {design.marker_mm:g} mm",
+              0, top - 2, 3.2, dpi, (w, h))
+    draw_text(img, "print at actual size (100 %, no fit to page); the bar below must measure 100 mm",
+              0, top - 8, 2.6, dpi, (w, h))
+    # scale bar: 100 mm with a tick every 10 mm, above the bottom row's ids
+    y_bar = -top + 6
+    row, x0 = mm_to_px(h / 2 - y_bar, dpi), -50.0
     cv2.rectangle(img, (mm_to_px(w / 2 + x0, dpi), row - line), (mm_to_px(w / 2 + x0 + 100, dpi), row + line), 0, -1)
     for k in range(11):
         col = mm_to_px(w / 2 + x0 + 10 * k, dpi)
         cv2.rectangle(img, (col - line // 2, row - mm_to_px(2 if k % 5 else 4, dpi)), (col + line // 2, row), 0, -1)
-    draw_text(img, "100 mm", 0, y_bar - 5, 3, dpi, (w, h))
-    draw_text(img, f"vsl marker sheet  {design.paper.upper()}  {design.dictionary}  markers {design.marker_mm:g} mm",
-          0, h / 2 - MARGIN_MM - m - 12, 3.2, dpi, (w, h))
-    draw_text(img, "print at actual size (100 %, no fit to page); the bar below must measure 100 mm",
-          0, h / 2 - MARGIN_MM - m - 19, 2.6, dpi, (w, h))
+    draw_text(img, "100 mm", 0, y_bar - 4, 3, dpi, (w, h))
+    # the frame: x and y arrows from the origin, where they clear the text and the bar
+    arrow = min(20.0, top - 13, -y_bar - 6)
+    if arrow >= 5:
+        o = (mm_to_px(w / 2, dpi), mm_to_px(h / 2, dpi))
+        for tip, label, at in (((mm_to_px(w / 2 + arrow, dpi), o[1]), "x", (arrow + 3, -3)),
+                               ((o[0], mm_to_px(h / 2 - arrow, dpi)), "y", (3, arrow + 3))):
+            cv2.arrowedLine(img, o, tip, 0, line, cv2.LINE_AA, tipLength=0.15)
+            draw_text(img, label, at[0], at[1], 4, dpi, (w, h))
 
 
 SUPERSAMPLE = 8  # a marker's edges are drawn to an eighth of a pixel, each edge pixel grey by its coverage
