@@ -145,7 +145,8 @@ def test_pddl_from_a_photo_by_the_camera_moved_a_little_plans_the_moves_left(len
     cv2.imwrite(str(tmp_path / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
     assert main(["pddl", str(saved[0]), "--world", str(tmp_path / "world.png"), "--out", str(tmp_path / "pddl")]) == 0
     capsys.readouterr()
-    assert main(["plan", str(tmp_path / "pddl" / "domain.pddl"), str(tmp_path / "pddl" / "problem.pddl")]) == 0
+    assert main(["plan", str(tmp_path / "pddl" / "domain.pddl"), str(tmp_path / "pddl" / "problem.pddl"),
+                 "--timeout", "120"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 2  # the two cards not yet in their slots
 
 
