@@ -2,8 +2,8 @@
 
 In each view the robot perceives the symbolic state (:mod:`symbolic.perceive`), writes the
 learned domain and the perceived problem as PDDL, reads the *files* back and plans on what
-was read (so what is on disk is what was planned), and checks the plan twice
-(:mod:`symbolic.planning`). Each plan step is grounded to poses in the current view
+was read (so what is on disk is what was planned), and checks the plan twice: replayed on
+what was read, and by unified-planning's validator (:mod:`symbolic.planning`). Each plan step is grounded to poses in the current view
 (:func:`symbolic.bridge.ground_step`). After every step it looks again; if the step's
 effects do not hold (a slipped grasp, a person moving something) it replans from what it
 sees, a bounded number of times.
@@ -17,27 +17,24 @@ the person (:func:`symbolic.bridge.intervention_roles`).
 from __future__ import annotations
 
 import logging
-
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
 from symbolic import core
 from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
-from symbolic.learn import SymbolicModel
+from symbolic.learn import SymbolicModel, domain_for
 from symbolic.model import Domain, Problem
-from symbolic.pddl import read_task, write_pddl
+from symbolic.pddl import read_model, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
-from symbolic.planning import PlanResult, PlanStatus, PlanningTask, plan
-from symbolic.up_build import buildable, up_problem
+from symbolic.planning import PlanningTask, PlanResult, PlanStatus, plan
 from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.execution.executive import Act, Decision, Done, Idle, Intent, Stuck, xy
 from vsl.perception.matching import NotFoundError
-from vsl.settings import Settings
 from vsl.perception.view import TopView
 from vsl.records import ExecutionReport
-
+from vsl.settings import Settings
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +58,7 @@ class PlannedPolicy:
         self.grasp = self.settings.grasp
         self.canvas = model.canvas
         self._scratch = tempfile.TemporaryDirectory(prefix="vsl-pddl-") if folder is None else None
-        self.folder = Path(folder) if folder is not None else Path(self._scratch.name)
+        self.folder = Path(folder if folder is not None else self._scratch.name)  # type: ignore[union-attr]
         self._user_goal: frozenset[Atom] | None = (user_goal(model, self.folder, Path(problem_file))
                                                    if problem_file is not None else None)
         self._reset("none")
@@ -140,7 +137,8 @@ class PlannedPolicy:
             self._goal = read_problem.goal
         if result.status is not PlanStatus.SOLVED:
             return Done(False, f"{'planning' if first else 'replanning'} failed: {result.message}")
-        self._actions = [core.instantiate(domain.schema(name), args) for name, args in result.actions]
+        steps = self._in_demonstrated_order(domain, read_problem, result.actions)
+        self._actions = [core.instantiate(domain.schema(name), args) for name, args in steps]
         self._next, self._deviated = 0, False
         if not self._actions:
             if core.goal_reached(perceived.atoms, self._goal):
@@ -152,23 +150,29 @@ class PlannedPolicy:
         goal = visible_goal(self.model, perceived)
         if core.goal_reached(perceived.atoms, goal):
             return Idle("nothing for the robot to do this turn")
-        result, domain, _ = self._plan(problem_for(self.model, perceived, goal))
+        result, domain, problem = self._plan(problem_for(self.model, perceived, goal))
         if result.status is not PlanStatus.SOLVED or not result.actions:
             self._message = f"no plan at turn {len(self._plans)}: {result.message}"
             return Idle(self._message)
-        self._actions = [core.instantiate(domain.schema(result.actions[0][0]), result.actions[0][1])]
+        first = self._in_demonstrated_order(domain, problem, result.actions)[0]
+        self._actions = [core.instantiate(domain.schema(first[0]), first[1])]
         self._next, self._message = 0, ""
         return self._step(perceived, replanned=False)
 
+    def _in_demonstrated_order(self, domain: Domain, problem: Problem, steps) -> list[tuple[str, tuple[str, ...]]]:
+        """The plan's steps in the order the demonstration took them, where the plan leaves the order
+        free: a planner picks any of the orders of steps that do not depend on each other, but the
+        tutor's order carries what the symbols do not say (a body put down before the neck that abuts
+        it; the person taking turns in that order)."""
+        shown = {step: k for k, step in enumerate(self.model.demo_plan)}
+        return core.in_order_of(domain, problem, steps, shown)
+
     def _plan(self, problem: Problem) -> tuple[PlanResult, Domain, Problem]:
-        """Write the files and plan on what they say: the bridge's own typed STRIPS built as
-        reading them back would give it (:mod:`symbolic.up_build`), anything else read back."""
-        paths = write_pddl(self.folder, self.model.domain, problem)
-        if buildable(self.model.domain, problem):
-            task = PlanningTask(up_problem(self.model.domain, problem), self.model.domain, problem)
-        else:
-            task = PlanningTask(*read_task(*paths))
-        result = plan(task, self.params.planner, self.params.timeout)
+        """Write the files, read them back and plan on what they say; the plan is checked on the
+        records read and by unified-planning's validator."""
+        paths = write_pddl(self.folder, domain_for(self.model.domain, problem), problem)
+        task = PlanningTask(*read_model(*paths))
+        result = plan(task, self.params.planner, self.params.timeout, unified_planning=True)
         log.info("%s: %s in %.2f s (%d objects, %d facts): %s", result.planner, result.status.value, result.seconds,
                  len(problem.objects), len(problem.init), " ".join(result.labels) or result.message)
         self._pddl = self._pddl or paths
@@ -176,6 +180,7 @@ class PlannedPolicy:
         return result, task.domain, task.problem
 
     def _step(self, perceived: Perceived, replanned: bool) -> Decision:
+        assert self._actions is not None  # (a plan was made before any step)
         action = self._actions[self._next]
         try:
             command = ground_step(self.model, perceived, action, self.grasp)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
 from marker_photos import undistorted_grid
+
 from vsl.camera.board import CharucoSpec, draw_board
 
 
@@ -40,9 +40,12 @@ def _board_pose(rng: np.random.Generator, k: int, n: int, size: tuple[int, int],
     return t, tilt_r @ spin
 
 
+BARREL = np.array([-0.22, 0.07, 0.001, -0.001])
+BOARD = CharucoSpec()  # 7x5, 30 mm squares, 22 mm markers
+
+
 def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (1280, 960),
-                 distortion: np.ndarray = np.array([-0.22, 0.07, 0.001, -0.001]),
-                 spec: CharucoSpec = CharucoSpec(), dpi: float = 127.0) -> BoardPhotos:
+                 distortion: np.ndarray = BARREL, spec: CharucoSpec = BOARD, dpi: float = 127.0) -> BoardPhotos:
     """``n`` photographs of the page ``vsl markers --board charuco`` draws for ``spec``, through a
     camera of known intrinsics and ``distortion``, written as ``board01.png``...; supersampled
     twice in each direction, then light, blur and noise."""

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
 from photos import CARD, CARD_PX_PER_M, Camera, CardPose, card_face, random_camera, random_shot
+
 from vsl.camera.sheet import SheetDesign, draw_sheet, sheet_json
 
 WORLD = (-0.7, -0.55, 0.7, 0.55)  # the drawn table, beyond every view (m)
@@ -38,6 +38,7 @@ PAPER = np.array([246.0, 246.0, 240.0])
 INK = np.array([28.0, 28.0, 30.0])
 SKIN = (196, 150, 120)
 SLOT_PITCH = 0.085
+SHEET = SheetDesign()  # what vsl markers prints by default: A4, ten 40 mm markers
 
 
 def slot(k: int) -> CardPose:
@@ -298,7 +299,7 @@ def draw_sheet_shape(design: SheetDesign) -> tuple[int, int]:
 def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[int, int] = (1280, 960),
                              distortion: np.ndarray | None = None, handheld: bool = False, cup: bool = True,
                              hand: dict[str, int] | None = None, intrinsics: bool | None = None,
-                             design: SheetDesign = SheetDesign()) -> SheetCardSet:
+                             design: SheetDesign = SHEET) -> SheetCardSet:
     """Write a demonstration folder; see the module docstring. ``hand`` maps a frame ("op02_post")
     to how many of the sheet's markers in view a hand leaves uncovered in it; ``intrinsics``
     (default: with a lens) puts the camera's intrinsics (and the lens's distortion) in ``demo.json``."""

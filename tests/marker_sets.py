@@ -8,7 +8,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
 from marker_photos import moved, sheet_card_demonstration
 
 
@@ -16,8 +15,9 @@ def score_sheet_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.nd
                     handheld: bool = False, planner: str = "fast-downward") -> dict:
     """Generate one set, learn it, and plan from a new photograph (by the same camera, or, held in
     a hand, from a little elsewhere) with some cards already in place; as :func:`photos.score_set`."""
-    import vsl
     from photos import pose_errors
+
+    import vsl
     from symbolic.api import pddl_for_image
     from symbolic.learn import build_model
     from symbolic.planning import plan

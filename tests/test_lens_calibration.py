@@ -8,9 +8,9 @@ import re
 
 import numpy as np
 import pytest
-
 from board_photos import board_photos
 from marker_photos import sheet_card_demonstration
+
 from vsl.cli.main import main
 
 TRUE_DISTORTION = np.array([-0.22, 0.07, 0.001, -0.001])

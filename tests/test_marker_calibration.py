@@ -12,9 +12,9 @@ import sys
 import cv2
 import numpy as np
 import pytest
-
 from marker_photos import moved, scattered, sheet_card_demonstration, slot
 from photos import BARREL, pose_errors
+
 from vsl.camera.lens import folder_lens
 from vsl.camera.markers import calibrate_from_markers, fit_markers
 from vsl.camera.sheet import layout_from_json

@@ -21,7 +21,7 @@ import numpy as np
 from vsl.camera.calibration import is_finite_number
 from vsl.camera.fiducials import aruco_dictionary
 from vsl.camera.lens import lens_from_intrinsics
-from vsl.camera.sheet import MARGIN_MM, PAPERS, mm_to_px, draw_text
+from vsl.camera.sheet import MARGIN_MM, PAPERS, draw_text, mm_to_px
 from vsl.errors import CalibrationError, VslError
 from vsl.records import Intrinsics
 
@@ -180,8 +180,8 @@ def calibrate_lens(photos: list[tuple[str, np.ndarray]], spec: CharucoSpec, fit_
                                "views are needed, the board tilted a different way in each")
     flags = 0 if fit_k3 else cv2.CALIB_FIX_K3
     criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12)
-    rms, k, dist, _, _, std_in, _, _ = cv2.calibrateCameraExtended(objects, images, size, None, None, flags=flags,
-                                                                   criteria=criteria)
+    rms, k, dist, _, _, std_in, _, _ = cv2.calibrateCameraExtended(objects, images, size, np.eye(3), np.zeros(5),
+                                                                   flags=flags, criteria=criteria)
     dist = np.asarray(dist, float).ravel()
     coefficients = tuple(float(c) for c in dist[:5 if fit_k3 else 4])
     std_in = np.asarray(std_in, float).ravel()

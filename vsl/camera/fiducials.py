@@ -237,7 +237,7 @@ def find_markers(rgb: np.ndarray, layout: FiducialLayout) -> dict[int, np.ndarra
     corners, ids, _ = detector.detectMarkers(image)
     found: dict[int, np.ndarray] = {}
     wanted = set(layout.ids)
-    for c, i in zip(corners, [] if ids is None else ids.ravel().tolist()):
+    for c, i in zip(corners, [] if ids is None else [int(v) for v in ids.ravel()]):
         if i not in wanted:
             continue
         if i in found:

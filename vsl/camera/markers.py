@@ -20,6 +20,7 @@ with the camera's ``intrinsics`` (and its lens's ``distortion``) and a ``workspa
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -93,7 +94,7 @@ def refine_corners(grey: np.ndarray, corners: np.ndarray, cells: int, lens: "Len
                          borderMode=cv2.BORDER_REPLICATE)
         k = max(2, len(s) // 6)
         dark, light = prof[:, :k].mean(axis=1), prof[:, -k:].mean(axis=1)
-        found = []
+        found: list[np.ndarray] = []
         for j in range(len(t)):
             if light[j] - dark[j] < EDGE_CONTRAST:
                 continue
@@ -105,11 +106,9 @@ def refine_corners(grey: np.ndarray, corners: np.ndarray, cells: int, lens: "Len
             found.append(base[j] + (s[q - 1] + f * (s[q] - s[q - 1])) * n)
         if len(found) < EDGE_SAMPLES // 2 + 1:
             return corners if lens is None else lens.undistort_points(corners)
-        found = np.array(found)
-        if lens is not None:
-            found = lens.undistort_points(found)
-        mean = found.mean(axis=0)
-        _, _, vt = np.linalg.svd(found - mean)
+        edge = np.array(found) if lens is None else lens.undistort_points(np.array(found))
+        mean = edge.mean(axis=0)
+        _, _, vt = np.linalg.svd(edge - mean)
         lines.append((mean, vt[0]))
     out = []
     for i in range(4):  # corner i is where edge i-1 (from corner i-1) meets edge i
@@ -253,8 +252,8 @@ class MarkerCalibrator:
         return d
 
 
-def read_marker_entry(d: dict, source: str, folder: str | Path | None) -> tuple[FiducialLayout, Intrinsics | None,
-                                                                                tuple | None]:
+def read_marker_entry(d: dict, source: str, folder: str | os.PathLike | None
+                      ) -> tuple[FiducialLayout, Intrinsics | None, tuple | None]:
     """The layout, intrinsics (without distortion, which the caller reads) and workspace of a
     ``demo.json``'s ``calibration`` that names a marker layout."""
     unknown = sorted(set(d) - set(ENTRY_KEYS))

@@ -250,7 +250,8 @@ def layout_from_json(d: Any, source: str) -> FiducialLayout:
     if (not isinstance(outline, list) or len(outline) < 3 or not all(
             isinstance(p, list) and len(p) == 2 and all(is_finite_number(c) for c in p) for p in outline)):
         raise CalibrationError(f"{source}.outline_mm: expected the sheet's corners as [x, y] in millimetres")
-    paper = d.get("paper") if isinstance(d.get("paper"), str) else "custom"
+    paper = d.get("paper")
+    paper = paper if isinstance(paper, str) else "custom"
     try:
         return FiducialLayout(dictionary, tuple(markers), Sheet(paper, tuple((x / 1000, y / 1000) for x, y in outline)))
     except CalibrationError as e:
@@ -261,10 +262,10 @@ def layout_from_json(d: Any, source: str) -> FiducialLayout:
 
 def png_bytes(image: np.ndarray, dpi: float) -> bytes:
     """``image`` as PNG bytes that say their resolution (a ``pHYs`` chunk, pixels per metre)."""
-    ok, data = cv2.imencode(".png", image)
+    ok, encoded = cv2.imencode(".png", image)
     if not ok:
         raise VslError("could not encode the sheet as PNG")
-    data = data.tobytes()
+    data = encoded.tobytes()
     per_metre = int(round(dpi / 0.0254))
     body = b"pHYs" + struct.pack(">IIB", per_metre, per_metre, 1)
     chunk = struct.pack(">I", 9) + body + struct.pack(">I", zlib.crc32(body) & 0xFFFFFFFF)

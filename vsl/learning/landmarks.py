@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.perception.footprints import features_in
 from vsl.learning.task import LearnedTask, Observation
-from vsl.perception.matching import MatchParams, find_best_match
+from vsl.perception.footprints import features_in
 from vsl.perception.view import TopView
 
 
@@ -154,33 +153,15 @@ def _sheet_mask(learned: LearnedTask, params: LandmarkParams) -> np.ndarray:
     canvas = learned.canvas
     mask = np.zeros((canvas.height, canvas.width), np.uint8)
     sheet = learned.fiducials.sheet if learned.fiducials is not None else None
-    if sheet is not None:
-        cv2.fillPoly(mask, [np.round(canvas.table_to_canvas(sheet.polygon())).astype(np.int32)], 1)
-        r = max(1, round(params.sheet_margin / canvas.resolution))
-        mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
-    return mask.astype(bool)
+    if sheet is None:
+        return mask.astype(bool)
+    cv2.fillPoly(mask, [np.round(canvas.table_to_canvas(sheet.polygon())).astype(np.int32)], 1)
+    r = max(1, round(params.sheet_margin / canvas.resolution))
+    return cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))) > 0
 
 
 def _ring(mask: np.ndarray) -> bool:
     """Whether a region encloses a hole (a landmark with something standing on it)."""
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
     return hierarchy is not None and bool((hierarchy[0][:, 3] >= 0).any())
-
-
-@dataclass(frozen=True, eq=False)
-class FoundLandmark:
-    landmark: Landmark
-    transform: np.ndarray  # demonstration table -> world table
-    centre: np.ndarray
-    yaw: float
-    polygon: np.ndarray
-
-
-def find_landmark(world: TopView, landmark: Landmark, match: MatchParams | None = None) -> FoundLandmark:
-    """Where ``landmark`` is in ``world`` (raises NotFoundError if it is not there)."""
-    from vsl.perception.homography import apply
-
-    m = find_best_match(world, landmark.observation, match, what=f"landmark {landmark.index}")
-    t = m.candidate.transform
-    return FoundLandmark(landmark, t, apply(t, landmark.centre), landmark.yaw + m.theta, apply(t, landmark.polygon))
 
