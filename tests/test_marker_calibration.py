@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -112,7 +113,9 @@ def test_learned_from_the_markers_alone_through_a_lens(lens_set, saved):
 
     save, out = saved
     line = next(line for line in out.splitlines() if line.startswith("calibrated each of 8 images"))
-    assert "of 10 markers" in line
+    found = re.search(r"^calibrated each of 8 images from the markers it shows \(\d+( to \d+)? of 10\): .* "
+                      r"(\d+\.\d\d) mm at most", line)
+    assert found and float(found.group(2)) < 0.3, line
     learned = LearnedTask.load(save)
     mm, deg = pose_errors(lens_set, learned)
     assert mm <= 2.0 and deg <= 1.0, (mm, deg)

@@ -128,9 +128,10 @@ def _print_marker_fits(demo) -> None:
     used = [len(f.used) for f in last.values()]
     worst = max(last.values(), key=lambda f: f.residual_mm)
     res = [f.residual_mm for f in last.values()]
-    print(f"calibrated each of {len(last)} images from the markers it shows: {min(used)}-{max(used)} of "
-          f"{worst.of} markers, worst corner {float(np.median(res)):.2f} mm off the fit (median image), "
-          f"{worst.residual_mm:.2f} mm in {worst.name}")
+    seen = f"{min(used)}" if min(used) == max(used) else f"{min(used)} to {max(used)}"
+    print(f"calibrated each of {len(last)} images from the markers it shows ({seen} of {worst.of}): an image's "
+          f"farthest marker corner lies {float(np.median(res)):.2f} mm from its fit (median of the images), "
+          f"{worst.residual_mm:.2f} mm at most ({worst.name})")
     for f in last.values():
         if f.rejected:
             print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
