@@ -112,6 +112,8 @@ domains = PathArg("in", "folder", "PDDL domains")
 json_out = PathArg("out", "file", "json", stdout=True)
 plan_out = PathArg("out", "file", "plan")
 page_out = PathArg("out", "file", "page")
+sheet_out = PathArg("out", "folder", "sheet", files=("markers.png", "markers.pdf", "markers.json", "charuco.png",
+                                                    "charuco.pdf", "charuco.json"))
 pddl_out = PathArg("out", "folder", "PDDL", files=("domain.pddl", "problem.pddl", "scene_graph.png"))
 pictures_out = PathArg("out", "folder", "pictures", files=("*.png",))
 demonstration_out = PathArg("out", "folder", "demonstration", files=("demo.json", "op*.png"))

@@ -90,6 +90,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise
     for warning in learned.warnings:
         log.warning("%s: %s", args.demo, warning)
+    _print_marker_fits(demo)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
@@ -113,6 +114,27 @@ def cmd_learn(args: argparse.Namespace) -> int:
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
+
+
+def _print_marker_fits(demo) -> None:
+    """What the printed markers in each image gave, for a demonstration calibrated from them."""
+    fits = getattr(demo.calibrator, "fits", None)
+    if not fits:
+        return
+    import numpy as np
+
+    last = {f.name: f for f in fits}  # an image calibrated twice (the first, at loading) counts once
+    used = [len(f.used) for f in last.values()]
+    worst = max(last.values(), key=lambda f: f.residual_mm)
+    res = [f.residual_mm for f in last.values()]
+    seen = f"{min(used)}" if min(used) == max(used) else f"{min(used)} to {max(used)}"
+    print(f"calibrated each of {len(last)} images from the markers it shows ({seen} of {worst.of}): an image's "
+          f"farthest marker corner lies {float(np.median(res)):.2f} mm from its fit (median of the images), "
+          f"{worst.residual_mm:.2f} mm at most ({worst.name})")
+    for f in last.values():
+        if f.rejected:
+            print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
+                  f"{', '.join(f'marker {i}' for i in f.rejected)}")
 
 
 def register(sub) -> None:

@@ -5,8 +5,8 @@ errors exit with 2 and a task that ran but was not achieved with 3 (:mod:`vsl.cl
 Output paths are checked before any work starts.
 
 One module per family of verbs, each with ``register(sub)`` (:data:`FAMILIES`): :mod:`vsl.cli.learning`
-(tasks, demo, learn), :mod:`vsl.cli.check`, :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan), :mod:`vsl.cli.study`
-(compare, report) and :mod:`vsl.cli.bench`.
+(tasks, demo, learn), :mod:`vsl.cli.check`, :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan),
+:mod:`vsl.cli.study` (compare, report), :mod:`vsl.cli.bench` and :mod:`vsl.cli.camera` (markers, calibrate).
 """
 
 from __future__ import annotations
@@ -18,10 +18,11 @@ from typing import Sequence
 from vsl.cli import checks as check
 from vsl.errors import UsageError, VslError
 
-FAMILIES = ("learning", "check", "run", "planning", "study", "bench")
+FAMILIES = ("learning", "check", "run", "planning", "study", "bench", "camera")
 #: The family that registers each verb (tests/test_pddl_tools.py checks it against what each registers).
 FAMILY_OF = {"tasks": "learning", "demo": "learning", "learn": "learning", "check": "check", "run": "run",
-             "pddl": "planning", "plan": "planning", "compare": "study", "report": "study", "bench": "bench"}
+             "pddl": "planning", "plan": "planning", "compare": "study", "report": "study", "bench": "bench",
+             "markers": "camera", "calibrate": "camera"}
 
 
 class _Version(argparse.Action):

@@ -43,9 +43,11 @@ def cmd_pddl(args: argparse.Namespace) -> int:
     from vsl.camera.lens import read_world
     from vsl.io import write_png
 
-    model = build_model(_learned(args.demo), name=_task_name(args.demo))
-    rgb, depth = read_world(args.demo, args.world, args.world_depth)  # undistorted with the demonstration's lens
-    texts = pddl_for_image(model, rgb, depth)
+    learned = _learned(args.demo)
+    model = build_model(learned, name=_task_name(args.demo))
+    # undistorted with the lens of the demonstration's camera (kept with what was learned, too)
+    rgb, depth = read_world(args.demo, args.world, args.world_depth, learned.lens)
+    texts = pddl_for_image(model, rgb, depth, name=args.world.name)
     domain_path, problem_path = texts.write(args.out)
     seen = texts.perceived
     graph = scene_graph(seen.things, seen.atoms, tuple(k.name for k in model.kinds))
