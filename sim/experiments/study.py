@@ -63,10 +63,25 @@ class Job:
         return episode_key(self.text, self.mode, self.variant, self.seed, self.planner or None, self.settings)
 
 
-def load_study_tasks(tasks: Sequence[str]) -> list[StudyTask]:
-    """Each task given (built-in name or task file path) read once, its text kept."""
-    out = []
+def task_files(tasks: Sequence[str]) -> list[str]:
+    """The tasks given, with each folder replaced by the task files (``*.toml``) in it, by name."""
+    out: list[str] = []
     for t in tasks:
+        folder = Path(t)
+        if folder.is_dir():
+            files = sorted(str(f) for f in folder.glob("*.toml") if f.is_file())
+            if not files:
+                raise VslError(f"{t}: no task file (*.toml) in this folder")
+            out += files
+        else:
+            out.append(t)
+    return list(dict.fromkeys(out))
+
+
+def load_study_tasks(tasks: Sequence[str]) -> list[StudyTask]:
+    """Each task given (built-in name, task file path, or a folder of task files) read once, its text kept."""
+    out = []
+    for t in task_files(tasks):
         text, where = task_text(t)
         out.append(StudyTask(t, text, parse_task(text, where)))
     return out

@@ -30,7 +30,9 @@ class Parser(argparse.ArgumentParser):
 
 #: Per verb: what it does, at more length than its one-line help, and an example.
 VERBS: dict[str, tuple[str, str]] = {
-    "tasks": ("The built-in tasks (sim/tasks/*.toml), one a line with what each shows.", "vsl tasks --json tasks.json"),
+    "tasks": ("The built-in tasks (sim/tasks/*.toml), one a line with what each shows; with --generate N, N task "
+              "files drawn at random from families of tasks (docs/generated-tasks.md), each checked in the simulator "
+              "before it is written.", "vsl tasks --generate 200 --seed 1 --out generated"),
     "demo": ("The simulated tutor performs the task's demonstration while the camera records it: a folder of "
              "images, depth and demo.json with the calibration and the fiducial layout (the demonstration that "
              "vsl run TASK --seed N learns from).", "vsl demo tower-of-hanoi --out hanoi-demo --seed 0"),

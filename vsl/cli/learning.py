@@ -1,4 +1,5 @@
-"""The verbs that record and learn a demonstration: ``vsl tasks``, ``vsl demo``, ``vsl learn``."""
+"""The verbs that list or draw tasks and record and learn a demonstration: ``vsl tasks``
+(``--generate N``: task files nobody wrote, :mod:`sim.generator`), ``vsl demo``, ``vsl learn``."""
 
 from __future__ import annotations
 
@@ -8,18 +9,65 @@ import time
 from pathlib import Path
 
 from vsl.cli import checks as check
+from vsl.errors import VslError
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
     check.output_file(args.json, "--json")
+    if args.generate is not None:
+        return _generate(args)
+    if args.out is not None or args.families or args.set:
+        raise VslError("--out, --families and --set go with --generate N")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
         print(f"{name:<{width}}  {desc}")
     if args.json:
         _write_json(args.json, [{"name": n, "description": d} for n, d in cat.items()], args)
+    return 0
+
+
+def _knob(text: str) -> str:
+    """A ``--set NAME=VALUE`` that names a knob and gives it a valid value (else a usage error)."""
+    from sim.generator import Knobs, set_knob
+
+    try:
+        set_knob(Knobs(), text)
+    except VslError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def _families(text: str) -> list[str]:
+    from sim.generator import FAMILIES
+
+    names = [f.strip() for f in text.split(",") if f.strip()]
+    unknown = [f for f in names if f not in FAMILIES]
+    if not names or unknown:
+        raise argparse.ArgumentTypeError(f"unknown family {(unknown or [text])[0]!r} (known: {', '.join(FAMILIES)})")
+    return names
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from sim.generator import generate
+
+    if args.out is None:
+        raise VslError("--generate N writes task files: give --out DIR")
+    check.output_folder(args.out, "--out")
+    t0 = time.perf_counter()
+    written = generate(args.generate, args.seed, args.out, args.families, args.set or [],
+                       progress=check.progress(f"generating {args.generate} tasks"))
+    draws = sum(g.attempts for g in written)
+    per_family: dict[str, int] = {}
+    for g in written:
+        per_family[g.family] = per_family.get(g.family, 0) + 1
+    print(f"wrote {len(written)} task files in {args.out}/ ({', '.join(f'{n} {f}' for f, n in per_family.items())}); "
+          f"{draws} draws, {draws - len(written)} refused by their check; {time.perf_counter() - t0:.1f} s")
+    if args.json:
+        _write_json(args.json, [{"name": g.name, "family": g.family, "path": str(g.path), "attempts": g.attempts}
+                                for g in written], args)
     return 0
 
 
@@ -101,8 +149,17 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
-    p = check.verb(sub, "tasks", "list the built-in tasks")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
+    p = check.verb(sub, "tasks", "list the built-in tasks, or generate task files")
+    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue (or what was generated) here "
+                   "(- for standard output)")
+    p.add_argument("--generate", type=check.count, metavar="N", help="draw N task files, each checked in the "
+                   "simulator (reach, overlap, the tutor's own success) before it is written")
+    p.add_argument("--seed", type=check.seed, default=0, help="--generate: random seed (default 0)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="--generate: folder to write the task files in")
+    p.add_argument("--families", type=_families, metavar="F1,F2,...", help="--generate: families to draw in turn (default all: "
+                   "simple, shapes, small, twins, towers, slots, moved, mixed)")
+    p.add_argument("--set", action="append", type=_knob, metavar="NAME=VALUE", help="--generate: set a knob of every family, "
+                   "e.g. objects=3-5, shapes=box,hexagon, twins=0.5, towers=3 (repeatable; docs/generated-tasks.md)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
     p.add_argument("task", help="built-in task name or path to a task file")

@@ -20,7 +20,8 @@ def register(sub) -> None:
     from sim.experiments.backends import BACKENDS
 
     p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
-    p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names or task files")
+    p.add_argument("tasks", nargs="*", metavar="TASK", help="built-in task names, task files, or folders of "
+                   "task files (each *.toml in it; vsl tasks --generate writes one)")
     p.add_argument("--all", action="store_true", help="every built-in task")
     p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
     p.add_argument("--variants", default="standard", metavar="V1,V2,...",
@@ -74,9 +75,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_out(args.out, args.resume)
     backend = make_backend(args.backend, args.workers, args.address)
     n = len(jobs_for(study_tasks, args.seeds, variants, modes, planners))
-    label = tasks[0] if len(tasks) == 1 else f"{len(tasks)} tasks"
+    label = tasks[0] if len(study_tasks) == 1 else f"{len(study_tasks)} tasks"
+    shown = ", ".join(tasks) + (f": {len(study_tasks)} tasks" if len(study_tasks) != len(tasks) else "")
     seeds = f"{args.seeds} seed" + ("s" if args.seeds != 1 else "")
-    print(f"vsl compare: {n} episodes ({', '.join(tasks)}; {', '.join(modes)}; {', '.join(variants)}; "
+    print(f"vsl compare: {n} episodes ({shown}; {', '.join(modes)}; {', '.join(variants)}; "
           f"{', '.join(planners)}; {seeds}) on {backend.describe()}", file=sys.stderr, flush=True)
     try:
         study = compare(tasks, args.seeds, variants=variants, modes=modes, planners=planners, backend=backend,
