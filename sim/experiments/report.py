@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
 from sim.experiments.charts import plots_missing, representative_pick_place, save_figure, success_chart, trajectory_plot
+from sim.experiments.kinds import failure_kind, family_table
 from sim.experiments.pictures import PictureJob, picture_episode, run_picture_job, slug
 from sim.experiments.summary import arm_of, differences, format_table, pivot_table
 from sim.taskspec import CAPABILITIES
@@ -108,6 +109,15 @@ def results_markdown(study: dict) -> str:
         parts += ["## Symbolic against direct", "",
                   "Success rate of symbolic minus that of direct reproduction on the same seeds, "
                   "in percentage points.", "", comparison, ""]
+    families = family_table(episodes)
+    if families:
+        parts += ["## Per family", "", "Tasks of one family (generated tasks: the name without its numbers) "
+                  "counted together; failures named by kind (sim/experiments/kinds.py).", "", families, ""]
+    failed = [e for e in episodes if not e.get("success")]
+    if failed:
+        parts += ["## Failed episodes by kind", ""]
+        parts += [f"- {e['task']} {e['mode']} seed {e['seed']} ({e['variant']}): {failure_kind(e)}" for e in failed]
+        parts.append("")
     broken = [e for e in episodes if "error" in e]
     if broken:
         parts += ["## Episodes that broke (counted as failures)", ""]

@@ -94,7 +94,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace, study: dict, backend=None) -> int:
     from sim.experiments.summary import format_table
 
+    from sim.experiments.kinds import family_table
+
     print(format_table(study["summary"]))
+    families = family_table(study["episodes"])
+    if families:
+        print("\n" + families)
     if args.json:
         check.write_json(args.json, study, args.stdout)
     folder = getattr(args, "out", None) or getattr(args, "folder", None)

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
+from vsl.perception.colour import chroma_difference
 from vsl.errors import VslError
 from vsl.perception.footprints import features_mask
 from vsl.perception.heights import at_height
@@ -95,28 +96,6 @@ def _seen_at(view: TopView, height: float) -> np.ndarray:
     n, hc = view.camera.nadir, view.camera.height
     k = hc / (hc - min(height, 0.9 * hc))
     return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
-
-
-def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int, cell_share: float) -> float:
-    """How differently coloured two aligned patches are: the distance of their mean (a*, b*)
-    colours, cell by cell on a coarse grid, the median over the cells. A two-coloured tile and
-    another in two other colours can have the same mean colour; they differ cell by cell."""
-    n = valid.shape[0]
-    edges = np.linspace(0, n, cells + 1).astype(int)
-    diffs = []
-    for i in range(cells):
-        for j in range(cells):
-            m = valid[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
-            if m.sum() < max(4, cell_share * m.size):
-                continue
-            d = dlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
-            w = wlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
-            diffs.append(float(np.linalg.norm(d - w)))
-    if not diffs:
-        d = dlab[valid][:, 1:].astype(np.float32).mean(0)
-        w = wlab[valid][:, 1:].astype(np.float32).mean(0)
-        return float(np.linalg.norm(d - w))
-    return float(np.median(diffs))
 
 
 def frame_centre(observation: ObservationLike) -> np.ndarray:
@@ -205,7 +184,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
     drgb, wrgb = dsee(demo.rgb), wsee(world.rgb)
-    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
+    chroma = chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
                                 p.colour_cells, p.cell_share)
     x -= x.mean()
     y -= y.mean()
@@ -253,17 +232,17 @@ def _whole_frame(observation: ObservationLike) -> ObservationLike:
 
 
 def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
-            few: bool) -> Iterator[tuple[str, list[Candidate]]]:
-    """The chosen matcher's candidates, and only where it finds none, further searches in turn:
-    with ``few`` a smaller SIFT consensus (a small top of fine texture keeps few features at the
-    canvas' resolution), with ``fallback`` a place's whole frame and window search. Each stage's
-    candidates are verified by appearance before the next is tried."""
+            few: bool, every: bool = False) -> Iterator[tuple[str, list[Candidate]]]:
+    """The chosen matcher's candidates, and only where it finds none (``every``: in any case),
+    further searches in turn: with ``few`` a smaller SIFT consensus (a small top of fine texture
+    keeps few features at the canvas' resolution), with ``fallback`` a place's whole frame and
+    window search. Each stage's candidates are verified by appearance before the next is tried."""
     name = params.matcher
     if name == "auto":
         name = "sift" if len(observation.core) >= params.min_features else "template"
     cands = get_matcher(name).candidates(observation, world, params.max_candidates)
     yield name, cands
-    if cands or name != "sift":
+    if (cands and not every) or name != "sift":
         return
     if few and params.few_inliers < SiftRansacMatcher.min_inliers:
         yield name, SiftRansacMatcher(min_inliers=params.few_inliers).candidates(observation, world,
@@ -305,14 +284,25 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-             tol: Tolerances = DEFAULT, few: bool = False) -> list[Candidate]:
+             tol: Tolerances = DEFAULT, few: bool = False, want: int = 1) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
     for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
     finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
-    not for deciding whether two things look alike."""
+    not for deciding whether two things look alike. Where fewer than ``want`` places (the things of
+    this look there may be) are found, the next stages are searched too and what they find
+    elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
     params = params or MatchParams()
-    _, _, looks = _verified(world, observation, params, tol, fallback=False, few=few)
-    return [c for c, _, _, ok in looks if ok]
+    found: list[Candidate] = []
+    for _, cands in _stages(world, observation, params, False, few, every=want > 1):
+        seen = [apply(f.transform, observation.anchor) for f in found]
+        found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
+            np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]
+        places: list[np.ndarray] = []
+        for q in (apply(f.transform, observation.anchor) for f in found):
+            places += [q] if all(np.linalg.norm(q - r) >= params.avoid_radius for r in places) else []
+        if found and len(places) >= want:
+            break
+    return found
 
 
 def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
