@@ -65,7 +65,7 @@ def _seen_at(view: TopView, t: Thing, planes: list[float]) -> np.ndarray:
 
 
 def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams,
-           expected: list[Thing]) -> list[Thing]:
+           expected: list[Thing], want: int = 1) -> list[Thing]:
     """Every place the type of ``rep`` is seen, one per thing (two finds closer than a share of
     its width are one), best first. Without depth an object is looked for at the levels where
     things of its type were seen before or put (``expected``) and on the table, and a thing
@@ -81,7 +81,7 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
     finds = []  # (score, disagreement of the scale, plane, thing)
     near = p.duplicate_ratio * min(rep.size)
     for h in planes or [None]:
-        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True):
+        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True, want=want):
             if h is None:
                 finds.append((c.score, 0.0, h, _thing(rep, "", view, c.transform, c.theta,
                                                       candidate_height(view, c, obs.anchor))))
@@ -118,7 +118,7 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         # where things of the type were seen or put are where they may be now
         expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
                     if t.type == members[0].type]
-        found = _found(view, _representative(view, members), match, p, expected)[:len(names)]
+        found = _found(view, _representative(view, members), match, p, expected, len(names))[:len(names)]
         if previous is not None and len(names) > 1:
             olds = [previous.things[n] for n in names if n in previous.things]
             free = [n for n in names if n not in {o.name for o in olds}]
