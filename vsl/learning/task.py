@@ -33,6 +33,7 @@ from vsl.geometry import wrap_angle
 from vsl.perception.heights import HeightParams, at_height
 from vsl.learning.without_depth import axis_near, heights_without_depth
 from vsl.perception.homography import decompose
+from vsl.perception.moved import moved_look
 from vsl.perception.candidates import one_point_consensus, putative_matches
 from vsl.camera.rectification import Canvas
 from vsl.perception.view import Features, TopView, table_canvas
@@ -65,7 +66,9 @@ class LearnParams:
     match_radius: float = 0.004  # the object's features agree between pick and place within this (m) ...
     match_angle_deg: float = 15.0  # ... and this in keypoint orientation
     match_neighbours: int = 2  # each pick feature keeps this many nearest place features
-    min_turn_inliers: int = 4  # so many agreeing features say how the object turned
+    min_turn_inliers: int = 4  # so many agreeing features say how the object turned (and, without depth,
+                               # which region it left; with fewer its pixels say it, by this margin:)
+    look_margin: float = 0.15
     square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
     min_thickness: float = 0.005  # an object is at least this thick (m)
     object_margin: float = 1.15  # the object's frame is its longest side times this
@@ -224,9 +227,14 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
             return r2, r1
         raise LearningError(f"{name}: more than one object moved (both changed regions got "
                             f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
-    # without depth: the object's features moved from the pick region to the place region
+    # without depth: the object's features moved from the pick region to the place region; where
+    # too few agree either way (a small top of weak texture), its pixels did
     _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
     _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
+    if max(n12, n21) < params.min_turn_inliers:
+        s12, s21 = moved_look(pre, post, r1.mask, r2.mask), moved_look(pre, post, r2.mask, r1.mask)
+        if abs(s12 - s21) >= params.look_margin:
+            return (r1, r2) if s12 > s21 else (r2, r1)
     return (r1, r2) if n12 >= n21 else (r2, r1)
 
 
