@@ -30,6 +30,7 @@ class LandmarkParams:
     min_solidity: float = 0.35  # an outline filling less of its hull than this (an L, a ring) is kept as it is
     raised: float = 0.006  # a landmark's part this much above what surrounds it is its top (m)
     frame_margin: float = 1.05  # a landmark's observation frame is its length times this
+    piece_gap: float = 0.006  # pieces of what is not bare table this close are one landmark (m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,19 +95,25 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
     touched = cv2.dilate(touched.astype(np.uint8), k) > 0
     static &= ~touched
     static = cv2.morphologyEx(static.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(static, connectivity=8)
     res = first.canvas.resolution
+    # without depth a landmark printed partly in the table's colour (a checker's light squares) is
+    # seen in pieces: pieces this close are one landmark
+    reach = 2 * int(round(params.piece_gap / (2 * res))) + 1
+    joined = cv2.dilate(static, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (reach, reach)))
+    n, labels = cv2.connectedComponents(joined, connectivity=8)
     found = []
     for i in range(1, n):
-        if stats[i, cv2.CC_STAT_AREA] * res * res < params.min_area:
+        comp = ((labels == i) & (static > 0)).astype(np.uint8)
+        if comp.sum() * res * res < params.min_area:
             continue
-        comp = (labels == i).astype(np.uint8)
         contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         contour = max(contours, key=cv2.contourArea).reshape(-1, 2)
-        # a landmark partly covered by objects is seen as a ring: its outline is the hull of what shows
-        hull = cv2.convexHull(contour.astype(np.float32)).reshape(-1, 2)
+        # a landmark partly covered by objects is seen as a ring, one seen in pieces as pieces: its
+        # outline is the hull of what shows
+        hull = cv2.convexHull(np.vstack(contours).reshape(-1, 2).astype(np.float32)).reshape(-1, 2)
         solid = cv2.contourArea(contour.astype(np.float32)) / max(cv2.contourArea(hull), 1.0)
-        outline_px = hull if solid > params.min_solidity or _ring(comp) else contour.astype(np.float32)
+        pieces = len(contours) > 1
+        outline_px = hull if solid > params.min_solidity or pieces or _ring(comp) else contour.astype(np.float32)
         outline = first.to_table(outline_px.astype(float))
         centre = outline.mean(0)
         if fiducial_points is not None and len(fiducial_points):

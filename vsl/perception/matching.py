@@ -255,15 +255,17 @@ def _stages(world: TopView, observation: ObservationLike, params: MatchParams, f
 
 
 def _verified(world: TopView, observation: ObservationLike, params: MatchParams, tol: Tolerances,
-              fallback: bool, few: bool) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
-    """The first stage of :func:`_stages` with a candidate that looks right: its matcher's name,
-    its candidates and their looks (:func:`_looks`); else the first matcher's name and every
-    stage's candidates and looks, none of them right."""
+              fallback: bool, few: bool, keep: Callable[[Candidate], bool] | None = None
+              ) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
+    """The first stage of :func:`_stages` with a candidate that looks right (and that ``keep``
+    keeps: one that is not a look-alike already put in place, whose twin a later stage may find):
+    its matcher's name, its candidates and their looks (:func:`_looks`); else the first matcher's
+    name and every stage's candidates and looks, none of them right."""
     first, tried, looked = None, [], []
-    for name, cands in _stages(world, observation, params, fallback, few):
+    for name, cands in _stages(world, observation, params, fallback, few, every=keep is not None):
         first = first or name
         looks = _looks(world, observation, cands, params, tol)
-        if any(ok for *_, ok in looks):
+        if any(ok and (keep is None or keep(c)) for c, *_, ok in looks):
             return name, cands, looks
         tried += cands
         looked += looks
@@ -289,11 +291,11 @@ def find_all(world: TopView, observation: ObservationLike, params: MatchParams |
     for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
     finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
     not for deciding whether two things look alike. Where fewer than ``want`` places (the things of
-    this look there may be) are found, the next stages are searched too and what they find
-    elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
+    this look there may be) are found, the next stages (and window search) are searched too and what
+    they find elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
     params = params or MatchParams()
     found: list[Candidate] = []
-    for _, cands in _stages(world, observation, params, False, few, every=want > 1):
+    for _, cands in _stages(world, observation, params, want > 1, few, every=want > 1):
         seen = [apply(f.transform, observation.anchor) for f in found]
         found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
             np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]
@@ -336,7 +338,10 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     top height); with a height only at that height) are not considered.
     """
     params = params or MatchParams()
-    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True)
+    # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
+    pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid]) if avoid else None
+    keep = (lambda c: not _put_there(world, observation, c, pts, params, tol)) if avoid else None
+    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True, keep=keep)
     if not cands:
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
     side = observation.min_frame
@@ -346,10 +351,8 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
                             f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})", observation)
-    if avoid:
-        # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
-        pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
-        free = [c for c in verified if not _put_there(world, observation, c, pts, params, tol)]
+    if keep is not None:
+        free = [c for c in verified if keep(c)]
         if not free:
             raise NotFoundError(f"{what}: every match in the world is something already put in place "
                                 f"({len(verified)} found)", observation)
