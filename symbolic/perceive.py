@@ -119,18 +119,24 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
                     if t.type == members[0].type]
         found = _found(view, _representative(view, members), match, p, expected, len(names))[:len(names)]
-        if previous is not None and len(names) > 1:
-            olds = [previous.things[n] for n in names if n in previous.things]
-            free = [n for n in names if n not in {o.name for o in olds}]
-            for th, o in zip(found, _assign(found, olds)):
-                nm = o.name if o is not None else free.pop(0)
-                things[nm] = renamed(th, nm)
-        else:
-            ordered = found if len(names) == 1 else sorted(found, key=lambda t: (round(t.centre[0], 2), t.centre[1]))
-            for th, nm in zip(ordered, names):
-                things[nm] = renamed(th, nm)
+        things.update(name_lookalikes(found, names, previous.things if previous is not None else None, moved))
         missing += [n for n in names if n not in things]
     return things, missing
+
+
+def name_lookalikes(found: list[Thing], names: list[str], before: dict[str, Thing] | None,
+                    moved: dict[str, Thing]) -> dict[str, Thing]:
+    """The things of one type found, named: one member by its name; look-alikes in order, or, given
+    what was perceived ``before``, each after the nearest member where it was seen then or has been
+    put since (``moved``: the one the robot just put is named after where it put it, not after where
+    it lay before, which a twin seen a little off may be nearer)."""
+    if before is not None and len(names) > 1:
+        olds = [moved.get(n, before.get(n)) for n in names if n in before or n in moved]
+        free = [n for n in names if n not in {o.name for o in olds}]
+        return {(nm := o.name if o is not None else free.pop(0)): renamed(th, nm)
+                for th, o in zip(found, _assign(found, olds))}
+    ordered = found if len(names) == 1 else sorted(found, key=lambda t: (round(t.centre[0], 2), t.centre[1]))
+    return {nm: renamed(th, nm) for th, nm in zip(ordered, names)}
 
 
 def _representative(view: TopView, members: list[Instance]) -> Instance:

@@ -174,3 +174,25 @@ def test_direct_replay_finds_the_twin_of_the_cube_it_put(scene, depth):
     found = [apply(c.transform, obs.anchor) for c in find_all(view, obs, Settings().match, few=True, want=2)]
     for cube in cubes:
         assert min(np.linalg.norm(f - cube) for f in found) < 0.012
+
+
+def test_a_lookalike_just_put_is_named_after_where_it_was_put():
+    """Twins A (on a pad) and B (at its start): the robot puts B in a slot 8 cm from the pad, and
+    then sees A 9 cm off where it lay (under another thing, seen a little off without depth). B is
+    named after where it was put, A after where it lay: before, B took A's name, the nearer."""
+    from symbolic.perceive import name_lookalikes
+    from symbolic.things import Thing
+
+    def thing(name, x, y):
+        poly = np.array([[x - 0.02, y - 0.01], [x + 0.02, y - 0.01], [x + 0.02, y + 0.01], [x - 0.02, y + 0.01]])
+        return Thing(name, "bars", "object", np.array([x, y]), 0.0, (0.04, 0.02), 0.02, 0.02, poly)
+
+    before = {"bar1": thing("bar1", 0.0, 0.0), "bar2": thing("bar2", 0.3, 0.0)}
+    moved = {"bar2": thing("bar2", 0.08, 0.0)}
+    found = [thing("", 0.0, 0.09), thing("", 0.08, 0.001)]
+    named = name_lookalikes(found, ["bar1", "bar2"], before, moved)
+    assert np.allclose(named["bar2"].centre, [0.08, 0.001]) and np.allclose(named["bar1"].centre, [0.0, 0.09])
+    assert named["bar1"].name == "bar1"
+    # nothing moved: each after the nearest where it was seen
+    named = name_lookalikes([thing("", 0.29, 0.0), thing("", 0.01, 0.0)], ["bar1", "bar2"], before, {})
+    assert np.allclose(named["bar1"].centre, [0.01, 0.0])
