@@ -76,7 +76,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     backend = make_backend(args.backend, args.workers, args.address)
     n = len(jobs_for(study_tasks, args.seeds, variants, modes, planners))
     label = tasks[0] if len(study_tasks) == 1 else f"{len(study_tasks)} tasks"
-    shown = ", ".join(tasks) + (f": {len(study_tasks)} tasks" if len(study_tasks) != len(tasks) else "")
+    shown = ", ".join(tasks) if len(tasks) <= 8 else f"{', '.join(tasks[:3])}, ... ({len(tasks)} given)"
+    shown += f": {len(study_tasks)} tasks" if len(study_tasks) != len(tasks) or len(tasks) > 8 else ""
     seeds = f"{args.seeds} seed" + ("s" if args.seeds != 1 else "")
     print(f"vsl compare: {n} episodes ({shown}; {', '.join(modes)}; {', '.join(variants)}; "
           f"{', '.join(planners)}; {seeds}) on {backend.describe()}", file=sys.stderr, flush=True)
