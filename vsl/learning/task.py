@@ -232,7 +232,7 @@ def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: 
     _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
     _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
     if max(n12, n21) < params.min_turn_inliers:
-        s12, s21 = moved_look(pre, post, r1.mask, r2.mask), moved_look(pre, post, r2.mask, r1.mask)
+        s12, s21 = moved_look(pre, post, r1.mask, r2.mask)[0], moved_look(pre, post, r2.mask, r1.mask)[0]
         if abs(s12 - s21) >= params.look_margin:
             return (r1, r2) if s12 > s21 else (r2, r1)
     return (r1, r2) if n12 >= n21 else (r2, r1)

@@ -23,35 +23,39 @@ def _box(mask: np.ndarray, pad: int = 0) -> tuple[slice, slice]:
             slice(max(0, xs.min() - pad), min(w, xs.max() + 1 + pad)))
 
 
-def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarray, step_deg: float = 10.0) -> float:
-    """How well what ``pre`` shows in region ``source`` reappears, turned by some angle, in what
-    ``post`` shows around region ``target`` (canvas masks): the best normalised correlation,
-    0 where the source shows no pattern."""
+def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarray, step_deg: float = 5.0
+               ) -> tuple[float, float]:
+    """How well what ``pre`` shows in region ``source`` reappears, turned, in what ``post`` shows
+    around region ``target`` (canvas masks): the best normalised correlation (0 where the source
+    shows no pattern) and the turn (radians, counter-clockwise on the table) at which it does."""
     if not source.any() or not target.any():
-        return 0.0
+        return 0.0, 0.0
     rows, cols = _box(source)
     patch = pre.gray[rows, cols].astype(np.float32)
     if patch.size < 16 or float(patch.std()) < MIN_SPREAD:
-        return 0.0
+        return 0.0, 0.0
     side = int(np.ceil(np.hypot(*patch.shape))) + 2
     trows, tcols = _box(target, pad=side // 2)
     area = post.gray[trows, tcols].astype(np.float32)
     area = cv2.copyMakeBorder(area, side, side, side, side, cv2.BORDER_REPLICATE)
     h, w = patch.shape
-    centre = (w / 2.0, h / 2.0)
     # the patch's inscribed square keeps only its own pixels at every turn
     inner = max(4, int(min(h, w) / np.sqrt(2)))
-    best = 0.0
-    for angle in np.arange(0.0, 360.0, step_deg):
-        turn = cv2.getRotationMatrix2D(centre, float(angle), 1.0)
+    y0, x0 = (h - inner) // 2, (w - inner) // 2
+
+    def score(angle: float) -> float:
+        # the canvas shows the table with y up: a turn counter-clockwise on it is one on the table
+        turn = cv2.getRotationMatrix2D((w / 2.0, h / 2.0), float(angle), 1.0)
         turned = cv2.warpAffine(patch, turn, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        y0, x0 = (h - inner) // 2, (w - inner) // 2
         template = turned[y0:y0 + inner, x0:x0 + inner]
         if float(template.std()) < MIN_SPREAD:
-            continue
-        score = cv2.matchTemplate(area, template, cv2.TM_CCOEFF_NORMED)
-        best = max(best, float(np.max(np.clip(np.nan_to_num(score, nan=0.0), -1.0, 1.0))))
-    return best
+            return 0.0
+        found = cv2.matchTemplate(area, template, cv2.TM_CCOEFF_NORMED)
+        return float(np.max(np.clip(np.nan_to_num(found, nan=0.0), -1.0, 1.0)))
+
+    coarse = max((score(a), a) for a in np.arange(0.0, 360.0, step_deg))
+    best = max([coarse] + [(score(coarse[1] + d), coarse[1] + d) for d in np.arange(-step_deg, step_deg, 1.0)])
+    return best[0], float(np.radians(best[1]))
 
 
 __all__ = ["moved_look"]
