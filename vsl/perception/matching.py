@@ -22,6 +22,7 @@ import numpy as np
 
 from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
 from vsl.perception.colour import chroma_difference
+from vsl.perception.match_params import MatchParams
 from vsl.errors import VslError
 from vsl.perception.footprints import features_mask
 from vsl.perception.heights import at_height
@@ -194,34 +195,6 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     return float((x * y).sum() / den), chroma
 
 
-@dataclass(frozen=True)
-class MatchParams:
-    matcher: str = "auto"  # "sift", "template" or "auto" (template when the observation has few features)
-    adaptive: bool = True
-    growth: float = 1.5
-    keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
-    lookalike_ratio: float = 0.3  # candidates with fewer features than this share of the best are not look-alikes
-    min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
-    max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
-    use_colour: bool = True
-    grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
-    place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
-    min_features: int = 8  # an observation with fewer features is searched by window ("auto")
-    few_inliers: int = 3  # where SIFT's usual consensus finds nothing, a consensus this small will do
-    max_candidates: int = 6
-    object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
-    avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)
-    surface_gap: float = 0.004  # feature heights split into surfaces where they jump by more than this (m)
-    surface_share: float = 0.25  # the top surface holds at least this share of the features
-    top_frame_ratio: float = 1.2  # in frames up to this many times the smallest, an object is compared where its top shows
-    visible_share: float = 0.35  # ... and enough of it must show: this share of what showed in the demonstration
-    min_pixels: int = 16  # a comparison needs at least this many pixels
-    flat_difference: float = 8.0  # two textureless patches this close in mean grey level look alike
-    colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
-    cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
-    occupied_margin_px: int = 4  # a place that may hold its object already is compared this far around it
-
-
 def _whole_frame(observation: ObservationLike) -> ObservationLike:
     """The observation with the features of its whole captured frame, not its smallest one."""
     view, half = observation.view, observation.frame / 2
@@ -276,11 +249,20 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
            tol: Tolerances = DEFAULT) -> list[tuple[Candidate, float, float, bool]]:
     """Each candidate with its appearance (correlation, colour difference) in the smallest frame and
     whether it passes: it must look like the observation, not merely share a few features, and an
-    object must also keep its colour (a place's context is its reference plus whatever lies around)."""
+    object must also keep its colour (a place's context is its reference plus whatever lies around).
+    Without depth a top's guessed height puts it off by a parallax: one of the right colour is also
+    compared shifted up to ``params.shift`` (a print of stripes 3 mm apart lines up again)."""
     colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
     out = []
     for c in cands:
         ncc, chroma = appearance(observation, world, c, observation.min_frame, params=params, tol=tol)
+        if world.height is None and ncc < params.min_ncc and (not colour or chroma <= params.max_chroma):
+            steps = np.arange(-params.shift, params.shift + 1e-9, world.canvas.resolution)
+            for moved in (np.array([[1, 0, dx], [0, 1, dy], [0, 0, 1.0]]) for dx in steps for dy in steps if dx or dy):
+                shifted = replace(c, transform=moved @ c.transform)
+                n2, ch2 = appearance(observation, world, shifted, observation.min_frame, params=params, tol=tol)
+                if n2 > ncc and (not colour or ch2 <= params.max_chroma):
+                    c, ncc, chroma = shifted, n2, ch2
         out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
     return out
 
@@ -299,12 +281,17 @@ def find_all(world: TopView, observation: ObservationLike, params: MatchParams |
         seen = [apply(f.transform, observation.anchor) for f in found]
         found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
             np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]
-        places: list[np.ndarray] = []
-        for q in (apply(f.transform, observation.anchor) for f in found):
-            places += [q] if all(np.linalg.norm(q - r) >= params.avoid_radius for r in places) else []
-        if found and len(places) >= want:
+        if found and _places(found, observation, params.avoid_radius) >= want:
             break
     return found
+
+
+def _places(found: list[Candidate], observation: ObservationLike, apart: float) -> int:
+    """How many places candidates ``found`` are at (those closer than ``apart`` are one)."""
+    places: list[np.ndarray] = []
+    for q in (apply(f.transform, observation.anchor) for f in found):
+        places += [q] if all(np.linalg.norm(q - r) >= apart for r in places) else []
+    return len(places)
 
 
 def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
@@ -330,7 +317,6 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
                     tol: Tolerances = DEFAULT) -> Match:
     """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
-
     Without the adaptive frame the candidate with the most support in the smallest
     frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
     ``what`` when nothing matches. Candidates whose anchor lies within ``params.avoid_radius`` of
