@@ -1,0 +1,39 @@
+"""The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``,
+then ``vsl compare`` with seed 0, standard and colour-only), kept as a regression set: each
+episode is run again and judged on ground truth. Those whose cause is not fixed yet are
+expected to fail (``xfail``), with what still breaks them."""
+
+from pathlib import Path
+
+import pytest
+
+from sim.experiments.episode import EpisodeConfig, run_episode
+from sim.taskfile import load_task
+
+HERE = Path(__file__).parent / "data" / "generated"
+
+def _case(task, mode, variant, seed, still=""):
+    marks = [pytest.mark.xfail(reason=still, strict=False)] if still else []
+    return pytest.param(task, mode, variant, seed, marks=marks, id=f"{task}-{mode}-{variant}-{seed}")
+
+
+CASES = [
+    # a 25 mm cube without depth was learned picked from the pad it was put on (which region it left);
+    # its striped twin-sized cube was not verified where it was found (the parallax of a guessed height)
+    _case("small-1-002", "symbolic", "colour-only", 0),
+    _case("small-1-002", "direct", "colour-only", 0, "the second 25 mm cube ends 11 deg off on the first"),
+    # a checker pad seen in two pieces without depth; twins renamed after a move
+    _case("twins-1-003", "symbolic", "colour-only", 0),
+    # a 25 mm hexagon printed with a checker, put beside a box: its turn (60-degree symmetry) 25-29 deg off
+    _case("mixed-1-007", "symbolic", "colour-only", 0, "a small checker hexagon's turn without depth"),
+    _case("mixed-1-007", "direct", "colour-only", 0, "a small checker hexagon's turn without depth"),
+    # heights without depth: a bar put beside a pad 225 mm off, a stack 25 mm too high
+    _case("simple-1-008", "symbolic", "colour-only", 0, "heights without depth"),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task, mode, variant, seed", CASES)
+def test_a_generated_episode_that_failed_succeeds(task, mode, variant, seed):
+    episode = run_episode(load_task(str(HERE / f"{task}.toml")), EpisodeConfig(mode=mode, seed=seed, variant=variant))
+    assert episode.score.success, [c.why for c in episode.score.checks if not c.holds]
