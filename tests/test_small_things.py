@@ -10,7 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim.taskfile import parse_task
+from pathlib import Path
+
+from sim.taskfile import load_task, parse_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
 from vsl.learning.task import learn
@@ -69,3 +71,27 @@ def test_without_depth_a_small_cube_is_picked_where_it_lay_and_placed_where_it_w
         assert np.linalg.norm(op.pick.centre - [t["pre"].x, t["pre"].y]) < 0.02, (op.index, op.pick.centre, t["pre"])
         assert np.linalg.norm(op.place.centre - [t["post"].x, t["post"].y]) < 0.02, (op.index, op.place.centre,
                                                                                       t["post"])
+
+
+@pytest.mark.parametrize("depth", [True, False], ids=["depth", "colour-only"])
+def test_every_object_turns_as_it_did_a_small_hexagon_too(depth):
+    """A generated task (mixed, seed 1, task 7): two trapezoids, a box, two hexagons. Of the
+    25 mm hexagon printed with a checker, two features agree between pick and place, and its
+    outline's axis says nothing of how it turned: it was learned 49 degrees off (modulo its
+    60-degree symmetry, 11). Its pixels say it."""
+    import math
+
+    task = load_task(str(Path(__file__).parent / "data" / "generated" / "mixed-1-007.toml"))
+    truth = []
+    with SimWorld.create(task, with_robot=False) as world:
+        world.lay_out_demonstration(np.random.default_rng([0, 1]))
+        demo = record_demonstration(world.scene, task, truth=truth)
+    if not depth:
+        demo = replace(demo, operations=tuple(replace(op, pre=Snapshot(op.pre.rgb, None, op.pre.intrinsics),
+                                                      post=Snapshot(op.post.rgb, None, op.post.intrinsics))
+                                              for op in demo.operations))
+    for op, t in zip(learn(demo).operations, truth):
+        period = math.degrees(t["symmetry"])
+        turned = math.degrees(t["post"].yaw - t["pre"].yaw)
+        off = (math.degrees(op.rotation) - turned + period / 2) % period - period / 2
+        assert abs(off) < 3.0, (t["object"], math.degrees(op.rotation), turned)

@@ -72,6 +72,7 @@ class LearnParams:
     min_turn_inliers: int = 4  # so many agreeing features say how the object turned (and, without depth,
                                # which region it left; with fewer its pixels say it, by this margin:)
     look_margin: float = 0.15
+    turn_min_look: float = 0.5  # ... and say how it turned where they reappear this alike (correlation)
     square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
     min_thickness: float = 0.005  # an object is at least this thick (m)
     object_margin: float = 1.15  # the object's frame is its longest side times this
@@ -256,11 +257,13 @@ class OperationParts:
     place_region: Region
     pairs: tuple[np.ndarray, np.ndarray]
     seconds: float
+    turn_seen: bool = False  # the object's pixels (too few features agree) said how it turned
 
 
 def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
     """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
+    seen = False
     change = detect_changes(pre, post, params.change)
     pick_region, place_region = _split_regions(i, pre, post, change, params)
     pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
@@ -273,8 +276,12 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
         rotation = place_yaw - pick.yaw
     else:
-        rotation = wrap_angle(place.yaw - pick.yaw)
-        place_yaw = place.yaw
+        # too few features agree to say how it turned: its pixels may (an outline's axis does not
+        # say how a hexagon or a near-square turned)
+        look, turn = moved_look(pre, post, pick_region.mask, place_region.mask)
+        seen = look >= params.turn_min_look
+        place_yaw = axis_near(place, pick.yaw + turn, params).yaw if seen else place.yaw
+        rotation = wrap_angle(place_yaw - pick.yaw)
     place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
     if pre.height is not None and post.height is not None:
         thickness = max(params.min_thickness, pick.top - post.height_at(pick.centre))
@@ -284,7 +291,7 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
              i, 1000 * pick.centre[0], 1000 * pick.centre[1], 1000 * place.centre[0], 1000 * place.centre[1],
              math.degrees(wrap_angle(rotation)), n_inl)
     return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
-                          time.perf_counter() - t0)
+                          time.perf_counter() - t0, seen)
 
 
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,

@@ -42,6 +42,8 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
         place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
         if len(p.pairs[0]) >= params.min_turn_inliers:
             place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
+        elif p.turn_seen:  # too few features, but its pixels said how it turned
+            place = axis_near(place, pick.yaw + p.rotation, params)
         out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
                            thickness=max(params.min_thickness, h.thickness)))
     return out
