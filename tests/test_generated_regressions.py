@@ -25,10 +25,11 @@ CASES = [
     # a checker pad seen in two pieces without depth; twins renamed after a move
     _case("twins-1-003", "symbolic", "colour-only", 0),
     # a 25 mm hexagon printed with a checker, put beside a box: its turn (60-degree symmetry) 25-29 deg off
-    _case("mixed-1-007", "symbolic", "colour-only", 0, "a small checker hexagon's turn without depth"),
-    _case("mixed-1-007", "direct", "colour-only", 0, "a small checker hexagon's turn without depth"),
-    # heights without depth: a bar put beside a pad 225 mm off, a stack 25 mm too high
-    _case("simple-1-008", "symbolic", "colour-only", 0, "heights without depth"),
+    _case("mixed-1-007", "symbolic", "colour-only", 0),
+    _case("mixed-1-007", "direct", "colour-only", 0),
+    # without depth a box put on a smaller one was learned as a slot beside the pad (at2), not 'on':
+    # it went onto the pad first, and the smaller one onto it
+    _case("simple-1-008", "symbolic", "colour-only", 0, "a bigger box on a smaller one learned as a slot"),
 ]
 
 
