@@ -21,7 +21,7 @@ CASES = [
     # a 25 mm cube without depth was learned picked from the pad it was put on (which region it left);
     # its striped twin-sized cube was not verified where it was found (the parallax of a guessed height)
     _case("small-1-002", "symbolic", "colour-only", 0),
-    _case("small-1-002", "direct", "colour-only", 0, "the second 25 mm cube ends 11 deg off on the first"),
+    _case("small-1-002", "direct", "colour-only", 0),
     # a checker pad seen in two pieces without depth; twins renamed after a move
     _case("twins-1-003", "symbolic", "colour-only", 0),
     # a 25 mm hexagon printed with a checker, put beside a box: its turn (60-degree symmetry) 25-29 deg off
