@@ -233,10 +233,11 @@ def _landmarks_under(things: dict[str, Thing], missing: list[str], model: Symbol
 
 
 def _assign(found: list[Thing], olds: list[Thing]) -> list[Thing | None]:
-    """For each found thing, the previously seen thing it most likely is (nearest, one each)."""
+    """For each found thing, the previously seen thing it most likely is (nearest, one each; by the
+    heights of their tops too: of two look-alikes stacked, the upper is the one put on the other)."""
     out: list[Thing | None] = [None] * len(found)
-    pairs = sorted(((float(np.linalg.norm(f.centre - o.centre)), i, j) for i, f in enumerate(found)
-                    for j, o in enumerate(olds)))
+    pairs = sorted(((float(np.linalg.norm([*(f.centre - o.centre), f.top - o.top])), i, j)
+                    for i, f in enumerate(found) for j, o in enumerate(olds)))
     used_f, used_o = set(), set()
     for _, i, j in pairs:
         if i not in used_f and j not in used_o:

@@ -24,6 +24,8 @@ CASES = [
     _case("small-1-002", "direct", "colour-only", 0),
     # a checker pad seen in two pieces without depth; twins renamed after a move
     _case("twins-1-003", "symbolic", "colour-only", 0),
+    # two look-alike blocks stacked: the upper was named after the lower (xy alone), the goal unreachable
+    _case("twins-1-011", "symbolic", "standard", 0),
     # a 25 mm hexagon printed with a checker, put beside a box: its turn (60-degree symmetry) 25-29 deg off
     _case("mixed-1-007", "symbolic", "colour-only", 0),
     _case("mixed-1-007", "direct", "colour-only", 0),

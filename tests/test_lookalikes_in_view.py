@@ -196,3 +196,19 @@ def test_a_lookalike_just_put_is_named_after_where_it_was_put():
     # nothing moved: each after the nearest where it was seen
     named = name_lookalikes([thing("", 0.29, 0.0), thing("", 0.01, 0.0)], ["bar1", "bar2"], before, {})
     assert np.allclose(named["bar1"].centre, [0.01, 0.0])
+
+
+def test_of_two_lookalikes_stacked_the_upper_is_the_one_put_on_the_other():
+    from symbolic.perceive import name_lookalikes
+    from symbolic.things import Thing
+
+    def thing(name, x, top):
+        poly = np.array([[x - 0.02, -0.01], [x + 0.02, -0.01], [x + 0.02, 0.01], [x - 0.02, 0.01]])
+        return Thing(name, "blocks", "object", np.array([x, 0.0]), 0.0, (0.04, 0.02), top, 0.02, poly)
+
+    before = {"block1": thing("block1", 0.0, 0.024), "block2": thing("block2", 0.3, 0.02)}
+    moved = {"block2": thing("block2", 0.0, 0.044)}  # put on block1
+    # the lower seen 2 mm off, the upper right where both were: by xy alone the upper is nearer block1
+    for found in ([thing("", 0.002, 0.024), thing("", 0.0, 0.044)], [thing("", 0.0, 0.044), thing("", 0.002, 0.024)]):
+        named = name_lookalikes(found, ["block1", "block2"], before, moved)
+        assert named["block2"].top == 0.044 and named["block1"].top == 0.024
