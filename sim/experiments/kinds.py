@@ -3,7 +3,7 @@
 :func:`failure_kind` names a failed episode's failure from its record alone (what the robot
 said, what the arm reported, what ground truth found), in words a reader can count:
 
-- ``broke``: the episode raised (its error is kept);
+- ``broke``: the episode raised an error none of the kinds below names (its error is kept);
 - ``not found``: the robot could not find a thing it needed (``no match in the world``,
   ``... which the robot cannot see``);
 - ``unsolvable``: the planner found the goal unreachable from what the robot perceived;
@@ -52,14 +52,15 @@ def failure_kind(episode: dict) -> str:
     """The kind of an episode's failure (see the module docstring); "" for a success."""
     if episode.get("success"):
         return ""
-    if episode.get("error"):
-        return "broke"
     steps = episode.get("operations") or []
-    said = [o.get("reason") or "" for o in steps] + [(episode.get("reproduction") or {}).get("message") or ""]
+    said = [o.get("reason") or "" for o in steps] + [(episode.get("reproduction") or {}).get("message") or "",
+                                                     episode.get("error") or ""]
     for text in said:
         for words, kind in _SAID:
             if words in text:
                 return kind
+    if episode.get("error"):
+        return "broke"
     for o in steps:
         if o.get("believed") and not o.get("succeeded", False):
             truth = o.get("truth") or {}
