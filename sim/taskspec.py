@@ -14,6 +14,7 @@ import numpy as np
 
 from sim.textures import Look
 
+TABLE_SIZE = (1.4, 1.1)  # the table's length (x) and width (y), metres; its centre is the origin
 CAPABILITIES = ("relative-positioning", "absolute-positioning", "classification",
                 "turn-taking", "user-intervention")
 RELATIONS = ("on", "near")
@@ -24,10 +25,6 @@ class Shape:
     polygon: np.ndarray  # (N, 2) counter-clockwise footprint in the body frame
     height: float
     is_box: bool
-
-    @property
-    def footprint_radius(self) -> float:
-        return float(np.max(np.linalg.norm(self.polygon, axis=1)))
 
     @property
     def extent(self) -> tuple[float, float]:
@@ -131,6 +128,12 @@ class Scoring:
 
 @dataclass(frozen=True)
 class TaskSpec:
+    """One task, as its task file says (:mod:`sim.taskfile`; docs/task-files.md): the scene
+    (landmarks and objects with their shapes and looks), the tutor's demonstration (its start and
+    operations), how a reproduction start is drawn, the success relations that ground truth
+    judges, the look-alike groups, what the tutor does during reproduction, and the task's own
+    variants. Lengths in metres, angles in radians (the file's degrees converted)."""
+
     name: str
     description: str
     capabilities: tuple[str, ...]
@@ -154,9 +157,6 @@ class TaskSpec:
             if name in g:
                 return g
         return (name,)
-
-    def body_names(self) -> list[str]:
-        return [b.name for b in self.landmarks] + [o.name for o in self.objects]
 
     def object(self, name: str) -> ObjectSpec:
         for o in self.objects:

@@ -3,13 +3,14 @@
 
 from __future__ import annotations
 
-import logging
-
 import argparse
+import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 from vsl.errors import VslError
 
 log = logging.getLogger("vsl.cli")
@@ -18,7 +19,6 @@ log = logging.getLogger("vsl.cli")
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
-    check.output_file(args.json, "--json")
     if args.generate is not None:
         return _generate(args)
     if args.out is not None or args.families or args.set:
@@ -58,7 +58,6 @@ def _generate(args: argparse.Namespace) -> int:
 
     if args.out is None:
         raise VslError("--generate N writes task files: give --out DIR")
-    check.output_folder(args.out, "--out")
     t0 = time.perf_counter()
     written = generate(args.generate, args.seed, args.out, args.families, args.set or [],
                        progress=check.progress(f"generating {args.generate} tasks"))
@@ -82,7 +81,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from sim.taskfile import load_task
     from vsl.learning.demonstration import save_demonstration
 
-    check.output_folder(args.out, "--out")
     task = load_task(args.task)
     from sim.process import tune_for_episodes
 
@@ -102,7 +100,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
+def _write_json(path: Path, data: Any, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
 
 
@@ -118,18 +116,19 @@ def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from vsl.learning.demonstration import load_demonstration
     from vsl.io import write_png
-    from vsl.learning.task import LearningError, learn
+    from vsl.learning.demonstration import load_demonstration
+    from vsl.learning.regions import LearningError
+    from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
-    check.output_file(out, "--json")
-    check.output_folder(args.save, "--save")
+    args.gate.output(out, paths.json_out, "--json")
+    args.gate.output(pictures, paths.pictures_out, "the overlays' folder")
     demo = load_demonstration(args.demo)
     try:
         learned = learn(demo)
     except LearningError as e:
-        if e.pre is not None and e.change is not None:
+        if e.pre is not None and e.post is not None and e.change is not None:
             from vsl.pictures.overlay import failure_overlay
 
             picture = pictures / f"op{e.operation:02d}_failure.png"
@@ -166,27 +165,28 @@ def cmd_learn(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "tasks", "list the built-in tasks, or generate task files")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue (or what was generated) here "
-                   "(- for standard output)")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the catalogue (or what was generated) "
+                   "here (- for standard output)")
     p.add_argument("--generate", type=check.count, metavar="N", help="draw N task files, each checked in the "
                    "simulator (reach, overlap, the tutor's own success) before it is written")
     p.add_argument("--seed", type=check.seed, default=0, help="--generate: random seed (default 0)")
-    p.add_argument("--out", type=Path, metavar="DIR", help="--generate: folder to write the task files in")
+    p.add_argument("--out", type=paths.task_files_out, metavar="DIR", help="--generate: folder to write the task "
+                   "files in")
     p.add_argument("--families", type=_families, metavar="F1,F2,...", help="--generate: families to draw in turn (default all: "
                    "simple, shapes, small, twins, towers, slots, moved, mixed)")
     p.add_argument("--set", action="append", type=_knob, metavar="NAME=VALUE", help="--generate: set a knob of every family, "
                    "e.g. objects=3-5, shapes=box,hexagon, twins=0.5, towers=3 (repeatable; docs/generated-tasks.md)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
-    p.add_argument("task", help="built-in task name or path to a task file")
-    p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
+    p.add_argument("task", type=paths.task, help="built-in task name or path to a task file")
+    p.add_argument("--out", required=True, type=paths.demonstration_out, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
-    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default: "
+    p.add_argument("demo", type=paths.demonstration, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=paths.json_out, help="where to write a summary of what was learned (default: "
                    "summary.json in the --save folder, else in DEMO)")
-    p.add_argument("--save", type=Path, metavar="DIR",
+    p.add_argument("--save", type=paths.learned_out, metavar="DIR",
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)

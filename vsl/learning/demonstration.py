@@ -32,7 +32,6 @@ renamed into place, so a crash never leaves half a demonstration.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -42,14 +41,15 @@ from pathlib import Path
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.errors import CalibrationError, DemonstrationError
-from vsl.io import (atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb,
-                    write_png)
 from vsl.camera.lens import Lens, read_calibration
+from vsl.errors import CalibrationError, DemonstrationError, VslError
+from vsl.io import atomic_write_json, depth_to_mm_png, folder_in_place, image_size, read_depth_mm, read_rgb, write_png
+from vsl.paths import os_error, read_json
 from vsl.records import Intrinsics, Snapshot
 
 FORMAT = "vsl-demonstration/1"
 MANIFEST = "demo.json"
+READ_AS = "demonstration manifest"  # its size bound (vsl.paths.LIMITS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +116,8 @@ def _op_names(i: int) -> dict[str, str]:
 
 def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
     """The demonstration's images and manifest in ``tmp``; returns the images' names."""
-    ops, names_written = [], set()
+    ops: list[dict] = []
+    names_written: set[str] = set()
     for i, op in enumerate(demo.operations):
         names = _op_names(i)
         entry = {"pre": names["pre"], "post": names["post"]}
@@ -137,10 +138,10 @@ def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
 def _listed_images(folder: Path) -> set[str]:
     """The image names an existing manifest lists (none if it cannot be read)."""
     try:
-        manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        manifest = read_json(folder / MANIFEST, READ_AS)
         return {v for op in manifest["operations"] for k, v in op.items()
                 if k in ("pre", "post", "pre_depth", "post_depth") and isinstance(v, str) and Path(v).name == v}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
+    except (VslError, KeyError, TypeError, AttributeError):
         return set()
 
 
@@ -158,14 +159,19 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
             _write_files(tmp, demo)
         return folder
     stale = _listed_images(folder)
-    tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
     try:
-        written = _write_files(tmp, demo)
+        tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
+    except OSError as e:
+        raise os_error(folder, e, "write in") from None
+    try:
+        written = _write_files(tmp, demo)  # every file whole before any is put in place
         for name in sorted(written):
             os.replace(tmp / name, folder / name)
         for name in stale - written:
             (folder / name).unlink(missing_ok=True)
         os.replace(tmp / MANIFEST, folder / MANIFEST)
+    except OSError as e:
+        raise os_error(folder, e, "write in") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return folder
@@ -191,14 +197,14 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     manifest = folder / MANIFEST
     if not folder.is_dir():
         raise DemonstrationError(f"{folder}: no such demonstration folder")
-    if not manifest.is_file():
+    if not manifest.exists():
         raise DemonstrationError(f"{manifest}: missing (not a demonstration folder)")
     try:
-        data = json.loads(manifest.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DemonstrationError(f"{manifest}: not valid JSON: {e}") from None
-    except RecursionError:
-        raise DemonstrationError(f"{manifest}: nested too deeply to be a demonstration") from None
+        data = read_json(manifest, READ_AS)  # bounded in size and depth, a byte-order mark taken
+    except DemonstrationError:
+        raise
+    except VslError as e:
+        raise DemonstrationError(str(e)) from None
     if not isinstance(data, dict):
         raise DemonstrationError(f"{manifest}: expected a JSON object at the top level")
     fmt = data.get("format")
@@ -216,14 +222,16 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     entries = data.get("operations")
     if not isinstance(entries, list) or not entries:
         raise DemonstrationError(f"{manifest}: operations: expected a non-empty list")
-    ops = []
+    ops: list[Operation] = []
+    first: tuple[int, int] | None = None  # the first operation's image size
     for i, entry in enumerate(entries):
         where = f"operations[{i}]"
         if not isinstance(entry, dict):
             raise DemonstrationError(f"{manifest}: {where}: expected an object with 'pre' and 'post'")
-        snaps = []
+        snaps: list[StoredSnapshot] = []
         for key in ("pre", "post"):
             rgb_path = _image_name(entry, key, where, folder, True)
+            assert rgb_path is not None  # (required)
             depth_path = _image_name(entry, f"{key}_depth", where, folder, False)
             size = image_size(rgb_path)
             if depth_path is not None:
@@ -238,9 +246,10 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
         if snaps[0].size != snaps[1].size:
             raise DemonstrationError(f"{manifest}: {where}: pre and post images differ in size")
         size = snaps[0].size
-        if ops and size != ops[0].pre.size:
+        first = first or size
+        if size != first:
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the first operation's images "
-                                     f"are {ops[0].pre.size[0]}x{ops[0].pre.size[1]}; one camera takes them all")
+                                     f"are {first[0]}x{first[1]}; one camera takes them all")
         k = calibration.intrinsics
         if k is not None and size != (k.width, k.height):
             raise DemonstrationError(f"{folder / entry['pre']}: {size[0]}x{size[1]}, but the calibration's camera "
