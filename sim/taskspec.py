@@ -158,6 +158,9 @@ class TaskSpec:
                 return g
         return (name,)
 
+    def body_names(self) -> list[str]:
+        return [b.name for b in self.landmarks] + [o.name for o in self.objects]
+
     def object(self, name: str) -> ObjectSpec:
         for o in self.objects:
             if o.name == name:

@@ -20,7 +20,8 @@ def register(sub) -> None:
     from sim.experiments.backends import BACKENDS
 
     p = check.verb(sub, "compare", "run symbolic and direct reproduction on the same seeds and compare")
-    p.add_argument("tasks", nargs="*", metavar="TASK", type=paths.task, help="built-in task names or task files")
+    p.add_argument("tasks", nargs="*", metavar="TASK", type=paths.tasks, help="built-in task names, task files, "
+                   "or folders of task files (each *.toml in it; vsl tasks --generate writes one)")
     p.add_argument("--all", action="store_true", help="every built-in task")
     p.add_argument("--seeds", type=check.count, default=5, help="seeds 0..N-1 per task, mode and variant (default 5)")
     p.add_argument("--variants", default="standard", metavar="V1,V2,...",
@@ -85,9 +86,11 @@ def _compare(args: argparse.Namespace, tasks: list[str], study_tasks: list, vari
     check_out(args.out, args.resume)
     backend = make_backend(args.backend, args.workers, args.address)
     n = len(jobs_for(study_tasks, args.seeds, variants, modes, planners))
-    label = tasks[0] if len(tasks) == 1 else f"{len(tasks)} tasks"
+    label = tasks[0] if len(study_tasks) == 1 else f"{len(study_tasks)} tasks"
+    shown = ", ".join(tasks) if len(tasks) <= 8 else f"{', '.join(tasks[:3])}, ... ({len(tasks)} given)"
+    shown += f": {len(study_tasks)} tasks" if len(study_tasks) != len(tasks) or len(tasks) > 8 else ""
     seeds = f"{args.seeds} seed" + ("s" if args.seeds != 1 else "")
-    print(f"vsl compare: {n} episodes ({', '.join(tasks)}; {', '.join(modes)}; {', '.join(variants)}; "
+    print(f"vsl compare: {n} episodes ({shown}; {', '.join(modes)}; {', '.join(variants)}; "
           f"{', '.join(planners)}; {seeds}) on {backend.describe()}", file=sys.stderr, flush=True)
     try:
         study = compare(tasks, args.seeds, variants=variants, modes=modes, planners=planners, backend=backend,
@@ -101,9 +104,13 @@ def _compare(args: argparse.Namespace, tasks: list[str], study_tasks: list, vari
 
 
 def _report(args: argparse.Namespace, study: dict, backend=None) -> int:
+    from sim.experiments.kinds import family_table
     from sim.experiments.summary import format_table
 
     print(format_table(study["summary"]))
+    families = family_table(study["episodes"])
+    if families:
+        print("\n" + families)
     if args.json:
         check.write_json(args.json, study, args.stdout)
     folder = getattr(args, "out", None) or getattr(args, "folder", None)
