@@ -104,7 +104,7 @@ def _scene(text: str):
         demo = record_demonstration(world.scene, task)
         world.scene.lay_out(task.repro_start, np.random.default_rng([0, 2]))
         image = world.scene.observe()
-        truth = {n: np.array([world.scene.pose(n).x, world.scene.pose(n).y]) for n in task.body_names()}
+        truth = {n: np.array([world.scene.pose(n).x, world.scene.pose(n).y]) for n in [*(b.name for b in task.landmarks), *(o.name for o in task.objects)]}
     looks = {b.name: (b.look, tuple(np.round(b.shape.polygon, 4).ravel())) for b in [*task.landmarks, *task.objects]}
     return demo, image, truth, looks
 

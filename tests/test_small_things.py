@@ -44,6 +44,9 @@ symmetry_deg = 90
 start = [ { sample = ["box1", "box2"], region = [0.03, -0.15, 0.27, 0.21], yaw = [-45, 45], gap = 0.03 } ]
 operations = [ { object = "box1", on = "pad1" }, { object = "box2", on = "box1" } ]
 
+[reproduction]
+start = [ { sample = ["box1", "box2"], region = [0.03, -0.15, 0.27, 0.21], yaw = [-80, 80], gap = 0.03 } ]
+
 [[success]]
 relation = "on"
 object = "box1"
