@@ -3,8 +3,7 @@
 import json
 import subprocess
 import sys
-
-import pytest
+from pathlib import Path
 
 from vsl.cli.main import main
 
@@ -165,3 +164,14 @@ def test_learn_save_keeps_the_summary_out_of_the_demonstration(hanoi_demo, tmp_p
     assert len(list((saved / "overlays").glob("op*.png"))) == 7
     r = run("pddl", str(saved), "--world", str(demo / "op01_pre.png"), "--out", str(tmp_path / "pddl"))
     assert r.returncode == 0, r.stderr  # the saved model still loads with the summary beside it
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
+    """vsl check ... | head -1: the pipe closes early; no traceback, the shell's status for SIGPIPE."""
+    tasks = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "sim" / "tasks").glob("*.toml"))
+    child = subprocess.Popen([sys.executable, "-m", "vsl", "check", *tasks * 4], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    child.stdout.readline()
+    child.stdout.close()  # as head does after its line
+    err = child.stderr.read()
+    assert child.wait(timeout=120) == 141 and "Traceback" not in err, err

@@ -23,6 +23,7 @@ from vsl.cli import gate as paths
 from vsl.cli.gate import STDOUT
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 2, 3, 130, 143
+EXIT_BROKEN_PIPE = 141  # as a shell reports a command ended by SIGPIPE
 GIVEN = "_given_options"  # the namespace's set of the options given on the command line
 _RECORDING: dict[type, type] = {}
 
@@ -257,6 +258,6 @@ def write_json(path: Path, data: Any, stdout: TextIO) -> None:
     atomic_write_json(path, data)
 
 
-__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
            "VERBS", "check_applicable", "count", "output_file", "output_folder", "paths", "progress", "resolution",
            "seconds", "seed", "verb", "workers", "write_json"]

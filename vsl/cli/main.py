@@ -132,3 +132,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
         return _stopped(check.EXIT_INTERRUPTED)
+    except BrokenPipeError:  # the reader of standard output went away (vsl tasks | head): stop, say nothing
+        _quiet_stdout()
+        return check.EXIT_BROKEN_PIPE
+
+
+def _quiet_stdout() -> None:
+    """Standard output to /dev/null, so that flushing it at exit does not fail a second time."""
+    import os
+
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
