@@ -103,8 +103,8 @@ def read_pddl(domain_path: PathLike, problem_path: PathLike) -> Any:
     reader = PDDLReader()
     try:
         return reader.parse_problem(str(domain_path), str(problem_path))
-    except Exception:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
-        culprit = problem_path
+    except Exception as problem_exc:  # unified-planning raises pyparsing, SyntaxError, UP* and KeyError alike
+        culprit, exc = problem_path, problem_exc
         try:
             PDDLReader().parse_problem(str(domain_path))
         except Exception as domain_exc:

@@ -346,7 +346,8 @@ def _numeric_type(a: argparse.Action) -> str | None:
 
 
 #: Parts of the files that their readers do not read (free-form records kept for people): not mutated.
-UNREAD = {"demonstration": ("source",), "demonstration or learned task": ("summary",), "study": ("settings",)}
+UNREAD = {"demonstration": ("source",), "demonstration or learned task": ("summary",),
+          "study": ("settings", "versions", "earlier_versions")}
 PER_FILE = 60  # values mutated per file and kind of mutation, spread over the file
 
 
@@ -417,6 +418,8 @@ def _mutants(name, p, fx, cls: str, mutations) -> Iterator[Case]:
     for a in _file_kinds(p):
         data, syntax = _parsed(fx, a)
         for what, mutated, expect in mutations(data, a.type.kind):
+            if expect != "refuse" and CHEAPEST.get(a.type.kind) != name:
+                continue  # what may be taken runs its work: on the kind's cheapest verb (the reader is one)
             d = fx.folder()
             text_ = mutated if isinstance(mutated, str) else toml_text(mutated) if syntax == "toml" else json.dumps(mutated)
             path = _with_contents(fx, a, d, text_.encode() if isinstance(text_, str) else text_)

@@ -142,6 +142,12 @@ def main() -> None:
     if user:  # run as this user (the permissions' class, when the sweep runs as root)
         os.setgid(int(user))
         os.setuid(int(user))
+    try:  # ended with the sweep, however the sweep ends (after setuid, which clears it)
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
     report.write(json.dumps({"ready": True}) + "\n")
     report.flush()
     for line in sys.stdin:

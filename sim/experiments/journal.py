@@ -194,9 +194,15 @@ def read_manifest(folder: Path) -> dict:
         raise VslError(f"{e} (not a study manifest)") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise VslError(f"{path}: not a {FORMAT} study manifest")
-    for key, kind in (("tasks", dict), ("seeds", int), ("variants", list), ("modes", list)):
+    for key, kind in (("tasks", dict), ("seeds", int), ("variants", list), ("modes", list), ("planners", list)):
+        if key == "planners" and key not in data:
+            continue
         if not isinstance(data.get(key), kind) or isinstance(data.get(key), bool):
             raise VslError(f"{path}: {key}: missing or not a {kind.__name__} (not a study manifest)")
+        if kind is list and not all(isinstance(v, str) for v in data[key]):
+            raise VslError(f"{path}: {key}: expected a list of names")
+    if data["seeds"] < 1:
+        raise VslError(f"{path}: seeds: expected a count from 1, got {data['seeds']}")
     for name, t in data["tasks"].items():
         if not isinstance(t, dict) or not all(isinstance(t.get(k), want) for k, want in
                                               (("source", str), ("text", str), ("capabilities", list))):

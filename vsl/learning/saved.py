@@ -17,6 +17,7 @@ folder is left alone and reported.
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import zipfile
@@ -166,6 +167,17 @@ class _Reader:
     def fail(self, where: str, what: str) -> VslError:
         return VslError(f"{self.folder / MANIFEST}: {where}: {what}")
 
+    def mapping(self, d: Any, where: str) -> dict:
+        if not isinstance(d, dict):
+            raise self.fail(where, f"expected a mapping, got {json.dumps(d)[:40]}")
+        return d
+
+    def items(self, d: dict, key: str, where: str) -> list:
+        value = d.get(key)
+        if not isinstance(value, list):
+            raise self.fail(f"{where}.{key}", f"expected a list, got {json.dumps(value)[:40]}")
+        return value
+
     def array(self, key: Any, where: str, optional: bool = False) -> np.ndarray | None:
         if key is None and optional:
             return None
@@ -189,6 +201,7 @@ class _Reader:
         return a
 
     def footprint(self, d: dict, where: str) -> Footprint:
+        d = self.mapping(d, where)
         size = self.vector(d, "size", where, (2,))
         return Footprint(self.vector(d, "centre", where, (2,)), self.number(d, "yaw", where), (size[0], size[1]),
                          self.number(d, "top", where), self.vector(d, "polygon", where, (4, 2)))
@@ -197,8 +210,57 @@ class _Reader:
         return Features(*(self.array(f"{key}.{name}", f"{where}.core") for name in _FEATURE_FIELDS))
 
     def region(self, d: dict, where: str) -> Region:
+        d = self.mapping(d, where)
         return Region(self.array(d.get("mask"), f"{where}.mask").astype(bool), self.number(d, "area", where),
                       self.vector(d, "centroid", where, (2,)), self.number(d, "height_change", where))
+
+
+def _views(r: _Reader, m: dict, manifest_path: Path) -> list[TopView]:
+    views = []
+    for k, v in enumerate(r.items(m, "views", "learned")):
+        where = f"views[{k}]"
+        if not isinstance(v, dict) or not isinstance(v.get("rgb"), str) or Path(v["rgb"]).name != v["rgb"]:
+            raise r.fail(where, "expected a view with an image file name inside the folder")
+        cam = v.get("camera")
+        camera = None if cam is None else CameraPose(r.vector(cam, "rotation", f"{where}.camera", (3, 3)),
+                                                     r.vector(cam, "translation", f"{where}.camera", (3,)))
+        views.append(TopView(read_rgb(r.folder / v["rgb"]), r.array(v.get("height"), f"{where}.height", optional=True),
+                             Canvas.from_dict(v.get("canvas"), f"{manifest_path}: {where}.canvas"), camera))
+    return views
+
+
+def _operation(r: _Reader, d: Any, where: str, views: list[TopView]) -> LearnedOperation:
+    d = r.mapping(d, where)
+    index = int(r.number(d, "index", where))
+
+    def observation(name: str) -> Observation:
+        here = f"{where}.{name}"
+        o = r.mapping(d.get(name), here)
+        view = int(r.number(o, "view", here))
+        if not 0 <= view < len(views):
+            raise r.fail(f"{here}.view", f"no view {view}")
+        if o.get("kind") not in ("pre", "post"):
+            raise r.fail(f"{here}.kind", f"expected 'pre' or 'post', got {o.get('kind')!r}")
+        exclude = r.array(o.get("exclude"), f"{here}.exclude", optional=True)
+        return Observation(index, o["kind"], views[view], r.vector(o, "anchor", here, (2,)),
+                           r.number(o, "height", here), r.number(o, "frame", here), r.number(o, "min_frame", here),
+                           r.features(o.get("core"), here), None if exclude is None else exclude.astype(bool))
+
+    ch = r.mapping(d.get("change"), f"{where}.change")
+    change = Change(r.array(ch.get("mask"), f"{where}.change.mask"),
+                    r.array(ch.get("difference"), f"{where}.change.difference"),
+                    tuple(r.region(x, f"{where}.change.regions[{j}]")
+                          for j, x in enumerate(r.items(ch, "regions", f"{where}.change"))))
+    matches = r.items(d, "object_matches", where)
+    if len(matches) != 2:
+        raise r.fail(f"{where}.object_matches", f"expected the pre and post matches, got {len(matches)}")
+    pick = r.footprint(d.get("pick"), f"{where}.pick")
+    return LearnedOperation(index, pick, r.footprint(d.get("place"), f"{where}.place"), r.number(d, "rotation", where),
+                            r.number(d, "thickness", where), replace(observation("pre"), face=pick.polygon),
+                            observation("post"), change, r.region(d.get("pick_region"), f"{where}.pick_region"),
+                            r.region(d.get("place_region"), f"{where}.place_region"),
+                            (r.array(matches[0], f"{where}.object_matches"),
+                             r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where))
 
 
 def load_learned(folder: str | os.PathLike) -> LearnedTask:
@@ -213,56 +275,17 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
         raise VslError(f"{manifest_path}: format {found!r} is not {FORMAT!r}")
     require(m, REQUIRED, str(manifest_path), non_empty=("views", "operations"))
     r = _Reader(folder, read_arrays(folder / ARRAYS))
-    views = []
-    for k, v in enumerate(m.get("views") or []):
-        where = f"views[{k}]"
-        if not isinstance(v, dict) or not isinstance(v.get("rgb"), str) or Path(v["rgb"]).name != v["rgb"]:
-            raise r.fail(where, "expected a view with an image file name inside the folder")
-        cam = v.get("camera")
-        camera = None if cam is None else CameraPose(r.vector(cam, "rotation", f"{where}.camera", (3, 3)),
-                                                     r.vector(cam, "translation", f"{where}.camera", (3,)))
-        views.append(TopView(read_rgb(folder / v["rgb"]), r.array(v.get("height"), f"{where}.height", optional=True),
-                             Canvas.from_dict(v.get("canvas"), f"{manifest_path}: {where}.canvas"), camera))
-    if not views:
-        raise r.fail("views", "no view")
-    ops = []
-    for k, d in enumerate(m.get("operations") or []):
-        where = f"operations[{k}]"
-        if not isinstance(d, dict):
-            raise r.fail(where, "expected a mapping")
-        index = int(r.number(d, "index", where))
-
-        def observation(o: dict, name: str) -> Observation:
-            here = f"{where}.{name}"
-            view = int(r.number(o, "view", here))
-            if not 0 <= view < len(views):
-                raise r.fail(f"{here}.view", f"no view {view}")
-            exclude = r.array(o.get("exclude"), f"{here}.exclude", optional=True)
-            return Observation(index, str(o.get("kind")), views[view], r.vector(o, "anchor", here, (2,)),
-                               r.number(o, "height", here), r.number(o, "frame", here), r.number(o, "min_frame", here),
-                               r.features(o.get("core"), here), None if exclude is None else exclude.astype(bool))
-
-        ch = d.get("change") or {}
-        change = Change(r.array(ch.get("mask"), f"{where}.change.mask"),
-                        r.array(ch.get("difference"), f"{where}.change.difference"),
-                        tuple(r.region(x, f"{where}.change.regions[{j}]") for j, x in enumerate(ch.get("regions") or [])))
-        matches = d.get("object_matches") or [None, None]
-        pick = r.footprint(d.get("pick"), f"{where}.pick")
-        ops.append(LearnedOperation(index, pick,
-                                    r.footprint(d.get("place"), f"{where}.place"), r.number(d, "rotation", where),
-                                    r.number(d, "thickness", where),
-                                    replace(observation(d.get("pre") or {}, "pre"), face=pick.polygon),
-                                    observation(d.get("post") or {}, "post"), change,
-                                    r.region(d.get("pick_region") or {}, f"{where}.pick_region"),
-                                    r.region(d.get("place_region") or {}, f"{where}.place_region"),
-                                    (r.array(matches[0], f"{where}.object_matches"),
-                                     r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where)))
+    views = _views(r, m, manifest_path)
+    ops = [_operation(r, d, f"operations[{k}]", views) for k, d in enumerate(r.items(m, "operations", "learned"))]
+    warnings = r.items(m, "warnings", "learned") if m.get("warnings") is not None else []
+    if not all(isinstance(w, str) for w in warnings):
+        raise r.fail("warnings", "expected a list of sentences")
     calibration, fiducials = m.get("calibration"), m.get("fiducials")
     return LearnedTask(tuple(ops), r.number(m, "biggest_object", "learned"), tuple(views),
                        r.number(m, "seconds", "learned"),
                        None if calibration is None else Calibration.from_dict(calibration, f"{manifest_path}: calibration"),
                        None if fiducials is None else FiducialLayout.from_dict(fiducials, f"{manifest_path}: fiducials"),
-                       tuple(str(w) for w in m.get("warnings") or ()))
+                       tuple(warnings))
 
 
 __all__ = ["FORMAT", "load_learned", "save_learned"]
