@@ -31,19 +31,17 @@ def _alarm(signum, frame):
 
 
 def _fill(folder: str) -> None:
-    with open(os.path.join(folder, ".fill"), "wb") as f:
-        try:
-            while True:
-                f.write(b"\0" * 65536)
-                f.flush()
-        except OSError:
-            pass
-        try:
-            while True:
-                f.write(b"\0" * 512)
-                f.flush()
-        except OSError:
-            pass
+    """Fill the disk of ``folder`` to its last byte."""
+    fd = os.open(os.path.join(folder, ".fill"), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    try:
+        for size in (1 << 16, 512, 1):
+            try:
+                while True:
+                    os.write(fd, b"\0" * size)
+            except OSError:
+                pass
+    finally:
+        os.close(fd)
 
 
 def _listing(folder: str) -> list[str]:
@@ -138,11 +136,7 @@ def main() -> None:
         subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={os.environ['SWEEP_SIZE']}", "tmpfs", mount],
                        check=True)
         os.chmod(mount, 0o777)
-    user = os.environ.get("SWEEP_USER")
-    if user:  # run as this user (the permissions' class, when the sweep runs as root)
-        os.setgid(int(user))
-        os.setuid(int(user))
-    try:  # ended with the sweep, however the sweep ends (after setuid, which clears it)
+    try:  # ended with the sweep, however the sweep ends
         import ctypes
 
         ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG

@@ -20,7 +20,6 @@ from sweep import Case, Fixtures
 
 HERE = Path(__file__).resolve().parent
 VSL = shutil.which("vsl", path=str(Path(sys.executable).parent)) or shutil.which("vsl")
-NOBODY = 65534
 
 
 def fixtures(root: Path, demo: Path, learned: Path) -> Fixtures:
@@ -95,20 +94,21 @@ def hidden(folder: Path | None) -> set[str]:
 class Worker:
     """A :mod:`sweep_child` process that runs cases one after another; a new one after a crash."""
 
-    def __init__(self, kind: str, mount: Path | None = None):
+    def __init__(self, kind: str, mount: Path | None = None, log: Path | None = None):
         self.kind, self.mount, self.proc, self.crashes = kind, mount, None, 0
+        self.log = open(log, "ab") if log is not None else subprocess.DEVNULL  # what the worker itself says
 
     def _start(self) -> None:
         r, w = os.pipe()
         env = dict(os.environ)
         prefix: list[str] = []
-        if self.kind == "user" and os.geteuid() == 0:
-            env["SWEEP_USER"] = str(NOBODY)
+        if self.kind == "user" and os.geteuid() == 0:  # root without what lets it past a file's permissions
+            prefix = ["setpriv", "--bounding-set", "-dac_override,-dac_read_search,-fowner"]
         if self.kind == "disk":
             env.update(SWEEP_MOUNT=str(self.mount), SWEEP_SIZE="2m", TMPDIR=str(self.mount))
             prefix = ["unshare", "-m", "--propagation", "private"]
         self.proc = subprocess.Popen([*prefix, sys.executable, str(HERE / "sweep_child.py"), str(w)],
-                                     stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.log,
                                      pass_fds=(w,), env=env, cwd="/", start_new_session=True)
         os.close(w)
         self.out = os.fdopen(r, "r")
@@ -127,7 +127,10 @@ class Worker:
         line = self._line(case.timeout + 60)
         if line:
             return json.loads(line)
-        died = self.proc.poll()
+        try:  # the end of its output: it is ending
+            died = self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            died = None
         self.stop()
         if died is not None:  # the worker was killed while it ran the case: a crash
             self.crashes += 1
@@ -150,11 +153,25 @@ def session_left(pid: int) -> list[str]:
     return [r[4] for r in rows if pid in (int(r[1]), int(r[2])) and int(r[0]) != pid and not r[3].startswith("Z")]
 
 
+def _handles_sigterm(pid: int) -> bool:
+    """Whether the process catches SIGTERM: ``vsl``'s main has started (it takes SIGTERM first thing)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            caught = next(line for line in f if line.startswith("SigCgt:"))
+    except (OSError, StopIteration):
+        return False
+    return bool(int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+
+
 def run_signal(case: Case) -> dict:
-    """The case's command as a real process in a session of its own, ``case.signal`` after 1.5 s."""
+    """The case's command as a real process in a session of its own, ``case.signal`` half a second
+    after its main has started (before, a process that is still starting Python is not ``vsl``'s yet)."""
     proc = subprocess.Popen([VSL, *case.argv[0:]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             stdin=subprocess.DEVNULL, start_new_session=True)
-    time.sleep(1.5)
+    deadline = time.monotonic() + 120
+    while not _handles_sigterm(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)
     t0 = time.monotonic()
     sent = proc.poll() is None
     if sent:
@@ -180,8 +197,8 @@ def judge(case: Case, r: dict, before: dict, after: dict, new_hidden: set[str]) 
     status, err = r["status"], r["stderr"]
     if status in ("crash", "timeout", "traceback") or "Traceback" in err:
         return status if status in ("crash", "timeout") else "traceback"
-    if isinstance(status, int) and status < 0:
-        return "crash"
+    if isinstance(status, int) and status < 0 and not (case.signal and status == -getattr(signal, case.signal)):
+        return "crash"  # (killed by the very signal sent, after its work: Python's finalisation lets it through)
     changed = [k for k, v in before.items() if after.get(k) != v]
     if changed:
         return "changed"
@@ -192,7 +209,7 @@ def judge(case: Case, r: dict, before: dict, after: dict, new_hidden: set[str]) 
     if case.expect == "stop":
         if r.get("left"):
             return "processes left"
-        if r.get("sent") and status not in (0, 1, 3, 130, 143) or r["seconds"] > 10:
+        if r.get("sent") and status not in (0, 1, 3, 130, 143, -signal.SIGTERM, -signal.SIGINT) or r["seconds"] > 10:
             return "wrong exit"
         return "ok"
     if status not in EXITS[case.expect]:
@@ -222,12 +239,14 @@ def run(cases: list[Case], fx: Fixtures, log=None) -> list[tuple[Case, str, dict
             if case.signal:
                 r = run_signal(Case(**{**case.__dict__, "argv": argv}))
             else:
-                worker = workers.setdefault(case.worker, Worker(case.worker, mount))
+                worker = workers.setdefault(case.worker, Worker(case.worker, mount, fx.root.parent / "workers.log"))
                 r = worker.run(case, argv)
             outcome = judge(case, r, before, digest(case.keep), hidden(home) - hidden_before)
             results.append((case, outcome, r))
             if outcome != "ok" and log is not None:
                 last = (r.get("stderr") or "").strip().splitlines()[-1:] or [""]
+                if "Traceback" in (r.get("stderr") or ""):
+                    last = [" | ".join((r["stderr"].split("Traceback", 1)[1]).strip().splitlines()[-6:])]
                 print(f"  {case.cls} {case.verb} {case.label[:60]}: {outcome} (exit {r.get('status')}): "
                       f"{last[0][:220]}", file=log, flush=True)
     finally:

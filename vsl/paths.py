@@ -72,6 +72,16 @@ def os_error(path: Path | str, e: OSError, doing: str = "read") -> DiskError:
     return DiskError(f"{path}: cannot {doing} it: {why}", why)
 
 
+def system_error(e: OSError) -> str:
+    """One line for an error of the system that no reader or writer named (a library's temporary
+    folder on a full disk, a limit reached in a planner's files)."""
+    if e.filename is not None:
+        return str(os_error(os.fsdecode(e.filename), e, "use"))
+    if e.errno is not None and e.strerror and e.strerror != os.strerror(e.errno):
+        return e.strerror  # what the library said, as "No usable temporary directory found in [...]"
+    return os_error("", e).why if e.errno is not None else f"the system refused: {e}"
+
+
 def name_max(folder: Path) -> int:
     """The longest file name (in bytes) the file system of ``folder`` (or of its nearest
     existing ancestor) takes."""

@@ -66,8 +66,12 @@ def _handle_sigterm() -> None:
 
 
 def _stopped(status: int) -> int:
-    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it."""
-    return check.EXIT_TERMINATED if status == check.EXIT_INTERRUPTED and _SIGNALLED else status
+    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it. A SIGTERM whose
+    exception a library swallowed (an "Exception ignored" in a finaliser) still ends in 143."""
+    if _SIGNALLED and status in (0, check.EXIT_NOT_ACHIEVED):
+        print("vsl: terminated (after the work had finished)", file=sys.stderr)
+    return check.EXIT_TERMINATED if _SIGNALLED and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
+        else status
 
 
 def version_text() -> str:
@@ -100,6 +104,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return check.EXIT_USAGE
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
+        return check.EXIT_ERROR
+    except OSError as e:  # what the system refused where nothing of vsl's named it: a full disk, a limit
+        from vsl.paths import system_error
+
+        print(f"vsl: error: {system_error(e)}", file=sys.stderr)
+        return check.EXIT_ERROR
+    except MemoryError:
+        print("vsl: error: out of memory", file=sys.stderr)
         return check.EXIT_ERROR
     except KeyboardInterrupt:
         print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
