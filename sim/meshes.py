@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from sim.textures import Look, render_look
+from vsl.io import atomic_write_text, write_png
 
 SIDE_STRIP = 8  # atlas rows of side colour under the top-face image
 
@@ -85,7 +85,7 @@ def write_prism(folder: Path, name: str, polygon: np.ndarray, height: float, loo
     atlas[:th] = top
     atlas[th:] = look.edge_color
     tex_path = folder / f"{name}.png"
-    cv2.imwrite(str(tex_path), cv2.cvtColor(atlas, cv2.COLOR_RGB2BGR))
+    write_png(tex_path, atlas)  # encoded in memory: OpenCV never sees the name
 
     rows = th + SIDE_STRIP
     lines = [f"# {name}", f"mtllib {name}.mtl"]
@@ -123,9 +123,8 @@ def write_prism(folder: Path, name: str, polygon: np.ndarray, height: float, loo
         lines.append(f"f {b0}/{side_vt}/{k} {b1}/{side_vt}/{k} {t1}/{side_vt}/{k}")
         lines.append(f"f {b0}/{side_vt}/{k} {t1}/{side_vt}/{k} {t0}/{side_vt}/{k}")
     obj_path = folder / f"{name}.obj"
-    obj_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    (folder / f"{name}.mtl").write_text(
-        f"newmtl {name}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {name}.png\n", encoding="utf-8")
+    atomic_write_text(obj_path, "\n".join(lines) + "\n")
+    atomic_write_text(folder / f"{name}.mtl", f"newmtl {name}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {name}.png\n")
     return MeshFiles(obj_path, tex_path)
 
 

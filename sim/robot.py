@@ -109,6 +109,7 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
+from vsl.paths import native
 from vsl.errors import VslError
 from vsl.geometry import PickPlace, Pose
 from vsl.execution.trajectory import TrajectoryParams, pick_and_place_trajectory
@@ -142,7 +143,7 @@ class Panda:
         self.config = config if config is not None else ArmConfig()
         urdf = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
         self.kinematics = PandaKinematics(urdf, base)
-        self.body = p.loadURDF(urdf, [base.x, base.y, base.z], p.getQuaternionFromEuler([0.0, 0.0, base.yaw]),
+        self.body = p.loadURDF(native(urdf, "PyBullet"), [base.x, base.y, base.z], p.getQuaternionFromEuler([0.0, 0.0, base.yaw]),
                                useFixedBase=True, physicsClientId=client)
         # The gripper couples the fingers, as the real hand's gear does, and sets up the pads.
         self._gripper = Gripper(client, self.body, self.config)

@@ -7,6 +7,7 @@ score an episode; learning and reproduction never see them.
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -18,17 +19,35 @@ import pybullet as p
 from sim.camera import CameraSpec
 from sim.meshes import MeshFiles, rectangle, write_prism
 from sim.rendering import LayeredCamera, file_digest
-from sim.taskspec import LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
+from sim.taskspec import TABLE_SIZE, LandmarkSpec, ObjectSpec, Placement, Sample, Shape, TaskSpec
 from sim.textures import Look
 from vsl.errors import VslError
 from vsl.camera.fiducials import FiducialLayout, default_layout
 from vsl.geometry import Pose
+from vsl.paths import native, os_error
 from vsl.records import Snapshot
 
-from sim.taskspec import TABLE_SIZE  # noqa: E402  (the table's size is part of what a task file may say)
 TABLE_RGBA = (0.80, 0.78, 0.72, 1.0)
 OBJECT_FRICTION = 1.0
 PAINT_THICKNESS = 0.0008
+
+
+def _scratch_folder() -> Path:
+    """A folder for the scene's meshes and textures, which PyBullet opens by name: in the temporary
+    folder (TMPDIR), or, where that folder's name is not UTF-8 (which PyBullet cannot open), in the
+    system's own (/tmp, /var/tmp)."""
+    for where in (None, "/tmp", "/var/tmp"):
+        try:
+            folder = tempfile.mkdtemp(prefix="vsl-scene-", dir=where)
+        except OSError as e:
+            raise os_error(where or tempfile.gettempdir(), e, "make a scratch folder in") from None
+        try:
+            native(folder, "PyBullet")
+            return Path(folder)
+        except VslError:
+            os.rmdir(folder)
+    raise VslError(f"{tempfile.gettempdir()!r}: the temporary folder's name holds bytes that are not UTF-8, which "
+                   "PyBullet cannot open; set TMPDIR to another folder")
 
 
 @dataclass
@@ -54,7 +73,7 @@ class Scene:
         self.fiducials = fiducials or default_layout()
         self.bodies: dict[str, Body] = {}
         self.task: TaskSpec | None = None
-        self._scratch = Path(tempfile.mkdtemp(prefix="vsl-scene-"))
+        self._scratch = _scratch_folder()
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setTimeStep(1.0 / 240.0, physicsClientId=client)
         half = [TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2, 0.025]
@@ -81,7 +100,7 @@ class Scene:
 
     def _create(self, files, shape: Shape, mass: float, solid: bool, pose: Pose) -> int:
         c = self.client
-        vis = p.createVisualShape(p.GEOM_MESH, fileName=str(files.obj), physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_MESH, fileName=native(files.obj, "PyBullet"), physicsClientId=c)
         col = -1
         if solid:
             if shape.is_box:
@@ -89,9 +108,9 @@ class Scene:
                 col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[span[0] / 2, span[1] / 2, shape.height / 2],
                                              physicsClientId=c)
             else:
-                col = p.createCollisionShape(p.GEOM_MESH, fileName=str(files.obj), physicsClientId=c)
+                col = p.createCollisionShape(p.GEOM_MESH, fileName=native(files.obj, "PyBullet"), physicsClientId=c)
         bid = p.createMultiBody(mass, col, vis, [pose.x, pose.y, pose.z], _yaw_quat(pose.yaw), physicsClientId=c)
-        tex = p.loadTexture(str(files.texture), physicsClientId=c)
+        tex = p.loadTexture(native(files.texture, "PyBullet"), physicsClientId=c)
         p.changeVisualShape(bid, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         if solid:
             p.changeDynamics(bid, -1, lateralFriction=OBJECT_FRICTION, spinningFriction=0.002,

@@ -72,6 +72,7 @@ class Case:
     timeout: float = 180.0
     signal: str = ""
     stage: dict[str, str] = field(default_factory=dict)  # on the full disk first: name there -> what to copy
+    tmpdir: str = ""  # the case's temporary folder (TMPDIR)
 
 
 @dataclass
@@ -198,7 +199,7 @@ def _paths(name, p, fx) -> Iterator[Case]:
     acts = path_actions(p)
     for a in acts:
         arg, sel = a.type, selectors(a)
-        reads, writes = arg.role in ("in", "inout"), arg.role in ("out", "inout")
+        writes = arg.role in ("out", "inout")
         here = fx.folder()
         afile = here / "a-file"
         afile.write_text("mine")
@@ -278,6 +279,12 @@ def _encodings(name, p, fx) -> Iterator[Case]:
                 yield Case("encodings", name, f"{label(a)} in {what}", argv_for(name, p, fx, d, {**sel, a.dest: str(path)}),
                            "refuse", keep=(str(d),))
         missing = here / _name_for(a, f"missing-{FF}")
+        if a is path_actions(p)[0]:  # once per verb: a temporary folder (TMPDIR) whose name is not UTF-8
+            tmp = fx.folder() / f"tmp-{FF}"
+            tmp.mkdir()
+            os.chmod(tmp, 0o777)
+            yield Case("encodings", name, "TMPDIR named with byte 0xff", argv_for(name, p, fx, tmp.parent, {}), "done",
+                       tmpdir=str(tmp), timeout=600)
         yield Case("encodings", name, f"{label(a)} missing, named with byte 0xff",
                    argv_for(name, p, fx, here, {**sel, a.dest: str(missing)}), "refuse")
         if CHEAPEST.get(arg.kind) == name:

@@ -17,6 +17,7 @@ import resource
 import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -101,6 +102,10 @@ def run_case(case: dict) -> dict:
     sys.stderr.flush()
     out, err = Capture(1), Capture(2)
     status, t0 = None, time.monotonic()
+    saved_tmp = tempfile.tempdir
+    if case.get("tmpdir"):  # the temporary folder of this case (as TMPDIR would give it)
+        tempfile.tempdir = case["tmpdir"]
+        os.environ["TMPDIR"] = case["tmpdir"]
     signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, case.get("timeout", 120))
     try:
@@ -118,6 +123,9 @@ def run_case(case: dict) -> dict:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         resource.setrlimit(resource.RLIMIT_FSIZE, limits)
+        if case.get("tmpdir"):
+            tempfile.tempdir = saved_tmp
+            os.environ.pop("TMPDIR", None) if saved_tmp is None else os.environ.__setitem__("TMPDIR", saved_tmp)
         sys.stdout.flush()
         sys.stderr.flush()
         stdout, stderr = out.close(), err.close()

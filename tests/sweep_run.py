@@ -121,7 +121,8 @@ class Worker:
     def run(self, case: Case, argv: list[str]) -> dict:
         if self.proc is None or self.proc.poll() is not None:
             self._start()
-        job = {"argv": argv, "timeout": case.timeout, "fsize": case.fsize, "fill": case.fill, "stage": case.stage}
+        job = {"argv": argv, "timeout": case.timeout, "fsize": case.fsize, "fill": case.fill, "stage": case.stage,
+               "tmpdir": case.tmpdir}
         self.proc.stdin.write((json.dumps(job) + "\n").encode())
         self.proc.stdin.flush()
         line = self._line(case.timeout + 60)

@@ -83,7 +83,7 @@ def test_modules_and_functions_stay_small():
 
 # The layers of vsl/, bottom to top (DESIGN.md): a module imports only from its own layer and
 # those below it; pictures and execution are peers that do not import each other.
-LAYERS = {"errors": 0, "tolerances": 0, "io": 0, "paths": 0, "geometry": 0, "records": 0, "provenance": 0,
+LAYERS = {"errors": 0, "tolerances": 0, "io": 0, "paths": 0, "overlap": 0, "geometry": 0, "records": 0, "provenance": 0,
           "camera": 1, "perception": 2, "learning": 3, "pictures": 4, "execution": 4,
           "settings": 5, "__init__": 5, "cli": 6, "__main__": 6}
 

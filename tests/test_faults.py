@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from faults import (accepted, base_task, leftovers, file_size_limit, on_small_disk, refused, snapshot, task_file,
-                    text, vsl)
+from faults import accepted, base_task, file_size_limit, leftovers, on_small_disk, refused, snapshot, task_file, vsl
 
 FF = os.fsdecode(b"demo-\xff")  # a folder name whose bytes are not UTF-8
 

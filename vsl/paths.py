@@ -13,20 +13,16 @@ one line. Names whose bytes are not UTF-8 are taken (Python keeps them as surrog
 native code is never handed such a name as text (images are read as bytes and decoded in
 memory, :mod:`vsl.io`).
 
-Outputs against inputs: a :class:`Use` is one path a command reads or writes; :func:`clash`
-says, before any work, whether an output would write over an input, over a file of a folder
-being read, over a folder an input is in, or over another output of the same command.
+What a command's outputs must not write over is :mod:`vsl.overlap`'s.
 """
 
 from __future__ import annotations
 
 import errno
-import fnmatch
 import json
 import os
 import re
 import stat
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -117,6 +113,17 @@ def check_name(path: Path, what: str = "") -> None:
         if len(os.fsencode(part)) > limit:
             raise VslError(f"{what + ' ' if what else ''}{part[:40]}...: a name of {len(os.fsencode(part))} bytes is "
                            f"longer than the file system allows ({limit})")
+
+
+def native(path: str | os.PathLike, library: str) -> str:
+    """``path`` as text that native code (``library``: OpenCV, PyBullet) can take: UTF-8 without
+    escapes. A name whose bytes are not UTF-8 crashed OpenCV (SIGSEGV); here it is one line."""
+    text = os.fspath(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise VslError(f"{text!r}: the name holds bytes that are not UTF-8, which {library} cannot open") from None
+    return text
 
 
 def kind_of(mode: int) -> str:
@@ -275,116 +282,6 @@ def require(data: Any, keys: Iterable[str], source: str, non_empty: Iterable[str
     return data
 
 
-def folder_members(folder: Path, fixed: Iterable[str], manifest: str, kind: str) -> tuple[Path, ...]:
-    """The files a folder is read from: ``fixed`` names, and every file of the folder that a string
-    of its ``manifest`` (a JSON file, read as ``kind``) names. A manifest that cannot be read
-    names none (its reader refuses it later)."""
-    folder = Path(folder)
-    names = {n for n in fixed if exists(folder / n)} | {manifest}
-    try:
-        data = read_json(folder / manifest, kind)
-    except VslError:
-        data = None
-    stack = [data]
-    while stack:
-        v = stack.pop()
-        if isinstance(v, dict):
-            stack.extend(v.values())
-        elif isinstance(v, list):
-            stack.extend(v)
-        elif isinstance(v, str) and 0 < len(v) < 4096 and "\x00" not in v and not os.path.isabs(v):
-            try:
-                if (folder / v).is_file():
-                    names.add(v)
-            except (OSError, ValueError):
-                pass
-    return tuple(folder / n for n in sorted(names))
-
-
-# ============================================================================ outputs against inputs
-
-@dataclass(frozen=True)
-class Use:
-    """One path a command reads (``role`` "in"), writes ("out") or both ("inout": a folder it
-    reads ``members`` of and writes ``files`` in).
-
-    ``form`` is "file" or "folder"; ``what`` names it in messages (an option, ``DEMO``).
-    A folder written ``whole`` replaces everything in it; otherwise it writes only the names
-    that ``files`` (shell patterns) match, and keeps the rest."""
-
-    path: Path
-    role: str
-    form: str
-    what: str
-    members: tuple[Path, ...] = ()
-    files: tuple[str, ...] = ()
-    whole: bool = False
-    real: Path = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "real", Path(os.path.realpath(self.path)))
-
-    @property
-    def reads(self) -> bool:
-        return self.role in ("in", "inout")
-
-    @property
-    def writes(self) -> bool:
-        return self.role in ("out", "inout")
-
-    def read_paths(self) -> list[Path]:
-        """What it reads: the file, or the folder's members."""
-        if self.form == "file":
-            return [self.real]
-        return [Path(os.path.realpath(m)) for m in self.members]
-
-    def overwrites(self, target: Path) -> bool:
-        """Whether writing this output could replace ``target`` (a resolved path)."""
-        if self.form == "file":
-            return _same(self.real, target)
-        if _same(self.real, target) or self.real in target.parents:
-            if self.whole:
-                return True
-            return target.parent == self.real and any(fnmatch.fnmatchcase(target.name, p) for p in self.files)
-        return False
-
-
-def _same(a: Path, b: Path) -> bool:
-    """Two resolved paths that name one file (the same name, or two links of one file)."""
-    if a == b:
-        return True
-    try:
-        return os.path.samefile(a, b)
-    except (OSError, ValueError):
-        return False
-
-
-def clash(uses: Iterable[Use]) -> str | None:
-    """Why these uses cannot go together (an output over an input or over another output), or None."""
-    uses = list(uses)
-    outs = [u for u in uses if u.writes]
-    for o in outs:
-        for i in uses:
-            if not i.reads or o is i:  # a folder that reads some of its files and writes others
-                continue
-            if o is not i and o.form == "folder" and o.whole and (_same(o.real, i.real) or o.real in i.real.parents):
-                return f"{o.what} {o.path}: replacing it whole would lose {i.what} {i.path} (give another folder)"
-            for target in i.read_paths():
-                if o.overwrites(target):
-                    own = "" if i.form == "file" else f", a file of {i.what} {i.path}"
-                    if o is i:
-                        return f"{o.what} {o.path}: writing it would replace {target}, which it reads"
-                    return f"{o.what} {o.path}: would write over {target}{own}, which this command reads"
-    for k, a in enumerate(outs):  # (what a command writes into a folder it also writes whole is its own doing)
-        for b in outs[k + 1:]:
-            if a.form == "file" and b.form == "file" and _same(a.real, b.real):
-                return f"{a.what} and {b.what} both name {a.path}"
-            for x, y in ((a, b), (b, a)):
-                if x.form == "file" and y.form == "folder" and not y.whole and y.overwrites(x.real):
-                    return f"{x.what} {x.path}: {y.what} {y.path} writes that file too"
-    return None
-
-
-__all__ = ["DiskError", "LIMITS", "MAX_NESTING", "MAX_PDDL_NESTING", "Use", "check_name", "check_nesting", "clash",
-           "decode_text", "depth_of", "exists", "folder_members", "name_max", "nesting", "os_error", "parse_json", "read_bytes", "read_json",
-           "read_text", "regular_file", "require"]
+__all__ = ["DiskError", "LIMITS", "MAX_NESTING", "MAX_PDDL_NESTING", "check_name", "check_nesting", "decode_text",
+           "depth_of", "exists", "name_max", "native", "nesting", "os_error", "parse_json", "read_bytes", "read_json",
+           "read_text", "regular_file", "require", "system_error"]

@@ -21,7 +21,6 @@ from typing import Any, NoReturn, TextIO
 
 from vsl.cli import gate as paths
 from vsl.cli.gate import STDOUT
-from vsl.errors import VslError
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 2, 3, 130, 143
 GIVEN = "_given_options"  # the namespace's set of the options given on the command line

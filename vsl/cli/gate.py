@@ -1,7 +1,7 @@
 """The command line's one gate for paths: every path option says what it is (its type, a
 :class:`PathArg`: read or written, a file or a folder, of what kind), and before a verb does any
 work :func:`open_gate` checks every path the parser gave it, then every pair of them
-(:func:`vsl.paths.clash`): an output that names an input, a file of a folder being read, a
+(:func:`vsl.overlap.clash`): an output that names an input, a file of a folder being read, a
 folder that holds an input, or another output, is refused in one line.
 
 A verb that writes somewhere it works out itself (``vsl learn``'s overlays beside its JSON)
@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from vsl.errors import VslError
-from vsl.paths import (Use, check_name, check_nesting, clash, exists, folder_members, kind_of, os_error, read_text,
-                       regular_file)
+from vsl.overlap import Use, clash, folder_members
+from vsl.paths import check_name, check_nesting, exists, kind_of, os_error, read_text, regular_file
 
 STDOUT = Path("-")  # an output path of "-" is standard output
 

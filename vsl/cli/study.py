@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from pathlib import Path
 
 from vsl.cli import checks as check
 from vsl.cli import gate as paths
