@@ -277,3 +277,13 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_half_written(tmp_path, demo,
     half = [name for name in r["files"] if name.startswith(".") or "/." in name]
     assert not half, half  # no temporary file or folder left
     assert not any(name.startswith(("demo/", "learned/")) for name in r["files"])  # folders are whole or absent
+
+
+@pytest.mark.slow
+def test_a_temporary_folder_named_with_byte_0xff_is_not_a_crash(tmp_path):
+    scratch = tmp_path / FF
+    scratch.mkdir()
+    r = vsl("demo", "roof-placement", "--out", tmp_path / "demo",
+            env={**os.environ, "TMPDIR": os.fsdecode(scratch)})  # was: SIGSEGV, the meshes' names in native code
+    accepted(r)
+    assert (tmp_path / "demo" / "demo.json").is_file() and not list(scratch.iterdir())
