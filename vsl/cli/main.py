@@ -74,6 +74,32 @@ def _stopped(status: int) -> int:
         else status
 
 
+def _temporary_folder() -> None:
+    """A temporary folder whose name native code and the planners can take: where TMPDIR's name
+    holds bytes that are not UTF-8 (which crashed OpenCV, and which unified-planning cannot decode
+    in a planner's output), this process and its children use the system's own."""
+    import os
+    import tempfile
+
+    from vsl.paths import native
+
+    try:
+        native(tempfile.gettempdir(), "native code")
+        return
+    except VslError:
+        pass
+    for folder in ("/tmp", "/var/tmp"):
+        if os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+            import logging
+
+            logging.getLogger("vsl.cli").warning(f"TMPDIR {tempfile.gettempdir()!r}: its name is not UTF-8; "
+                                                 f"temporary files go to {folder}")
+            tempfile.tempdir = os.environ["TMPDIR"] = folder
+            return
+    raise VslError(f"TMPDIR {tempfile.gettempdir()!r}: its name holds bytes that are not UTF-8; set TMPDIR to a "
+                   "folder whose name is")
+
+
 def version_text() -> str:
     """``vsl 0.1.0`` and, run from a git checkout, its commit."""
     from vsl.provenance import provenance
@@ -93,6 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:
         args.gate = check.paths.open_gate(parser, args)  # every path, before any work
+        _temporary_folder()
         if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
             from contextlib import redirect_stdout
 
