@@ -270,6 +270,8 @@ def read_placement(r: TaskReader, names: set[str], movable: set[str]) -> Placeme
         raise r.fail("a placement needs exactly one of 'on', 'near' or 'at'")
     mode = modes[0]
     if mode == "at":
+        if r.has("offset"):
+            raise r.fail("an offset goes with 'on' or 'near'; 'at' is a pose on the table", "offset")
         return Placement(obj, at=read_pose(r, "at"))
     ref = r.get(mode, str)
     if ref not in names:

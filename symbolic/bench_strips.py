@@ -3,9 +3,9 @@
 ``vsl bench strips [--folder FOLDER]`` (default ``tests/data/ipc``) plans every problem of
 every domain folder in FOLDER with :func:`symbolic.planning.plan` (what ``vsl plan DOMAIN PROBLEM``
 calls) and prints the table domains x problems: solved or not, plan length, the wall time of the
-whole call (reading the files, planning, validating), and each validation on its own, done again
-by :func:`symbolic.planning.validate` (unified-planning's plan validator, then
-:func:`symbolic.core.check_plan` on the model records). An optimal planner (``--optimal``,
+whole call (reading the files, planning, replaying the plan on the problem as read), and each
+validation on its own, done again by :func:`symbolic.planning.validate` (unified-planning's plan
+validator, then :func:`symbolic.core.check_plan` on the model records). An optimal planner (``--optimal``,
 default ``fast-downward-opt``; ``none`` to skip) adds its plan length per problem, compared with
 the optimum where a closed form gives it (:func:`known_optimum`); elsewhere its length is the
 optimum as computed, not as recorded anywhere.
@@ -93,7 +93,7 @@ def bench_one(problem: BenchProblem, planner: str, optimal: str | None, timeout:
 
 
 HEADER = (f"{'domain':<12} {'problem':<8} {'solved':<8} {'length':>6} {'seconds':>8}  {'up-validator':<13} "
-          f"{'check_plan':<11} {'optimal':>7}  known optimum")
+          f"{'replayed':<11} {'optimal':>7}  known optimum")
 
 
 def row_text(row: Row) -> str:
@@ -125,12 +125,13 @@ def summary(rows: Sequence[Row], planner: str, optimal: str | None, timeout: flo
     lines = [
         f"{planner}: {sum(1 for r in rows if r.result is not None and r.result.solved)}/{len(rows)} problems of "
         f"{domains} domains solved within {timeout:g} s, {sum(1 for r in rows if r.validated)}/{len(rows)} plans accepted "
-        f"again by both unified-planning's validator and check_plan; {refused} refused",
+        f"again by both unified-planning's validator and a replay on the problem as read; {refused} refused",
     ]
     if optimal:
         solved = [r for r in rows if r.optimal is not None and r.optimal.solved]
         known = [r for r in solved if r.optimum is not None]
-        equal = sum(1 for r in known if r.optimal is not None and r.optimal.length == r.optimum[0])
+        equal = sum(1 for r in known if r.optimal is not None and r.optimum is not None
+                    and r.optimal.length == r.optimum[0])
         lines.append(f"{optimal}: {len(solved)}/{len(rows)} solved; its lengths against {len(known)} known optima: "
                      f"{equal} equal; the other {len(solved) - len(known)} optimal lengths are computed, not recorded")
     return "\n".join(lines)

@@ -64,7 +64,7 @@ def os_error(path: Path | str, e: OSError, doing: str = "read") -> DiskError:
                errno.EFBIG: "the file would be larger than this process may write (a file-size limit)",
                errno.EDQUOT: "the disk quota is used up", errno.EROFS: "the file system is read-only",
                errno.EIO: "an input/output error of the disk"}
-    why = reasons.get(e.errno, e.strerror or str(e))
+    why = reasons.get(e.errno, e.strerror or str(e)) if e.errno is not None else e.strerror or str(e)
     return DiskError(f"{path}: cannot {doing} it: {why}", why)
 
 

@@ -66,7 +66,7 @@ def _option(parser: argparse.ArgumentParser, dest: str) -> str:
 
 def check_applicable(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """A usage error for an option given that the chosen value of another (``only=``) ignores."""
-    given = getattr(args, GIVEN, set())
+    given: set[str] = getattr(args, GIVEN, set())
     for action in parser._actions:
         for key, allowed in getattr(action, "only", {}).items():
             value = getattr(args, key, None)
@@ -86,6 +86,11 @@ VERBS: dict[str, tuple[str, str]] = {
     "learn": ("Learns every operation of a demonstration folder from its images alone (a folder of photographs "
               "works) and writes the poses as JSON and an overlay picture per operation; --save keeps everything "
               "learned, for vsl pddl without learning again.", "vsl learn hanoi-demo --save hanoi-learned"),
+    "check": ("Each file is read by the simulator's own reader (a problem is one line naming the file and the "
+              "key, exit 1) and said in words: its bodies, the demonstration's operations, how the reproduction "
+              "starts, what success is, the tutor's part, its variants and capabilities (docs/task-files.md). --demonstrate also lets the tutor perform the demonstration in the simulator "
+              "and judges on ground truth whether it reaches the task's own success.",
+              "vsl check my-task.toml --demonstrate"),
     "run": ("One episode in the simulator: demonstrate, learn, lay the world out anew, reproduce (symbolic: plan "
             "on the learned model; direct: replay the demonstration), and judge every step and the end on ground "
             "truth. Exit status 0 achieved, 3 not achieved.",
@@ -94,8 +99,9 @@ VERBS: dict[str, tuple[str, str]] = {
              "robot sees there is the initial state, the demonstrated goal the goal.",
              "vsl pddl hanoi-learned --world hanoi-demo/op01_pre.png --world-depth hanoi-demo/op01_pre_depth.png"
              " --out hanoi-pddl"),
-    "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
-             "project's own STRIPS core; prints one action a line.",
+    "plan": ("Plans for a PDDL domain and problem with the planner asked for (only that one is started) and "
+             "replays the plan on the files as read (with --unified-planning, its validator checks it too); "
+             "prints one action a line. --timeout bounds the whole call.",
              "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
     "compare": ("Symbolic against direct reproduction on the same seeds, variants and planners, on local worker "
                 "processes or Ray: the success rates with 95 % intervals, failed operations on ground truth, belief "
@@ -107,6 +113,16 @@ VERBS: dict[str, tuple[str, str]] = {
                "episode per task is re-run.", "vsl report study"),
     "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
               "vsl bench arm --trials 50 --json arm.json"),
+    "markers": ("A sheet of ArUco markers along the edges of the paper, as a PNG at the given dpi and a PDF, and "
+                "markers.json beside them: the dictionary, each marker's corners in millimetres and where the "
+                "sheet's frame is. Taped down where the camera sees it, it calibrates every photo of a "
+                "demonstration whose demo.json names it. With --board charuco, a ChArUco board for vsl calibrate.",
+                "vsl markers --out sheet --paper a4 --dpi 300 --marker-mm 40"),
+    "calibrate": ("The camera's intrinsics and its lens's distortion (OpenCV's k1, k2, p1, p2) from photos of a "
+                  "printed ChArUco board, and the RMS reprojection error; refused above 1 px, with too few views, "
+                  "or where the board is not found. Writes the intrinsics block of demo.json's calibration.",
+                  "vsl calibrate board/*.png --board charuco --squares 7x5 --square-mm 30 --marker-mm 22 "
+                  "--out intrinsics.json"),
 }
 
 
@@ -134,9 +150,13 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     import logging
 
     level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[verbose] if verbose < 2 else logging.DEBUG
+    class OneLine(logging.Formatter):  # "vsl: warning: ...", as "vsl: error: ..." reads
+        def format(self, record: logging.LogRecord) -> str:
+            return f"vsl: {record.levelname.lower()}: " + (f"{record.name}: " if level <= logging.DEBUG else "") + \
+                record.getMessage()
+
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("vsl: %(levelname)s: %(message)s" if level > logging.DEBUG
-                                           else "vsl: %(levelname)s: %(name)s: %(message)s"))
+    handler.setFormatter(OneLine())
     for name in ("vsl", "symbolic", "sim"):
         logger = logging.getLogger(name)
         logger.handlers[:] = [handler]

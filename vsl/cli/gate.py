@@ -101,6 +101,9 @@ checkout = PathArg("in", "folder", "checkout")
 domains = PathArg("in", "folder", "PDDL domains")
 json_out = PathArg("out", "file", "json", stdout=True)
 plan_out = PathArg("out", "file", "plan")
+page_out = PathArg("out", "file", "page")
+sheet_out = PathArg("out", "folder", "sheet", files=("markers.png", "markers.pdf", "markers.json", "charuco.png",
+                                                    "charuco.pdf", "charuco.json"))
 pddl_out = PathArg("out", "folder", "PDDL", files=("domain.pddl", "problem.pddl", "scene_graph.png"))
 pictures_out = PathArg("out", "folder", "pictures", files=("*.png",))
 demonstration_out = PathArg("out", "folder", "demonstration", files=("demo.json", "op*.png"))
@@ -230,10 +233,9 @@ def open_gate(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Gate
     global _current
     _current = gate = Gate()
     sub = verb_parser(parser, args.command)
-    actions = [a for a in sub._actions if isinstance(a.type, PathArg)]
+    actions = [(a, a.type) for a in sub._actions if isinstance(a.type, PathArg)]
     for reading in (True, False):  # the inputs first, so that each output is checked against all of them
-        for action in actions:
-            arg = action.type
+        for action, arg in actions:
             if (arg.role == "out") == reading:
                 continue
             values = getattr(args, action.dest, None)

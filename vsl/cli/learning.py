@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import logging
-
 import argparse
+import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from vsl.cli import checks as check
 from vsl.cli import gate as paths
@@ -53,7 +53,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
+def _write_json(path: Path, data: Any, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
 
 
@@ -69,9 +69,10 @@ def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from vsl.learning.demonstration import load_demonstration
     from vsl.io import write_png
-    from vsl.learning.task import LearningError, learn
+    from vsl.learning.demonstration import load_demonstration
+    from vsl.learning.regions import LearningError
+    from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
     args.gate.output(out, paths.json_out, "--json")
@@ -80,7 +81,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     try:
         learned = learn(demo)
     except LearningError as e:
-        if e.pre is not None and e.change is not None:
+        if e.pre is not None and e.post is not None and e.change is not None:
             from vsl.pictures.overlay import failure_overlay
 
             picture = pictures / f"op{e.operation:02d}_failure.png"
@@ -89,6 +90,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise
     for warning in learned.warnings:
         log.warning("%s: %s", args.demo, warning)
+    _print_marker_fits(demo)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
@@ -112,6 +114,27 @@ def cmd_learn(args: argparse.Namespace) -> int:
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
+
+
+def _print_marker_fits(demo) -> None:
+    """What the printed markers in each image gave, for a demonstration calibrated from them."""
+    fits = getattr(demo.calibrator, "fits", None)
+    if not fits:
+        return
+    import numpy as np
+
+    last = {f.name: f for f in fits}  # an image calibrated twice (the first, at loading) counts once
+    used = [len(f.used) for f in last.values()]
+    worst = max(last.values(), key=lambda f: f.residual_mm)
+    res = [f.residual_mm for f in last.values()]
+    seen = f"{min(used)}" if min(used) == max(used) else f"{min(used)} to {max(used)}"
+    print(f"calibrated each of {len(last)} images from the markers it shows ({seen} of {worst.of}): an image's "
+          f"farthest marker corner lies {float(np.median(res)):.2f} mm from its fit (median of the images), "
+          f"{worst.residual_mm:.2f} mm at most ({worst.name})")
+    for f in last.values():
+        if f.rejected:
+            print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
+                  f"{', '.join(f'marker {i}' for i in f.rejected)}")
 
 
 def register(sub) -> None:

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from vsl.cli import checks as check
 from vsl.cli import gate as paths
-from vsl.errors import UsageError
 from vsl.cli.learning import _write_json
-
 from vsl.cli.text import run_summary
+from vsl.errors import UsageError
+
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sim.experiments.episode import EpisodeConfig, run_episode

@@ -29,15 +29,15 @@ from typing import Any
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.camera.pose import CameraPose
-from vsl.perception.change import Change, Region
-from vsl.errors import VslError
 from vsl.camera.fiducials import FiducialLayout
-from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
-from vsl.paths import MAX_INFLATED, read_bytes, read_json, require
-from vsl.perception.footprints import Footprint
-from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.camera.pose import CameraPose
 from vsl.camera.rectification import Canvas
+from vsl.errors import VslError
+from vsl.io import atomic_write_bytes, atomic_write_json, folder_in_place, read_rgb, write_png
+from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.paths import MAX_INFLATED, read_bytes, read_json, require
+from vsl.perception.change import Change, Region
+from vsl.perception.footprints import Footprint
 from vsl.perception.view import Features, TopView
 
 FORMAT = "vsl-learned/2"
@@ -147,12 +147,14 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
                         "object_matches": [w.put(f"{key}.matches.pre", op.object_matches[0]),
                                            w.put(f"{key}.matches.post", op.object_matches[1])]})
         buf = io.BytesIO()
-        np.savez_compressed(buf, **w.arrays)
+        np.savez_compressed(buf, **w.arrays)  # type: ignore[arg-type]
         atomic_write_bytes(tmp / ARRAYS, buf.getvalue())
         manifest = {"format": FORMAT, "biggest_object": learned.biggest_object, "seconds": learned.seconds,
                     "calibration": learned.calibration.to_dict() if learned.calibration is not None else None,
                     "fiducials": learned.fiducials.to_dict() if learned.fiducials is not None else None,
                     "warnings": list(learned.warnings),
+                    "lens": None if learned.lens is None else {"intrinsics": learned.lens.intrinsics.to_dict(),
+                                                               "distortion": list(learned.lens.coefficients)},
                     "views": views, "operations": ops, "summary": learned.to_dict()}
         atomic_write_json(tmp / MANIFEST, manifest)
     return folder
@@ -178,8 +180,13 @@ class _Reader:
             raise self.fail(f"{where}.{key}", f"expected a list, got {json.dumps(value)[:40]}")
         return value
 
-    def array(self, key: Any, where: str, optional: bool = False) -> np.ndarray | None:
-        if key is None and optional:
+    def array(self, key: Any, where: str) -> np.ndarray:
+        if not isinstance(key, str) or key not in self.arrays:
+            raise self.fail(where, f"no array {key!r} in {ARRAYS}")
+        return self.arrays[key]
+
+    def optional_array(self, key: Any, where: str) -> np.ndarray | None:
+        if key is None:
             return None
         if not isinstance(key, str) or key not in self.arrays:
             raise self.fail(where, f"no array {key!r} in {ARRAYS}")
@@ -200,7 +207,7 @@ class _Reader:
             raise self.fail(f"{where}.{key}", f"expected finite numbers of shape {shape}, got {a.shape}")
         return a
 
-    def footprint(self, d: dict, where: str) -> Footprint:
+    def footprint(self, d: Any, where: str) -> Footprint:
         d = self.mapping(d, where)
         size = self.vector(d, "size", where, (2,))
         return Footprint(self.vector(d, "centre", where, (2,)), self.number(d, "yaw", where), (size[0], size[1]),
@@ -224,7 +231,7 @@ def _views(r: _Reader, m: dict, manifest_path: Path) -> list[TopView]:
         cam = v.get("camera")
         camera = None if cam is None else CameraPose(r.vector(cam, "rotation", f"{where}.camera", (3, 3)),
                                                      r.vector(cam, "translation", f"{where}.camera", (3,)))
-        views.append(TopView(read_rgb(r.folder / v["rgb"]), r.array(v.get("height"), f"{where}.height", optional=True),
+        views.append(TopView(read_rgb(r.folder / v["rgb"]), r.optional_array(v.get("height"), f"{where}.height"),
                              Canvas.from_dict(v.get("canvas"), f"{manifest_path}: {where}.canvas"), camera))
     return views
 
@@ -241,7 +248,7 @@ def _operation(r: _Reader, d: Any, where: str, views: list[TopView]) -> LearnedO
             raise r.fail(f"{here}.view", f"no view {view}")
         if o.get("kind") not in ("pre", "post"):
             raise r.fail(f"{here}.kind", f"expected 'pre' or 'post', got {o.get('kind')!r}")
-        exclude = r.array(o.get("exclude"), f"{here}.exclude", optional=True)
+        exclude = r.optional_array(o.get("exclude"), f"{here}.exclude")
         return Observation(index, o["kind"], views[view], r.vector(o, "anchor", here, (2,)),
                            r.number(o, "height", here), r.number(o, "frame", here), r.number(o, "min_frame", here),
                            r.features(o.get("core"), here), None if exclude is None else exclude.astype(bool))
@@ -285,7 +292,20 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
                        r.number(m, "seconds", "learned"),
                        None if calibration is None else Calibration.from_dict(calibration, f"{manifest_path}: calibration"),
                        None if fiducials is None else FiducialLayout.from_dict(fiducials, f"{manifest_path}: fiducials"),
-                       tuple(warnings))
+                       tuple(warnings), _lens(m.get("lens"), f"{manifest_path}: lens"))
+
+
+def _lens(value, where: str):
+    """The lens saved with what was learned (the camera's, for new images of it), or None."""
+    if value is None:
+        return None
+    from vsl.camera.calibration import intrinsics_from_dict
+    from vsl.camera.lens import lens_from_intrinsics
+
+    if not isinstance(value, dict) or "intrinsics" not in value or "distortion" not in value:
+        raise VslError(f"{where}: expected a mapping with intrinsics and distortion")
+    return lens_from_intrinsics(intrinsics_from_dict(value["intrinsics"], f"{where}.intrinsics"),
+                                value["distortion"], f"{where}.distortion")
 
 
 __all__ = ["FORMAT", "load_learned", "save_learned"]

@@ -45,17 +45,32 @@ class Candidate:
         return decompose(self.transform).theta
 
 
-@dataclass(frozen=True, eq=False)
 class ObservationLike(Protocol):
     """What matching needs of an observation (see :class:`vsl.learning.task.Observation`)."""
 
-    kind: str  # "pre": an object; "post": a place's context
-    view: TopView
-    anchor: np.ndarray
-    height: float
-    min_frame: float
-    core: Features
-    exclude: np.ndarray | None
+    @property
+    def kind(self) -> str: ...  # "pre": an object; "post": a place's context
+
+    @property
+    def view(self) -> TopView: ...
+
+    @property
+    def anchor(self) -> np.ndarray: ...
+
+    @property
+    def height(self) -> float: ...
+
+    @property
+    def frame(self) -> float: ...
+
+    @property
+    def min_frame(self) -> float: ...
+
+    @property
+    def core(self) -> Features: ...
+
+    @property
+    def exclude(self) -> np.ndarray | None: ...
 
 
 class Matcher(Protocol):
@@ -188,7 +203,7 @@ def _rigid_fit(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
 def world_features(world: TopView, height: float) -> tuple[Features, float | None]:
     """The world's features where they truly are, and the plane they were put in.
 
-    With depth each feature's own height places it (:class:`~vsl.perception.view.SiftExtractor`).
+    With depth each feature's own height places it (:class:`~vsl.perception.features.SiftExtractor`).
     Without depth every feature was seen where its ray meets the table; the surface looked
     for is taken to lie where it lay in the demonstration, in the plane z = ``height``, and
     the features are moved to where that plane puts them (the plane's homography is a

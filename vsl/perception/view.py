@@ -19,41 +19,13 @@ import numpy as np
 
 from vsl.camera.calibration import Calibration
 from vsl.camera.pose import CameraPose, height_map
-from vsl.errors import VslError
 from vsl.camera.rectification import Canvas, rectify
-from vsl.records import Snapshot
+from vsl.errors import VslError
+from vsl.perception.features import FeatureExtractor, Features, SiftExtractor
+from vsl.records import SnapshotLike
 
 DEFAULT_RESOLUTION = 0.001  # metres per canvas pixel
 HEIGHT_STEP = 0.002  # the vertical line at a point is searched for its surface this finely (m)
-
-
-@dataclass(frozen=True)
-class Features:
-    """Local features φ: true table positions (N, 2) in metres, descriptors (N, D) float32."""
-
-    xy: np.ndarray
-    descriptors: np.ndarray
-    size: np.ndarray  # keypoint diameter in metres
-    height: np.ndarray  # height above the table of each feature (m)
-    angle: np.ndarray  # keypoint orientation in the table frame (radians, counter-clockwise)
-
-    def __len__(self) -> int:
-        return len(self.xy)
-
-    def subset(self, keep: np.ndarray) -> "Features":
-        return Features(self.xy[keep], self.descriptors[keep], self.size[keep], self.height[keep], self.angle[keep])
-
-    def within(self, centre: np.ndarray, half: float) -> "Features":
-        """The features inside the square of half-side ``half`` around ``centre`` (a frame)."""
-        d = np.abs(self.xy - np.asarray(centre)[None, :])
-        return self.subset(np.all(d <= half, axis=1))
-
-    @staticmethod
-    def concatenate(parts: list["Features"]) -> "Features":
-        if not parts:
-            return Features(np.zeros((0, 2)), np.zeros((0, 128), np.float32), np.zeros(0), np.zeros(0), np.zeros(0))
-        return Features(*(np.concatenate([getattr(p, f) for p in parts])
-                          for f in ("xy", "descriptors", "size", "height", "angle")))
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,7 +41,7 @@ class WindowMap:
 
 def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTION, margin: float = 0.0,
                  max_height: float = 0.0) -> Canvas:
-    """The canvas spanning the calibration's table points (the area the robot knows), plus ``margin``.
+    """The canvas spanning the calibration's area (the area the robot knows), plus ``margin``.
 
     A surface at height ``h`` is seen where its ray meets the table, farther from the nadir
     by ``H / (H - h)`` (``H`` the camera's height). With ``max_height`` and the camera's
@@ -77,8 +49,8 @@ def table_canvas(calibration: Calibration, resolution: float = DEFAULT_RESOLUTIO
     seen, as far as the camera image reaches, so that the top of a tall tower near the edge
     is not cut off.
     """
-    lo = calibration.table_points.min(0) - margin
-    hi = calibration.table_points.max(0) + margin
+    lo, hi = calibration.area()
+    lo, hi = lo - margin, hi + margin
     if max_height > 0 and calibration.intrinsics is not None:
         pose = calibration.camera_pose()
         k = pose.height / (pose.height - min(max_height, 0.5 * pose.height))
@@ -105,7 +77,7 @@ class TopView:
     _cache: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def from_snapshot(cls, snapshot: Snapshot, calibration: Calibration, canvas: Canvas) -> "TopView":
+    def from_snapshot(cls, snapshot: SnapshotLike, calibration: Calibration, canvas: Canvas) -> "TopView":
         rgb = rectify(snapshot.rgb, calibration, canvas)
         height = camera = None
         if snapshot.depth is not None and calibration.intrinsics is not None:
@@ -229,14 +201,22 @@ class TopView:
             self._cache["ortho"] = None if self.height is None or self.camera is None else self._ortho()
         return self._cache["ortho"]
 
+    @property
+    def pose(self) -> CameraPose:
+        """The camera's pose, which a view with depth or a camera-pose calibration has."""
+        if self.camera is None:
+            raise VslError("this view has no camera pose (a calibration without the camera's intrinsics)")
+        return self.camera
+
     def _ortho(self) -> np.ndarray:
         h = self.height
+        assert h is not None  # (only called with depth)
         out = h.astype(np.float32, copy=True)
         with np.errstate(invalid="ignore"):
             rows, cols = np.nonzero(h >= self._still)
         heights = h[rows, cols].astype(float)
         plane = self.to_table(np.stack([cols, rows], axis=1).astype(float)) if len(rows) else np.zeros((0, 2))
-        move = np.linalg.norm(plane - self.camera.nadir, axis=1) * heights / self.camera.height >= \
+        move = np.linalg.norm(plane - self.pose.nadir, axis=1) * heights / self.pose.height >= \
             0.5 * self.canvas.resolution
         if not move.any():
             return out
@@ -264,8 +244,8 @@ class TopView:
         rows, cols = np.divmod(raised, size[0])
         q = m @ np.stack([cols, rows, np.ones(len(raised))]).astype(float)
         # the scaling about the nadir is one about the nadir's pixel on the canvas too
-        nadir = self.to_pixels(self.camera.nadir)
-        k = self.camera.height / (self.camera.height - np.minimum(level[raised], 0.9 * self.camera.height))
+        nadir = self.to_pixels(self.pose.nadir)
+        k = self.pose.height / (self.pose.height - np.minimum(level[raised], 0.9 * self.pose.height))
         seen = nadir + ((q[:2] / q[2]).T - nadir) * k[:, None]
         return WindowMap(np.flatnonzero(~np.isfinite(level)), raised, seen.astype(np.float32))
 
@@ -274,8 +254,8 @@ class TopView:
         """Surfaces lower than this are seen less than half a pixel from where they are, anywhere."""
         c = self.canvas
         corners = np.array([[c.xmin, c.ymin], [c.xmax, c.ymax], [c.xmin, c.ymax], [c.xmax, c.ymin]])
-        reach = float(np.linalg.norm(corners - self.camera.nadir, axis=1).max())
-        return 0.5 * c.resolution * self.camera.height / reach
+        reach = float(np.linalg.norm(corners - self.pose.nadir, axis=1).max())
+        return 0.5 * c.resolution * self.pose.height / reach
 
     def sample(self, image: np.ndarray, m: np.ndarray, size: tuple[int, int], fill: float = 0,
                where: "WindowMap | None" = None) -> np.ndarray:
@@ -293,9 +273,9 @@ class TopView:
             if len(where.raised):
                 width = 1024  # remap takes maps of at most 32767 columns
                 rows = -(-len(where.raised) // width)
-                grid = np.full((rows * width, 2), -1.0, np.float32)
-                grid[:len(where.raised)] = where.seen
-                grid = grid.reshape(rows, width, 2)
+                flat_grid = np.full((rows * width, 2), -1.0, np.float32)
+                flat_grid[:len(where.raised)] = where.seen
+                grid = flat_grid.reshape(rows, width, 2)
                 vals = cv2.remap(src, grid[..., 0], grid[..., 1], flags, borderMode=cv2.BORDER_CONSTANT,
                                  borderValue=border)
                 flat[where.raised] = vals.reshape(rows * width, -1)[:len(where.raised)]
@@ -312,7 +292,7 @@ class TopView:
             self._cache[key] = self.sample(image, np.eye(3), size, 0, self.window_map(np.eye(3), size))
         return self._cache[key]
 
-    def features(self, extractor: "FeatureExtractor | None" = None) -> Features:
+    def features(self, extractor: FeatureExtractor | None = None) -> Features:
         """Local features of the whole view (computed once per view and extractor)."""
         extractor = extractor or SiftExtractor()
         key = ("features", extractor.name)
@@ -320,13 +300,13 @@ class TopView:
             self._cache[key] = extractor.extract(self)
         return self._cache[key]
 
-    def with_features(self, features: Features, extractor: "FeatureExtractor | None" = None) -> "TopView":
+    def with_features(self, features: Features, extractor: FeatureExtractor | None = None) -> "TopView":
         """The same frame whose :meth:`features` are ``features`` (a part of its own, to match there alone)."""
         key = ("features", (extractor or SiftExtractor()).name)
         return TopView(self.rgb, self.height, self.canvas, self.camera, {**self._cache, key: features})
 
     def features_in_pixels(self, c0: int, r0: int, c1: int, r1: int, margin: int = 24,
-                           extractor: "FeatureExtractor | None" = None) -> Features:
+                           extractor: FeatureExtractor | None = None) -> Features:
         """Features of the canvas rectangle [c0, c1) x [r0, r1): the whole view's if known, else
         computed on the rectangle plus ``margin`` alone (learning pays for the regions it looks at)."""
         extractor = extractor or SiftExtractor()
@@ -352,47 +332,6 @@ def _parallax(p: np.ndarray, h: np.ndarray, camera: CameraPose) -> np.ndarray:
     if p.ndim == 2 and h.ndim == 1:
         h = h[:, None]
     return n + (p - n) * (hc - h) / hc
-
-
-class FeatureExtractor:
-    """Computes local features φ of a :class:`TopView`; subclasses name themselves."""
-
-    name = "base"
-
-    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
-                crop: tuple[int, int, int, int] | None = None) -> Features:  # pragma: no cover
-        raise NotImplementedError
-
-
-class SiftExtractor(FeatureExtractor):
-    """SIFT (Lowe 2004) on the rectified grey image; positions corrected for height."""
-
-    name = "sift"
-
-    def __init__(self, contrast_threshold: float = 0.03, edge_threshold: float = 10.0):
-        self.contrast_threshold = contrast_threshold
-        self.edge_threshold = edge_threshold
-
-    def extract(self, view: TopView, mask: np.ndarray | None = None, offset: tuple[int, int] = (0, 0),
-                crop: tuple[int, int, int, int] | None = None) -> Features:
-        """SIFT of the view, or of the canvas rectangle ``crop`` = (c0, r0, c1, r1) only."""
-        sift = cv2.SIFT_create(contrastThreshold=self.contrast_threshold, edgeThreshold=self.edge_threshold)
-        gray = view.gray
-        if crop is not None:
-            c0, r0, c1, r1 = crop
-            gray = gray[r0:r1, c0:c1]
-            offset = (c0, r0)
-        m = None if mask is None else mask.astype(np.uint8) * 255
-        kps, desc = sift.detectAndCompute(gray, m)
-        if not kps:
-            return Features.concatenate([])
-        pix = np.array([k.pt for k in kps], float) + np.asarray(offset, float)
-        heights = view.heights_at_pixels(pix)
-        xy = view.true_xy(view.to_table(pix), heights)
-        size = np.array([k.size for k in kps]) * view.canvas.resolution
-        # OpenCV measures keypoint angles in the image (rows down); the canvas has +y up
-        angle = -np.radians(np.array([k.angle for k in kps]))
-        return Features(xy, desc.astype(np.float32), size, heights, angle)
 
 
 def require_same_canvas(a: TopView, b: TopView) -> None:
