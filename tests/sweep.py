@@ -80,7 +80,7 @@ class Fixtures:
     """Valid input of every kind, and a folder for each case's own files."""
 
     root: Path
-    values: dict[str, Path]  # kind (or "domain", "problem") -> a valid file or folder
+    values: dict[str, Any]  # kind (or an option's name) -> a valid file or folder (or a list of files)
     _n: int = field(default=0)
 
     def folder(self) -> Path:
@@ -94,6 +94,7 @@ class Fixtures:
         """The valid input of ``kind`` in ``into``: its files hard links of the fixture's (a case
         that changes one replaces it, :func:`rewrite`), or copies (``link=False``)."""
         src = self.values[kind]
+        src = src[0] if isinstance(src, list) else src
         dst = into / (name or src.name)
         how = os.link if link else shutil.copy2
         if src.is_dir():
@@ -128,8 +129,15 @@ def path_actions(p: argparse.ArgumentParser) -> list[argparse.Action]:
 
 
 def untyped_paths(p: argparse.ArgumentParser) -> list[str]:
-    """Options whose values are paths with no role declared (``type=Path``): the gate cannot see them."""
-    return [a.dest for a in p._actions if a.type is Path or a.type is os.fsencode]
+    """Options whose values are paths with no role declared (``type=Path``, or a FILE, DIR or PATH
+    without a path type): the gate cannot see them."""
+    from vsl.cli.gate import PathArg
+
+    def named_a_path(a: argparse.Action) -> bool:
+        names = {str(a.metavar).upper(), a.dest.upper()}
+        return bool(names & {"FILE", "FILES", "DIR", "FOLDER", "PATH", "PATHS"})
+    return [a.dest for a in p._actions if not isinstance(a.type, PathArg) and
+            (a.type is Path or a.type is os.fsencode or named_a_path(a))]
 
 
 def label(a: argparse.Action) -> str:
@@ -154,11 +162,17 @@ def argv_for(name: str, p: argparse.ArgumentParser, fx: Fixtures, here: Path, ov
                 values.setdefault(a.dest, str(here / _name_for(a, f"{a.dest}.out")))
             elif (a.required or a.nargs == "*") and arg.role == "out":
                 values.setdefault(a.dest, str(here / f"{a.dest}-out"))
-            elif a.required or a.nargs == "*" or (not a.option_strings and a.nargs is None):
-                values.setdefault(a.dest, str(fx.values.get(a.dest, fx.values[arg.kind])))
+            elif a.required or a.nargs in ("*", "+") or (not a.option_strings and a.nargs is None):
+                valid = fx.values.get(a.dest, fx.values[arg.kind])
+                values.setdefault(a.dest, [str(v) for v in valid] if isinstance(valid, list) else str(valid))
         elif a.choices and not a.option_strings:
             values.setdefault(a.dest, next(iter(a.choices)))
-    values.update(over)
+    for dest, v in over.items():  # one of several (photos) made bad, the others kept
+        a = next((a for a in p._actions if a.dest == dest), None)
+        if a is not None and a.nargs in ("+", "*") and isinstance(values.get(dest), list) and isinstance(v, str):
+            values[dest] = [v, *values[dest][1:]]
+        else:
+            values[dest] = v
     for a in p._actions:  # what a chosen value (a mode) would ignore is left out, unless asked for
         for key, allowed in getattr(a, "only", {}).items():
             if values.get(key, _default(p, key)) not in allowed and a.dest not in over:
@@ -533,13 +547,15 @@ def _signals(name, p, fx) -> Iterator[Case]:
 
 def _disk(name, p, fx) -> Iterator[Case]:
     d = fx.folder()
-    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), "refuse", fsize=0)
+    writes = any(a.type.role != "in" for a in path_actions(p))  # a verb that only reads may well finish
+    expect = "refuse" if writes else "either"
+    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), expect, fsize=0)
     stage, over = {}, {}
     for a in path_actions(p):  # a folder the verb reads and writes in goes onto the full disk too
         if a.type.role == "inout":
             stage[a.dest] = str(fx.values[a.type.kind])
             over[a.dest] = f"@DISK@/{a.dest}"
-    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over), "refuse",
+    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over), expect,
                fill=True, worker="disk", stage=stage)
 
 

@@ -34,6 +34,10 @@ def fixtures(root: Path, demo: Path, learned: Path) -> Fixtures:
     (base / "domain.pddl").write_text("(define (domain d) (:requirements :strips) (:predicates (p) (q))\n"
                                       " (:action a :parameters () :precondition (p) :effect (and (q) (not (p)))))\n")
     (base / "problem.pddl").write_text("(define (problem x) (:domain d) (:init (p)) (:goal (q)))\n")
+    from board_photos import board_photos
+
+    (base / "board").mkdir()
+    photos = board_photos(base / "board", 0).paths  # what vsl calibrate measures a lens from
     (base / "checkout").mkdir()
     (base / "domains").mkdir()
     _study(base / "study")
@@ -43,7 +47,7 @@ def fixtures(root: Path, demo: Path, learned: Path) -> Fixtures:
               "demonstration or learned task": base / "learned", "study": base / "study",
               "PDDL": base / "problem.pddl", "domain": base / "domain.pddl", "problem": base / "problem.pddl",
               "image": base / "demo" / "op01_pre.png", "depth": base / "demo" / "op01_pre_depth.png",
-              "checkout": base / "checkout", "PDDL domains": base / "domains"}
+              "checkout": base / "checkout", "PDDL domains": base / "domains", "photos": photos}
     cases = root / "cases"
     cases.mkdir()
     os.chmod(cases, 0o755)
