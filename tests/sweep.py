@@ -72,6 +72,7 @@ class Case:
     timeout: float = 180.0
     signal: str = ""
     stage: dict[str, str] = field(default_factory=dict)  # on the full disk first: name there -> what to copy
+    tmpdir: str = ""  # the case's temporary folder (TMPDIR)
 
 
 @dataclass
@@ -79,7 +80,7 @@ class Fixtures:
     """Valid input of every kind, and a folder for each case's own files."""
 
     root: Path
-    values: dict[str, Path]  # kind (or "domain", "problem") -> a valid file or folder
+    values: dict[str, Any]  # kind (or an option's name) -> a valid file or folder (or a list of files)
     _n: int = field(default=0)
 
     def folder(self) -> Path:
@@ -93,6 +94,7 @@ class Fixtures:
         """The valid input of ``kind`` in ``into``: its files hard links of the fixture's (a case
         that changes one replaces it, :func:`rewrite`), or copies (``link=False``)."""
         src = self.values[kind]
+        src = src[0] if isinstance(src, list) else src
         dst = into / (name or src.name)
         how = os.link if link else shutil.copy2
         if src.is_dir():
@@ -127,8 +129,15 @@ def path_actions(p: argparse.ArgumentParser) -> list[argparse.Action]:
 
 
 def untyped_paths(p: argparse.ArgumentParser) -> list[str]:
-    """Options whose values are paths with no role declared (``type=Path``): the gate cannot see them."""
-    return [a.dest for a in p._actions if a.type is Path or a.type is os.fsencode]
+    """Options whose values are paths with no role declared (``type=Path``, or a FILE, DIR or PATH
+    without a path type): the gate cannot see them."""
+    from vsl.cli.gate import PathArg
+
+    def named_a_path(a: argparse.Action) -> bool:
+        names = {str(a.metavar).upper(), a.dest.upper()}
+        return bool(names & {"FILE", "FILES", "DIR", "FOLDER", "PATH", "PATHS"})
+    return [a.dest for a in p._actions if not isinstance(a.type, PathArg) and
+            (a.type is Path or a.type is os.fsencode or named_a_path(a))]
 
 
 def label(a: argparse.Action) -> str:
@@ -153,11 +162,17 @@ def argv_for(name: str, p: argparse.ArgumentParser, fx: Fixtures, here: Path, ov
                 values.setdefault(a.dest, str(here / _name_for(a, f"{a.dest}.out")))
             elif (a.required or a.nargs == "*") and arg.role == "out":
                 values.setdefault(a.dest, str(here / f"{a.dest}-out"))
-            elif a.required or a.nargs == "*" or (not a.option_strings and a.nargs is None):
-                values.setdefault(a.dest, str(fx.values.get(a.dest, fx.values[arg.kind])))
+            elif a.required or a.nargs in ("*", "+") or (not a.option_strings and a.nargs is None):
+                valid = fx.values.get(a.dest, fx.values[arg.kind])
+                values.setdefault(a.dest, [str(v) for v in valid] if isinstance(valid, list) else str(valid))
         elif a.choices and not a.option_strings:
             values.setdefault(a.dest, next(iter(a.choices)))
-    values.update(over)
+    for dest, v in over.items():  # one of several (photos) made bad, the others kept
+        a = next((a for a in p._actions if a.dest == dest), None)
+        if a is not None and a.nargs in ("+", "*") and isinstance(values.get(dest), list) and isinstance(v, str):
+            values[dest] = [v, *values[dest][1:]]
+        else:
+            values[dest] = v
     for a in p._actions:  # what a chosen value (a mode) would ignore is left out, unless asked for
         for key, allowed in getattr(a, "only", {}).items():
             if values.get(key, _default(p, key)) not in allowed and a.dest not in over:
@@ -198,7 +213,7 @@ def _paths(name, p, fx) -> Iterator[Case]:
     acts = path_actions(p)
     for a in acts:
         arg, sel = a.type, selectors(a)
-        reads, writes = arg.role in ("in", "inout"), arg.role in ("out", "inout")
+        writes = arg.role in ("out", "inout")
         here = fx.folder()
         afile = here / "a-file"
         afile.write_text("mine")
@@ -278,6 +293,12 @@ def _encodings(name, p, fx) -> Iterator[Case]:
                 yield Case("encodings", name, f"{label(a)} in {what}", argv_for(name, p, fx, d, {**sel, a.dest: str(path)}),
                            "refuse", keep=(str(d),))
         missing = here / _name_for(a, f"missing-{FF}")
+        if a is path_actions(p)[0]:  # once per verb: a temporary folder (TMPDIR) whose name is not UTF-8
+            tmp = fx.folder() / f"tmp-{FF}"
+            tmp.mkdir()
+            os.chmod(tmp, 0o777)
+            yield Case("encodings", name, "TMPDIR named with byte 0xff", argv_for(name, p, fx, tmp.parent, {}), "done",
+                       tmpdir=str(tmp), timeout=600)
         yield Case("encodings", name, f"{label(a)} missing, named with byte 0xff",
                    argv_for(name, p, fx, here, {**sel, a.dest: str(missing)}), "refuse")
         if CHEAPEST.get(arg.kind) == name:
@@ -346,7 +367,8 @@ def _numeric_type(a: argparse.Action) -> str | None:
 
 
 #: Parts of the files that their readers do not read (free-form records kept for people): not mutated.
-UNREAD = {"demonstration": ("source",), "demonstration or learned task": ("summary",), "study": ("settings",)}
+UNREAD = {"demonstration": ("source",), "demonstration or learned task": ("summary",),
+          "study": ("settings", "versions", "earlier_versions")}
 PER_FILE = 60  # values mutated per file and kind of mutation, spread over the file
 
 
@@ -417,6 +439,8 @@ def _mutants(name, p, fx, cls: str, mutations) -> Iterator[Case]:
     for a in _file_kinds(p):
         data, syntax = _parsed(fx, a)
         for what, mutated, expect in mutations(data, a.type.kind):
+            if expect != "refuse" and CHEAPEST.get(a.type.kind) != name:
+                continue  # what may be taken runs its work: on the kind's cheapest verb (the reader is one)
             d = fx.folder()
             text_ = mutated if isinstance(mutated, str) else toml_text(mutated) if syntax == "toml" else json.dumps(mutated)
             path = _with_contents(fx, a, d, text_.encode() if isinstance(text_, str) else text_)
@@ -523,13 +547,15 @@ def _signals(name, p, fx) -> Iterator[Case]:
 
 def _disk(name, p, fx) -> Iterator[Case]:
     d = fx.folder()
-    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), "refuse", fsize=0)
+    writes = any(a.type.role != "in" for a in path_actions(p))  # a verb that only reads may well finish
+    expect = "refuse" if writes else "either"
+    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), expect, fsize=0)
     stage, over = {}, {}
     for a in path_actions(p):  # a folder the verb reads and writes in goes onto the full disk too
         if a.type.role == "inout":
             stage[a.dest] = str(fx.values[a.type.kind])
             over[a.dest] = f"@DISK@/{a.dest}"
-    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over), "refuse",
+    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over), expect,
                fill=True, worker="disk", stage=stage)
 
 

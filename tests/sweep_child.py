@@ -17,6 +17,7 @@ import resource
 import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -31,19 +32,17 @@ def _alarm(signum, frame):
 
 
 def _fill(folder: str) -> None:
-    with open(os.path.join(folder, ".fill"), "wb") as f:
-        try:
-            while True:
-                f.write(b"\0" * 65536)
-                f.flush()
-        except OSError:
-            pass
-        try:
-            while True:
-                f.write(b"\0" * 512)
-                f.flush()
-        except OSError:
-            pass
+    """Fill the disk of ``folder`` to its last byte."""
+    fd = os.open(os.path.join(folder, ".fill"), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    try:
+        for size in (1 << 16, 512, 1):
+            try:
+                while True:
+                    os.write(fd, b"\0" * size)
+            except OSError:
+                pass
+    finally:
+        os.close(fd)
 
 
 def _listing(folder: str) -> list[str]:
@@ -103,6 +102,10 @@ def run_case(case: dict) -> dict:
     sys.stderr.flush()
     out, err = Capture(1), Capture(2)
     status, t0 = None, time.monotonic()
+    saved_tmp = tempfile.tempdir
+    if case.get("tmpdir"):  # the temporary folder of this case (as TMPDIR would give it)
+        tempfile.tempdir = case["tmpdir"]
+        os.environ["TMPDIR"] = case["tmpdir"]
     signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, case.get("timeout", 120))
     try:
@@ -120,6 +123,9 @@ def run_case(case: dict) -> dict:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         resource.setrlimit(resource.RLIMIT_FSIZE, limits)
+        if case.get("tmpdir"):
+            tempfile.tempdir = saved_tmp
+            os.environ.pop("TMPDIR", None) if saved_tmp is None else os.environ.__setitem__("TMPDIR", saved_tmp)
         sys.stdout.flush()
         sys.stderr.flush()
         stdout, stderr = out.close(), err.close()
@@ -138,10 +144,12 @@ def main() -> None:
         subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={os.environ['SWEEP_SIZE']}", "tmpfs", mount],
                        check=True)
         os.chmod(mount, 0o777)
-    user = os.environ.get("SWEEP_USER")
-    if user:  # run as this user (the permissions' class, when the sweep runs as root)
-        os.setgid(int(user))
-        os.setuid(int(user))
+    try:  # ended with the sweep, however the sweep ends
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
     report.write(json.dumps({"ready": True}) + "\n")
     report.flush()
     for line in sys.stdin:

@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from faults import (accepted, base_task, leftovers, file_size_limit, on_small_disk, refused, snapshot, task_file,
-                    text, vsl)
+from faults import accepted, base_task, file_size_limit, leftovers, on_small_disk, refused, snapshot, task_file, vsl
 
 FF = os.fsdecode(b"demo-\xff")  # a folder name whose bytes are not UTF-8
 
@@ -78,6 +77,13 @@ def test_an_output_that_names_an_input_is_refused_before_any_work(tmp_path, demo
     refused(vsl(*(a.format(demo=folder, tmp=tmp_path) for a in args)), 1, says)
     assert time.monotonic() - t0 < 60
     assert snapshot(tmp_path) == before
+
+
+def test_a_pddl_file_that_does_not_parse_is_one_line(tmp_path):
+    (tmp_path / "d.pddl").write_text("(define (domain d) (:predicates (p)) (:action a :parameters () "
+                                     ":precondition (p) :effect (not (p))))")
+    (tmp_path / "p.pddl").write_text("define (problem x) (:domain d) (:init (p)) (:goal (not (p))))")  # "(" dropped
+    refused(vsl("plan", tmp_path / "d.pddl", tmp_path / "p.pddl"), 1, "p.pddl:1: ")  # the file and the line
 
 
 def test_plan_and_report_outputs_over_their_inputs(tmp_path):
@@ -271,3 +277,13 @@ def test_a_full_disk_is_one_line_and_leaves_nothing_half_written(tmp_path, demo,
     half = [name for name in r["files"] if name.startswith(".") or "/." in name]
     assert not half, half  # no temporary file or folder left
     assert not any(name.startswith(("demo/", "learned/")) for name in r["files"])  # folders are whole or absent
+
+
+@pytest.mark.slow
+def test_a_temporary_folder_named_with_byte_0xff_is_not_a_crash(tmp_path):
+    scratch = tmp_path / FF
+    scratch.mkdir()
+    r = vsl("demo", "roof-placement", "--out", tmp_path / "demo",
+            env={**os.environ, "TMPDIR": os.fsdecode(scratch)})  # was: SIGSEGV, the meshes' names in native code
+    accepted(r)
+    assert (tmp_path / "demo" / "demo.json").is_file() and not list(scratch.iterdir())

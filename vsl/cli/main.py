@@ -94,8 +94,38 @@ def _handle_sigterm() -> None:
 
 
 def _stopped(status: int) -> int:
-    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it."""
-    return check.EXIT_TERMINATED if status == check.EXIT_INTERRUPTED and _SIGNALLED else status
+    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it. A SIGTERM whose
+    exception a library swallowed (an "Exception ignored" in a finaliser) still ends in 143."""
+    if _SIGNALLED and status in (0, check.EXIT_NOT_ACHIEVED):
+        print("vsl: terminated (after the work had finished)", file=sys.stderr)
+    return check.EXIT_TERMINATED if _SIGNALLED and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
+        else status
+
+
+def _temporary_folder() -> None:
+    """A temporary folder whose name native code and the planners can take: where TMPDIR's name
+    holds bytes that are not UTF-8 (which crashed OpenCV, and which unified-planning cannot decode
+    in a planner's output), this process and its children use the system's own."""
+    import os
+    import tempfile
+
+    from vsl.paths import native
+
+    try:
+        native(tempfile.gettempdir(), "native code")
+        return
+    except VslError:
+        pass
+    for folder in ("/tmp", "/var/tmp"):
+        if os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+            import logging
+
+            logging.getLogger("vsl.cli").warning(f"TMPDIR {tempfile.gettempdir()!r}: its name is not UTF-8; "
+                                                 f"temporary files go to {folder}")
+            tempfile.tempdir = os.environ["TMPDIR"] = folder
+            return
+    raise VslError(f"TMPDIR {tempfile.gettempdir()!r}: its name holds bytes that are not UTF-8; set TMPDIR to a "
+                   "folder whose name is")
 
 
 def version_text() -> str:
@@ -117,6 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:
         args.gate = check.paths.open_gate(parser, args)  # every path, before any work
+        _temporary_folder()
         if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
             from contextlib import redirect_stdout
 
@@ -129,12 +160,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
         return check.EXIT_ERROR
-    except KeyboardInterrupt:
-        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
-        return _stopped(check.EXIT_INTERRUPTED)
     except BrokenPipeError:  # the reader of standard output went away (vsl tasks | head): stop, say nothing
         _quiet_stdout()
         return check.EXIT_BROKEN_PIPE
+    except OSError as e:  # what the system refused where nothing of vsl's named it: a full disk, a limit
+        from vsl.paths import system_error
+
+        print(f"vsl: error: {system_error(e)}", file=sys.stderr)
+        return check.EXIT_ERROR
+    except MemoryError:
+        print("vsl: error: out of memory", file=sys.stderr)
+        return check.EXIT_ERROR
+    except KeyboardInterrupt:
+        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
+        return _stopped(check.EXIT_INTERRUPTED)
 
 
 def _quiet_stdout() -> None:
