@@ -24,16 +24,16 @@ class BoardPhotos:
 
 
 def _board_pose(rng: np.random.Generator, k: int, n: int, size: tuple[int, int], K: np.ndarray,
-                page_m: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+                tilt_deg: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """A pose of the page (its centre's camera position t, rotation R): 0.45-0.7 m away, tilted
-    20-45 degrees a different way each time, its centre spread over the image."""
+    by ``tilt_deg`` (from, to) a different way each time, its centre spread over the image."""
     w, h = size
     angle = 2 * math.pi * k / n + rng.uniform(-0.3, 0.3)
     reach = 0.15 + 0.2 * (k % 3) / 2
     u, v = w / 2 + reach * w * math.cos(angle), h / 2 + reach * h * math.sin(angle)
     z = rng.uniform(0.45, 0.7)
     t = z * np.linalg.solve(K, [u, v, 1.0])
-    tilt = math.radians(rng.uniform(20, 45))
+    tilt = math.radians(rng.uniform(*tilt_deg))
     axis = np.array([math.cos(angle + math.pi / 2), math.sin(angle + math.pi / 2), 0.0])
     tilt_r, _ = cv2.Rodrigues(axis * tilt)
     spin, _ = cv2.Rodrigues(np.array([0, 0, rng.uniform(-0.5, 0.5)]))
@@ -45,7 +45,8 @@ BOARD = CharucoSpec()  # 7x5, 30 mm squares, 22 mm markers
 
 
 def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (1280, 960),
-                 distortion: np.ndarray = BARREL, spec: CharucoSpec = BOARD, dpi: float = 127.0) -> BoardPhotos:
+                 distortion: np.ndarray = BARREL, spec: CharucoSpec = BOARD, dpi: float = 127.0,
+                 tilt_deg: tuple[float, float] = (20.0, 45.0)) -> BoardPhotos:
     """``n`` photographs of the page ``vsl markers --board charuco`` draws for ``spec``, through a
     camera of known intrinsics and ``distortion``, written as ``board01.png``...; supersampled
     twice in each direction, then light, blur and noise."""
@@ -65,7 +66,7 @@ def board_photos(folder: Path, seed: int, n: int = 12, size: tuple[int, int] = (
     s = 0.0254 / dpi
     to_plane = np.array([[s, 0, s * 0.5 - page_m[0] / 2], [0, s, s * 0.5 - page_m[1] / 2], [0, 0, 1.0]])
     for k in range(n):
-        t, R = _board_pose(rng, k, n, size, K, page_m)
+        t, R = _board_pose(rng, k, n, size, K, tilt_deg)
         plane_to_ray = np.column_stack([R[:, 0], R[:, 1], t])  # (X, Y, 1) on the page -> ray
         m = np.linalg.inv(plane_to_ray @ to_plane).astype(np.float32)
         q = [m[i, 0] * rx + m[i, 1] * ry + m[i, 2] for i in range(3)]

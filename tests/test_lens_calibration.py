@@ -95,3 +95,14 @@ def test_photos_that_no_one_lens_explains_are_refused_above_a_pixel(board, tmp_p
     assert main(["calibrate", *map(str, board.paths[:6]), *map(str, other.paths)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.match(r"vsl: error: RMS reprojection error \d+\.\d\d px is above 1 px: ", err)
+
+
+def test_a_board_that_faces_the_camera_squarely_in_every_photo_is_refused(tmp_path, capsys):
+    """Tilted by 2 degrees at most, the board's photos fit a focal length 22 % short as well as
+    the true one (RMS 0.05 px, OpenCV's standard deviation of fx 0.01 %): refused, saying why."""
+    flat = board_photos(tmp_path / "flat", 0, n=8, tilt_deg=(0.0, 2.0))
+    assert main(["calibrate", *map(str, flat.paths)]) == 1
+    assert capsys.readouterr().err == (
+        "vsl: error: the board is tilted 10 degrees or more from facing the camera in 0 of the 8 views: the focal "
+        "length cannot be told from the board's distance; tilt it 20-40 degrees a different way in at least 3 "
+        "photos\n")

@@ -6,9 +6,10 @@ shows it at a steep angle, still gives every corner it shows with its place on t
 :func:`calibrate_lens` finds the corners in each photograph (``cv2.aruco.CharucoDetector``)
 and fits the pinhole intrinsics and OpenCV's distortion ``k1, k2, p1, p2`` (and ``k3`` if
 asked) to all of them (``cv2.calibrateCameraExtended``). It refuses, in one line, photos in
-which the board is found too rarely to calibrate, a fit whose RMS reprojection error is
-above :data:`MAX_RMS_PX`, and one whose photos leave the focal length uncertain by more
-than :data:`MAX_FOCAL_UNCERTAINTY`.
+which the board is found too rarely to calibrate, photos that do not tilt the board enough
+(:data:`MIN_TILT_DEG`) to tell the focal length, a fit whose RMS reprojection error is above
+:data:`MAX_RMS_PX`, and one whose photos leave the focal length uncertain by more than
+:data:`MAX_FOCAL_UNCERTAINTY`.
 """
 
 from __future__ import annotations
@@ -34,6 +35,11 @@ MIN_CORNERS = 8
 MAX_RMS_PX = 1.0
 #: a fit whose focal length is this uncertain (one standard deviation, relative) is refused
 MAX_FOCAL_UNCERTAINTY = 0.01
+#: at least this many views must show the board tilted from facing the camera by this much
+#: (degrees), about axes this far apart: a board that faces the camera squarely looks the
+#: same nearer with a shorter focal length, and the fit cannot tell (OpenCV's own standard
+#: deviations do not show it: a 22 % wrong focal length came with one of 0.01 %)
+MIN_TILTED_VIEWS, MIN_TILT_DEG, MIN_TILT_SPREAD_DEG = 3, 10.0, 30.0
 COEFFICIENT_NAMES = ("k1", "k2", "p1", "p2", "k3")
 
 
@@ -166,6 +172,22 @@ def _collinear(obj: np.ndarray) -> bool:
     return bool(s[1] < 1e-6 * s[0])
 
 
+def _check_tilts(rvecs, views: int) -> None:
+    """Refuse views that do not tilt the board enough, nor in directions far enough apart."""
+    axes = []
+    for r in rvecs:
+        normal = cv2.Rodrigues(np.asarray(r, float))[0][:, 2]  # the board's normal, in the camera's frame
+        if np.degrees(np.arccos(min(1.0, abs(float(normal[2]))))) >= MIN_TILT_DEG:
+            axes.append(np.degrees(np.arctan2(normal[1], normal[0])) % 180.0)
+    spread = max((min(abs(a - b), 180.0 - abs(a - b)) for a in axes for b in axes), default=0.0)
+    if len(axes) < MIN_TILTED_VIEWS or spread < MIN_TILT_SPREAD_DEG:
+        raise CalibrationError(
+            f"the board is tilted {MIN_TILT_DEG:g} degrees or more from facing the camera in {len(axes)} of the "
+            f"{views} views{'' if len(axes) < MIN_TILTED_VIEWS else ', all the same way'}: the focal length cannot "
+            f"be told from the board's distance; tilt it 20-40 degrees a different way in at least "
+            f"{MIN_TILTED_VIEWS} photos")
+
+
 def calibrate_lens(photos: list[tuple[str, np.ndarray]], spec: CharucoSpec, fit_k3: bool = False) -> LensCalibration:
     """Intrinsics and distortion from ``photos`` ((name, RGB or grey image) pairs) of the
     board ``spec``; see the module docstring for what is refused."""
@@ -180,8 +202,9 @@ def calibrate_lens(photos: list[tuple[str, np.ndarray]], spec: CharucoSpec, fit_
                                "views are needed, the board tilted a different way in each")
     flags = 0 if fit_k3 else cv2.CALIB_FIX_K3
     criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 200, 1e-12)
-    rms, k, dist, _, _, std_in, _, _ = cv2.calibrateCameraExtended(objects, images, size, np.eye(3), np.zeros(5),
-                                                                   flags=flags, criteria=criteria)
+    rms, k, dist, rvecs, _, std_in, _, _ = cv2.calibrateCameraExtended(objects, images, size, np.eye(3),
+                                                                       np.zeros(5), flags=flags, criteria=criteria)
+    _check_tilts(rvecs, len(used))
     dist = np.asarray(dist, float).ravel()
     coefficients = tuple(float(c) for c in dist[:5 if fit_k3 else 4])
     std_in = np.asarray(std_in, float).ravel()
