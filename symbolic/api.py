@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.bridge import problem_for
-from symbolic.learn import SymbolicModel, domain_for
-from symbolic.model import Problem
+from symbolic.learn import SymbolicModel
+from symbolic.model import Problem, domain_for
 from symbolic.pddl import domain_text, problem_text, write_pddl
 from symbolic.perceive import Perceived, perceive
 from vsl.camera.calibration import Calibration

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from symbolic import core
-from symbolic.learn import SymbolicModel, domain_for
-from symbolic.model import Domain, Problem
+from symbolic.learn import SymbolicModel
+from symbolic.model import UNSEEN, Domain, Problem, domain_for
 from symbolic.pddl import read_model
 from symbolic.perceive import Perceived, world_goal
-from symbolic.things import TABLE, UNSEEN, Atom, Thing, relation_of
+from symbolic.things import TABLE, Atom, Thing, relation_of
 from vsl.errors import VslError
 from vsl.execution.grounding import GraspParams, pick_place_command
 from vsl.geometry import PickPlace, Pose, wrap_angle

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -23,8 +22,8 @@ import cv2
 import numpy as np
 
 from symbolic.instances import Instance, Track, track, typed_instances
-from symbolic.model import Domain, ModelError, Predicate, Problem, Schema, pddl_name
-from symbolic.things import TABLE, UNSEEN, Atom, PlacementKind, Thing, relations, schema_name
+from symbolic.model import Domain, ModelError, Predicate, Schema, pddl_name
+from symbolic.things import TABLE, Atom, PlacementKind, Thing, relations, schema_name
 from vsl.camera.calibration import Calibration
 from vsl.camera.fiducials import FiducialLayout
 from vsl.camera.rectification import Canvas
@@ -206,15 +205,6 @@ def _domain(instances: dict[str, Instance], kinds: list[PlacementKind], schemas:
     # the table is a constant where a schema names it (an object taken off a stack onto the table)
     named = any(TABLE in a[1:] for s in schemas for a in s.pre | s.add | s.delete)
     return Domain(name, tuple(type_tree), tuple(predicates), tuple(schemas), ((TABLE, "surface"),) if named else ())
-
-
-def domain_for(domain: Domain, problem: Problem) -> Domain:
-    """``domain`` with the type of the objects the demonstration never showed (``unseen``) declared
-    when ``problem`` has such objects, and only then (a type nothing has is no part of the files)."""
-    declared = {t for t, _ in domain.types}
-    if UNSEEN in declared or not any(t == UNSEEN for _, t in problem.objects):
-        return domain
-    return dataclasses.replace(domain, types=domain.types + ((UNSEEN, "movable"),))
 
 
 def task_name(text: str | None) -> str:

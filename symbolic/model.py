@@ -45,6 +45,7 @@ SYNTAX = frozenset(
 # as names (``at`` is the commonest predicate of the benchmark sets), but the names the bridge
 # makes (:func:`pddl_name`) keep clear of them.
 RESERVED = SYNTAX | frozenset({"increase", "decrease", "assign", "at", "over", "start", "end", "all", "total-cost"})
+UNSEEN = "unseen"  # the type of objects that were not in the demonstration (a kind of movable)
 EQUALS = "="  # the predicate of equality atoms ("=", a, b): PDDL's built-in, never declared
 
 
@@ -389,3 +390,16 @@ def check_problem(domain: Domain, problem: Problem) -> None:
     for part in ("init", "goal", "neg_goal"):
         for atom in sorted(getattr(problem, part)):
             domain.check_atom(atom, types_of, f"problem {problem.name}: {part}")
+
+
+def domain_for(domain: "Domain", problem: "Problem") -> "Domain":
+    """``domain`` with the type of the objects the demonstration never showed (:data:`UNSEEN`)
+    declared when ``problem`` has such objects, and only then (a type nothing has is no part of
+    the files). :func:`symbolic.pddl.write_pddl` writes every domain through it."""
+    import dataclasses
+
+    declared = {t for t, _ in domain.types}
+    if UNSEEN in declared or not any(t == UNSEEN for _, t in problem.objects):
+        return domain
+    return dataclasses.replace(domain, types=domain.types + ((UNSEEN, "movable"),))
+

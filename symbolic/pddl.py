@@ -20,7 +20,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import pddl_templates
-from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, PddlError, Problem, Schema, check_problem
+from symbolic.model import EQUALS, ROOT_TYPE, Atom, Domain, PddlError, Problem, Schema, check_problem, domain_for
 from symbolic.pddl_read import (
     UNSUPPORTED,
     blank_comments,
@@ -229,7 +229,9 @@ def write_pddl(
     domain_template: PathLike | None = None,
     problem_template: PathLike | None = None,
 ) -> tuple[Path, Path]:
-    """Write ``folder/domain.pddl`` and ``folder/problem.pddl`` together, atomically; return both paths."""
+    """Write ``folder/domain.pddl`` and ``folder/problem.pddl`` together, atomically; return both paths.
+    A problem with objects the demonstration never showed gets the domain that declares their type."""
+    domain = domain_for(domain, problem)
     check_problem(domain, problem)
     folder = Path(folder)
     texts = (domain_text(domain, domain_template, negative_goals=bool(problem.neg_goal)),

@@ -23,8 +23,8 @@ from pathlib import Path
 
 from symbolic import core
 from symbolic.bridge import ground_step, intervention_roles, placement, problem_for, user_goal, visible_goal
-from symbolic.learn import SymbolicModel, domain_for
-from symbolic.model import Domain, Problem
+from symbolic.learn import SymbolicModel
+from symbolic.model import Domain, Problem, domain_for
 from symbolic.pddl import read_model, write_pddl
 from symbolic.perceive import Perceived, perceive, world_goal
 from symbolic.planning import PlanningTask, PlanResult, PlanStatus, plan

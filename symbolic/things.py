@@ -26,7 +26,6 @@ from vsl.settings import RelationParams
 
 Atom = tuple[str, ...]
 TABLE = "table"
-UNSEEN = "unseen"  # the type of objects that were not in the demonstration
 
 
 @dataclass(frozen=True, eq=False)

@@ -23,7 +23,8 @@ import numpy as np
 
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
-from symbolic.things import TABLE, UNSEEN, Thing, inside, rectangle, support_of
+from symbolic.model import UNSEEN
+from symbolic.things import TABLE, Thing, inside, rectangle, support_of
 from vsl.perception.footprints import inside_grown
 from vsl.perception.view import TopView
 from vsl.settings import PerceptionParams

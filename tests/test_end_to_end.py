@@ -99,7 +99,7 @@ def test_a_user_edited_goal_is_executed(tmp_path):
 
     task = load_task("tower-of-hanoi")
     demo = demonstrate(task, EpisodeConfig(seed=0))
-    model = build_model(learn(demo))
+    model = build_model(learn(demo), name=task.name)  # as vsl run names the domain it writes
     # the base the demonstration left empty at the end is the third one
     bases = [i.name for i in model.instances if i.kind == "landmark"]
     target = next(b for b in bases if not any(a[2] == b for a in model.goal) and

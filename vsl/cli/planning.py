@@ -38,7 +38,7 @@ def _task_name(folder: Path) -> str:
 
 def cmd_pddl(args: argparse.Namespace) -> int:
     from symbolic import build_model, pddl_for_image
-    from symbolic.learn import domain_for
+    from symbolic.model import domain_for
     from symbolic.scene_graph import draw_scene_graph, placement_order, scene_graph
     from vsl.camera.lens import read_world
     from vsl.io import write_png
