@@ -9,16 +9,16 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.bridge import problem_for
-from symbolic.learn import SymbolicModel
+from symbolic.learn import SymbolicModel, domain_for
 from symbolic.model import Problem
 from symbolic.pddl import domain_text, problem_text, write_pddl
 from symbolic.perceive import Perceived, perceive
 from vsl.camera.calibration import Calibration
-from vsl.errors import VslError
 from vsl.camera.fiducials import calibrate
-from vsl.settings import Settings
+from vsl.errors import VslError
 from vsl.perception.view import TopView
 from vsl.records import Snapshot
+from vsl.settings import Settings
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,7 +33,7 @@ class PddlTexts:
 
     def write(self, folder: str | os.PathLike) -> tuple[Path, Path]:
         """Write ``domain.pddl`` and ``problem.pddl`` into ``folder`` (each atomically)."""
-        return write_pddl(folder, self.model.domain, self.problem_record)
+        return write_pddl(folder, domain_for(self.model.domain, self.problem_record), self.problem_record)
 
 
 def calibration_for(model: SymbolicModel, rgb: np.ndarray) -> Calibration:
@@ -60,10 +60,13 @@ def pddl_for_image(model: SymbolicModel, rgb: np.ndarray, depth: np.ndarray | No
     if depth is not None and np.asarray(depth).shape != rgb.shape[:2]:
         raise VslError(f"depth {np.asarray(depth).shape} and image {rgb.shape[:2]} sizes differ")
     calibration = calibration or calibration_for(model, rgb)
+    if model.canvas is None:
+        raise VslError("the model holds no table canvas to perceive a world on (it was not learned from images)")
     view = TopView.from_snapshot(Snapshot(rgb, depth, calibration.intrinsics), calibration, model.canvas)
     seen = perceive(view, model, settings=settings)
     problem = problem_for(model, seen)
-    return PddlTexts(domain_text(model.domain), problem_text(problem), seen, model, problem)
+    domain = domain_for(model.domain, problem)
+    return PddlTexts(domain_text(domain), problem_text(problem, domain=domain), seen, model, problem)
 
 
 __all__ = ["PddlTexts", "calibration_for", "pddl_for_image"]

@@ -51,8 +51,9 @@ VERBS: dict[str, tuple[str, str]] = {
              "robot sees there is the initial state, the demonstrated goal the goal.",
              "vsl pddl hanoi-learned --world hanoi-demo/op01_pre.png --world-depth hanoi-demo/op01_pre_depth.png"
              " --out hanoi-pddl"),
-    "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
-             "project's own STRIPS core; prints one action a line.",
+    "plan": ("Plans for a PDDL domain and problem with the planner asked for (only that one is started) and "
+             "replays the plan on the files as read (with --unified-planning, its validator checks it too); "
+             "prints one action a line. --timeout bounds the whole call.",
              "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
     "compare": ("Symbolic against direct reproduction on the same seeds, variants and planners, on local worker "
                 "processes or Ray: the success rates with 95 % intervals, failed operations on ground truth, belief "
@@ -91,9 +92,13 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     import logging
 
     level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[verbose] if verbose < 2 else logging.DEBUG
+    class OneLine(logging.Formatter):  # "vsl: warning: ...", as "vsl: error: ..." reads
+        def format(self, record: logging.LogRecord) -> str:
+            return f"vsl: {record.levelname.lower()}: " + (f"{record.name}: " if level <= logging.DEBUG else "") + \
+                record.getMessage()
+
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("vsl: %(levelname)s: %(message)s" if level > logging.DEBUG
-                                           else "vsl: %(levelname)s: %(name)s: %(message)s"))
+    handler.setFormatter(OneLine())
     for name in ("vsl", "symbolic", "sim"):
         logger = logging.getLogger(name)
         logger.handlers[:] = [handler]
