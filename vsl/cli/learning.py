@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 
 log = logging.getLogger("vsl.cli")
 
@@ -16,7 +17,6 @@ log = logging.getLogger("vsl.cli")
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
-    check.output_file(args.json, "--json")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
@@ -34,7 +34,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from sim.taskfile import load_task
     from vsl.learning.demonstration import save_demonstration
 
-    check.output_folder(args.out, "--out")
     task = load_task(args.task)
     from sim.process import tune_for_episodes
 
@@ -76,8 +75,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
-    check.output_file(out, "--json")
-    check.output_folder(args.save, "--save")
+    args.gate.output(out, paths.json_out, "--json")
+    args.gate.output(pictures, paths.pictures_out, "the overlays' folder")
     demo = load_demonstration(args.demo)
     try:
         learned = learn(demo)
@@ -91,6 +90,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise
     for warning in learned.warnings:
         log.warning("%s: %s", args.demo, warning)
+    _print_marker_fits(demo)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
@@ -116,21 +116,42 @@ def cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_marker_fits(demo) -> None:
+    """What the printed markers in each image gave, for a demonstration calibrated from them."""
+    fits = getattr(demo.calibrator, "fits", None)
+    if not fits:
+        return
+    import numpy as np
+
+    last = {f.name: f for f in fits}  # an image calibrated twice (the first, at loading) counts once
+    used = [len(f.used) for f in last.values()]
+    worst = max(last.values(), key=lambda f: f.residual_mm)
+    res = [f.residual_mm for f in last.values()]
+    seen = f"{min(used)}" if min(used) == max(used) else f"{min(used)} to {max(used)}"
+    print(f"calibrated each of {len(last)} images from the markers it shows ({seen} of {worst.of}): an image's "
+          f"farthest marker corner lies {float(np.median(res)):.2f} mm from its fit (median of the images), "
+          f"{worst.residual_mm:.2f} mm at most ({worst.name})")
+    for f in last.values():
+        if f.rejected:
+            print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
+                  f"{', '.join(f'marker {i}' for i in f.rejected)}")
+
+
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "tasks", "list the built-in tasks")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the catalogue here (- for standard output)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
-    p.add_argument("task", help="built-in task name or path to a task file")
-    p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
+    p.add_argument("task", type=paths.task, help="built-in task name or path to a task file")
+    p.add_argument("--out", required=True, type=paths.demonstration_out, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
-    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default: "
+    p.add_argument("demo", type=paths.demonstration, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=paths.json_out, help="where to write a summary of what was learned (default: "
                    "summary.json in the --save folder, else in DEMO)")
-    p.add_argument("--save", type=Path, metavar="DIR",
+    p.add_argument("--save", type=paths.learned_out, metavar="DIR",
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)

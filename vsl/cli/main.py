@@ -6,7 +6,7 @@ Output paths are checked before any work starts.
 
 One module per family of verbs, each with ``register(sub)`` (:data:`FAMILIES`): :mod:`vsl.cli.learning`
 (tasks, demo, learn), :mod:`vsl.cli.check`, :mod:`vsl.cli.run`, :mod:`vsl.cli.planning` (pddl, plan),
-:mod:`vsl.cli.study` (compare, report) and :mod:`vsl.cli.bench`.
+:mod:`vsl.cli.study` (compare, report), :mod:`vsl.cli.bench` and :mod:`vsl.cli.camera` (markers, calibrate).
 """
 
 from __future__ import annotations
@@ -18,10 +18,11 @@ from typing import Sequence
 from vsl.cli import checks as check
 from vsl.errors import UsageError, VslError
 
-FAMILIES = ("learning", "check", "run", "planning", "study", "bench")
-#: The family that registers each verb (tests/test_cli.py checks it against what each registers).
+FAMILIES = ("learning", "check", "run", "planning", "study", "bench", "camera")
+#: The family that registers each verb (tests/test_pddl_tools.py checks it against what each registers).
 FAMILY_OF = {"tasks": "learning", "demo": "learning", "learn": "learning", "check": "check", "run": "run",
-             "pddl": "planning", "plan": "planning", "compare": "study", "report": "study", "bench": "bench"}
+             "pddl": "planning", "plan": "planning", "compare": "study", "report": "study", "bench": "bench",
+             "markers": "camera", "calibrate": "camera"}
 
 
 class _Version(argparse.Action):
@@ -60,6 +61,43 @@ def build_parser(argv: Sequence[str] | None = None) -> check.Parser:
     return parser
 
 
+def _names_as_given() -> None:
+    """File names whose bytes are not UTF-8 are printed back as the bytes they are, not refused
+    by the terminal's encoding."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.reconfigure(errors="surrogateescape")  # type: ignore[union-attr]
+        except (AttributeError, ValueError, OSError):  # not a text stream that can be changed: left as it is
+            pass
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as Ctrl-C is: what runs is stopped (a study's workers and their planners with
+    it), temporary files are removed, what finished is kept; the exit status is 143 (128 + 15)."""
+
+
+_SIGNALLED: list[int] = []  # SIGTERM, once received
+
+
+def _on_terminate(signum, frame) -> None:
+    _SIGNALLED.append(signum)
+    raise Terminated()
+
+
+def _handle_sigterm() -> None:
+    import signal
+
+    try:
+        signal.signal(signal.SIGTERM, _on_terminate)
+    except ValueError:  # main() called from a thread other than the main one: left as it is
+        pass
+
+
+def _stopped(status: int) -> int:
+    """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it."""
+    return check.EXIT_TERMINATED if status == check.EXIT_INTERRUPTED and _SIGNALLED else status
+
+
 def version_text() -> str:
     """``vsl 0.1.0`` and, run from a git checkout, its commit."""
     from vsl.provenance import provenance
@@ -69,18 +107,22 @@ def version_text() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    _names_as_given()
+    _handle_sigterm()
     parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    check.check_applicable(check.paths.verb_parser(parser, args.command), args)
     check.configure_logging(args.verbose, args.quiet)
     args.stdout = sys.stdout
     args.argv = list(argv) if argv is not None else sys.argv[1:]
     try:
+        args.gate = check.paths.open_gate(parser, args)  # every path, before any work
         if getattr(args, "json", None) == check.STDOUT:  # standard output is the JSON's alone
             from contextlib import redirect_stdout
 
             with redirect_stdout(sys.stderr):
-                return int(args.func(args) or 0)
-        return int(args.func(args) or 0)
+                return _stopped(int(args.func(args) or 0))
+        return _stopped(int(args.func(args) or 0))
     except UsageError as e:
         print(f"vsl: error: vsl {args.command}: {e} (see vsl {args.command} --help)", file=sys.stderr)
         return check.EXIT_USAGE
@@ -88,5 +130,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"vsl: error: {e}", file=sys.stderr)
         return check.EXIT_ERROR
     except KeyboardInterrupt:
-        print("vsl: interrupted", file=sys.stderr)
-        return check.EXIT_INTERRUPTED
+        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
+        return _stopped(check.EXIT_INTERRUPTED)
