@@ -151,9 +151,9 @@ def argv_for(name: str, p: argparse.ArgumentParser, fx: Fixtures, here: Path, ov
             arg = a.type
             if arg.role == "out" and arg.form == "file":
                 values.setdefault(a.dest, str(here / _name_for(a, f"{a.dest}.out")))
-            elif (a.required or a.nargs == "*") and arg.role == "out":
+            elif (a.required or a.nargs in ("*", "+")) and arg.role == "out":
                 values.setdefault(a.dest, str(here / f"{a.dest}-out"))
-            elif a.required or a.nargs == "*" or (not a.option_strings and a.nargs is None):
+            elif a.required or a.nargs in ("*", "+") or (not a.option_strings and a.nargs is None):
                 values.setdefault(a.dest, str(fx.values.get(a.dest, fx.values[arg.kind])))
         elif a.choices and not a.option_strings:
             values.setdefault(a.dest, next(iter(a.choices)))
@@ -523,14 +523,17 @@ def _signals(name, p, fx) -> Iterator[Case]:
 
 def _disk(name, p, fx) -> Iterator[Case]:
     d = fx.folder()
-    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), "refuse", fsize=0)
+    # a verb that writes nothing (vsl check without --demonstrate) has nothing to refuse
+    writes = any(a.type.role in ("out", "inout") for a in path_actions(p))
+    yield Case("disk", name, "a file-size limit of 0", argv_for(name, p, fx, d, {}), "refuse" if writes else "accept",
+               fsize=0)
     stage, over = {}, {}
     for a in path_actions(p):  # a folder the verb reads and writes in goes onto the full disk too
         if a.type.role == "inout":
             stage[a.dest] = str(fx.values[a.type.kind])
             over[a.dest] = f"@DISK@/{a.dest}"
-    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over), "refuse",
-               fill=True, worker="disk", stage=stage)
+    yield Case("disk", name, "a full disk (outputs and TMPDIR)", argv_for(name, p, fx, Path("@DISK@"), over),
+               "refuse" if writes else "accept", fill=True, worker="disk", stage=stage)
 
 
 GENERATORS = {"paths": _paths, "encodings": _encodings, "sizes": _sizes, "numbers": _numbers,

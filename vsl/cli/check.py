@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
 
 
 def check_one(name: str, demonstrate: bool, seed: int) -> bool:
@@ -61,7 +62,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add this module's verb to the parser's subcommands."""
     p = check.verb(sub, "check", "check task files and say what each will do")
-    p.add_argument("files", nargs="+", metavar="FILE", help="a task file (.toml), or a built-in task's name")
+    p.add_argument("files", nargs="+", metavar="FILE", type=paths.task,
+                   help="a task file (.toml), or a built-in task's name")
     p.add_argument("--demonstrate", action="store_true",
                    help="also let the tutor perform the demonstration in the simulator and judge it on ground truth")
     p.add_argument("--seed", type=check.seed, default=0, help="the episode seed whose layouts --demonstrate draws "
