@@ -71,9 +71,9 @@ def test_the_calibration_block_loads_with_its_lens():
 
 def test_every_key_the_loader_reads_is_on_the_page():
     source = "\n".join((ROOT / f).read_text(encoding="utf-8") for f in (
-        "vsl/learning/demonstration.py", "vsl/camera/calibration.py", "vsl/camera/lens.py"))
+        "vsl/learning/demonstration.py", "vsl/camera/calibration.py", "vsl/camera/lens.py", "vsl/camera/markers.py"))
     read = set(re.findall(r'data\.get\("(\w+)"', source))  # demo.json's optional keys, as the loader reads them
     assert {"format", "depth_unit", "operations", "source"} <= read
     read |= {"calibration", "pre", "post", "pre_depth", "post_depth", "image_points", "table_points", "intrinsics",
-             "distortion", "fx", "fy", "cx", "cy", "width", "height", "fiducials"}
+             "distortion", "fx", "fy", "cx", "cy", "width", "height", "fiducials", "markers", "workspace"}
     assert not [k for k in sorted(read) if f"`{k}`" not in PAGE]
