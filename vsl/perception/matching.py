@@ -22,9 +22,11 @@ import numpy as np
 
 from vsl.errors import VslError
 from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher, get_matcher
+from vsl.perception.colour import chroma_difference
 from vsl.perception.footprints import features_mask
 from vsl.perception.heights import at_height
 from vsl.perception.homography import apply
+from vsl.perception.match_params import MatchParams
 from vsl.perception.view import TopView
 from vsl.tolerances import DEFAULT, Tolerances
 
@@ -95,28 +97,6 @@ def _seen_at(view: TopView, height: float) -> np.ndarray:
     n, hc = view.camera.nadir, view.camera.height
     k = hc / (hc - min(height, 0.9 * hc))
     return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
-
-
-def _chroma_difference(dlab: np.ndarray, wlab: np.ndarray, valid: np.ndarray, cells: int, cell_share: float) -> float:
-    """How differently coloured two aligned patches are: the distance of their mean (a*, b*)
-    colours, cell by cell on a coarse grid, the median over the cells. A two-coloured tile and
-    another in two other colours can have the same mean colour; they differ cell by cell."""
-    n = valid.shape[0]
-    edges = np.linspace(0, n, cells + 1).astype(int)
-    diffs = []
-    for i in range(cells):
-        for j in range(cells):
-            m = valid[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
-            if m.sum() < max(4, cell_share * m.size):
-                continue
-            d = dlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
-            w = wlab[edges[i]:edges[i + 1], edges[j]:edges[j + 1]][m][:, 1:].astype(np.float32).mean(0)
-            diffs.append(float(np.linalg.norm(d - w)))
-    if not diffs:
-        d = dlab[valid][:, 1:].astype(np.float32).mean(0)
-        w = wlab[valid][:, 1:].astype(np.float32).mean(0)
-        return float(np.linalg.norm(d - w))
-    return float(np.median(diffs))
 
 
 def frame_centre(observation: ObservationLike) -> np.ndarray:
@@ -205,7 +185,7 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     x = dpatch[valid].astype(np.float32)
     y = wpatch[valid].astype(np.float32)
     drgb, wrgb = dsee(demo.rgb), wsee(world.rgb)
-    chroma = _chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
+    chroma = chroma_difference(cv2.cvtColor(drgb, cv2.COLOR_RGB2LAB), cv2.cvtColor(wrgb, cv2.COLOR_RGB2LAB), valid,
                                 p.colour_cells, p.cell_share)
     x -= x.mean()
     y -= y.mean()
@@ -213,34 +193,6 @@ def appearance(observation: ObservationLike, world: TopView, candidate: Candidat
     if den < 1e-6:
         return (1.0 if float(np.abs(x - y).mean()) < p.flat_difference else 0.0), chroma
     return float((x * y).sum() / den), chroma
-
-
-@dataclass(frozen=True)
-class MatchParams:
-    matcher: str = "auto"  # "sift", "template" or "auto" (template when the observation has few features)
-    adaptive: bool = True
-    growth: float = 1.5
-    keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
-    lookalike_ratio: float = 0.3  # candidates with fewer features than this share of the best are not look-alikes
-    min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
-    max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
-    use_colour: bool = True
-    grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
-    place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
-    min_features: int = 8  # an observation with fewer features is searched by window ("auto")
-    few_inliers: int = 3  # where SIFT's usual consensus finds nothing, a consensus this small will do
-    max_candidates: int = 6
-    object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
-    avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)
-    surface_gap: float = 0.004  # feature heights split into surfaces where they jump by more than this (m)
-    surface_share: float = 0.25  # the top surface holds at least this share of the features
-    top_frame_ratio: float = 1.2  # in frames up to this many times the smallest, an object is compared where its top shows
-    visible_share: float = 0.35  # ... and enough of it must show: this share of what showed in the demonstration
-    min_pixels: int = 16  # a comparison needs at least this many pixels
-    flat_difference: float = 8.0  # two textureless patches this close in mean grey level look alike
-    colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
-    cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
-    occupied_margin_px: int = 4  # a place that may hold its object already is compared this far around it
 
 
 def _whole_frame(observation: ObservationLike) -> ObservationLike:
@@ -253,17 +205,17 @@ def _whole_frame(observation: ObservationLike) -> ObservationLike:
 
 
 def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
-            few: bool) -> Iterator[tuple[str, list[Candidate]]]:
-    """The chosen matcher's candidates, and only where it finds none, further searches in turn:
-    with ``few`` a smaller SIFT consensus (a small top of fine texture keeps few features at the
-    canvas' resolution), with ``fallback`` a place's whole frame and window search. Each stage's
-    candidates are verified by appearance before the next is tried."""
+            few: bool, every: bool = False) -> Iterator[tuple[str, list[Candidate]]]:
+    """The chosen matcher's candidates, and only where it finds none (``every``: in any case),
+    further searches in turn: with ``few`` a smaller SIFT consensus (a small top of fine texture
+    keeps few features at the canvas' resolution), with ``fallback`` a place's whole frame and
+    window search. Each stage's candidates are verified by appearance before the next is tried."""
     name = params.matcher
     if name == "auto":
         name = "sift" if len(observation.core) >= params.min_features else "template"
     cands = get_matcher(name).candidates(observation, world, params.max_candidates)
     yield name, cands
-    if cands or name != "sift":
+    if (cands and not every) or name != "sift":
         return
     if few and params.few_inliers < SiftRansacMatcher.min_inliers:
         yield name, SiftRansacMatcher(min_inliers=params.few_inliers).candidates(observation, world,
@@ -276,15 +228,17 @@ def _stages(world: TopView, observation: ObservationLike, params: MatchParams, f
 
 
 def _verified(world: TopView, observation: ObservationLike, params: MatchParams, tol: Tolerances,
-              fallback: bool, few: bool) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
-    """The first stage of :func:`_stages` with a candidate that looks right: its matcher's name,
-    its candidates and their looks (:func:`_looks`); else the first matcher's name and every
-    stage's candidates and looks, none of them right."""
+              fallback: bool, few: bool, keep: Callable[[Candidate], bool] | None = None
+              ) -> tuple[str, list[Candidate], list[tuple[Candidate, float, float, bool]]]:
+    """The first stage of :func:`_stages` with a candidate that looks right (and that ``keep``
+    keeps: one that is not a look-alike already put in place, whose twin a later stage may find):
+    its matcher's name, its candidates and their looks (:func:`_looks`); else the first matcher's
+    name and every stage's candidates and looks, none of them right."""
     first, tried, looked = None, [], []
-    for name, cands in _stages(world, observation, params, fallback, few):
+    for name, cands in _stages(world, observation, params, fallback, few, every=keep is not None):
         first = first or name
         looks = _looks(world, observation, cands, params, tol)
-        if any(ok for *_, ok in looks):
+        if any(ok and (keep is None or keep(c)) for c, *_, ok in looks):
             return name, cands, looks
         tried += cands
         looked += looks
@@ -295,24 +249,49 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
            tol: Tolerances = DEFAULT) -> list[tuple[Candidate, float, float, bool]]:
     """Each candidate with its appearance (correlation, colour difference) in the smallest frame and
     whether it passes: it must look like the observation, not merely share a few features, and an
-    object must also keep its colour (a place's context is its reference plus whatever lies around)."""
+    object must also keep its colour (a place's context is its reference plus whatever lies around).
+    Without depth a top's guessed height puts it off by a parallax: one of the right colour is also
+    compared shifted up to ``params.shift`` (a print of stripes 3 mm apart lines up again)."""
     colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
     out = []
     for c in cands:
         ncc, chroma = appearance(observation, world, c, observation.min_frame, params=params, tol=tol)
+        if world.height is None and ncc < params.min_ncc and (not colour or chroma <= params.max_chroma):
+            steps = np.arange(-params.shift, params.shift + 1e-9, world.canvas.resolution)
+            for moved in (np.array([[1, 0, dx], [0, 1, dy], [0, 0, 1.0]]) for dx in steps for dy in steps if dx or dy):
+                shifted = replace(c, transform=moved @ c.transform)
+                n2, ch2 = appearance(observation, world, shifted, observation.min_frame, params=params, tol=tol)
+                if n2 > ncc and (not colour or ch2 <= params.max_chroma):
+                    c, ncc, chroma = shifted, n2, ch2
         out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
     return out
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-             tol: Tolerances = DEFAULT, few: bool = False) -> list[Candidate]:
+             tol: Tolerances = DEFAULT, few: bool = False, want: int = 1) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
     for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
     finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
-    not for deciding whether two things look alike."""
+    not for deciding whether two things look alike. Where fewer than ``want`` places (the things of
+    this look there may be) are found, the next stages (and window search) are searched too and what
+    they find elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
     params = params or MatchParams()
-    _, _, looks = _verified(world, observation, params, tol, fallback=False, few=few)
-    return [c for c, _, _, ok in looks if ok]
+    found: list[Candidate] = []
+    for _, cands in _stages(world, observation, params, want > 1, few, every=want > 1):
+        seen = [apply(f.transform, observation.anchor) for f in found]
+        found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
+            np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]
+        if found and _places(found, observation, params.avoid_radius) >= want:
+            break
+    return found
+
+
+def _places(found: list[Candidate], observation: ObservationLike, apart: float) -> int:
+    """How many places candidates ``found`` are at (those closer than ``apart`` are one)."""
+    places: list[np.ndarray] = []
+    for q in (apply(f.transform, observation.anchor) for f in found):
+        places += [q] if all(np.linalg.norm(q - r) >= apart for r in places) else []
+    return len(places)
 
 
 def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: np.ndarray,
@@ -338,7 +317,6 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
                     tol: Tolerances = DEFAULT) -> Match:
     """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
-
     Without the adaptive frame the candidate with the most support in the smallest
     frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
     ``what`` when nothing matches. Candidates whose anchor lies within ``params.avoid_radius`` of
@@ -346,7 +324,10 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     top height); with a height only at that height) are not considered.
     """
     params = params or MatchParams()
-    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True)
+    # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
+    pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid]) if avoid else None
+    keep = (lambda c: not _put_there(world, observation, c, pts, params, tol)) if pts is not None else None
+    name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True, keep=keep)
     if not cands:
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
     side = observation.min_frame
@@ -356,10 +337,8 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
         _, ncc, chroma, _ = max(looks, key=lambda lk: lk[1])
         raise NotFoundError(f"{what}: no match in the world (the best of {len(cands)} {name} candidates looks "
                             f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})", observation)
-    if avoid:
-        # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
-        pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid])
-        free = [c for c in verified if not _put_there(world, observation, c, pts, params, tol)]
+    if keep is not None:
+        free = [c for c in verified if keep(c)]
         if not free:
             raise NotFoundError(f"{what}: every match in the world is something already put in place "
                                 f"({len(verified)} found)", observation)
@@ -388,8 +367,8 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
             split = scores[order[0]] - scores[order[1]]
             if best_split is None or split > best_split[0]:
                 best_split = (split, alive[order[0]])
-            keep = [i for i, sc in enumerate(scores) if sc >= scores[order[0]] - params.keep_margin]
-            alive = [alive[i] for i in keep]
+            kept = [i for i, sc in enumerate(scores) if sc >= scores[order[0]] - params.keep_margin]
+            alive = [alive[i] for i in kept]
             if len(alive) == 1 or side >= world_side:
                 break
             side = min(side * params.growth, world_side)
