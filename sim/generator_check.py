@@ -52,12 +52,32 @@ def check_task(task: TaskSpec, seed: int = 0) -> list[str]:
             problems += [f"{label}: {p}" for p in _perform(world, task, label == "reproduction")]
             if problems:
                 break
-            score = score_task(world.scene, task)
-            if not score.success:
-                problems.append(f"{label}: the tutor's operations do not reach the task's success: "
-                                + "; ".join(f"{c.object} {c.relation} {c.reference}: {c.why}"
-                                            for c in score.checks if not c.holds))
+            problems += _success(world, task, label)
     return problems
+
+
+def check_demonstration(task: TaskSpec, seed: int = 0, over_paint: bool = False) -> list[str]:
+    """The demonstration's half of :func:`check_task` alone (``vsl check --demonstrate``): laid out
+    as episode seed ``seed`` lays it out, each place clear of everything but what its object
+    rests on, each operation within reach, each object staying where it is put, the task's
+    success at the end. With ``over_paint`` a place may lie over a landmark painted on the table
+    (a label or a bin that a task written by hand puts things on)."""
+    with SimWorld.create(task, with_robot=True) as world:
+        try:
+            world.scene.lay_out(task.demo_start, np.random.default_rng([seed, 1]))
+        except VslError as e:
+            return [f"demonstration: {e}"]
+        problems = [f"demonstration: {p}" for p in _perform(world, task, False, over_paint)]
+        return problems or _success(world, task, "demonstration")
+
+
+def _success(world: SimWorld, task: TaskSpec, label: str) -> list[str]:
+    """The task's success relations that do not hold now (ground truth), as one problem."""
+    score = score_task(world.scene, task)
+    if score.success:
+        return []
+    return [f"{label}: the tutor's operations do not reach the task's success: "
+            + "; ".join(f"{c.object} {c.relation} {c.reference}: {c.why}" for c in score.checks if not c.holds)]
 
 
 def _chain(scene, name: str) -> set[str]:
@@ -73,15 +93,16 @@ def _hull(scene, name: str, pose: Pose | None = None) -> np.ndarray:
     return convex_hull(scene.footprint(name, pose))
 
 
-def _perform(world: SimWorld, task: TaskSpec, against_starts: bool) -> list[str]:
+def _perform(world: SimWorld, task: TaskSpec, against_starts: bool, over_paint: bool = False) -> list[str]:
     scene = world.scene
     starts = {o.name: _hull(scene, o.name) for o in task.objects}
+    paint = {b.name for b in task.landmarks if not b.solid} if over_paint else set()
     for op in task.demo_operations:
         target = scene.target_pose(op)
         poly = _hull(scene, op.object, target)
         under = _chain(scene, op.on) if op.on else set()
         for name, body in scene.bodies.items():
-            if body.kind == "fiducial" or name == op.object or name in under:
+            if body.kind == "fiducial" or name == op.object or name in under or name in paint:
                 continue
             if not separated(poly, _hull(scene, name), OVERLAP_GAP):
                 return [f"{op.object}'s place overlaps {name}"]
@@ -121,4 +142,4 @@ def _reachable(robot, pose: Pose) -> bool:
     return False
 
 
-__all__ = ["OVERLAP_GAP", "check_task", "check_task_text"]
+__all__ = ["OVERLAP_GAP", "check_demonstration", "check_task", "check_task_text"]

@@ -78,18 +78,24 @@ def test_one_broken_file_among_good_ones_fails_the_whole_check(tmp_path, capsys)
 def test_the_demonstration_is_judged_on_ground_truth(tmp_path, capsys):
     assert main(["check", str(ROOT / "docs" / "examples" / "crate-and-cups.toml"), "--demonstrate"]) == 0
     out = capsys.readouterr().out
-    assert "seed 0: the tutor's demonstration reaches the task's success on ground truth (3 of 3 relations hold" in out
+    assert "seed 0: the tutor's demonstration passes: every place clear and within the arm's reach" in out
     assert "every reproduction start is laid out" in out
     # success that the demonstration does not reach (the cup was put on the crate), and a region too small
     wrong = tmp_path / "wrong.toml"
     wrong.write_text(CRATE.replace('object = "cup"\nsupport = "crate"', 'object = "cup"\nsupport = "tray"')
                      .replace("region = [-0.27, 0.04, 0.10, 0.22]", "region = [-0.27, 0.04, -0.17, 0.12]"),
                      encoding="utf-8")
-    assert main(["check", str(wrong), "--demonstrate", "-q"]) == 1
+    # a block put down 0.11 m in front of the arm's base, where the hand pointing down cannot reach
+    far = tmp_path / "far.toml"
+    far.write_text(CRATE.replace("offset = [-0.13, 0.0, 0]", "offset = [-0.10, -0.23, 0]"), encoding="utf-8")
+    assert main(["check", str(wrong), str(far), "--demonstrate", "-q"]) == 1
     out, err = capsys.readouterr()
     lines = errors(err)
-    assert len(lines) == 2, err
-    assert lines[0].startswith(f"vsl: error: {wrong}: seed 0: the tutor's demonstration does not reach the task's "
-                               "success: on cup tray: ")
+    assert len(lines) == 3, err
+    assert lines[0].startswith(f"vsl: error: {wrong}: seed 0: demonstration: the tutor's operations do not reach the "
+                               "task's success: cup on tray: ")
     assert "mm in height" in lines[0]
     assert lines[1].startswith(f"vsl: error: {wrong}: seed 0: reproduction.start: could not lay out crate, cup, block")
+    assert lines[2].startswith(f"vsl: error: {far}: seed 0: demonstration: block's place at (1, -311, ")
+    assert lines[2].endswith("mm is out of the arm's reach")
+    assert "0 of 2 task files passed" in out

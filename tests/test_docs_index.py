@@ -21,3 +21,13 @@ def test_the_index_links_every_page():
 def test_every_link_in_docs_leads_somewhere():
     broken = [f"{page.name}: {t}" for page in DOCS.glob("*.md") for t in links(page) if t and not (page.parent / t).exists()]
     assert not broken
+
+
+def test_the_layout_page_lists_every_module_and_no_other():
+    import re
+
+    listed = re.findall(r"^- `([^`]+\.py)`", (DOCS / "layout.md").read_text(encoding="utf-8"), re.M)
+    modules = sorted(str(p.relative_to(ROOT)) for pkg in ("vsl", "symbolic", "sim", "pddl_templates")
+                     for p in (ROOT / pkg).rglob("*.py"))
+    assert len(listed) == len(set(listed))
+    assert sorted(set(modules) - set(listed)) == [] and sorted(set(listed) - set(modules)) == []

@@ -44,7 +44,8 @@ def test_the_example_is_a_valid_task_and_every_toml_block_is_toml():
 
 
 def test_the_error_lines_on_the_page_are_the_readers():
-    shown = [line for line in PAGE.splitlines() if line.startswith("vsl: error: my-task.toml: ")]
+    shown = [line for line in PAGE.splitlines() if line.startswith("vsl: error: my-task.toml: ")
+             and not line.startswith("vsl: error: my-task.toml: seed ")]
     edits = [("box = [0.07, 0.04, 0.03]", "box = [0.07, 0.04]"), ("symmetry_deg = 180", "symmetry_deg = 400"),
              ('{ object = "block", on = "tray" }', '{ object = "block", on = "trays" }')]
     assert len(shown) == len(edits)
@@ -53,6 +54,21 @@ def test_the_error_lines_on_the_page_are_the_readers():
         with pytest.raises(TaskFileError) as e:
             parse_task(EXAMPLE.replace(old, new, 1), "my-task.toml")
         assert f"vsl: error: {e.value}" == line
+
+
+def test_the_simulators_error_lines_on_the_page_are_what_vsl_check_demonstrate_says():
+    from sim.experiments.task_check import try_task
+
+    shown = [line for line in PAGE.splitlines() if line.startswith("vsl: error: my-task.toml: seed 0: ")]
+    edits = [('ref = "tray"\noffset = [-0.12, 0, 0]', 'ref = "tray"\noffset = [-0.10, 0, 0]'),  # success elsewhere
+             ('offset = [-0.12, 0, 0] }', 'offset = [-0.12, -0.26, 0] }'),  # the cube put in front of the base
+             ("region = [-0.27, 0.04, 0.05, 0.22]", "region = [-0.27, 0.04, -0.2, 0.08]")]  # too small
+    said = []
+    for old, new in edits:
+        assert old in EXAMPLE
+        trial = try_task(parse_task(EXAMPLE.replace(old, new, 1), "my-task.toml"))
+        said += [f"vsl: error: my-task.toml: seed 0: {p}" for p in trial.demonstration + trial.layouts]
+    assert said == shown
 
 
 def test_every_key_and_every_value_the_code_knows_is_on_the_page():
@@ -69,8 +85,7 @@ def test_the_example_is_demonstrated_to_its_own_success():
     from sim.experiments.task_check import try_task
 
     trial = try_task(parse_task(EXAMPLE, "block-and-cube.toml"))
-    assert trial.ok, trial.problems
-    assert trial.score.success and len(trial.score.checks) == 2
+    assert trial.ok, (trial.demonstration, trial.layouts)
 
 
 @pytest.mark.slow

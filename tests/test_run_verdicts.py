@@ -61,7 +61,7 @@ def test_the_verdict_names_the_first_relation_that_fails_and_why():
 @pytest.fixture(scope="module")
 def hanoi_world():
     task = load_task("tower-of-hanoi")
-    landmarks = _demonstrate(task, EpisodeConfig(seed=0)).landmarks
+    demo, landmarks = _demonstrate(task, EpisodeConfig(seed=0))
     world = SimWorld.create(task, with_robot=False)
     world.lay_out_demonstration(np.random.default_rng([0, 1]))
     yield task, landmarks, world

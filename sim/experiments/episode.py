@@ -102,26 +102,12 @@ class Episode:
 def demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Demonstration:
     """The tutor's demonstration of ``task`` for ``config.seed``, fiducials included (what
     ``vsl demo --seed N`` writes and ``vsl run --seed N`` learns from)."""
-    return _demonstrate(task, config, progress).demonstration
+    return _demonstrate(task, config, progress)[0]
 
 
-@dataclass(frozen=True, eq=False)
-class Recorded:
-    """A demonstration, where each landmark lay in it, and whether the tutor's operations reached
-    the task's own success (ground truth, for the bench alone)."""
-
-    demonstration: Demonstration
-    landmarks: dict[str, tuple[float, float]]
-    score: TaskScore
-
-
-def demonstrated_score(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> TaskScore:
-    """Whether the tutor's demonstration of ``task`` for ``config.seed`` ends in the task's own
-    success, judged on ground truth (``vsl check --demonstrate``)."""
-    return _demonstrate(task, config, progress).score
-
-
-def _demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Recorded:
+def _demonstrate(task: TaskSpec, config: EpisodeConfig,
+                 progress: Progress | None = None) -> tuple[Demonstration, dict[str, tuple[float, float]]]:
+    """The demonstration, and where each landmark lay in it (ground truth, for the bench alone)."""
     rng = np.random.default_rng([config.seed, 1])
     with SimWorld.create(task, config.camera, with_robot=False) as world:
         world.lay_out_demonstration(rng)
@@ -129,12 +115,10 @@ def _demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | Non
                      for n, b in world.scene.bodies.items() if b.kind == "landmark"}
         demo = record_demonstration(world.scene, task, progress=progress)
         fiducials = world.scene.fiducials.to_dict()
-        score = score_task(world.scene, task)
     if not resolve(task, config.variant)[1].depth:
         demo = replace(demo, operations=tuple(replace(op, pre=_colour(op.pre), post=_colour(op.post))
                                               for op in demo.operations))
-    demo = replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials})
-    return Recorded(demo, landmarks, score)
+    return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials}), landmarks
 
 
 def _colour(snapshot: Snapshot) -> Snapshot:
@@ -273,17 +257,16 @@ def run_episode(task: TaskSpec, config: EpisodeConfig, progress: Progress | None
     """Demonstrate, learn, reproduce and judge."""
     t0 = time.perf_counter()
     judged, _, _ = resolve(task, config.variant)
-    recorded = _demonstrate(judged, config)
-    demo = recorded.demonstration
+    demo, landmarks = _demonstrate(judged, config)
     t1 = time.perf_counter()
     learned = learn(demo, config.settings.learn)
     t2 = time.perf_counter()
-    episode = reproduce(task, learned, config, progress, recorded.landmarks)
+    episode = reproduce(task, learned, config, progress, landmarks)
     t3 = time.perf_counter()
     timings = {"demonstration_s": t1 - t0, "learning_s": t2 - t1, "reproduction_s": t3 - t2, "wall_s": t3 - t0,
                **episode.timings}
     return replace(episode, demonstration=demo, timings=timings)
 
 
-__all__ = ["Episode", "EpisodeConfig", "MODES", "Recorded", "demonstrate", "demonstrated_score", "exercised", "policy_for", "reproduce", "resolve",
+__all__ = ["Episode", "EpisodeConfig", "MODES", "demonstrate", "exercised", "policy_for", "reproduce", "resolve",
            "run_episode"]

@@ -1,18 +1,19 @@
-"""A task file tried in the simulator (``vsl check --demonstrate``): the tutor performs the
-demonstration as episode seed N lays it out, ground truth judges whether it ends in the task's
-own success, and every reproduction start (the task's, and each variant's own) is laid out
-as that seed lays it out.
+"""A task file tried in the simulator (``vsl check --demonstrate``), as episode seed N lays it out.
+
+The demonstration is the generator's check of one (:func:`sim.generator_check.check_demonstration`):
+the tutor performs the operations, each place clear of all but what it rests on (a landmark
+painted on the table may lie under it), each pick and place within the arm's reach, each object
+staying where it is put, and ground truth judges the task's own success at the end. Then every
+reproduction start, the task's and each variant's own, is laid out as that seed lays it out.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sim.experiments.episode import EpisodeConfig, demonstrated_score, resolve
-from sim.scoring import TaskScore
+from sim.generator_check import check_demonstration
 from sim.taskspec import TaskSpec
 from sim.world import SimWorld
 from vsl.errors import VslError
@@ -23,24 +24,24 @@ class TaskTrial:
     """What the simulator made of a task file for one seed."""
 
     seed: int
-    score: TaskScore | None  # the tutor's demonstration judged by the task's success; None if it could not be laid out
-    problems: tuple[str, ...]  # each in one line, naming the part of the file
+    demonstration: tuple[str, ...]  # the demonstration's problems, each one line
+    layouts: tuple[str, ...]  # the reproduction starts that could not be laid out
 
     @property
     def ok(self) -> bool:
-        return not self.problems
+        return not self.demonstration and not self.layouts
 
 
-def _reproduction_layouts(task: TaskSpec, seed: int) -> list[str]:
-    """Lay out the reproduction start of the task and of each variant that has its own."""
+def reproduction_layouts(task: TaskSpec, seed: int) -> list[str]:
+    """Lay out the reproduction start of the task and of each variant that has its own, the
+    objects hidden that its tutor hands over; what could not be laid out, one line each."""
     problems = []
-    named = [("standard", "reproduction.start")] + [(v.name, f"variants[{k}].start")
-                                                    for k, v in enumerate(task.variants) if v.start]
-    for variant, where in named:
-        judged, _, interaction = resolve(task, variant)
-        with SimWorld.create(judged, with_robot=False) as world:
-            try:  # as reproduce() draws it for this seed
-                world.lay_out_reproduction(np.random.default_rng([seed, 2]), interaction.hidden)
+    starts = [("reproduction.start", task.repro_start, task.interaction.hidden)]
+    starts += [(f"variants[{k}].start", v.start, v.interaction.hidden) for k, v in enumerate(task.variants) if v.start]
+    for where, start, hidden in starts:
+        with SimWorld.create(replace(task, repro_start=start), with_robot=False) as world:
+            try:  # as an episode of this seed draws it
+                world.lay_out_reproduction(np.random.default_rng([seed, 2]), hidden)
             except VslError as e:
                 problems.append(f"{where}: {e}")
     return problems
@@ -48,25 +49,8 @@ def _reproduction_layouts(task: TaskSpec, seed: int) -> list[str]:
 
 def try_task(task: TaskSpec, seed: int = 0) -> TaskTrial:
     """The tutor's demonstration and the reproduction starts of ``task`` for ``seed``."""
-    try:
-        score = demonstrated_score(task, EpisodeConfig(seed=seed))
-    except VslError as e:
-        return TaskTrial(seed, None, (f"demonstration: {e}",))
-    problems = []
-    if not score.success:
-        failed = [c for c in score.checks if not c.holds]
-        problems.append("the tutor's demonstration does not reach the task's success: " + "; ".join(
-            f"{c.relation} {c.object} {c.reference}: {c.why}" for c in failed))
-    return TaskTrial(seed, score, tuple(problems + _reproduction_layouts(task, seed)))
+    return TaskTrial(seed, tuple(check_demonstration(task, seed, over_paint=True)),
+                     tuple(reproduction_layouts(task, seed)))
 
 
-def score_words(score: TaskScore) -> str:
-    """``3 of 3 relations hold, the farthest 0.4 mm and 0.2 deg off``."""
-    held = sum(c.holds for c in score.checks)
-    worst_xy = max(c.xy_error for c in score.checks)
-    worst_yaw = max(c.yaw_error for c in score.checks)
-    return (f"{held} of {len(score.checks)} relations hold, the farthest {1000 * worst_xy:.1f} mm and "
-            f"{math.degrees(worst_yaw):.1f} deg off")
-
-
-__all__ = ["TaskTrial", "score_words", "try_task"]
+__all__ = ["TaskTrial", "reproduction_layouts", "try_task"]

@@ -90,8 +90,10 @@ VERBS: dict[str, tuple[str, str]] = {
               "learned, for vsl pddl without learning again.", "vsl learn hanoi-demo --save hanoi-learned"),
     "check": ("Each file is read by the simulator's own reader (a problem is one line naming the file and the "
               "key, exit 1) and said in words: its bodies, the demonstration's operations, how the reproduction "
-              "starts, what success is, the tutor's part, its variants and capabilities (docs/task-files.md). --demonstrate also lets the tutor perform the demonstration in the simulator "
-              "and judges on ground truth whether it reaches the task's own success.",
+              "starts, what success is, the tutor's part, its variants and capabilities (docs/task-files.md). "
+              "--demonstrate also lets the tutor perform the demonstration in the simulator (each place clear and "
+              "within the arm's reach, each object staying put) and judges on ground truth whether it reaches the "
+              "task's own success.",
               "vsl check my-task.toml --demonstrate"),
     "run": ("One episode in the simulator: demonstrate, learn, lay the world out anew, reproduce (symbolic: plan "
             "on the learned model; direct: replay the demonstration), and judge every step and the end on ground "
