@@ -22,6 +22,7 @@ be used as a parameter type but is never declared.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -35,12 +36,8 @@ ROOT_TYPE = "object"
 _NAME = re.compile(r"^[a-z][a-z0-9_-]*$")
 _VARIABLE = re.compile(r"^\?[a-z][a-z0-9_-]*$")
 # Words that would change the meaning of a PDDL file if used as a name: no model may use them.
-SYNTAX = frozenset(
-    {
-        "and", "or", "not", "imply", "exists", "forall", "when", "either",
-        "define", "domain", "problem", "object",
-    }
-)
+SYNTAX = frozenset({"and", "or", "not", "imply", "exists", "forall", "when", "either", "define", "domain", "problem",
+                    "object"})
 # Words of richer PDDL (durative actions, numbers, costs): an ordinary STRIPS file may use them
 # as names (``at`` is the commonest predicate of the benchmark sets), but the names the bridge
 # makes (:func:`pddl_name`) keep clear of them.
@@ -396,8 +393,6 @@ def domain_for(domain: "Domain", problem: "Problem") -> "Domain":
     """``domain`` with the type of the objects the demonstration never showed (:data:`UNSEEN`)
     declared when ``problem`` has such objects, and only then (a type nothing has is no part of
     the files). :func:`symbolic.pddl.write_pddl` writes every domain through it."""
-    import dataclasses
-
     declared = {t for t, _ in domain.types}
     if UNSEEN in declared or not any(t == UNSEEN for _, t in problem.objects):
         return domain

@@ -160,7 +160,7 @@ def argv_for(name: str, p: argparse.ArgumentParser, fx: Fixtures, here: Path, ov
             arg = a.type
             if arg.role == "out" and arg.form == "file":
                 values.setdefault(a.dest, str(here / _name_for(a, f"{a.dest}.out")))
-            elif (a.required or a.nargs == "*") and arg.role == "out":
+            elif (a.required or a.nargs in ("*", "+")) and arg.role == "out":
                 values.setdefault(a.dest, str(here / f"{a.dest}-out"))
             elif a.required or a.nargs in ("*", "+") or (not a.option_strings and a.nargs is None):
                 valid = fx.values.get(a.dest, fx.values[arg.kind])

@@ -27,19 +27,19 @@ def check_one(name: str, demonstrate: bool, seed: int) -> bool:
         print("\n".join(describe(task, tuple(v for v in VARIANTS if v != "standard"))))
     if not demonstrate:
         return True
-    from sim.experiments.task_check import score_words, try_task
+    from sim.experiments.task_check import try_task
 
     try:
         trial = try_task(task, seed)
     except VslError as e:
         print(f"vsl: error: {name}: {e}", file=sys.stderr)
         return False
-    if trial.score is not None and trial.score.success:
-        print(f"  in the simulator, seed {seed}: the tutor's demonstration reaches the task's success on ground "
-              f"truth ({score_words(trial.score)})")
-    for problem in trial.problems:
+    for problem in trial.demonstration + trial.layouts:
         print(f"vsl: error: {name}: seed {seed}: {problem}", file=sys.stderr)
-    if trial.ok:
+    if not trial.demonstration:
+        print(f"  in the simulator, seed {seed}: the tutor's demonstration passes: every place clear and within the "
+              "arm's reach, every object stays where it is put, and the task's success holds on ground truth")
+    if not trial.layouts:
         print(f"  in the simulator, seed {seed}: every reproduction start is laid out")
     return trial.ok
 
