@@ -115,7 +115,7 @@ def atomic_write_texts(texts: dict[Path, str]) -> None:
     staged: list[tuple[str, Path]] = []
     try:
         for path, text in texts.items():
-            staged.append((_stage(Path(path), text.encode("utf-8")), Path(path)))
+            staged.append((_stage(Path(path), _utf8(text)), Path(path)))
         for tmp, path in staged:
             _replace(tmp, path)
     except BaseException:
@@ -124,8 +124,13 @@ def atomic_write_texts(texts: dict[Path, str]) -> None:
         raise
 
 
+def _utf8(text: str) -> bytes:
+    """``text`` as UTF-8; a file name in it whose bytes are not UTF-8 is written as those bytes."""
+    return text.encode("utf-8", "surrogateescape")
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+    atomic_write_bytes(path, _utf8(text))
 
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:

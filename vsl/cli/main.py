@@ -139,6 +139,14 @@ def version_text() -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     _names_as_given()
     _handle_sigterm()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM, whenever it comes (building the parser imports modules)
+        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
+        return _stopped(check.EXIT_INTERRUPTED)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     check.check_applicable(check.paths.verb_parser(parser, args.command), args)
@@ -168,6 +176,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MemoryError:
         print("vsl: error: out of memory", file=sys.stderr)
         return check.EXIT_ERROR
-    except KeyboardInterrupt:
-        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
-        return _stopped(check.EXIT_INTERRUPTED)
