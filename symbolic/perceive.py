@@ -64,7 +64,7 @@ def _seen_at(view: TopView, t: Thing, planes: list[float]) -> np.ndarray:
 
 
 def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams,
-           expected: list[Thing]) -> list[Thing]:
+           expected: list[Thing], want: int = 1) -> list[Thing]:
     """Every place the type of ``rep`` is seen, one per thing (two finds closer than a share of
     its width are one), best first. Without depth an object is looked for at the levels where
     things of its type were seen before or put (``expected``) and on the table, and a thing
@@ -81,7 +81,7 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
     near = p.duplicate_ratio * min(rep.size)
     tries: list[float | None] = [*planes] or [None]  # None: the observation's own plane
     for h in tries:
-        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True):
+        for c in find_all(view, obs if h is None else replace(obs, world_plane=h), match, few=True, want=want):
             if h is None:
                 finds.append((c.score, 0.0, h, _thing(rep, "", view, c.transform, c.theta,
                                                       candidate_height(view, c, obs.anchor))))
@@ -118,19 +118,25 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         # where things of the type were seen or put are where they may be now
         expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
                     if t.type == members[0].type]
-        found = _found(view, _representative(view, members), match, p, expected)[:len(names)]
-        if previous is not None and len(names) > 1:
-            olds = [previous.things[n] for n in names if n in previous.things]
-            free = [n for n in names if n not in {o.name for o in olds}]
-            for th, o in zip(found, _assign(found, olds)):
-                nm = o.name if o is not None else free.pop(0)
-                things[nm] = renamed(th, nm)
-        else:
-            ordered = found if len(names) == 1 else sorted(found, key=lambda t: (round(t.centre[0], 2), t.centre[1]))
-            for th, nm in zip(ordered, names):
-                things[nm] = renamed(th, nm)
+        found = _found(view, _representative(view, members), match, p, expected, len(names))[:len(names)]
+        things.update(name_lookalikes(found, names, previous.things if previous is not None else None, moved))
         missing += [n for n in names if n not in things]
     return things, missing
+
+
+def name_lookalikes(found: list[Thing], names: list[str], before: dict[str, Thing] | None,
+                    moved: dict[str, Thing]) -> dict[str, Thing]:
+    """The things of one type found, named: one member by its name; look-alikes in order, or, given
+    what was perceived ``before``, each after the nearest member where it was seen then or has been
+    put since (``moved``: the one the robot just put is named after where it put it, not after where
+    it lay before, which a twin seen a little off may be nearer)."""
+    if before is not None and len(names) > 1:
+        olds = [moved[n] if n in moved else before[n] for n in names if n in before or n in moved]
+        free = [n for n in names if n not in {o.name for o in olds}]
+        return {(nm := o.name if o is not None else free.pop(0)): renamed(th, nm)
+                for th, o in zip(found, _assign(found, olds))}
+    ordered = found if len(names) == 1 else sorted(found, key=lambda t: (round(t.centre[0], 2), t.centre[1]))
+    return {nm: renamed(th, nm) for th, nm in zip(ordered, names)}
 
 
 def _representative(view: TopView, members: list[Instance]) -> Instance:
@@ -227,10 +233,11 @@ def _landmarks_under(things: dict[str, Thing], missing: list[str], model: Symbol
 
 
 def _assign(found: list[Thing], olds: list[Thing]) -> list[Thing | None]:
-    """For each found thing, the previously seen thing it most likely is (nearest, one each)."""
+    """For each found thing, the previously seen thing it most likely is (nearest, one each; by the
+    heights of their tops too: of two look-alikes stacked, the upper is the one put on the other)."""
     out: list[Thing | None] = [None] * len(found)
-    pairs = sorted(((float(np.linalg.norm(f.centre - o.centre)), i, j) for i, f in enumerate(found)
-                    for j, o in enumerate(olds)))
+    pairs = sorted(((float(np.linalg.norm([*(f.centre - o.centre), f.top - o.top])), i, j)
+                    for i, f in enumerate(found) for j, o in enumerate(olds)))
     used_f, used_o = set(), set()
     for _, i, j in pairs:
         if i not in used_f and j not in used_o:

@@ -23,6 +23,7 @@ from vsl.cli import gate as paths
 from vsl.cli.gate import STDOUT
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NOT_ACHIEVED, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 2, 3, 130, 143
+EXIT_BROKEN_PIPE = 141  # as a shell reports a command ended by SIGPIPE
 GIVEN = "_given_options"  # the namespace's set of the options given on the command line
 _RECORDING: dict[type, type] = {}
 
@@ -79,7 +80,9 @@ def check_applicable(parser: argparse.ArgumentParser, args: argparse.Namespace) 
 
 #: Per verb: what it does, at more length than its one-line help, and an example.
 VERBS: dict[str, tuple[str, str]] = {
-    "tasks": ("The built-in tasks (sim/tasks/*.toml), one a line with what each shows.", "vsl tasks --json tasks.json"),
+    "tasks": ("The built-in tasks (sim/tasks/*.toml), one a line with what each shows; with --generate N, N task "
+              "files drawn at random from families of tasks (docs/generated-tasks.md), each checked in the simulator "
+              "before it is written.", "vsl tasks --generate 200 --seed 1 --out generated"),
     "demo": ("The simulated tutor performs the task's demonstration while the camera records it: a folder of "
              "images, depth and demo.json with the calibration and the fiducial layout (the demonstration that "
              "vsl run TASK --seed N learns from).", "vsl demo tower-of-hanoi --out hanoi-demo --seed 0"),
@@ -255,6 +258,6 @@ def write_json(path: Path, data: Any, stdout: TextIO) -> None:
     atomic_write_json(path, data)
 
 
-__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
+__all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
            "VERBS", "check_applicable", "count", "output_file", "output_folder", "paths", "progress", "resolution",
            "seconds", "seed", "verb", "workers", "write_json"]

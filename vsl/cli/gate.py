@@ -87,8 +87,31 @@ class PathArg:
         return Use(path, self.role, self.form, what, members, self.files, self.whole)
 
 
+@dataclass(frozen=True)
+class TasksArg(PathArg):
+    """A task given by a built-in task's name, a task file's path, or a folder of task files (each
+    ``*.toml`` in it, what ``vsl tasks --generate`` writes)."""
+
+    def use(self, value: Any, what: str) -> Use | None:
+        if value is not None and value != STDOUT and _is_folder(Path(str(value))):
+            path = Path(value)
+            return Use(path, "in", "folder", what, tuple(sorted(path.glob("*.toml"))), (), False)
+        return super().use(value, what)
+
+
+def _is_folder(path: Path) -> bool:
+    """Whether ``path`` is a folder; a name the file system refuses (too long) is none, and the
+    gate's own check says why."""
+    try:
+        return path.is_dir()
+    except OSError:
+        return False
+
+
 #: The path types of the verbs.
 task = PathArg("in", "file", "task", is_path=is_task_path)
+tasks = TasksArg("in", "file", "task", is_path=is_task_path)
+task_files_out = PathArg("out", "folder", "task files", files=("*.toml",))
 demonstration = PathArg("in", "folder", "demonstration")
 demonstration_or_learned = PathArg("in", "folder", "demonstration or learned task")
 study = PathArg("inout", "folder", "study", files=("study.json", "study.lock", "episodes.jsonl", "episodes.json",

@@ -168,6 +168,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except VslError as e:
         print(f"vsl: error: {e}", file=sys.stderr)
         return check.EXIT_ERROR
+    except BrokenPipeError:  # the reader of standard output went away (vsl tasks | head): stop, say nothing
+        _quiet_stdout()
+        return check.EXIT_BROKEN_PIPE
     except OSError as e:  # what the system refused where nothing of vsl's named it: a full disk, a limit
         from vsl.paths import system_error
 
@@ -176,3 +179,14 @@ def _main(argv: Sequence[str] | None) -> int:
     except MemoryError:
         print("vsl: error: out of memory", file=sys.stderr)
         return check.EXIT_ERROR
+
+
+def _quiet_stdout() -> None:
+    """Standard output to /dev/null, so that flushing it at exit does not fail a second time."""
+    import os
+
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass

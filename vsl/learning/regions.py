@@ -12,6 +12,7 @@ from vsl.errors import VslError
 from vsl.perception.candidates import one_point_consensus, putative_matches
 from vsl.perception.change import Change, Region
 from vsl.perception.footprints import dilate, features_in
+from vsl.perception.moved import moved_look
 from vsl.perception.view import TopView
 
 if TYPE_CHECKING:
@@ -67,9 +68,14 @@ def split_regions(i: int, pre: TopView, post: TopView, change: Change, params: L
             return r2, r1
         raise LearningError(f"{name}: more than one object moved (both changed regions got "
                             f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
-    # without depth: the object's features moved from the pick region to the place region
+    # without depth: the object's features moved from the pick region to the place region; where
+    # too few agree either way (a small top of weak texture), its pixels did
     _, n12, _ = object_transform(pre, post, r1.mask, r2.mask, params)
     _, n21, _ = object_transform(pre, post, r2.mask, r1.mask, params)
+    if max(n12, n21) < params.min_turn_inliers:
+        s12, s21 = moved_look(pre, post, r1.mask, r2.mask)[0], moved_look(pre, post, r2.mask, r1.mask)[0]
+        if abs(s12 - s21) >= params.look_margin:
+            return (r1, r2) if s12 > s21 else (r2, r1)
     return (r1, r2) if n12 >= n21 else (r2, r1)
 
 
