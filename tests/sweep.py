@@ -173,9 +173,12 @@ def argv_for(name: str, p: argparse.ArgumentParser, fx: Fixtures, here: Path, ov
             values[dest] = [v, *values[dest][1:]]
         else:
             values[dest] = v
+    from vsl.cli import checks
+
     for a in p._actions:  # what a chosen value (a mode) would ignore is left out, unless asked for
         for key, allowed in getattr(a, "only", {}).items():
-            if values.get(key, _default(p, key)) not in allowed and a.dest not in over:
+            value = values.get(key, _default(p, key))
+            if (value is None if allowed is checks.WITH else value not in allowed) and a.dest not in over:
                 values.pop(a.dest, None)
     argv = [name]
     for a in p._actions:
@@ -200,9 +203,17 @@ def _default(p: argparse.ArgumentParser, dest: str) -> Any:
     return None
 
 
-def selectors(a: argparse.Action) -> dict[str, Any]:
-    """The values of other options that ``a`` needs to be used (its ``only=``)."""
-    return {key: allowed[0] for key, allowed in getattr(a, "only", {}).items()}
+def selectors(a: argparse.Action, p: argparse.ArgumentParser | None = None) -> dict[str, Any]:
+    """The values of other options that ``a`` needs to be used (its ``only=``; for one that needs
+    another given at all, a value of that one's type)."""
+    from vsl.cli import checks
+
+    def valid(key: str) -> str:
+        other = next((b for b in (p._actions if p is not None else []) if b.dest == key), None)
+        if other is not None and other.choices:
+            return next(iter(other.choices))
+        return "0" if other is not None and other.type is checks.seed else "1"
+    return {key: (valid(key) if allowed is checks.WITH else allowed[0]) for key, allowed in getattr(a, "only", {}).items()}
 
 
 # ============================================================================ the classes
@@ -212,7 +223,7 @@ def _paths(name, p, fx) -> Iterator[Case]:
     yield Case("paths", name, "(control) as given", argv_for(name, p, fx, here, {}), "done", timeout=600)
     acts = path_actions(p)
     for a in acts:
-        arg, sel = a.type, selectors(a)
+        arg, sel = a.type, selectors(a, p)
         writes = arg.role in ("out", "inout")
         here = fx.folder()
         afile = here / "a-file"
@@ -251,7 +262,7 @@ def _paths(name, p, fx) -> Iterator[Case]:
                 if arg.form == "folder" and t.is_file():
                     continue
                 expect = "refuse" if arg.form == "file" or arg.whole or t != src else "either"
-                over = {**sel, **selectors(b), b.dest: str(src), a.dest: str(t)}
+                over = {**sel, **selectors(b, p), b.dest: str(src), a.dest: str(t)}
                 yield Case("paths", name, f"{label(a)} over {label(b)}{'' if t == src else ' ' + t.name}",
                            argv_for(name, p, fx, case_dir, over), expect, keep=(str(src),))
 
@@ -278,7 +289,7 @@ def _with_contents(fx: Fixtures, a: argparse.Action, here: Path, data: bytes | N
 
 def _encodings(name, p, fx) -> Iterator[Case]:
     for a in path_actions(p):
-        arg, sel = a.type, selectors(a)
+        arg, sel = a.type, selectors(a, p)
         here = fx.folder()
         if arg.role == "out":
             if name == "learn" or name == "tasks":  # a name that is not UTF-8, where output is cheapest
@@ -319,7 +330,7 @@ def _sizes(name, p, fx) -> Iterator[Case]:
     from vsl.paths import LIMITS
 
     for a in path_actions(p):
-        arg, sel = a.type, selectors(a)
+        arg, sel = a.type, selectors(a, p)
         if arg.role == "out" or arg.kind in ("checkout", "PDDL domains"):
             continue
         cases: dict[str, Any] = {"empty": b"", "/dev/zero": "/dev/zero"}
@@ -444,7 +455,7 @@ def _mutants(name, p, fx, cls: str, mutations) -> Iterator[Case]:
             d = fx.folder()
             text_ = mutated if isinstance(mutated, str) else toml_text(mutated) if syntax == "toml" else json.dumps(mutated)
             path = _with_contents(fx, a, d, text_.encode() if isinstance(text_, str) else text_)
-            yield Case(cls, name, f"{label(a)} {what}", argv_for(name, p, fx, d, {**selectors(a), a.dest: str(path)}),
+            yield Case(cls, name, f"{label(a)} {what}", argv_for(name, p, fx, d, {**selectors(a, p), a.dest: str(path)}),
                        expect, keep=(str(d),))
 
 
@@ -468,7 +479,7 @@ def _numbers(name, p, fx) -> Iterator[Case]:
             continue
         here = fx.folder()
         for v in BAD_NUMBERS[kind]:
-            yield Case("numbers", name, f"{label(a)} {v[:12]!r}", argv_for(name, p, fx, here, {**selectors(a),
+            yield Case("numbers", name, f"{label(a)} {v[:12]!r}", argv_for(name, p, fx, here, {**selectors(a, p),
                                                                                                  a.dest: v}), "usage")
     yield from _mutants(name, p, fx, "numbers", _number_mutations)
 
@@ -522,7 +533,7 @@ def _permissions(name, p, fx) -> Iterator[Case]:
         yield Case("permissions", name, "(control) as the unprivileged user", argv_for(name, p, fx, d, {}), "accept",
                    worker="user")
     for a in path_actions(p):
-        arg, sel = a.type, selectors(a)
+        arg, sel = a.type, selectors(a, p)
         d = fx.folder()
         if arg.role == "out":
             locked = d / "locked"

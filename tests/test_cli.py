@@ -175,3 +175,16 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
     child.stdout.close()  # as head does after its line
     err = child.stderr.read()
     assert child.wait(timeout=120) == 141 and "Traceback" not in err, err
+
+
+def test_an_option_that_the_chosen_values_ignore_is_a_usage_error(tmp_path):
+    """An option that does nothing without another (--seed without --generate) or with another's
+    value (--problem with --mode direct) is refused with exit 2, before any work."""
+    r = run("tasks", "--seed", "3")
+    assert r.returncode == 2 and r.stdout == ""
+    assert "--seed is for --generate; without it it would do nothing" in r.stderr
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain d) (:init) (:goal (and)))")
+    r = run("run", "tower-of-hanoi", "--mode", "direct", "--problem", str(problem))
+    assert r.returncode == 2 and "--problem is for --mode symbolic" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr

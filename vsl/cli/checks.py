@@ -65,17 +65,30 @@ def _option(parser: argparse.ArgumentParser, dest: str) -> str:
     return dest
 
 
+class _Given(tuple):
+    """``only={"generate": WITH}``: for when the other option is given at all, whatever its value."""
+
+
+WITH = _Given()
+
+
 def check_applicable(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """A usage error for an option given that the chosen value of another (``only=``) ignores."""
     given: set[str] = getattr(args, GIVEN, set())
     for action in parser._actions:
         for key, allowed in getattr(action, "only", {}).items():
             value = getattr(args, key, None)
-            if action.dest in given and value not in allowed:
-                other = _option(parser, key)
+            if action.dest not in given:
+                continue
+            other = _option(parser, key)
+            name = max(action.option_strings, key=len)
+            if allowed is WITH:
+                if value is None:
+                    parser.error(f"{name} is for {other}; without it it would do nothing")
+            elif value not in allowed:
                 chosen = f"{other} {value}" if other else f"{parser.prog} {value}"
                 wanted = " or ".join(f"{other} {v}" if other else f"{parser.prog} {v}" for v in allowed)
-                parser.error(f"{max(action.option_strings, key=len)} is for {wanted}; with {chosen} it would do nothing")
+                parser.error(f"{name} is for {wanted}; with {chosen} it would do nothing")
 
 
 #: Per verb: what it does, at more length than its one-line help, and an example.
@@ -261,5 +274,5 @@ def write_json(path: Path, data: Any, stdout: TextIO) -> None:
 
 
 __all__ = ["EXIT_BROKEN_PIPE", "EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_NOT_ACHIEVED", "EXIT_TERMINATED", "EXIT_USAGE", "Parser", "STDOUT",
-           "VERBS", "check_applicable", "count", "output_file", "output_folder", "paths", "progress", "resolution",
+           "VERBS", "WITH", "check_applicable", "count", "output_file", "output_folder", "paths", "progress", "resolution",
            "seconds", "seed", "verb", "workers", "write_json"]

@@ -21,8 +21,6 @@ def cmd_tasks(args: argparse.Namespace) -> int:
 
     if args.generate is not None:
         return _generate(args)
-    if args.out is not None or args.families or args.set:
-        raise VslError("--out, --families and --set go with --generate N")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
@@ -191,12 +189,14 @@ def register(sub) -> None:
                    "here (- for standard output)")
     p.add_argument("--generate", type=check.count, metavar="N", help="draw N task files, each checked in the "
                    "simulator (reach, overlap, the tutor's own success) before it is written")
-    p.add_argument("--seed", type=check.seed, default=0, help="--generate: random seed (default 0)")
-    p.add_argument("--out", type=paths.task_files_out, metavar="DIR", help="--generate: folder to write the task "
-                   "files in")
-    p.add_argument("--families", type=_families, metavar="F1,F2,...", help="--generate: families to draw in turn (default all: "
-                   "simple, shapes, small, twins, towers, slots, moved, mixed)")
-    p.add_argument("--set", action="append", type=_knob, metavar="NAME=VALUE", help="--generate: set a knob of every family, "
+    generating = {"generate": check.WITH}
+    p.add_argument("--seed", type=check.seed, default=0, only=generating, help="--generate: random seed (default 0)")
+    p.add_argument("--out", type=paths.task_files_out, metavar="DIR", only=generating, help="--generate: folder to "
+                   "write the task files in")
+    p.add_argument("--families", type=_families, metavar="F1,F2,...", only=generating, help="--generate: families to "
+                   "draw in turn (default all: simple, shapes, small, twins, towers, slots, moved, mixed)")
+    p.add_argument("--set", action="append", type=_knob, metavar="NAME=VALUE", only=generating, help="--generate: set "
+                   "a knob of every family, "
                    "e.g. objects=3-5, shapes=box,hexagon, twins=0.5, towers=3 (repeatable; docs/generated-tasks.md)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")

@@ -76,29 +76,38 @@ class Terminated(KeyboardInterrupt):
     it), temporary files are removed, what finished is kept; the exit status is 143 (128 + 15)."""
 
 
-_SIGNALLED: list[int] = []  # SIGTERM, once received
+_SIGNALLED: list[int] = []  # SIGTERM and SIGINT, as they are received
 
 
-def _on_terminate(signum, frame) -> None:
+def _on_signal(signum, frame) -> None:
+    import signal
+
     _SIGNALLED.append(signum)
-    raise Terminated()
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
-def _handle_sigterm() -> None:
+def _handle_signals() -> None:
     import signal
 
     try:
-        signal.signal(signal.SIGTERM, _on_terminate)
-    except ValueError:  # main() called from a thread other than the main one: left as it is
+        for signum in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(signum, _on_signal)
+    except ValueError:  # main() called from a thread other than the main one: left as they are
         pass
+
+
+def _terminated() -> bool:
+    import signal
+
+    return signal.SIGTERM in _SIGNALLED
 
 
 def _stopped(status: int) -> int:
     """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it. A SIGTERM whose
     exception a library swallowed (an "Exception ignored" in a finaliser) still ends in 143."""
-    if _SIGNALLED and status in (0, check.EXIT_NOT_ACHIEVED):
+    if _terminated() and status in (0, check.EXIT_NOT_ACHIEVED):
         print("vsl: terminated (after the work had finished)", file=sys.stderr)
-    return check.EXIT_TERMINATED if _SIGNALLED and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
+    return check.EXIT_TERMINATED if _terminated() and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
         else status
 
 
@@ -138,7 +147,23 @@ def version_text() -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     _names_as_given()
-    _handle_sigterm()
+    _handle_signals()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM, whenever it comes (building the parser imports modules)
+        return _said_stopped()
+    except Exception:
+        if _SIGNALLED:  # what a signal's exception became inside a library (a C extension's ImportError)
+            return _said_stopped()
+        raise
+
+
+def _said_stopped() -> int:
+    print("vsl: terminated" if _terminated() else "vsl: interrupted", file=sys.stderr)
+    return _stopped(check.EXIT_INTERRUPTED)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     check.check_applicable(check.paths.verb_parser(parser, args.command), args)
@@ -171,9 +196,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MemoryError:
         print("vsl: error: out of memory", file=sys.stderr)
         return check.EXIT_ERROR
-    except KeyboardInterrupt:
-        print("vsl: terminated" if _SIGNALLED else "vsl: interrupted", file=sys.stderr)
-        return _stopped(check.EXIT_INTERRUPTED)
 
 
 def _quiet_stdout() -> None:
