@@ -4,7 +4,7 @@ Section 4.4.2: the two rectified images are subtracted, the difference is thresh
 and cleaned, and its connected regions are the places where the tutor picked and
 placed. Photographs taken one after the other differ in exposure and light as well: before
 subtracting, the post-action image is brought to the pre-action one's brightness by a
-smooth gain (:func:`match_exposure`) fitted where most of the table did not change. With depth, a region where the surface got lower is a pick (the object left)
+smooth gain (:func:`vsl.camera.exposure.match_exposure`) fitted where most of the table did not change. With depth, a region where the surface got lower is a pick (the object left)
 and one where it got higher is a place.
 """
 
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vsl.camera.exposure import match_exposure
 from vsl.perception.view import TopView, require_same_canvas
 
 
@@ -48,34 +49,6 @@ class Change:
     mask: np.ndarray  # thresholded difference after cleaning
     difference: np.ndarray  # grey-level difference image (uint8), for pictures
     regions: tuple[Region, ...]  # largest first
-
-
-def match_exposure(reference: np.ndarray, image: np.ndarray, valid: np.ndarray, step: int = 4,
-                   rounds: int = 3) -> np.ndarray:
-    """``image`` (RGB uint8) with the smooth gain that brings it to ``reference``'s brightness:
-    ``exp(c0 + c1 u + c2 v)`` over the canvas (u, v in 0..1), fitted by least squares to the
-    log ratio of grey levels where ``valid``, the points that disagree most (what moved) left
-    out round by round. An image already as bright as the reference comes back unchanged."""
-    h, w = valid.shape
-    rows, cols = np.mgrid[0:h:step, 0:w:step]
-    ref = reference[::step, ::step].astype(np.float32).mean(axis=2)
-    img = image[::step, ::step].astype(np.float32).mean(axis=2)
-    keep = valid[::step, ::step] & (ref > 16) & (img > 16) & (ref < 250) & (img < 250)
-    if keep.sum() < 50:
-        return image
-    u, v = cols[keep] / max(w - 1, 1), rows[keep] / max(h - 1, 1)
-    y = np.log(ref[keep]) - np.log(img[keep])
-    A = np.column_stack([np.ones_like(u), u, v])
-    use = np.ones(len(y), bool)
-    for _ in range(rounds):
-        coef, *_ = np.linalg.lstsq(A[use], y[use], rcond=None)
-        r = np.abs(y - A @ coef)
-        use = r <= max(np.quantile(r, 0.7), 0.01)
-    if np.all(np.abs(coef) < 0.004):  # within a grey level or so: leave the image alone
-        return image
-    uu, vv = np.meshgrid(np.linspace(0, 1, w, dtype=np.float32), np.linspace(0, 1, h, dtype=np.float32))
-    gain = np.exp(coef[0] + coef[1] * uu + coef[2] * vv)
-    return np.clip(image.astype(np.float32) * gain[:, :, None], 0, 255).astype(np.uint8)
 
 
 def detect_changes(pre: TopView, post: TopView, params: ChangeParams | None = None) -> Change:
@@ -114,3 +87,6 @@ def detect_changes(pre: TopView, post: TopView, params: ChangeParams | None = No
         regions.append(Region(rmask, float(area), pre.to_table(cents[i]), change))
     regions.sort(key=lambda r: -r.area)
     return Change(m8.astype(bool), diff, tuple(regions))
+
+
+__all__ = ["Change", "ChangeParams", "Region", "detect_changes", "match_exposure"]
