@@ -25,20 +25,31 @@ class Film:
         self.table = np.clip(np.array([196, 184, 160], np.float32) + grain[:, :, None], 0, 255)
         self.blocks = {"red": [120, 90, (200, 40, 40)], "blue": [330, 240, (40, 60, 190)],
                        "green": [300, 100, (40, 150, 60)]}
+        self.looks = {name: self._look(colour) for name, (_, _, colour) in self.blocks.items()}
         self.noise, self.flicker = noise, flicker
         self.frames: list[Frame] = []
         self.marks: list[tuple[int, int]] = []  # per operation: the last frame before it, the first after
 
+    def _look(self, colour) -> np.ndarray:
+        """A block's top, 44 x 32 pixels: its colour with a pattern of its own."""
+        pattern = cv2.GaussianBlur(self.rng.normal(0, 1, (32, 44)).astype(np.float32), (0, 0), 1.5)
+        top = np.array(colour, np.float32) * (1 + 0.6 * np.clip(pattern / pattern.std(), -1.5, 1.5))[:, :, None]
+        return np.clip(top, 10, 215)  # well exposed: a brighter frame does not saturate
+
+    def _paste(self, img: np.ndarray, look: np.ndarray, x: float, y: float) -> None:
+        h, w = look.shape[:2]
+        x0, y0 = int(round(x)) - w // 2, int(round(y)) - h // 2
+        img[y0:y0 + h, x0:x0 + w] = look
+
     def draw(self, hand: tuple[float, float] | None, carried: str | None = None) -> np.ndarray:
         img = self.table.copy()
-        for name, (x, y, colour) in self.blocks.items():
+        for name, (x, y, _) in self.blocks.items():
             if name != carried:
-                cv2.rectangle(img, (int(x) - 22, int(y) - 16), (int(x) + 22, int(y) + 16), colour, -1)
+                self._paste(img, self.looks[name], x, y)
         if hand is not None:
             x, y = hand
-            if carried is not None:
-                colour = self.blocks[carried][2]
-                cv2.rectangle(img, (int(x) - 24, int(y) - 18), (int(x) + 24, int(y) + 18), colour, -1)
+            if carried is not None:  # held up, a little nearer the camera
+                self._paste(img, cv2.resize(self.looks[carried], (48, 35)), x, y)
             # the sleeve from beyond the right edge to the wrist, then the palm and fingers
             cv2.line(img, (W + 40, int(y) + 60), (int(x) + 30, int(y) + 8), (70, 80, 120), 34)
             cv2.ellipse(img, (int(x) + 12, int(y)), (26, 18), 0, 0, 360, (224, 172, 150), -1)

@@ -35,8 +35,12 @@ except PackageNotFoundError:  # run from a source tree that was never installed
 
 
 def learn_folder(path: str | os.PathLike, settings: Settings | None = None) -> LearnedTask:
-    """Learn every operation of the demonstration folder at ``path`` (images and ``demo.json``)."""
-    return learn(load_demonstration(path), (settings or Settings()).learn)
+    """Learn every operation of the demonstration folder at ``path`` (images and ``demo.json``);
+    a recording it names is cut into operations first, where it has not been
+    (:func:`vsl.learning.filmed.prepare_demonstration`)."""
+    from vsl.learning.filmed import prepare_demonstration
+
+    return learn(prepare_demonstration(path)[0], (settings or Settings()).learn)
 
 
 __all__ = ["Demonstration", "DirectReplay", "ExecutionReport", "Intrinsics", "LearnedTask", "PickPlace", "Policy",

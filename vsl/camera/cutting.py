@@ -154,6 +154,9 @@ class Spell:
     end: float
     kind: str
 
+    def to_dict(self) -> dict:
+        return {"start": round(self.start, 3), "end": round(self.end, 3), "kind": self.kind}
+
 
 def _times(a: Frame, b: Frame) -> str:
     return f"between {a.time:.1f} s and {b.time:.1f} s (frames {a.index}-{b.index})"
@@ -173,6 +176,11 @@ class Cutter:
     _run_kind: str = ""  # "" until the run is long enough to be a spell
     _scene: tuple[Frame, np.ndarray] | None = None  # the last still frame of the still scene, and its glance
     _moved_from: Frame | None = None  # the first frame of a motion since the still scene
+
+    @property
+    def last_frame(self) -> Frame | None:
+        """The last frame fed (None before the first)."""
+        return None if self._last is None else self._last[0]
 
     def feed(self, frame: Frame) -> Cut | None:
         """Take the next frame; the operation it ends, if it ends one."""

@@ -52,15 +52,36 @@ def _write_json(path: Path, data: dict, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
 
 
+def _cut(folder: Path):
+    """The demonstration in ``folder``, its recording cut into operations first where it names one
+    that has not been cut (with a progress bar and a line per operation found)."""
+    from vsl.learning.filmed import needs_cut, prepare_demonstration, recording_of
+
+    label = f"cutting {recording_of(folder).path.name}" if needs_cut(folder) else ""
+    demo, report = prepare_demonstration(folder, progress=check.progress(label) if label else None)
+    if report is not None:
+        print(f"cut {report.recording} ({report.frames} frames, {report.seconds:.1f} s) into "
+              f"{len(report.operations)} operations in {report.cpu_seconds:.1f} s of CPU:")
+        for k, op in enumerate(report.operations):
+            print(f"  operation {k + 1}: {op['pre']} at {op['pre_time']:.1f} s (frame {op['pre_frame']}), "
+                  f"{op['post']} at {op['post_time']:.1f} s (frame {op['post_frame']})")
+        skipped = [s for s in report.spells if s["kind"] == "nothing"]
+        if skipped:
+            print("  no operation: the hand came and went, nothing changed, "
+                  + ", ".join(f"{s['start']:.1f}-{s['end']:.1f} s" for s in skipped))
+        for warning in report.warnings:
+            print(f"vsl: warning: {warning}", file=sys.stderr)
+    return demo
+
+
 def cmd_learn(args: argparse.Namespace) -> int:
-    from vsl.learning.demonstration import load_demonstration
     from vsl.io import write_png
     from vsl.learning.task import LearningError, learn
 
     out = args.json or (args.demo / "learned.json")
     check.output_file(out, "--json")
     check.output_folder(args.save, "--save")
-    demo = load_demonstration(args.demo)
+    demo = _cut(args.demo)
     pictures = (args.demo / "learned_overlays") if out == check.STDOUT else out.parent / f"{out.stem}_overlays"
     try:
         learned = learn(demo)
@@ -110,7 +131,8 @@ def register(sub) -> None:
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
-    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
+    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs, or a film: "
+                   "a recording demo.json names is cut into operations first)")
     p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
     p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default DEMO/learned.json)")
     p.add_argument("--save", type=Path, metavar="DIR",

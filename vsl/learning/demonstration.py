@@ -28,6 +28,10 @@ camera matrix (:mod:`vsl.camera.lens`), and ``image_points``, which are pixels o
 stored, are undistorted likewise. A loaded demonstration is of undistorted images; saved
 again, it is written as one, without ``distortion``. The whole folder is written into a temporary sibling folder and
 renamed into place, so a crash never leaves half a demonstration.
+
+A filmed demonstration's ``demo.json`` names a recording (``"video": "tutor.mp4"`` or
+``"frames/"``) instead of ``operations``; :mod:`vsl.learning.filmed` cuts it into operations and
+writes them into the folder, which then loads as above.
 """
 
 from __future__ import annotations
@@ -134,7 +138,7 @@ def _write_files(tmp: Path, demo: Demonstration) -> set[str]:
     return names_written
 
 
-def _listed_images(folder: Path) -> set[str]:
+def listed_images(folder: Path) -> set[str]:
     """The image names an existing manifest lists (none if it cannot be read)."""
     try:
         manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
@@ -157,7 +161,7 @@ def save_demonstration(folder: str | os.PathLike, demo: Demonstration) -> Path:
         with folder_in_place(folder, MANIFEST, DemonstrationError) as tmp:
             _write_files(tmp, demo)
         return folder
-    stale = _listed_images(folder)
+    stale = listed_images(folder)
     tmp = Path(tempfile.mkdtemp(prefix=".vsl-demo.", dir=folder))
     try:
         written = _write_files(tmp, demo)
@@ -214,6 +218,9 @@ def load_demonstration(folder: str | os.PathLike) -> Demonstration:
     if unit != "mm":
         raise DemonstrationError(f"{manifest}: depth_unit: only 'mm' is supported, got {unit!r}")
     entries = data.get("operations")
+    if entries is None and "video" in data:
+        raise DemonstrationError(f"{manifest}: names a recording ({data['video']!r}) but no operations yet; "
+                                 f"vsl learn {folder} cuts it into operations")
     if not isinstance(entries, list) or not entries:
         raise DemonstrationError(f"{manifest}: operations: expected a non-empty list")
     ops = []
