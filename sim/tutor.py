@@ -1,18 +1,32 @@
 """The simulated tutor: performs the task's demonstrated operations while the camera watches.
 
-As in the paper's simulated experiments the tutor's hand is not seen: before each pick
-the camera captures the pre-action image, the object is carried to its new place, and
-after the place the camera captures the post-action image. The recording holds images
-(and the calibration the robot computed from the fiducials it found in the first
-image), never poses.
+Stills (:func:`record_demonstration`): as in the paper's simulated experiments the tutor's
+hand is not seen: before each pick the camera captures the pre-action image, the object is
+carried to its new place, and after the place the camera captures the post-action image.
+
+A film (:func:`film_demonstration`): the tutor's hand and arm (:mod:`sim.hand`) are seen. The
+camera films at about 10 frames a second, with sensor noise and a flicker of the light; for
+each operation the arm reaches in from beyond the table's far edge, the hand pauses at the
+grasp, carries the object, lets go, pauses and leaves (:func:`filmed_move`, which the world
+also uses for the tutor's moves during a reproduction). The frames come one at a time.
+
+Either way the recording holds images (and the calibration the robot computed from the
+fiducials it found in them), never poses.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterator
 
+import numpy as np
+
+from sim.hand import HandPose, TutorHand
 from sim.scene import Scene
 from sim.taskspec import TaskSpec
+from vsl.camera.recording import Frame
+from vsl.geometry import Pose
 from vsl.learning.demonstration import Demonstration, Operation
 from vsl.camera.fiducials import calibrate
 
@@ -47,3 +61,126 @@ def record_demonstration(scene: Scene, task: TaskSpec, progress: Progress | None
     source = {"task": task.name, "camera": {"tilt_deg": scene.camera.tilt_deg, "distance": scene.camera.distance,
                                             "width": scene.camera.width, "height": scene.camera.height}}
     return Demonstration(calibration, tuple(ops), source)
+
+
+# ============================================================================ the filmed tutor
+
+@dataclass(frozen=True)
+class FilmParams:
+    """How the simulated camera films the tutor: its frame rate, noise and flicker, and how long
+    (in frames, drawn between the two numbers) each part of a motion takes."""
+
+    fps: float = 10.0
+    noise_sigma: float = 2.0  # grey levels
+    flicker: float = 0.015  # the light's gain varies this much from frame to frame
+    reach: tuple[int, int] = (5, 7)  # from outside the view to above the object
+    pause: tuple[int, int] = (4, 6)  # at the grasp and at the release
+    carry: tuple[int, int] = (6, 8)
+    leave: tuple[int, int] = (5, 7)
+    still: tuple[int, int] = (4, 6)  # the table still between motions
+    lower: int = 2  # down to the grasp or the place, and up again
+
+
+class FilmCamera:
+    """The scene's camera as a video camera: each frame with its own sensor noise (drawn from a
+    few noise images at random shifts, for speed) and a flicker of the light."""
+
+    def __init__(self, scene: Scene, rng: np.random.Generator, params: FilmParams):
+        self.scene, self.rng, self.params = scene, rng, params
+        h, w = scene.camera.height, scene.camera.width
+        self.noise = [params.noise_sigma * rng.standard_normal((h, w, 3), dtype=np.float32) for _ in range(3)]
+        self.count = 0
+
+    def frame(self) -> Frame:
+        snap = self.scene.observe()
+        noise = self.noise[int(self.rng.integers(0, len(self.noise)))]
+        noise = np.roll(noise, (int(self.rng.integers(0, noise.shape[0])), int(self.rng.integers(0, noise.shape[1]))),
+                        axis=(0, 1))
+        gain = 1.0 + self.params.flicker * float(self.rng.uniform(-1, 1))
+        rgb = np.clip(snap.rgb * np.float32(gain) + noise, 0, 255).astype(np.uint8)
+        k, self.count = self.count, self.count + 1
+        return Frame(k, k / self.params.fps, rgb, snap.depth)
+
+
+def _span(rng: np.random.Generator, bounds: tuple[int, int]) -> int:
+    return int(rng.integers(bounds[0], bounds[1] + 1))
+
+
+def _short_way(start: float, end: float) -> float:
+    """``end`` moved by whole turns to within half a turn of ``start``."""
+    return end + 2 * math.pi * round((start - end) / (2 * math.pi))
+
+
+def filmed_move(scene: Scene, hand: TutorHand, name: str, target: Pose, release: Callable[[], None],
+                rng: np.random.Generator, params: FilmParams, held: bool = False) -> Iterator[None]:
+    """The tutor's hand moves ``name`` to ``target``, one frame a step: it reaches in from outside
+    the view, pauses at the grasp, lifts and carries the object (turning it), lowers it, lets go
+    (``release`` puts the object down for good), pauses and leaves; with ``held``, the object is
+    in the hand from the start (handed over from outside the view). Yields after each pose of
+    the hand and the object, for a frame to be taken."""
+    if held:  # in the hand, outside the view, on the way to the target
+        out = hand.outside(target.x, target.y)
+        scene.set_pose(name, Pose(out.x, out.y, out.z - 0.016 - scene.bodies[name].shape.height / 2, target.yaw))
+        hand.put(out)
+    start = scene.pose(name)
+    half = scene.bodies[name].shape.height / 2
+    grip = 0.016  # the palm's centre above the object's top
+    top = start.z + half
+    carry_top = max(top, target.z + half) + 0.05
+    yaw1 = _short_way(start.yaw, target.yaw)
+
+    def glide(a: HandPose, b: HandPose, n: int, carrying: bool = False) -> Iterator[None]:
+        for t in 0.5 - 0.5 * np.cos(math.pi * np.linspace(0, 1, n + 1)[1:]):
+            pose = HandPose(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.z + t * (b.z - a.z),
+                            hand.heading_to(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)))
+            hand.put(pose)
+            if carrying:
+                s = float(np.hypot(pose.x - start.x, pose.y - start.y) / max(np.hypot(target.x - start.x,
+                                                                                       target.y - start.y), 1e-6))
+                yaw = start.yaw + min(1.0, s) * (yaw1 - start.yaw)
+                scene.set_pose(name, Pose(pose.x, pose.y, pose.z - grip - half, yaw))
+            yield
+
+    def at(x: float, y: float, z: float) -> HandPose:
+        return HandPose(x, y, z, hand.heading_to(x, y))
+
+    def hold(n: int) -> Iterator[None]:
+        for _ in range(n):  # held quite still: to the camera, a still spell with the hand in view
+            yield
+
+    if not held:
+        above = at(start.x, start.y, top + 0.06)
+        yield from glide(hand.outside(start.x, start.y), above, _span(rng, params.reach))
+        yield from glide(above, at(start.x, start.y, top + grip), params.lower)
+        yield from hold(_span(rng, params.pause))
+        yield from glide(hand.pose, at(start.x, start.y, carry_top + grip), params.lower, carrying=True)
+    yield from glide(hand.pose, at(target.x, target.y, carry_top + grip), _span(rng, params.carry), carrying=True)
+    yield from glide(hand.pose, at(target.x, target.y, target.z + half + grip + 0.002), params.lower, carrying=True)
+    release()
+    yield from hold(_span(rng, params.pause))
+    yield from glide(hand.pose, at(target.x, target.y, target.z + half + 0.06), params.lower)
+    yield from glide(hand.pose, hand.outside(target.x, target.y), _span(rng, params.leave))
+    hand.park()
+    yield
+
+
+def film_demonstration(scene: Scene, task: TaskSpec, rng: np.random.Generator, params: FilmParams | None = None,
+                       truth: list | None = None) -> Iterator[Frame]:
+    """The tutor performs the task's demonstrated operations with a visible hand and arm while the
+    camera films at ``params.fps``: the frames, one at a time (none is kept here). ``truth``, if
+    given, receives each moved object's ground-truth poses, as :func:`record_demonstration`'s."""
+    params = params or FilmParams()
+    camera = FilmCamera(scene, rng, params)
+    hand = TutorHand(scene.client)
+    for _ in range(_span(rng, params.still)):
+        yield camera.frame()
+    for placement in task.demo_operations:
+        before = scene.pose(placement.object)
+        target = scene.target_pose(placement)
+        for _ in filmed_move(scene, hand, placement.object, target, lambda p=placement: scene.apply(p), rng, params):
+            yield camera.frame()
+        if truth is not None:
+            truth.append({"object": placement.object, "pre": before, "post": scene.pose(placement.object),
+                          "symmetry": scene.bodies[placement.object].symmetry})
+        for _ in range(_span(rng, params.still)):
+            yield camera.frame()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet as p
@@ -13,6 +14,8 @@ from sim.resting import Resting
 from sim.scene import Scene
 from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import Sample, TaskSpec
+if TYPE_CHECKING:
+    from sim.tutor import FilmParams
 from vsl.geometry import PickPlace, Pose
 from vsl.errors import VslError
 from vsl.records import ExecutionReport, Snapshot
@@ -34,6 +37,9 @@ class SimWorld:
     tutor_delay: int = 2  # the tutor acts on the robot's this-many-th look once its move is due
     tutor_log: list = field(default_factory=list)  # what the tutor did, when (ground truth, for scoring)
     tutor_rng: np.random.Generator | None = None  # where the tutor's sampled moves put things
+    film: "FilmParams | None" = None  # the tutor's moves filmed: a hand seen doing them, a frame a look
+    _motion: object | None = None  # the filmed move under way (a generator of its frames)
+    _hand: object | None = None
     _looks: int = 0
     _hidden: set = field(default_factory=set)
     _resting: Resting = field(init=False)
@@ -113,7 +119,12 @@ class SimWorld:
     def _tutor_acts(self) -> None:
         """The tutor's move that is due (the robot has taken enough turns) happens while the
         robot looks: not on the first look after the robot's turn, so that the robot sees an
-        unchanged world first and has to wait for the change."""
+        unchanged world first and has to wait for the change. Filmed, the move takes a frame
+        of the tutor's hand and arm at each look until the hand has left."""
+        if self._motion is not None:
+            if next(self._motion, "done") == "done":
+                self._motion = None
+            return
         turns = len(self.truth_log)
         due = [m for m in self.tutor if m.after <= turns]
         if not due:
@@ -124,6 +135,10 @@ class SimWorld:
         move = due[0]
         self.tutor.remove(move)
         self._looks = 0
+        if self.film is not None:
+            self._motion = self._filmed(move.placement, turns)
+            next(self._motion)
+            return
         step = move.placement
         for name in (step.names if isinstance(step, Sample) else (step.object,)):
             self.unhide(name)
@@ -134,6 +149,33 @@ class SimWorld:
             self.scene.apply(step)
             moved = (step.object,)
         for name in moved:
+            self.tutor_log.append({"after": turns, "object": name, "support": support_of(self.scene, name)})
+
+    def _filmed(self, step, turns: int):
+        """The tutor's move ``step`` done by a hand in view, one frame a step (:func:`sim.tutor.filmed_move`):
+        an object off the table is handed over from outside the view."""
+        from sim.hand import TutorHand
+        from sim.tutor import filmed_move
+
+        if self._hand is None:
+            self._hand = TutorHand(self.client)
+        rng = self.tutor_rng if self.tutor_rng is not None else np.random.default_rng(0)
+        names = step.names if isinstance(step, Sample) else (step.object,)
+        for name in names:
+            held = name in self._hidden
+            if isinstance(step, Sample):  # where the sample puts it, found before the hand takes it there
+                before = self.scene.pose(name)
+                self.scene.sample(Sample((name,), step.region, step.yaw, step.gap), rng)
+                target = self.scene.pose(name)
+                self.scene.set_pose(name, before)
+            else:
+                target = self.scene.target_pose(step)
+
+            def release(name=name, target=target):
+                self.unhide(name)
+                self.scene.set_pose(name, target)
+                self.scene.settle()
+            yield from filmed_move(self.scene, self._hand, name, target, release, rng, self.film, held=held)
             self.tutor_log.append({"after": turns, "object": name, "support": support_of(self.scene, name)})
 
     # -- vsl.execution.world.World ------------------------------------------------------------

@@ -95,12 +95,17 @@ class Episode:
 def demonstrate(task: TaskSpec, config: EpisodeConfig, progress: Progress | None = None) -> Demonstration:
     """The tutor's demonstration of ``task`` for ``config.seed``, fiducials included (what
     ``vsl demo --seed N`` writes and ``vsl run --seed N`` learns from)."""
+    variant = resolve(task, config.variant)[1]
+    if variant.film:
+        from sim.experiments.filming import filmed_demonstration
+
+        return filmed_demonstration(task, config.camera, config.seed, progress=progress)
     rng = np.random.default_rng([config.seed, 1])
     with SimWorld.create(task, config.camera, with_robot=False) as world:
         world.lay_out_demonstration(rng)
         demo = record_demonstration(world.scene, task, progress=progress)
         fiducials = world.scene.fiducials.to_dict()
-    if not resolve(task, config.variant)[1].depth:
+    if not variant.depth:
         demo = replace(demo, operations=tuple(replace(op, pre=_colour(op.pre), post=_colour(op.post))
                                               for op in demo.operations))
     return replace(demo, source={**demo.source, "seed": config.seed, "fiducials": fiducials})
@@ -154,6 +159,10 @@ def _lay_out(world: SimWorld, task: TaskSpec, config: EpisodeConfig, variant: Va
              interaction: Interaction) -> None:
     rng = np.random.default_rng([config.seed, 2])
     world.noise_sigma, world.rng = variant.noise_sigma, np.random.default_rng([config.seed, 3])
+    if variant.film:
+        from sim.tutor import FilmParams
+
+        world.film = FilmParams()
     world.lay_out_reproduction(rng, interaction.hidden)
     if variant.distractors:
         world.add_distractors(variant.distractors, np.random.default_rng([config.seed, 5]))

@@ -3,7 +3,10 @@
 A variant changes what the robot meets in reproduction, never what it was shown:
 the camera moved (and recalibrated from the fiducials), other lighting, sensor noise.
 One changes the sensor itself: ``colour-only``, a camera without depth (as the paper's),
-for the demonstration as for the reproduction.
+for the demonstration as for the reproduction. One changes how the tutor is seen: ``video``,
+a video camera that films the tutor's hand and arm at work (the robot learns from the film,
+cut into operations by stillness, instead of from stills, and sees the tutor's moves during
+a reproduction the same way).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ class Variant:
     undo_after: int = 0  # after the robot's step with this number the tutor puts the moved object back
     distractors: int = 0  # objects the task does not know, laid out at random on the free table
     depth: bool = True  # False: the camera gives colour only, in the demonstration and in reproduction
+    film: bool = False  # the tutor filmed with its hand in view, in the demonstration and in reproduction
 
     def camera(self, base: CameraSpec) -> CameraSpec:
         cam = base
@@ -60,6 +64,9 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("object-missing", "the object of the first operation is not in the world (bad input)",
             hide_first_object=True),
     Variant("colour-only", "a colour camera without depth, in the demonstration and in reproduction", depth=False),
+    Variant("video", "the tutor filmed at 10 frames a second with its hand and arm in view, learned from the film "
+            "cut by stillness, its moves during reproduction filmed the same way (camera noise of 2 grey levels)",
+            noise_sigma=2.0, film=True),
 )}
 
 

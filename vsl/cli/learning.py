@@ -37,6 +37,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.resolution:
         camera = camera.with_resolution(*args.resolution)
     t0 = time.perf_counter()
+    if args.video is not None:
+        return _demo_film(task, camera, args, t0)
     # the demonstration `vsl run TASK --seed N` learns from, fiducials included
     demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
                        progress=check.progress(f"{task.name}: recording"))
@@ -45,6 +47,33 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"wrote {out}/demo.json: {len(demo)} operations, {2 * len(demo)} images; "
           f"calibration from {len(res)} fiducial points, median residual {float(np.median(res)):.2f} mm; "
           f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _demo_film(task, camera, args: argparse.Namespace, t0: float) -> int:
+    """``vsl demo TASK --video [NAME]``: the tutor filmed with its hand in view, the folder naming the film."""
+    import numpy as np
+
+    from sim.experiments.episode import resolve
+    from sim.experiments.filming import write_film
+    from vsl.errors import VslError
+
+    name = args.video
+    if not name or Path(name).is_absolute() or ".." in Path(name).parts or "/" in name.rstrip("/"):
+        raise VslError(f"--video {name!r}: a file name (tutor.mp4) or a folder name ending in / (frames/) "
+                       "inside --out")
+    label = f"{task.name}: filming"
+
+    def progress(frames: int, _total: int) -> None:
+        if sys.stderr.isatty():
+            print(f"\r{label}: {frames} frames", end="", file=sys.stderr, flush=True)
+    done = write_film(resolve(task, "standard")[0], camera, args.seed, args.out, name, progress=progress)
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+    res = done["residuals_mm"]
+    print(f"wrote {args.out}/demo.json naming {args.out / name}: {done['frames']} frames, {done['seconds']:.1f} s "
+          f"at 10 frames a second; calibration from {len(res)} fiducial points, median residual "
+          f"{float(np.median(res)):.2f} mm; {time.perf_counter() - t0:.1f} s (vsl learn {args.out} cuts it)")
     return 0
 
 
@@ -130,6 +159,9 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
+    p.add_argument("--video", nargs="?", const="tutor.mp4", metavar="NAME",
+                   help="film the tutor's hand at work at 10 frames a second instead of taking stills: into NAME "
+                        "(default tutor.mp4, colour only; frames/ for numbered PNGs with their depth)")
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs, or a film: "
                    "a recording demo.json names is cut into operations first)")

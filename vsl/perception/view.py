@@ -1,12 +1,11 @@
 """The world seen from above: a camera frame rectified onto the table, with heights and features.
 
-A :class:`TopView` is what learning and matching work on. It holds the rectified RGB
-image on a :class:`~vsl.camera.rectification.Canvas`, the height above the table of what is
-seen at each canvas pixel (when the camera gives depth), and the image's local
-features with their *true* table positions: a feature seen on the top of a 5 cm
-stack is moved from where its ray meets the table to where it really is
-(:func:`~vsl.camera.pose.correct_parallax`). Every position that leaves this module is
-in table metres, so nothing downstream depends on where the camera stood.
+A :class:`TopView` is what learning and matching work on. It holds the rectified RGB image on a
+:class:`~vsl.camera.rectification.Canvas`, the height above the table of what is seen at each
+canvas pixel (when the camera gives depth), and the image's local features with their *true*
+table positions: a feature seen on the top of a 5 cm stack is moved from where its ray meets the
+table to where it really is (:func:`~vsl.camera.pose.correct_parallax`). Every position that leaves
+this module is in table metres, so nothing downstream depends on where the camera stood.
 """
 
 from __future__ import annotations
@@ -102,6 +101,7 @@ class TopView:
     height: np.ndarray | None
     canvas: Canvas
     camera: CameraPose | None
+    glance: np.ndarray | None = field(default=None, repr=False)  # the camera frame made small (vsl.camera.cutting.glance)
     _cache: dict = field(default_factory=dict, repr=False)
 
     @classmethod
