@@ -29,6 +29,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result = [{"domain": r.problem.domain, "problem": r.problem.name, "validated": r.validated} for r in rows]
     elif args.what == "perception":
         result = bench.perception(seeds=args.seeds, variant=args.variant, mode=args.mode)
+    elif args.what == "cutting":  # a long generated film cut in a fresh process: frames a second, peak memory
+        from sim.experiments.bench_cutting import run as cutting
+
+        w, h = args.resolution or (1280, 960)
+        result = cutting(minutes=args.minutes, size=(w, h), film=args.film)
+        print(f"cut a {args.minutes:g}-minute {w}x{h} film ({result['frames']} frames, {result['film_mb_on_disk']:.0f} MB "
+              f"as mp4, {result['film_in_memory_mb']:.0f} MB decoded): {result['fps_read_and_cut']:.0f} frames a second "
+              f"read and cut ({result['fps_read_and_cut_per_cpu_second']:.0f} per second of CPU), "
+              f"{result['fps_cut_alone']:.0f} cut alone; peak memory {result['peak_rss_mb']:.0f} MB, "
+              f"{result['most_rss_while_cutting_mb']:.0f} MB at most while cutting (after the imports "
+              f"{result['idle_rss_mb']:.0f} MB); {result['operations_found']} operations found of "
+              f"{result['drawn']['operations']} drawn")
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
         result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against,
                                warm=args.warm)
@@ -42,8 +54,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
-    p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, perception, an episode, planning")
-    p.add_argument("what", choices=["arm", "perception", "episode", "planning", "strips"])
+    p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, perception, an episode, planning, cutting a film")
+    p.add_argument("what", choices=["arm", "perception", "episode", "planning", "strips", "cutting"])
     p.add_argument("--trials", type=check.count, default=50, help="arm: pick-and-place trials (default 50)")
     p.add_argument("--seeds", type=check.count, default=5, help="perception: seeds per task and world size (default 5)")
     p.add_argument("--seed", type=check.seed, default=0, help="arm: random seed; episode: the episode's (default 0)")
@@ -64,5 +76,9 @@ def register(sub) -> None:
     p.add_argument("--domain", action="append", default=[], help="strips: only this domain (repeatable)")
     p.add_argument("--timeout", type=check.seconds, default=30.0, help="planning, strips: seconds per planner call "
                    "(default 30)")
+    p.add_argument("--minutes", type=check.seconds, default=10.0, help="cutting: the film's length (default 10)")
+    p.add_argument("--resolution", type=check.resolution, help="cutting: the film's WxH (default 1280x960)")
+    p.add_argument("--film", type=Path, help="cutting: write the film here and keep it (default: a temporary file, "
+                   "removed after)")
     p.add_argument("--json", type=Path, help="write the measurements here")
     p.set_defaults(func=cmd_bench)
