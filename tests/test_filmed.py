@@ -75,7 +75,7 @@ def test_vsl_learn_cuts_a_film_into_an_ordinary_demonstration_and_learns_it(tmp_
     assert all((folder / op[k]).is_file() for op in ops for k in ("pre", "post"))
     # an ordinary demonstration folder now: it loads, and learning again does not cut again
     assert len(load_demonstration(folder)) == 2 and not needs_cut(folder)
-    learned = json.loads((folder / "learned.json").read_text())
+    learned = json.loads((folder / "summary.json").read_text())
     for op, (_, start, end) in zip(learned["operations"], moves):
         for seen, px in ((op["pick"], start), (op["place"], end)):
             assert np.hypot(*(np.array([seen["x"], seen["y"]]) - table_xy(px))) < 0.003, (seen, px)

@@ -66,7 +66,7 @@ def test_vsl_demo_films_the_tutor_and_vsl_learn_finds_the_operations_the_stills_
     assert len(cut["operations"]) == 4 and all("pre_depth" in op for op in cut["operations"])
     kinds = [s["kind"] for s in cut["cut"]["spells"]]
     assert kinds.count("operation") == 4 and kinds.count("tutor") == 8  # the hand paused in view, still, twice each
-    a, b = (json.loads((f / "learned.json").read_text())["operations"] for f in (film, stills))
+    a, b = (json.loads((f / "summary.json").read_text())["operations"] for f in (film, stills))
     for x, y in zip(a, b):
         for key in ("pick", "place"):
             assert np.hypot(x[key]["x"] - y[key]["x"], x[key]["y"] - y[key]["y"]) < 0.003, (x[key], y[key])

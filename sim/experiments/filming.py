@@ -22,13 +22,14 @@ from vsl.errors import VslError
 from vsl.learning.demonstration import Demonstration, Operation
 from vsl.records import Snapshot
 
-_last: tuple[tuple, Demonstration] | None = None
+_last: tuple[tuple, tuple[Demonstration, dict]] | None = None
 
 
-def filmed_demonstration(task, camera, seed: int, params: FilmParams | None = None,
-                         cut: CutParams | None = None, progress=None) -> Demonstration:
-    """The demonstration the robot cuts from the tutor's film of ``task`` for ``seed``; its
-    ``source["cut"]`` says how many operations were found of how many shown, and in what frames."""
+def filmed_demonstration(task, camera, seed: int, params: FilmParams | None = None, cut: CutParams | None = None,
+                         progress=None) -> tuple[Demonstration, dict[str, tuple[float, float]]]:
+    """The demonstration the robot cuts from the tutor's film of ``task`` for ``seed`` (its
+    ``source["cut"]`` says how many operations were found of how many shown, and in what frames),
+    and where each landmark lay in it (ground truth, for the bench alone)."""
     global _last
     params = params or FilmParams()
     key = (task.name, repr(task), camera, seed, params, cut)
@@ -37,6 +38,8 @@ def filmed_demonstration(task, camera, seed: int, params: FilmParams | None = No
     k = camera.intrinsics()
     with SimWorld.create(task, camera, with_robot=False) as world:
         world.lay_out_demonstration(np.random.default_rng([seed, 1]))
+        landmarks = {n: (world.scene.pose(n).x, world.scene.pose(n).y)
+                     for n, b in world.scene.bodies.items() if b.kind == "landmark"}
         cutter = Cutter(cut or CutParams(), f"{task.name} film (seed {seed})")
         frames = film_demonstration(world.scene, task, np.random.default_rng([seed, 6]), params)
         cuts = list(cutter.run(frames, progress, 0))
@@ -52,8 +55,8 @@ def filmed_demonstration(task, camera, seed: int, params: FilmParams | None = No
               "cut": {"frames": cutter.last_frame.index + 1, "fps": params.fps, "shown": len(task.demo_operations),
                       "found": len(ops), "operations": found, "warnings": list(cutter.warnings)}}
     demo = Demonstration(calibration, tuple(ops), source)
-    _last = (key, demo)
-    return demo
+    _last = (key, (demo, landmarks))
+    return demo, landmarks
 
 
 def write_film(task, camera, seed: int, folder, video: str = "tutor.mp4", params: FilmParams | None = None,
