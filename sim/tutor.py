@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
+import cv2
 import numpy as np
 
 from sim.hand import HandPose, TutorHand
@@ -73,31 +74,36 @@ class FilmParams:
     fps: float = 10.0
     noise_sigma: float = 2.0  # grey levels
     flicker: float = 0.015  # the light's gain varies this much from frame to frame
-    reach: tuple[int, int] = (5, 7)  # from outside the view to above the object
-    pause: tuple[int, int] = (4, 6)  # at the grasp and at the release
-    carry: tuple[int, int] = (6, 8)
-    leave: tuple[int, int] = (5, 7)
-    still: tuple[int, int] = (4, 6)  # the table still between motions
-    lower: int = 2  # down to the grasp or the place, and up again
+    reach: tuple[int, int] = (5, 7)  # from outside the view down to the object
+    pause: tuple[int, int] = (4, 5)  # at the grasp and at the release
+    carry: tuple[int, int] = (5, 7)
+    leave: tuple[int, int] = (4, 6)
+    still: tuple[int, int] = (4, 5)  # the table still between motions
+    lower: int = 2  # up from the grasp, down to the place
 
 
 class FilmCamera:
-    """The scene's camera as a video camera: each frame with its own sensor noise (drawn from a
-    few noise images at random shifts, for speed) and a flicker of the light."""
+    """The scene's camera as a video camera: each frame with its own sensor noise (a window at a
+    random place in a larger bank of noise, for speed) and a flicker of the light."""
+
+    MARGIN = 64
 
     def __init__(self, scene: Scene, rng: np.random.Generator, params: FilmParams):
         self.scene, self.rng, self.params = scene, rng, params
-        h, w = scene.camera.height, scene.camera.width
-        self.noise = [params.noise_sigma * rng.standard_normal((h, w, 3), dtype=np.float32) for _ in range(3)]
+        h, w, m = scene.camera.height, scene.camera.width, self.MARGIN
+        bank = params.noise_sigma * rng.standard_normal((h + m, w + m, 3), dtype=np.float32)
+        self.noise = np.clip(np.round(bank), -127, 127).astype(np.int8)
         self.count = 0
 
     def frame(self) -> Frame:
         snap = self.scene.observe()
-        noise = self.noise[int(self.rng.integers(0, len(self.noise)))]
-        noise = np.roll(noise, (int(self.rng.integers(0, noise.shape[0])), int(self.rng.integers(0, noise.shape[1]))),
-                        axis=(0, 1))
+        h, w = snap.rgb.shape[:2]
+        dy, dx = (int(v) for v in self.rng.integers(0, self.MARGIN, 2))
+        noisy = snap.rgb.astype(np.int16)
+        noisy += self.noise[dy:dy + h, dx:dx + w]
+        np.maximum(noisy, 0, out=noisy)
         gain = 1.0 + self.params.flicker * float(self.rng.uniform(-1, 1))
-        rgb = np.clip(snap.rgb * np.float32(gain) + noise, 0, 255).astype(np.uint8)
+        rgb = cv2.convertScaleAbs(noisy, alpha=gain)  # gain, rounded, at most 255
         k, self.count = self.count, self.count + 1
         return Frame(k, k / self.params.fps, rgb, snap.depth)
 
@@ -149,16 +155,13 @@ def filmed_move(scene: Scene, hand: TutorHand, name: str, target: Pose, release:
             yield
 
     if not held:
-        above = at(start.x, start.y, top + 0.06)
-        yield from glide(hand.outside(start.x, start.y), above, _span(rng, params.reach))
-        yield from glide(above, at(start.x, start.y, top + grip), params.lower)
+        yield from glide(hand.outside(start.x, start.y), at(start.x, start.y, top + grip), _span(rng, params.reach))
         yield from hold(_span(rng, params.pause))
         yield from glide(hand.pose, at(start.x, start.y, carry_top + grip), params.lower, carrying=True)
     yield from glide(hand.pose, at(target.x, target.y, carry_top + grip), _span(rng, params.carry), carrying=True)
     yield from glide(hand.pose, at(target.x, target.y, target.z + half + grip + 0.002), params.lower, carrying=True)
     release()
     yield from hold(_span(rng, params.pause))
-    yield from glide(hand.pose, at(target.x, target.y, target.z + half + 0.06), params.lower)
     yield from glide(hand.pose, hand.outside(target.x, target.y), _span(rng, params.leave))
     hand.park()
     yield
