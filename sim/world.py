@@ -14,11 +14,12 @@ from sim.resting import Resting
 from sim.scene import Scene
 from sim.scoring import moved_object, snapshot_poses, support_of
 from sim.taskspec import Sample, TaskSpec
-if TYPE_CHECKING:
-    from sim.tutor import FilmParams
 from vsl.geometry import PickPlace, Pose
 from vsl.errors import VslError
 from vsl.records import ExecutionReport, Snapshot
+
+if TYPE_CHECKING:
+    from sim.tutor import FilmParams
 
 
 @dataclass

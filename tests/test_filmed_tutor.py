@@ -4,6 +4,7 @@ and the robot waiting while a hand is in view (vsl/execution/interaction.py)."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -45,8 +46,7 @@ def test_the_robot_waits_while_a_hand_is_in_view_however_still_it_is():
     assert turn.change.regions and len(turn.change.regions) == 2
     # without the test for a hand, two alike looks at the release would have been the turn
     world = Replay(film)
-    reference = look(world, lambda s: calibration, canvas)
-    object.__setattr__(reference, "glance", None)  # (a reference without its camera frame: no hand test)
+    reference = replace(look(world, lambda s: calibration, canvas), glance=None)  # (no camera frame: no hand test)
     early = wait_for_change(world, lambda s: calibration, canvas, reference, WaitParams(max_looks=8))
     assert early is not None and world.looks - 1 < left
 

@@ -16,18 +16,16 @@ a filmed demonstration), and such looks do not count towards ``max_looks`` (up t
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
-
-from dataclasses import replace
 
 from vsl.camera.calibration import Calibration
 from vsl.camera.cutting import compare, glance
-from vsl.perception.change import Change, ChangeParams, detect_changes
 from vsl.camera.rectification import Canvas
+from vsl.execution.world import World
+from vsl.perception.change import Change, ChangeParams, detect_changes
 from vsl.perception.view import TopView
 from vsl.records import Snapshot
-from vsl.execution.world import World
 
 Calibrator = Callable[[Snapshot], Calibration]
 
