@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -87,6 +88,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.resolution:
         camera = camera.with_resolution(*args.resolution)
     t0 = time.perf_counter()
+    if args.video is not None:
+        return _demo_film(task, camera, args, t0)
     # the demonstration `vsl run TASK --seed N` learns from, fiducials included
     demo = demonstrate(resolve(task, "standard")[0], EpisodeConfig(seed=args.seed, camera=camera),
                        progress=check.progress(f"{task.name}: recording"))
@@ -98,8 +101,57 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo_film(task, camera, args: argparse.Namespace, t0: float) -> int:
+    """``vsl demo TASK --video [NAME]``: the tutor filmed with its hand in view, the folder naming the film."""
+    import numpy as np
+
+    from sim.experiments.episode import resolve
+    from sim.experiments.filming import write_film
+
+    name = args.video
+    if not name or Path(name).is_absolute() or ".." in Path(name).parts or "/" in name.rstrip("/"):
+        raise VslError(f"--video {name!r}: a file name (tutor.mp4) or a folder name ending in / (frames/) "
+                       "inside --out")
+    label = f"{task.name}: filming"
+
+    def progress(frames: int, _total: int) -> None:
+        if sys.stderr.isatty() and not check.quiet():
+            print(f"\r{label}: {frames} frames", end="", file=sys.stderr, flush=True)
+    done = write_film(resolve(task, "standard")[0], camera, args.seed, args.out, name, progress=progress)
+    if sys.stderr.isatty() and not check.quiet():
+        print(file=sys.stderr)
+    res = done["residuals_mm"]
+    print(f"wrote {args.out}/demo.json naming {args.out / name}: {done['frames']} frames, {done['seconds']:.1f} s "
+          f"at 10 frames a second; calibration from {len(res)} fiducial points, median residual "
+          f"{float(np.median(res)):.2f} mm; {time.perf_counter() - t0:.1f} s (vsl learn {args.out} cuts it)")
+    return 0
+
+
 def _write_json(path: Path, data: Any, args: argparse.Namespace) -> None:
     check.write_json(path, data, args.stdout)
+
+
+def _cut(folder: Path):
+    """The demonstration in ``folder``, its recording cut into operations first where it names one
+    that has not been cut (with a progress bar and a line per operation found)."""
+    from vsl.learning.filmed import needs_cut, prepare_demonstration, recording_of
+
+    recording = recording_of(folder) if needs_cut(folder) else None
+    label = f"cutting {recording.path.name}" if recording is not None else ""
+    demo, report = prepare_demonstration(folder, progress=check.progress(label) if label else None)
+    if report is not None:
+        print(f"cut {report.recording} ({report.frames} frames, {report.seconds:.1f} s) into "
+              f"{len(report.operations)} operations in {report.cpu_seconds:.1f} s of CPU:")
+        for k, op in enumerate(report.operations):
+            print(f"  operation {k + 1}: {op['pre']} at {op['pre_time']:.1f} s (frame {op['pre_frame']}), "
+                  f"{op['post']} at {op['post_time']:.1f} s (frame {op['post_frame']})")
+        skipped = [s for s in report.spells if s["kind"] == "nothing"]
+        if skipped:
+            print("  no operation: the hand came and went, nothing changed, "
+                  + ", ".join(f"{s['start']:.1f}-{s['end']:.1f} s" for s in skipped))
+        for warning in report.warnings:
+            log.warning("%s", warning)
+    return demo
 
 
 def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple[Path, Path]:
@@ -115,14 +167,13 @@ def summary_paths(demo: Path, json_out: Path | None, save: Path | None) -> tuple
 
 def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.io import write_png
-    from vsl.learning.demonstration import load_demonstration
     from vsl.learning.regions import LearningError
     from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
     args.gate.output(out, paths.json_out, "--json")
     args.gate.output(pictures, paths.pictures_out, "the overlays' folder")
-    demo = load_demonstration(args.demo)
+    demo = _cut(args.demo)
     try:
         learned = learn(demo)
     except LearningError as e:
@@ -204,8 +255,12 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, type=paths.demonstration_out, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
+    p.add_argument("--video", nargs="?", const="tutor.mp4", metavar="NAME",
+                   help="film the tutor's hand at work at 10 frames a second instead of taking stills: into NAME "
+                        "(default tutor.mp4, colour only; frames/ for numbered PNGs with their depth)")
     p.set_defaults(func=cmd_demo)
-    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
+    p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs, or a film: "
+                   "a recording demo.json names is cut into operations first)")
     p.add_argument("demo", type=paths.demonstration, help="demonstration folder with demo.json")
     p.add_argument("--json", type=paths.json_out, help="where to write a summary of what was learned (default: "
                    "summary.json in the --save folder, else in DEMO)")
