@@ -95,7 +95,7 @@ def test_views_that_cannot_tell_leave_it_to_the_side_colour():
 
 
 def test_a_scale_from_few_loose_pairs_is_known_less_well():
-    from vsl.perception.heights import similarity_scale, similarity_scale_error
+    from vsl.perception.similarity import similarity_scale, similarity_scale_error
 
     rng = np.random.default_rng(3)
     a = rng.uniform(-20, 20, (40, 2))

@@ -91,12 +91,21 @@ def cmd_learn(args: argparse.Namespace) -> int:
         pk, pl = op["pick"], op["place"]
         print(f"operation {op['operation']}: pick ({1000 * pk['x']:.1f}, {1000 * pk['y']:.1f}) mm "
               f"{pk['theta_deg']:.1f} deg -> place ({1000 * pl['x']:.1f}, {1000 * pl['y']:.1f}) mm "
-              f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches")
+              f"{pl['theta_deg']:.1f} deg, {op['object_feature_matches']} feature matches, {_thickness(op)}")
     for o in data["objects"]:
         print(f"{o['name']} ({o['type']}, operations {', '.join(map(str, o['operations']))}): {o['why']}")
     per_op = [op.seconds for op in learned.operations]
     print(f"learned {len(per_op)} operations in {learned.seconds:.2f} s; wrote {out} and {pictures}/")
     return 0
+
+
+def _thickness(op: dict) -> str:
+    """How thick an operation's object was learned to be, how well that is known and what says so."""
+    from vsl.perception.heights import EVIDENCE
+
+    sd = op.get("thickness_sd")
+    how = f"{1000 * op['thickness']:.1f}" + (f" +- {1000 * sd:.1f}" if sd is not None else "")
+    return f"{how} mm thick ({EVIDENCE.get(op.get('thickness_from'), op.get('thickness_from'))})"
 
 
 def register(sub) -> None:

@@ -113,7 +113,8 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
 
             regions = [w.region(f"{key}.change.region{j}", r) for j, r in enumerate(op.change.regions)]
             ops.append({"index": op.index, "pick": _footprint(op.pick), "place": _footprint(op.place),
-                        "rotation": op.rotation, "thickness": op.thickness, "seconds": op.seconds,
+                        "rotation": op.rotation, "thickness": op.thickness, "thickness_sd": op.thickness_sd,
+                        "thickness_from": op.thickness_from, "seconds": op.seconds,
                         "pre": observation(op.pre_observation, "pre"), "post": observation(op.post_observation, "post"),
                         "change": {"mask": w.put(f"{key}.change.mask", op.change.mask),
                                    "difference": w.put(f"{key}.change.difference", op.change.difference),
@@ -239,7 +240,9 @@ def load_learned(folder: str | os.PathLike) -> LearnedTask:
                                     r.region(d.get("pick_region") or {}, f"{where}.pick_region"),
                                     r.region(d.get("place_region") or {}, f"{where}.place_region"),
                                     (r.array(matches[0], f"{where}.object_matches"),
-                                     r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where)))
+                                     r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where),
+                                    None if d.get("thickness_sd") is None else r.number(d, "thickness_sd", where),
+                                    str(d.get("thickness_from", "depth"))))
     calibration, fiducials = m.get("calibration"), m.get("fiducials")
     return LearnedTask(tuple(ops), r.number(m, "biggest_object", "learned"), tuple(views),
                        r.number(m, "seconds", "learned"),

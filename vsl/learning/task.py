@@ -56,7 +56,7 @@ class LearnParams:
     resolution: float = 0.001
     change: ChangeParams = field(default_factory=ChangeParams)
     place_frame_factor: float = 2.5  # pre-place frame = factor x biggest object (paper: 2-3)
-    default_thickness: float = 0.02  # used when there is no depth
+    default_thickness: float = 0.02  # without depth nor the camera's intrinsics, nothing says how thick: a guess
     top_band: float = 0.005  # the top face: within this of the region's highest point (m)
     min_region_ratio: float = 0.25  # a third region this large relative to the second means two objects moved
     place_min_features: int = 20  # a place's smallest frame grows until it holds this many features
@@ -107,6 +107,8 @@ class LearnedOperation:
     place_region: Region
     object_matches: tuple[np.ndarray, np.ndarray]  # matched (pre, post) feature positions
     seconds: float
+    thickness_sd: float | None = None  # how well the thickness is known (m; None: as well as depth says)
+    thickness_from: str = "depth"  # what says how thick it is (a key of vsl.perception.heights.EVIDENCE)
 
     @property
     def name(self) -> str:
@@ -177,6 +179,8 @@ class LearnedTask:
                 "place": {**op.place.to_dict(), "release_z": op.place.top - op.thickness / 2},
                 "rotation_deg": math.degrees(op.rotation),
                 "thickness": op.thickness,
+                "thickness_sd": op.thickness_sd,
+                "thickness_from": op.thickness_from,
                 "object_feature_matches": int(len(op.object_matches[0])),
                 "pre_frame": op.pre_observation.frame,
                 "post_frame": op.post_observation.frame,
@@ -245,6 +249,8 @@ class OperationParts:
     place_region: Region
     pairs: tuple[np.ndarray, np.ndarray]
     seconds: float
+    thickness_sd: float | None = None  # how well the thickness is known (m; None: as well as depth says)
+    thickness_from: str = "depth"  # what says how thick it is (a key of vsl.perception.heights.EVIDENCE)
 
 
 def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
@@ -266,11 +272,11 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         place_yaw = place.yaw
     place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
     if pre.height is not None and post.height is not None:
-        thickness = max(params.min_thickness, pick.top - post.height_at(pick.centre))
-    else:
-        thickness = params.default_thickness
+        thickness, sd, evidence = max(params.min_thickness, pick.top - post.height_at(pick.centre)), None, "depth"
+    else:  # (with the camera's pose, heights_without_depth tells from the images)
+        thickness, sd, evidence = params.default_thickness, params.heights.guess_sigma, "guess"
     return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
-                          time.perf_counter() - t0)
+                          time.perf_counter() - t0, sd, evidence)
 
 
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
@@ -306,7 +312,8 @@ def _with_observations(p: OperationParts, pre: TopView, moved: np.ndarray, bigge
     post_obs = Observation(p.index, "post", pre, p.place.centre, support, params.place_frame_factor * biggest, side,
                            ctx, exclude=moved)
     return LearnedOperation(p.index, p.pick, p.place, p.rotation, p.thickness, pre_obs, post_obs, p.change,
-                            p.pick_region, p.place_region, p.pairs, p.seconds + time.perf_counter() - t1)
+                            p.pick_region, p.place_region, p.pairs, p.seconds + time.perf_counter() - t1,
+                            p.thickness_sd, p.thickness_from)
 
 
 def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask:

@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING
 
 from vsl.geometry import wrap_angle
 from vsl.perception.footprints import Footprint, face_footprint
-from vsl.perception.heights import OperationImages, resolve_heights, similarity_turn, top_face_mask
+from vsl.perception.heights import OperationImages, resolve_heights, top_face_mask
+from vsl.perception.similarity import similarity_turn
 from vsl.perception.view import TopView
 
 if TYPE_CHECKING:
@@ -37,13 +38,14 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
     images = [OperationImages(pre, post, p.pick_region.mask, p.place_region.mask, p.pairs)
               for p, (pre, post) in zip(parts, pairs)]
     out = []
-    for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.default_thickness, params.heights)):
+    for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.heights)):
         pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
         place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
         if len(p.pairs[0]) >= params.min_turn_inliers:
             place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
         out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
-                           thickness=max(params.min_thickness, h.thickness)))
+                           thickness=max(params.min_thickness, h.thickness), thickness_sd=h.thickness_sigma,
+                           thickness_from=h.evidence))
     return out
 
 

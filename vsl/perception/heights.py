@@ -27,7 +27,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from vsl.perception.outline import OutlineFit, OutlineParams, outline_thickness
 from vsl.perception.sides import SideParams, SideSeen, side_share, side_seen
+from vsl.perception.similarity import similarity_scale, similarity_scale_error, similarity_turn
 from vsl.perception.view import Features, TopView
 
 
@@ -40,9 +42,11 @@ class HeightParams:
     overlap: float = 0.3  # a region covering this share of a known top's region rests on it
     min_support: float = 0.012  # picked this high above the table (and half its thickness), it rested on something (m)
     side_sigma: float = 0.006  # a thickness from a side is known to this (m; a pixel 200 px from the nadir: 5 mm)
-    guess_sigma: float = 0.05  # a thickness taken for flat, or like the others', is known to this (m)
+    guess_sigma: float = 0.05  # a thickness no view tells of (taken for flat, or like the others') is known to this (m)
     scale_sigma: float = 0.008  # a top from its features' scale is known to this (m), and to the scale's own error
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
+    outline: OutlineParams = field(default_factory=OutlineParams)
+    outline_gate: float = 1.0  # a side farther from the outline's thickness than this many of both sigmas is not one
 
 
 def shows_table(view: TopView, mask: np.ndarray, params: HeightParams) -> bool:
@@ -66,35 +70,6 @@ def matched_level(view: TopView, pairs: tuple[np.ndarray, np.ndarray], plane: fl
         return None
     H = view.camera.height
     return float(H - (H - plane) / similarity_scale(*pairs))
-
-
-def similarity_scale(a: np.ndarray, b: np.ndarray) -> float:
-    """The scale of the least-squares similarity taking points ``a`` to ``b`` (Umeyama)."""
-    a0, b0 = a - a.mean(0), b - b.mean(0)
-    d = np.linalg.svd(b0.T @ a0 / len(a), compute_uv=False)
-    var = float((a0 ** 2).sum(1).mean())
-    return float(d.sum() / var) if var > 0 else 1.0
-
-
-def similarity_scale_error(a: np.ndarray, b: np.ndarray) -> float:
-    """The standard error of :func:`similarity_scale`, from how far the points miss the fitted
-    similarity (few pairs, close together, or matched loosely: a large error)."""
-    n = len(a)
-    a0, b0 = a - a.mean(0), b - b.mean(0)
-    var = float((a0 ** 2).sum())
-    if n <= 2 or var <= 0:
-        return float("inf")
-    s, turn = similarity_scale(a, b), similarity_turn(a, b)
-    c, si = math.cos(turn), math.sin(turn)
-    fitted = s * a0 @ np.array([[c, si], [-si, c]])
-    sigma2 = float(((b0 - fitted) ** 2).sum()) / (2 * n - 4)  # per coordinate; four numbers were fitted
-    return math.sqrt(sigma2 / var)
-
-
-def similarity_turn(a: np.ndarray, b: np.ndarray) -> float:
-    """The angle of the least-squares similarity taking points ``a`` to ``b`` (radians)."""
-    a0, b0 = a - a.mean(0), b - b.mean(0)
-    return math.atan2(float(np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])), float(np.sum(a0 * b0)))
 
 
 def top_face_mask(view: TopView, mask: np.ndarray, ratio: float) -> np.ndarray:
@@ -135,6 +110,8 @@ class OperationHeights:
     thickness: float
     pick_top: float
     place_top: float
+    thickness_sigma: float = 0.0  # how well the thickness is known (m)
+    evidence: str = "nothing"  # what says so (a key of EVIDENCE)
 
     def ratio(self, camera_height: float, top: float) -> float:
         """The side's ratio of a thing of this thickness with its top at ``top``."""
@@ -173,32 +150,91 @@ class _Top:
     var: float = 0.0  # how well the top is known (m^2)
 
 
-def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, default: float,
-                 params: HeightParams) -> tuple[dict[int, float], dict[int, float]]:
-    """Each thing's thickness from its views' sides, and how well it is known (a variance, m^2):
-    a side measured, to ``side_sigma``; taken for flat or for like the others, to ``guess_sigma``."""
+@dataclass(frozen=True)
+class Thickness:
+    """How thick a thing is (``value``, m), how well that is known (``sigma``, a standard
+    deviation, m) and what says so (``evidence``, a key of :data:`EVIDENCE`)."""
+
+    value: float
+    sigma: float
+    evidence: str
+
+
+EVIDENCE = {
+    "depth": "the depth image",
+    "side": "its side, seen",
+    "outline": "how its outline changed between pick and place",
+    "side and outline": "its side, seen, and how its outline changed between pick and place",
+    "stack": "the scale of its top on a stack",
+    "printed edge": "flat: what looked like a side is printed on it",
+    "like the others": "nothing seen of its side: taken to be like the things that were seen",
+    "nothing": "nothing seen of its side: taken for flat",
+    "guess": "a guess: without the camera's intrinsics nothing says how thick",
+}
+
+
+def _outline(ops: list[OperationImages], obj: list[int], params: HeightParams) -> dict[int, Thickness]:
+    """Each thing's thickness from how its outline changed between its picks and places
+    (:func:`vsl.perception.outline.outline_thickness`), the operations that tell weighed by
+    how well each does."""
+    fits: dict[int, list[OutlineFit]] = {}
+    for op, o in zip(ops, obj):
+        fit = outline_thickness(op.pre, op.post, op.pick_mask, op.place_mask, op.matches, params.sides.scan_to,
+                                params.outline)
+        if fit is not None:
+            fits.setdefault(o, []).append(fit)
+    out = {}
+    for o, fs in fits.items():
+        w = np.array([1.0 / max(f.sigma, params.outline.fine_step) ** 2 for f in fs])
+        out[o] = Thickness(float(np.sum(w * [f.thickness for f in fs]) / w.sum()), float(1.0 / math.sqrt(w.sum())),
+                           "outline")
+    return out
+
+
+def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: HeightParams) -> dict[int, Thickness]:
+    """Each thing's thickness, from evidence only: a side its views show (to ``side_sigma``),
+    how its outline changed between pick and place, both where they agree; a thing no view
+    tells of is taken to be like those that were seen, or flat; each known to ``guess_sigma``."""
     seen: dict[int, list[SideSeen]] = {o: [] for o in obj}
     for op, o in zip(ops, obj):
         for view, mask in ((op.pre, op.pick_mask), (op.post, op.place_mask)):
             s = side_seen(view, mask, params.sides)
             if s is not None:
                 seen[o].append(s)
-    share = {o: side_share(v, params.sides) for o, v in seen.items()}
-    thick = {o: H * v.share for o, v in share.items() if v.share is not None}  # 0: flat, its top is its support's
-    # a thing no view tells of (under the camera) is taken to be like the others
-    fallback = float(np.median(list(thick.values()))) if thick else default
-    var = {o: (params.side_sigma if share[o].measured else params.guess_sigma) ** 2 for o in obj}
-    return {o: thick.get(o, fallback) for o in obj}, var
+    outline = _outline(ops, obj, params)
+    out: dict[int, Thickness] = {}
+    for o, views in seen.items():
+        share = side_share(views, params.sides)
+        side = Thickness(H * share.share, params.side_sigma, "side") if share.measured and share.share else None
+        line = outline.get(o)
+        if side is not None and line is not None:
+            if abs(side.value - line.value) <= params.outline_gate * (side.sigma + line.sigma):
+                w = line.sigma ** 2 / (side.sigma ** 2 + line.sigma ** 2)
+                out[o] = Thickness(line.value + w * (side.value - line.value),
+                                   side.sigma * line.sigma / math.hypot(side.sigma, line.sigma), "side and outline")
+            else:  # the edge taken for the top's is a pattern's: the outline kept to another thickness
+                out[o] = line
+        elif side is not None or line is not None:
+            out[o] = side or line
+        elif share.share == 0.0:
+            out[o] = Thickness(0.0, params.guess_sigma, "printed edge")
+    # a thing no view tells of (under the camera, or moved where it was) is taken to be like the others
+    told = [t.value for t in out.values()]
+    other = Thickness(float(np.median(told)), params.guess_sigma, "like the others") if told else \
+        Thickness(0.0, params.guess_sigma, "nothing")
+    return {o: out.get(o, other) for o in obj}
 
 
-def resolve_heights(ops: list[OperationImages], camera_height: float, default_thickness: float,
+def resolve_heights(ops: list[OperationImages], camera_height: float,
                     params: HeightParams | None = None) -> list[OperationHeights]:
     """Each operation's object thickness and its top's height at the pick and at the place,
     from side faces, the top's scale and the demonstration's order (the module docstring)."""
     params = params or HeightParams()
     H = camera_height
     obj = _objects(ops, params)
-    thick, thick_var = _thicknesses(ops, obj, H, default_thickness, params)
+    known = _thicknesses(ops, obj, H, params)
+    thick = {o: k.value for o, k in known.items()}
+    thick_var = {o: k.sigma ** 2 for o, k in known.items()}
     ledger: list[_Top] = []
     record: list[tuple[int, _Top | None, float | None, _Top]] = []
     for op, o in zip(ops, obj):
@@ -235,6 +271,7 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
                 base.var = base.var * var_s / (base.var + var_s)
                 if base.who is not None:
                     thick[base.who] = base.top - base.support
+                    known[base.who] = Thickness(thick[base.who], math.sqrt(base.var), "stack")
         elif scale is not None:
             pick_top = max(t, H - scale * (H - (support + t)))
             if pick_top - t < max(params.min_support, 0.5 * t) or shows_table(op.post, op.pick_mask, params):
@@ -252,9 +289,10 @@ def resolve_heights(ops: list[OperationImages], camera_height: float, default_th
         record.append((o, picked, pick_top, placed))
     # a top corrected later (by a scale) holds for every operation that saw it
     return [OperationHeights(float(thick[o]), float(picked.top if picked is not None else
-                                                    thick[o] if pick_top is None else pick_top), float(placed.top))
+                                                    thick[o] if pick_top is None else pick_top), float(placed.top),
+                             known[o].sigma, known[o].evidence)
             for o, picked, pick_top, placed in record]
 
 
-__all__ = ["HeightParams", "OperationHeights", "OperationImages", "at_height",
+__all__ = ["EVIDENCE", "HeightParams", "OperationHeights", "OperationImages", "Thickness", "at_height",
            "matched_level", "resolve_heights", "similarity_scale", "similarity_turn", "top_face_mask"]
