@@ -151,6 +151,34 @@ def card_face(letter: str, rng: np.random.Generator) -> np.ndarray:
     return img
 
 
+def printed_face(letter: str, rng: np.random.Generator) -> np.ndarray:
+    """A card printed in colour: a ground of its own (unlike the table's: a card the colour of
+    the table is hardly seen to move), a border of another colour (as wide as a side a few
+    centimetres tall would look), a coloured letter, discs and rings."""
+    w, h = int(CARD[0] * CARD_PX_PER_M), int(CARD[1] * CARD_PX_PER_M)
+
+    def colour() -> tuple[int, int, int]:
+        return tuple(int(c) for c in rng.integers(0, 256, 3))
+
+    ground = rng.integers(60, 250, 3)
+    while np.linalg.norm(ground - np.array([214, 204, 186])) < 90:
+        ground = rng.integers(60, 250, 3)
+    img = np.full((h, w, 3), ground, np.uint8)
+    t = int(rng.uniform(0.002, 0.007) * CARD_PX_PER_M)
+    cv2.rectangle(img, (0, 0), (w - 1, h - 1), colour(), t * 2)
+    cv2.putText(img, letter, (int(0.22 * w), int(0.62 * h)), cv2.FONT_HERSHEY_SIMPLEX, 4.2, colour(), 14, cv2.LINE_AA)
+    for _ in range(int(rng.integers(3, 6))):
+        p = (int(rng.uniform(0.12, 0.88) * w), int(rng.uniform(0.08, 0.92) * h))
+        cv2.circle(img, p, int(rng.uniform(6, 30)), colour(), -1 if rng.random() < 0.5 else 3, cv2.LINE_AA)
+    for _ in range(int(rng.integers(4, 8))):  # and strokes, as doodled on the framed cards
+        pts = np.array([(rng.uniform(0.1, 0.9) * w, rng.uniform(0.08, 0.92) * h) for _ in range(int(rng.integers(2, 5)))])
+        cv2.polylines(img, [pts.astype(np.int32).reshape(-1, 1, 2)], False, colour(), int(rng.integers(2, 5)), cv2.LINE_AA)
+    return img
+
+
+STYLES = {"framed": card_face, "printed": printed_face}
+
+
 def _card_to_table(pose: CardPose) -> np.ndarray:
     """Card face pixels (u right, v down) to table metres."""
     w, h = CARD
@@ -235,6 +263,13 @@ def scattered(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> l
     return poses
 
 
+def laid_anywhere(rng: np.random.Generator, n: int) -> list[CardPose]:
+    """``n`` places below the scattered cards, each a little off a row and at any turn, farther
+    apart than a card's diagonal (none put on another)."""
+    return [CardPose(-0.2 + k * 0.105 + rng.uniform(-0.004, 0.004), rng.uniform(-0.16, -0.06),
+                     rng.uniform(-math.pi, math.pi)) for k in range(n)]
+
+
 @dataclass
 class CardSet:
     """A generated demonstration and what really happened in it."""
@@ -245,32 +280,37 @@ class CardSet:
     truth: list[dict]  # per operation: card index, pose before and after
     faces: list[np.ndarray]
     table: np.ndarray
+    places: list[CardPose] | None = None  # where the tutor put each card (None: the slots)
 
     def world_photo(self, placed: int, rng: np.random.Generator) -> tuple[np.ndarray, list[CardPose]]:
-        """A new photograph in which the first ``placed`` cards lie in their slots and the others
-        lie about the table at random (another light, blur and noise)."""
-        done = [slot(k) for k in range(placed)]
+        """A new photograph in which the first ``placed`` cards lie where the tutor put them and
+        the others lie about the table at random (another light, blur and noise)."""
+        done = [self.places[k] if self.places else slot(k) for k in range(placed)]
         poses = done + scattered(rng, len(self.letters) - placed, done)
         return photograph(self.camera, self.table, self.faces, poses, random_shot(rng), rng), poses
 
 
 def card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[int, int] = (1280, 960),
-                       distortion: np.ndarray | None = None) -> CardSet:
+                       distortion: np.ndarray | None = None, style: str = "framed", anywhere: bool = False,
+                       intrinsics: bool = False) -> CardSet:
     """Write a demonstration folder of ``n_cards`` distinct cards laid into their slots; see the
     module docstring. With ``distortion`` (OpenCV's k1, k2, p1, p2[, k3]) the images are those
-    of a lens with these coefficients, and ``demo.json`` gives them with the intrinsics."""
+    of a lens with these coefficients, and ``demo.json`` gives them with the intrinsics (and
+    with ``intrinsics``, the intrinsics without a lens too). ``style`` is one of :data:`STYLES`;
+    ``anywhere`` puts the cards at places of their own (:func:`laid_anywhere`) instead of the slots."""
     rng = np.random.default_rng([seed, 77])
     camera = random_camera(rng, size, distortion)
     letters = list(rng.choice(list("ABCDEFGHJKLMNPRSTUVWXYZ"), n_cards, replace=False))
-    faces = [card_face(letter, rng) for letter in letters]
+    faces = [STYLES[style](letter, rng) for letter in letters]
     table = _table_texture(rng)
     poses = scattered(rng, n_cards)
+    places = laid_anywhere(rng, n_cards) if anywhere else None
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     ops, truth = [], []
     for k in range(n_cards):
         pre = list(poses)
-        poses[k] = slot(k)
+        poses[k] = places[k] if places else slot(k)
         for name, state in (("pre", pre), ("post", poses)):
             image = photograph(camera, table, faces, state, random_shot(rng), rng)
             cv2.imwrite(str(folder / f"op{k + 1:02d}_{name}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
@@ -279,19 +319,22 @@ def card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[in
     corners = fiducial_corners()
     image_points = camera.project(corners) + rng.normal(0, 0.15, (len(corners), 2))
     calibration = {"image_points": image_points.tolist(), "table_points": corners.tolist()}
-    if distortion is not None:
+    if distortion is not None or intrinsics:
         K = camera.K
         calibration["intrinsics"] = {"fx": K[0, 0], "fy": K[1, 1], "cx": K[0, 2], "cy": K[1, 2], "width": size[0],
-                                     "height": size[1], "distortion": [float(d) for d in distortion]}
+                                     "height": size[1]}
+        if distortion is not None:
+            calibration["intrinsics"]["distortion"] = [float(d) for d in distortion]
     manifest = {"format": "vsl-demonstration/1", "calibration": calibration, "operations": ops,
-                "source": {"generator": "tests/photos.py", "seed": seed, "cards": letters}}
+                "source": {"generator": "tests/photos.py", "seed": seed, "cards": letters, "style": style}}
     (folder / "demo.json").write_text(json.dumps(manifest, indent=1))
-    return CardSet(folder, camera, letters, truth, faces, table)
+    return CardSet(folder, camera, letters, truth, faces, table, places)
 
 
 # ============================================================================ scoring
 
 BARREL = np.array([-0.22, 0.07, 0.001, -0.001])  # a visibly barrel-distorting lens
+PINCUSHION = np.array([0.16, -0.04, -0.001, 0.001])  # and one that pincushions
 
 
 def _angle_error(a: float, b: float, period: float) -> float:
@@ -338,19 +381,101 @@ def score_set(folder: Path, seed: int, n_cards: int = 4, distortion: np.ndarray 
             "plan": result.length, "solved": result.status.name, "remaining": n_cards - placed}
 
 
+def _vsl(*argv: str) -> tuple[int, str, str]:
+    """Run a ``vsl`` command line in this process: its exit code, standard output and error."""
+    import contextlib
+    import io
+
+    from vsl.cli.main import main as vsl_main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = vsl_main(list(argv))
+    return code, out.getvalue(), err.getvalue()
+
+
+LENSES = {"none": None, "barrel": BARREL, "pincushion": PINCUSHION}
+
+
+def flat_set(folder: Path, seed: int, lens: str = "none", n_cards: int = 4, style: str = "printed") -> dict:
+    """One set of flat cards printed in colour, put down anywhere, the camera's intrinsics known
+    (and its lens, one of :data:`LENSES`), no depth: the worst learned pick or place against the
+    truth, the thicknesses learned and what said so, then a photograph of a new start (some cards
+    already down) through ``vsl pddl DEMO --world`` and ``vsl plan``: the plan's length against
+    the moves that remain."""
+    import vsl
+
+    card_set = card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], style=style, anywhere=True,
+                                  intrinsics=True)
+    learned = vsl.learn_folder(folder)
+    mm, deg = pose_errors(card_set, learned)
+    rng = np.random.default_rng([seed, 99])
+    placed = int(rng.integers(0, n_cards))
+    photo, _ = card_set.world_photo(placed, rng)  # as the camera took it, through its lens
+    cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
+    row = {"seed": seed, "lens": lens, "worst_mm": mm, "worst_deg": deg,
+           "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
+           "thickness_sd_mm": [round(1000 * (op.thickness_sd or 0.0), 1) for op in learned.operations],
+           "thickness_from": [op.thickness_from for op in learned.operations],
+           "placed": placed, "remaining": n_cards - placed, "plan": None, "why": ""}
+    pddl = Path(folder) / "pddl"
+    code, _, err = _vsl("pddl", str(folder), "--world", str(Path(folder) / "world.png"), "--out", str(pddl))
+    if code != 0:
+        return {**row, "why": err.strip()}
+    code, out, err = _vsl("plan", str(pddl / "domain.pddl"), str(pddl / "problem.pddl"), "--timeout", "60",
+                          "--json", "-")
+    if code != 0:
+        return {**row, "why": err.strip()}
+    return {**row, "plan": int(json.loads(out)["length"])}
+
+
+def flat_ok(r: dict, mm: float = 2.0, deg: float = 1.0) -> bool:
+    """Whether a :func:`flat_set` row is right: every pick and place within ``mm`` and ``deg``,
+    and the plan the moves that remain."""
+    return r["worst_mm"] <= mm and r["worst_deg"] <= deg and r["plan"] == r["remaining"]
+
+
+def flat_main(args) -> int:
+    """The flat-cards benchmark (``--flat``): a table row per set, then the count of right ones."""
+    print("| set | lens | worst mm | worst deg | thickness learned (mm) | in place | plan | moves left |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = []
+    lenses = list(LENSES)
+    for seed in range(args.first, args.first + args.sets):
+        r = flat_set(args.out / f"flat{seed:02d}", seed, lenses[seed % len(lenses)], args.cards, args.style)
+        rows.append(r)
+        thick = ", ".join(f"{t:.0f}+-{sd:.0f} {how}" for t, sd, how in
+                          zip(r["thickness_mm"], r["thickness_sd_mm"], r["thickness_from"]))
+        print(f"| {seed} | {r['lens']} | {r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {thick} | {r['placed']} | "
+              f"{r['plan'] if r['plan'] is not None else r['why']} | {r['remaining']} |", flush=True)
+    good = sum(flat_ok(r) for r in rows)
+    print(f"{good} of {len(rows)} sets: every pick and place within 2 mm and 1 deg, the plan from a new photograph "
+          "the moves left")
+    return 0 if good == len(rows) else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python tests/photos.py [--sets N] [--out DIR]``: generate N sets (every other one through
     a distorting lens), and print per set the worst learned pose error, the types, and the plan
-    from a new photograph against the moves that remain."""
+    from a new photograph against the moves that remain. With ``--flat``, the flat-cards
+    benchmark instead (:func:`flat_set`: printed cards put down anywhere, no lens, a barrel
+    lens and a pincushion lens in turn, the camera's intrinsics known, no depth; the plan
+    through the ``vsl pddl`` and ``vsl plan`` command lines)."""
     import argparse
     import tempfile
 
     p = argparse.ArgumentParser(description=main.__doc__)
     p.add_argument("--sets", type=int, default=20)
+    p.add_argument("--first", type=int, default=0, help="the first set's seed (--flat)")
     p.add_argument("--cards", type=int, default=4)
+    p.add_argument("--flat", action="store_true", help="the flat-cards benchmark")
+    p.add_argument("--style", choices=sorted(STYLES), default="printed", help="the cards' print (--flat)")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="vsl-photos-"))
+    args.out = args.out or Path(tempfile.mkdtemp(prefix="vsl-photos-"))
+    if args.flat:
+        return flat_main(args)
+    out = args.out
     rows = []
     print("| set | lens | worst mm | worst deg | objects | types | in place | plan | moves left |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -186,15 +186,17 @@ def _outline(ops: list[OperationImages], obj: list[int], params: HeightParams) -
     out = {}
     for o, fs in fits.items():
         w = np.array([1.0 / max(f.sigma, params.outline.fine_step) ** 2 for f in fs])
-        out[o] = Thickness(float(np.sum(w * [f.thickness for f in fs]) / w.sum()), float(1.0 / math.sqrt(w.sum())),
-                           "outline")
+        # (a fit that flat explains as well as its best says flat)
+        value = np.sum(w * [f.thickness if f.low > 0 else 0.0 for f in fs]) / w.sum()
+        out[o] = Thickness(float(value), float(1.0 / math.sqrt(w.sum())), "outline")
     return out
 
 
 def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: HeightParams) -> dict[int, Thickness]:
     """Each thing's thickness, from evidence only: a side its views show (to ``side_sigma``),
-    how its outline changed between pick and place, both where they agree; a thing no view
-    tells of is taken to be like those that were seen, or flat; each known to ``guess_sigma``."""
+    how its outline changed between pick and place, both where they agree; flat where that
+    is no farther from flat than it is known to; a thing no view tells of is taken to be like
+    those that were seen, or flat, known to ``guess_sigma``."""
     seen: dict[int, list[SideSeen]] = {o: [] for o in obj}
     for op, o in zip(ops, obj):
         for view, mask in ((op.pre, op.pick_mask), (op.post, op.place_mask)):
@@ -218,6 +220,8 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: H
             out[o] = side or line
         elif share.share == 0.0:
             out[o] = Thickness(0.0, params.guess_sigma, "printed edge")
+        if o in out and out[o].value <= out[o].sigma:  # what cannot be told from flat is flat
+            out[o] = Thickness(0.0, out[o].sigma, out[o].evidence)
     # a thing no view tells of (under the camera, or moved where it was) is taken to be like the others
     told = [t.value for t in out.values()]
     other = Thickness(float(np.median(told)), params.guess_sigma, "like the others") if told else \
