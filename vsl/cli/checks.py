@@ -24,7 +24,8 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line, ``vsl: error: ...``, exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        print(f"vsl: error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        verb = "" if self.prog == "vsl" else f"{self.prog}: "
+        print(f"vsl: error: {verb}{message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
 
@@ -37,6 +38,11 @@ VERBS: dict[str, tuple[str, str]] = {
     "learn": ("Learns every operation of a demonstration folder from its images alone (a folder of photographs "
               "works) and writes the poses as JSON and an overlay picture per operation; --save keeps everything "
               "learned, for vsl pddl without learning again.", "vsl learn hanoi-demo --save hanoi-learned"),
+    "check": ("Each file is read by the simulator's own reader (a problem is one line naming the file and the "
+              "key, exit 1) and said in words: its bodies, the demonstration's operations, how the reproduction "
+              "starts, what success is, the tutor's part, its variants and capabilities (docs/task-files.md). --demonstrate also lets the tutor perform the demonstration in the simulator "
+              "and judges on ground truth whether it reaches the task's own success.",
+              "vsl check my-task.toml --demonstrate"),
     "run": ("One episode in the simulator: demonstrate, learn, lay the world out anew, reproduce (symbolic: plan "
             "on the learned model; direct: replay the demonstration), and judge every step and the end on ground "
             "truth. Exit status 0 achieved, 3 not achieved.",
@@ -45,8 +51,9 @@ VERBS: dict[str, tuple[str, str]] = {
              "robot sees there is the initial state, the demonstrated goal the goal.",
              "vsl pddl hanoi-learned --world hanoi-demo/op01_pre.png --world-depth hanoi-demo/op01_pre_depth.png"
              " --out hanoi-pddl"),
-    "plan": ("Plans for a PDDL domain and problem and checks the plan with unified-planning's validator and the "
-             "project's own STRIPS core; prints one action a line.",
+    "plan": ("Plans for a PDDL domain and problem with the planner asked for (only that one is started) and "
+             "replays the plan on the files as read (with --unified-planning, its validator checks it too); "
+             "prints one action a line. --timeout bounds the whole call.",
              "vsl plan hanoi-pddl/domain.pddl hanoi-pddl/problem.pddl --planner fast-downward-opt"),
     "compare": ("Symbolic against direct reproduction on the same seeds, variants and planners, on local worker "
                 "processes or Ray: the success rates with 95 % intervals, failed operations on ground truth, belief "
@@ -64,8 +71,46 @@ VERBS: dict[str, tuple[str, str]] = {
 def verb(sub, name: str, summary: str) -> argparse.ArgumentParser:
     """The sub-command ``name``: its one-line ``summary``, its description and an example."""
     description, example = VERBS[name]
-    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
-                          epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
+                       epilog=f"example:\n  {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    talk(p, argparse.SUPPRESS)  # also after the verb: vsl run TASK -v
+    return p
+
+
+def talk(parser: argparse.ArgumentParser, default: Any = 0) -> None:
+    """``-v`` (more, twice for debugging) and ``-q`` (errors and results only, no progress)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="count", default=default,
+                       help="say more of what is done (-vv: debugging detail)")
+    group.add_argument("-q", "--quiet", action="store_true", default=default if default != 0 else False,
+                       help="only errors and results: no progress, no warnings")
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """The ``vsl`` loggers on stderr, one line a message: warnings by default, ``-v`` info,
+    ``-vv`` debug, ``-q`` errors only."""
+    import logging
+
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[verbose] if verbose < 2 else logging.DEBUG
+    class OneLine(logging.Formatter):  # "vsl: warning: ...", as "vsl: error: ..." reads
+        def format(self, record: logging.LogRecord) -> str:
+            return f"vsl: {record.levelname.lower()}: " + (f"{record.name}: " if level <= logging.DEBUG else "") + \
+                record.getMessage()
+
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(OneLine())
+    for name in ("vsl", "symbolic", "sim"):
+        logger = logging.getLogger(name)
+        logger.handlers[:] = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
+
+
+def quiet() -> bool:
+    """Whether ``-q`` was given: progress bars and warnings stay off."""
+    import logging
+
+    return not logging.getLogger("vsl").isEnabledFor(logging.WARNING)
 
 
 def _integer(text: str, low: int, what: str) -> int:
@@ -118,6 +163,8 @@ def resolution(text: str) -> tuple[int, int]:
 def progress(label: str):
     """A progress bar on stderr for (done, total) calls: redrawn on a terminal, else once at the end."""
     def report(done: int, total: int) -> None:
+        if quiet():
+            return
         if sys.stderr.isatty() or done == total:
             bar = "#" * (20 * done // total)
             print(f"\r{label} [{bar:<20}] {done}/{total}", end="\n" if done == total else "",

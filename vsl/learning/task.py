@@ -14,6 +14,7 @@ context before the object arrived, in a frame 2.5 times that), the observations
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import time
@@ -23,33 +24,24 @@ from pathlib import Path
 import numpy as np
 
 from vsl.camera.calibration import Calibration
-from vsl.perception.change import Change, ChangeParams, Region, detect_changes
-from vsl.learning.demonstration import Demonstration
-from vsl.errors import CalibrationError, VslError
 from vsl.camera.fiducials import FiducialLayout
-from vsl.tolerances import DEFAULT, Tolerances
-from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
-from vsl.geometry import wrap_angle
-from vsl.perception.heights import HeightParams, at_height
-from vsl.learning.without_depth import axis_near, heights_without_depth
-from vsl.perception.homography import decompose
-from vsl.perception.candidates import one_point_consensus, putative_matches
 from vsl.camera.rectification import Canvas
+from vsl.errors import CalibrationError, VslError
+from vsl.geometry import wrap_angle
+from vsl.learning.demonstration import Demonstration
+from vsl.learning.regions import object_transform, split_regions
+from vsl.learning.without_depth import axis_near, heights_without_depth
+from vsl.perception.change import Change, ChangeParams, Region, detect_changes
+from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
+from vsl.perception.heights import HeightParams, at_height
+from vsl.perception.homography import decompose
 from vsl.perception.view import Features, TopView, table_canvas
-
+from vsl.tolerances import DEFAULT, Tolerances
 
 FRAME_MARGIN_PX = 8  # features are looked for this far around a frame, so that none on its edge is lost
 
 
-class LearningError(VslError):
-    """An operation cannot be learned (nothing moved, several objects moved, ...)."""
-
-    def __init__(self, message: str, operation: int | None = None, pre: TopView | None = None,
-                 post: TopView | None = None, change: Change | None = None):
-        super().__init__(message)
-        self.operation = operation
-        self.pre, self.post, self.change = pre, post, change  # what shows why, for a picture
-
+log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class LearnParams:
@@ -95,6 +87,15 @@ class Observation:
 
 @dataclass(frozen=True, eq=False)
 class LearnedOperation:
+    """One demonstrated operation as learned from its pre and post images (Algorithm 4.7, Part I).
+
+    ``pick`` and ``place`` are the object's footprints (table metres) where it was taken and where
+    it was put, ``rotation`` the turn between them; ``pre_observation`` is the object as seen
+    before the pick (its appearance, found again at reproduction) and ``post_observation`` the
+    place's context (what the object was put relative to, found again to ground the place).
+    ``change`` and the two regions are the image subtraction that found the operation.
+    """
+
     index: int  # 1-based
     pick: Footprint
     place: Footprint
@@ -117,6 +118,16 @@ class LearnedOperation:
 
 @dataclass(frozen=True, eq=False)
 class LearnedTask:
+    """Everything learned from one demonstration: what the robot keeps to reproduce it.
+
+    The ordered operations (each with its observations), the demonstration's top views on one
+    table canvas, its calibration and the fiducial layout it came from (so that a new image can
+    be calibrated again), and what looked wrong but did not stop learning. Direct replay
+    (:class:`vsl.execution.replay.DirectReplay`) repeats it; :func:`symbolic.build_model` lifts it
+    into a symbolic model. :meth:`save` and :meth:`load` keep it as a folder of JSON and images
+    (no pickles). Nothing in it comes from a simulator: only images and a calibration.
+    """
+
     operations: tuple[LearnedOperation, ...]
     biggest_object: float  # side of the biggest object's bounding square (m)
     views: tuple[TopView, ...]  # the demonstration views, first pre then each post
@@ -190,49 +201,7 @@ class LearnedTask:
                 "seconds": self.seconds}
 
 
-def _object_transform(pre: TopView, post: TopView, pick_mask: np.ndarray, place_mask: np.ndarray,
-                      params: LearnParams) -> tuple[np.ndarray | None, int, tuple[np.ndarray, np.ndarray]]:
-    """How the object's features moved from the pick region to the place region: the rigid
-    transform, its number of agreeing features, and their (pick, place) positions."""
-    a = features_in(pre, dilate(pick_mask, params.region_margin_px))
-    b = features_in(post, dilate(place_mask, params.region_margin_px))
-    ia, ib = putative_matches(a, b, k=params.match_neighbours)
-    if len(ia) < 3:
-        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    t, inl = one_point_consensus(a.xy[ia], a.angle[ia], b.xy[ib], b.angle[ib], params.match_radius,
-                                 math.radians(params.match_angle_deg))
-    if t is None:
-        return None, 0, (np.zeros((0, 2)), np.zeros((0, 2)))
-    return t, int(inl.sum()), (a.xy[ia][inl], b.xy[ib][inl])
-
-
 # ------------------------------------------------------------------------- learning
-
-def _split_regions(i: int, pre: TopView, post: TopView, change: Change, params: LearnParams,
-                   ) -> tuple[Region, Region]:
-    regions = change.regions
-    name = f"operation {i}"
-    if not regions:
-        raise LearningError(f"{name}: nothing moved (no changed region between the pre- and post-action images)",
-                            i, pre, post, change)
-    if len(regions) >= 3 and regions[2].area >= params.min_region_ratio * regions[1].area:
-        raise LearningError(f"{name}: more than one object moved ({len(regions)} changed regions); "
-                            "demonstrate one object per operation", i, pre, post, change)
-    if len(regions) == 1:
-        return regions[0], regions[0]
-    r1, r2 = regions[0], regions[1]
-    if pre.height is not None and post.height is not None and abs(r1.height_change) + abs(r2.height_change) > params.depth_change:
-        if r1.height_change < 0 < r2.height_change:
-            return r1, r2
-        if r2.height_change < 0 < r1.height_change:
-            return r2, r1
-        raise LearningError(f"{name}: more than one object moved (both changed regions got "
-                            f"{'lower' if r1.height_change < 0 else 'higher'})", i, pre, post, change)
-    # without depth: the object's features moved from the pick region to the place region
-    _, n12, _ = _object_transform(pre, post, r1.mask, r2.mask, params)
-    _, n21, _ = _object_transform(pre, post, r2.mask, r1.mask, params)
-    return (r1, r2) if n12 >= n21 else (r2, r1)
-
 
 @dataclass(frozen=True, eq=False)
 class OperationParts:
@@ -257,10 +226,10 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
     """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
     change = detect_changes(pre, post, params.change)
-    pick_region, place_region = _split_regions(i, pre, post, change, params)
+    pick_region, place_region = split_regions(i, pre, post, change, params)
     pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
     place = footprint(post, place_region.mask, params.top_band, params.top_percentile)
-    t, n_inl, pairs = _object_transform(pre, post, pick_region.mask, place_region.mask, params)
+    t, n_inl, pairs = object_transform(pre, post, pick_region.mask, place_region.mask, params)
     if t is not None and n_inl >= params.min_turn_inliers:
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer
@@ -275,6 +244,9 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         thickness, sd, evidence = max(params.min_thickness, pick.top - post.height_at(pick.centre)), None, "depth"
     else:  # (with the camera's pose, heights_without_depth tells from the images)
         thickness, sd, evidence = params.default_thickness, params.heights.guess_sigma, "guess"
+    log.info("operation %d: picked at (%.1f, %.1f) mm, placed at (%.1f, %.1f) mm, turned %.1f deg; %d features agree",
+             i, 1000 * pick.centre[0], 1000 * pick.centre[1], 1000 * place.centre[0], 1000 * place.centre[1],
+             math.degrees(wrap_angle(rotation)), n_inl)
     return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
                           time.perf_counter() - t0, sd, evidence)
 
