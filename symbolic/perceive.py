@@ -15,6 +15,7 @@ looked for where it put it (:mod:`symbolic.belief`).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -22,11 +23,12 @@ import numpy as np
 from symbolic.belief import keep_hidden, keep_placed, name_found, overlaps
 from symbolic.instances import Instance
 from symbolic.learn import SymbolicModel
-from symbolic.things import TABLE, Atom, Thing, relations, support_of
+from symbolic.things import TABLE, Atom, Thing, inside, relations, support_of
 from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
 from vsl.perception.heights import matched_level
 from vsl.perception.homography import apply
 from vsl.perception.matching import MatchParams, candidate_height, find_all
+from vsl.errors import VslError
 from vsl.perception.view import TopView
 from vsl.settings import PerceptionParams, Settings
 from vsl.tolerances import Tolerances
@@ -185,6 +187,8 @@ def perceive(view: TopView, model: SymbolicModel, previous: Perceived | None = N
     p, tol, rel = settings.perception, settings.tolerances, model.relation_params
     moved = moved or {}
     things, missing = _seen(view, model, previous, settings.match, p, moved)
+    if view.height is None:  # without depth a thing under a smaller one shows only its ends: its level is unsure
+        _under_smaller(view, things, model, rel, lambda t, h: _at_level(view, model, t, h, settings.match))
     kept = keep_hidden(view, things, previous.things, moved, rel, p, tol) if previous is not None else []
     missing = [m for m in missing if m not in things]
     inferred, unseen = _under_others(view, things, missing, model, p, tol)
@@ -201,6 +205,58 @@ def perceive(view: TopView, model: SymbolicModel, previous: Perceived | None = N
     missing = [m for m in missing if m not in things]
     atoms = relations(things, model.kinds, model.relation_params)
     return Perceived(things, atoms, tuple(missing), tuple(inferred), view, tuple(kept), {**memory, **things})
+
+
+def _under_smaller(view: TopView, things: dict[str, Thing], model: SymbolicModel, rel,
+                   at_level: Callable[[Thing, float], Thing]) -> None:
+    """Without depth: a found object larger than another found one whose centre lies over it
+    shows only its ends around the smaller one, and its level from them is unsure. The smaller
+    one rests on the smallest such (the evidence that places a missing instance under what
+    floats, :func:`symbolic.unseen.infer_hidden`): that one's top is the smaller one's bottom,
+    and it is where the view shows it at that level (``at_level``); from the highest down, so that a stack
+    settles level by level. For a model learned with depth, two found objects over each
+    other's centres, neither larger, at levels that do not stack them: which lies on which
+    cannot be told from the image (a :class:`VslError`)."""
+    objects = [n for n, t in things.items() if t.kind == "object"]
+    larger = 1.0 / rel.size_margin
+
+    def rests(a: Thing, b: Thing) -> bool:  # a's bottom is at b's top
+        return abs(b.top - a.bottom) < rel.z_tol
+
+    for _ in range(len(objects)):
+        for upper in sorted((things[n] for n in objects), key=lambda t: -t.top):
+            under = [things[n] for n in objects if n != upper.name and inside(upper.centre, things[n].polygon,
+                                                                           rel.support_margin)]
+            bigger = [t for t in under if t.area > larger * upper.area]
+            if not bigger or any(rests(upper, t) for t in under):
+                continue
+            lower = min(bigger, key=lambda t: t.area)
+            things[lower.name] = at_level(lower, upper.bottom)
+            break
+        else:
+            break
+    if not any(i.observation.view.height is not None for i in model.instances):
+        return
+    for a, b in itertools.combinations([things[n] for n in objects], 2):
+        alike = a.area <= larger * b.area and b.area <= larger * a.area
+        if alike and overlaps(a, b, rel) and not rests(a, b) and not rests(b, a):
+            raise VslError(f"without depth, {a.name} and {b.name} are seen in one place, neither smaller, at levels "
+                           "that do not stack them: the model was learned with depth, and which lies on which "
+                           "cannot be told from this image without it")
+
+
+def _at_level(view: TopView, model: SymbolicModel, t: Thing, level: float, match: MatchParams) -> Thing:
+    """``t`` found again with its top at ``level``: the match of its appearance in that plane
+    nearest where it was found (else where it was, seen from that level)."""
+    inst = model.instance(t.name)
+    near = [(float(np.linalg.norm(x.centre - t.centre)), x) for c in
+            find_all(view, replace(inst.observation, world_plane=level), match, few=True)
+            for x in [_thing(inst, t.name, view, c.transform, c.theta, level)]]
+    near = [(d, x) for d, x in near if d <= max(t.size) / 2]
+    if near:
+        return min(near, key=lambda dx: dx[0])[1]
+    shift = view.true_xy(view.plane_xy(t.centre[None], np.array([t.top])), np.array([level]))[0] - t.centre
+    return Thing(t.name, t.type, t.kind, t.centre + shift, t.yaw, t.size, level, t.thickness, t.polygon + shift)
 
 
 def _landmarks_under(things: dict[str, Thing], missing: list[str], model: SymbolicModel,

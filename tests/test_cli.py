@@ -102,6 +102,26 @@ def test_learn_reports_an_operation_that_moved_two_objects(hanoi_demo, tmp_path)
     assert not (tmp_path / "l.json").exists()
 
 
+def test_pddl_for_a_model_learned_with_depth_from_a_colour_only_world_image(hanoi_demo, tmp_path):
+    """The Hanoi demonstration learned with depth, the stacked start photographed without: the
+    disks under the smallest show only their ends, and lie under it; the problem holds the
+    stack, and the plan is the seven moves."""
+    out = tmp_path / "pddl"
+    r = run("pddl", str(hanoi_demo), "--world", str(hanoi_demo / "op01_pre.png"), "--out", str(out),
+            "--json", str(tmp_path / "p.json"))
+    assert r.returncode == 0, r.stderr
+    init = [a.split() for a in json.loads((tmp_path / "p.json").read_text())["init"]]
+    on = {a[1]: a[2] for a in init if a[0] == "on"}
+    assert len(on) == 3  # three disks
+    bottom = [x for x, y in on.items() if y not in on]
+    assert len(bottom) == 1 and on[bottom[0]].endswith("-pad")  # one on a pad, the others each on a disk
+    top = [x for x in on if x not in on.values()]
+    assert len(top) == 1 and on[on[top[0]]] == bottom[0]
+    r = run("plan", str(out / "domain.pddl"), str(out / "problem.pddl"))
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.strip().splitlines()) == 7
+
+
 def test_pddl_then_plan_from_a_world_image(hanoi_demo, tmp_path):
     out = tmp_path / "pddl"
     r = run("pddl", str(hanoi_demo), "--world", str(hanoi_demo / "op03_pre.png"),
