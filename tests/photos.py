@@ -263,11 +263,22 @@ def scattered(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> l
     return poses
 
 
-def laid_anywhere(rng: np.random.Generator, n: int) -> list[CardPose]:
-    """``n`` places below the scattered cards, each a little off a row and at any turn, farther
-    apart than a card's diagonal (none put on another)."""
-    return [CardPose(-0.2 + k * 0.105 + rng.uniform(-0.004, 0.004), rng.uniform(-0.16, -0.06),
-                     rng.uniform(-math.pi, math.pi)) for k in range(n)]
+def laid_anywhere(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> list[CardPose]:
+    """``n`` places in a row below the scattered cards, each a little off the row and at any turn:
+    farther apart than a card's diagonal, from each other and from ``avoid`` (none put on another),
+    and clear of the baseline (a card over it hides the landmark's look, which is not what
+    these sets are about)."""
+    out: list[CardPose] = []
+    for k in range(n):
+        for _ in range(2000):
+            p = CardPose(-0.2 + k * 0.105 + rng.uniform(-0.004, 0.004), rng.uniform(-0.11, -0.06),
+                         rng.uniform(-math.pi, math.pi))
+            if all(math.hypot(p.x - q.x, p.y - q.y) > 0.095 for q in avoid):
+                break
+        else:
+            raise RuntimeError("no room for the cards")
+        out.append(p)
+    return out
 
 
 @dataclass
@@ -284,9 +295,10 @@ class CardSet:
 
     def world_photo(self, placed: int, rng: np.random.Generator) -> tuple[np.ndarray, list[CardPose]]:
         """A new photograph in which the first ``placed`` cards lie where the tutor put them and
-        the others lie about the table at random (another light, blur and noise)."""
-        done = [self.places[k] if self.places else slot(k) for k in range(placed)]
-        poses = done + scattered(rng, len(self.letters) - placed, done)
+        the others lie about the table at random, off every place (another light, blur and noise)."""
+        places = self.places or [slot(k) for k in range(len(self.letters))]
+        done = places[:placed]
+        poses = done + scattered(rng, len(self.letters) - placed, places)  # none on a place still to fill
         return photograph(self.camera, self.table, self.faces, poses, random_shot(rng), rng), poses
 
 
@@ -304,7 +316,7 @@ def card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[in
     faces = [STYLES[style](letter, rng) for letter in letters]
     table = _table_texture(rng)
     poses = scattered(rng, n_cards)
-    places = laid_anywhere(rng, n_cards) if anywhere else None
+    places = laid_anywhere(rng, n_cards, poses) if anywhere else None
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     ops, truth = [], []
@@ -444,7 +456,7 @@ def flat_main(args) -> int:
     for seed in range(args.first, args.first + args.sets):
         r = flat_set(args.out / f"flat{seed:02d}", seed, lenses[seed % len(lenses)], args.cards, args.style)
         rows.append(r)
-        thick = ", ".join(f"{t:.0f}+-{sd:.0f} {how}" for t, sd, how in
+        thick = ", ".join(f"{'flat' if t <= 5.0 else f'{t:.0f}'}+-{sd:.0f} {how}" for t, sd, how in
                           zip(r["thickness_mm"], r["thickness_sd_mm"], r["thickness_from"]))
         print(f"| {seed} | {r['lens']} | {r['worst_mm']:.2f} | {r['worst_deg']:.2f} | {thick} | {r['placed']} | "
               f"{r['plan'] if r['plan'] is not None else r['why']} | {r['remaining']} |", flush=True)

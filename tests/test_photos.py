@@ -4,7 +4,7 @@ size and one style, a perspective camera, changing light, blur, noise and a lens
 import numpy as np
 import pytest
 
-from photos import BARREL, card_demonstration, score_set
+from photos import BARREL, card_demonstration, flat_ok, flat_set, score_set
 from vsl.perception.change import match_exposure
 
 
@@ -21,6 +21,25 @@ def test_twenty_generated_sets():
     from photos import main
 
     assert main(["--sets", "20"]) == 0
+
+
+@pytest.mark.parametrize("seed,lens", [(6, "none"), (2, "pincushion")])
+def test_flat_printed_cards_are_learned_flat_and_planned_for(tmp_path, seed, lens):
+    """Cards printed in colour, a border on each as wide as a side would look, put down anywhere,
+    without depth: each learned flat, from how its outline kept between pick and place; every
+    pick and place within 2 mm and 1 degree; vsl pddl and vsl plan from a new photograph give the
+    moves that remain."""
+    r = flat_set(tmp_path / "set", seed, lens)
+    assert all(t <= 5.0 for t in r["thickness_mm"]), r  # flat (at most the least thickness a thing is given)
+    assert all(how != "like the others" for how in r["thickness_from"]), r
+    assert flat_ok(r), r
+
+
+@pytest.mark.slow
+def test_twenty_generated_sets_of_flat_cards():
+    from photos import main
+
+    assert main(["--flat", "--sets", "20"]) == 0
 
 
 def test_the_typing_says_why_cards_are_told_apart(tmp_path):

@@ -118,11 +118,16 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def _thickness(op: dict) -> str:
     """How thick an operation's object was learned to be, how well that is known and what says so."""
+    from vsl.learning.task import LearnParams
     from vsl.perception.heights import EVIDENCE
 
-    sd = op.get("thickness_sd")
-    how = f"{1000 * op['thickness']:.1f}" + (f" +- {1000 * sd:.1f}" if sd is not None else "")
-    return f"{how} mm thick ({EVIDENCE.get(op.get('thickness_from'), op.get('thickness_from'))})"
+    t, sd = 1000 * op["thickness"], op.get("thickness_sd")
+    why = EVIDENCE.get(op.get("thickness_from"), op.get("thickness_from"))
+    if sd is None:
+        return f"{t:.1f} mm thick ({why})"
+    if op["thickness"] <= LearnParams().min_thickness:
+        return f"flat (taken as {t:.1f} mm thick) +- {1000 * sd:.1f} mm ({why})"
+    return f"{t:.1f} mm thick +- {1000 * sd:.1f} mm ({why})"
 
 
 def register(sub) -> None:
