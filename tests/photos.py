@@ -427,8 +427,9 @@ def flat_set(folder: Path, seed: int, lens: str = "none", n_cards: int = 4, styl
     cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
     row = {"seed": seed, "lens": lens, "worst_mm": mm, "worst_deg": deg,
            "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
-           "thickness_sd_mm": [round(1000 * (op.thickness_sd or 0.0), 1) for op in learned.operations],
-           "thickness_from": [op.thickness_from for op in learned.operations],
+           # (getattr: a checkout from before thicknesses said how well they are known runs this too)
+           "thickness_sd_mm": [round(1000 * (getattr(op, "thickness_sd", None) or 0.0), 1) for op in learned.operations],
+           "thickness_from": [getattr(op, "thickness_from", "?") for op in learned.operations],
            "placed": placed, "remaining": n_cards - placed, "plan": None, "why": ""}
     pddl = Path(folder) / "pddl"
     code, _, err = _vsl("pddl", str(folder), "--world", str(Path(folder) / "world.png"), "--out", str(pddl))
