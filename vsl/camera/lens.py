@@ -22,7 +22,6 @@ undistorted with :meth:`Lens.undistort_points`.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -224,31 +223,56 @@ def read_calibration(d: Any, source: str) -> tuple[Calibration, Lens | None]:
     return Calibration.from_dict({**plain, "image_points": points.tolist()}, source), lens
 
 
+def read_calibration_entry(d: Any, source: str, folder: str | os.PathLike | None = None):
+    """A demonstration's ``calibration`` entry as a calibrator (a callable giving each image's
+    calibration) of its undistorted images, and its lens (None without one): a
+    :class:`~vsl.camera.calibrators.FixedCalibrator` of clicked point pairs
+    (:func:`read_calibration`), or, where it names a printed marker layout, a
+    :class:`~vsl.camera.markers.MarkerCalibrator` that calibrates every image from the markers
+    it shows (:func:`~vsl.camera.markers.read_marker_entry`; a layout file is read from ``folder``)."""
+    from vsl.camera.calibrators import FixedCalibrator
+    from vsl.camera.markers import MarkerCalibrator, read_marker_entry
+
+    if not (isinstance(d, dict) and "markers" in d):
+        calibration, lens = read_calibration(d, source)
+        return FixedCalibrator(calibration), lens
+    layout, intrinsics, workspace = read_marker_entry(d, source, folder)
+    lens = None
+    intr = d.get("intrinsics")
+    if intrinsics is not None and isinstance(intr, dict) and "distortion" in intr:
+        lens = lens_from_intrinsics(intrinsics, intr["distortion"], f"{source}.intrinsics.distortion")
+    return MarkerCalibrator(layout, intrinsics, workspace), lens
+
+
 def folder_lens(folder: str | os.PathLike) -> Lens | None:
     """The lens a demonstration folder's ``demo.json`` gives, None if it gives none (or if
     ``folder`` holds no demonstration, as a folder of what was learned)."""
+    from vsl.paths import read_json
+
     manifest = Path(folder) / "demo.json"
     if not manifest.is_file():
         return None
     try:
-        data = json.loads(manifest.read_text(encoding="utf-8"))
-    except (ValueError, UnicodeDecodeError, RecursionError):
-        raise DemonstrationError(f"{manifest}: not valid JSON") from None
+        data = read_json(manifest, "demonstration manifest")
+    except VslError as e:
+        raise DemonstrationError(str(e)) from None
     calibration = data.get("calibration") if isinstance(data, dict) else None
-    return read_calibration(calibration, f"{manifest}: calibration")[1]
+    return read_calibration_entry(calibration, f"{manifest}: calibration", folder)[1]
 
 
 def read_world(folder: str | os.PathLike, rgb_path: str | os.PathLike,
-               depth_path: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+               depth_path: str | os.PathLike | None = None, lens: Lens | None = None
+               ) -> tuple[np.ndarray, np.ndarray | None]:
     """A world image (and its depth in metres, 0 = unknown) taken by the camera of the
-    demonstration in ``folder``, undistorted with that demonstration's lens if it has one."""
+    demonstration in ``folder``, undistorted with ``lens`` (by default, that demonstration's
+    lens) if there is one."""
     from vsl.io import read_depth_mm, read_rgb
 
     rgb = read_rgb(rgb_path)
     depth = read_depth_mm(depth_path) if depth_path is not None else None
     if depth is not None and depth.shape != rgb.shape[:2]:
         raise VslError(f"{depth_path}: depth and image sizes differ")
-    lens = folder_lens(folder)
+    lens = lens if lens is not None else folder_lens(folder)
     if lens is None:
         return rgb, depth
     rgb = lens.undistort_rgb(rgb, str(rgb_path))

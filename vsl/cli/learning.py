@@ -1,4 +1,5 @@
-"""The verbs that record and learn a demonstration: ``vsl tasks``, ``vsl demo``, ``vsl learn``."""
+"""The verbs that list or draw tasks and record and learn a demonstration: ``vsl tasks``
+(``--generate N``: task files nobody wrote, :mod:`sim.generator`), ``vsl demo``, ``vsl learn``."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from vsl.cli import checks as check
+from vsl.cli import gate as paths
+from vsl.errors import VslError
 
 log = logging.getLogger("vsl.cli")
 
@@ -16,13 +19,57 @@ log = logging.getLogger("vsl.cli")
 def cmd_tasks(args: argparse.Namespace) -> int:
     from sim.taskfile import catalogue
 
-    check.output_file(args.json, "--json")
+    if args.generate is not None:
+        return _generate(args)
+    if args.out is not None or args.families or args.set:
+        raise VslError("--out, --families and --set go with --generate N")
     cat = catalogue()
     width = max(len(n) for n in cat)
     for name, desc in cat.items():
         print(f"{name:<{width}}  {desc}")
     if args.json:
         _write_json(args.json, [{"name": n, "description": d} for n, d in cat.items()], args)
+    return 0
+
+
+def _knob(text: str) -> str:
+    """A ``--set NAME=VALUE`` that names a knob and gives it a valid value (else a usage error)."""
+    from sim.generator import Knobs, set_knob
+
+    try:
+        set_knob(Knobs(), text)
+    except VslError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def _families(text: str) -> list[str]:
+    from sim.generator import FAMILIES
+
+    names = [f.strip() for f in text.split(",") if f.strip()]
+    unknown = [f for f in names if f not in FAMILIES]
+    if not names or unknown:
+        raise argparse.ArgumentTypeError(f"unknown family {(unknown or [text])[0]!r} (known: {', '.join(FAMILIES)})")
+    return names
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from sim.generator import generate
+
+    if args.out is None:
+        raise VslError("--generate N writes task files: give --out DIR")
+    t0 = time.perf_counter()
+    written = generate(args.generate, args.seed, args.out, args.families, args.set or [],
+                       progress=check.progress(f"generating {args.generate} tasks"))
+    draws = sum(g.attempts for g in written)
+    per_family: dict[str, int] = {}
+    for g in written:
+        per_family[g.family] = per_family.get(g.family, 0) + 1
+    print(f"wrote {len(written)} task files in {args.out}/ ({', '.join(f'{n} {f}' for f, n in per_family.items())}); "
+          f"{draws} draws, {draws - len(written)} refused by their check; {time.perf_counter() - t0:.1f} s")
+    if args.json:
+        _write_json(args.json, [{"name": g.name, "family": g.family, "path": str(g.path), "attempts": g.attempts}
+                                for g in written], args)
     return 0
 
 
@@ -34,7 +81,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from sim.taskfile import load_task
     from vsl.learning.demonstration import save_demonstration
 
-    check.output_folder(args.out, "--out")
     task = load_task(args.task)
     from sim.process import tune_for_episodes
 
@@ -76,8 +122,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from vsl.learning.task import learn
 
     out, pictures = summary_paths(args.demo, args.json, args.save)
-    check.output_file(out, "--json")
-    check.output_folder(args.save, "--save")
+    args.gate.output(out, paths.json_out, "--json")
+    args.gate.output(pictures, paths.pictures_out, "the overlays' folder")
     demo = load_demonstration(args.demo)
     try:
         learned = learn(demo)
@@ -91,6 +137,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise
     for warning in learned.warnings:
         log.warning("%s: %s", args.demo, warning)
+    _print_marker_fits(demo)
     from symbolic.instances import typing_report
 
     data = learned.to_dict()
@@ -130,21 +177,52 @@ def _thickness(op: dict) -> str:
     return f"{t:.1f} mm thick +- {1000 * sd:.1f} mm ({why})"
 
 
+def _print_marker_fits(demo) -> None:
+    """What the printed markers in each image gave, for a demonstration calibrated from them."""
+    fits = getattr(demo.calibrator, "fits", None)
+    if not fits:
+        return
+    import numpy as np
+
+    last = {f.name: f for f in fits}  # an image calibrated twice (the first, at loading) counts once
+    used = [len(f.used) for f in last.values()]
+    worst = max(last.values(), key=lambda f: f.residual_mm)
+    res = [f.residual_mm for f in last.values()]
+    seen = f"{min(used)}" if min(used) == max(used) else f"{min(used)} to {max(used)}"
+    print(f"calibrated each of {len(last)} images from the markers it shows ({seen} of {worst.of}): an image's "
+          f"farthest marker corner lies {float(np.median(res)):.2f} mm from its fit (median of the images), "
+          f"{worst.residual_mm:.2f} mm at most ({worst.name})")
+    for f in last.values():
+        if f.rejected:
+            print(f"left out of {f.name}'s calibration, as disagreeing with the other markers: "
+                  f"{', '.join(f'marker {i}' for i in f.rejected)}")
+
+
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
-    p = check.verb(sub, "tasks", "list the built-in tasks")
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the catalogue here (- for standard output)")
+    p = check.verb(sub, "tasks", "list the built-in tasks, or generate task files")
+    p.add_argument("--json", type=paths.json_out, metavar="FILE", help="write the catalogue (or what was generated) "
+                   "here (- for standard output)")
+    p.add_argument("--generate", type=check.count, metavar="N", help="draw N task files, each checked in the "
+                   "simulator (reach, overlap, the tutor's own success) before it is written")
+    p.add_argument("--seed", type=check.seed, default=0, help="--generate: random seed (default 0)")
+    p.add_argument("--out", type=paths.task_files_out, metavar="DIR", help="--generate: folder to write the task "
+                   "files in")
+    p.add_argument("--families", type=_families, metavar="F1,F2,...", help="--generate: families to draw in turn (default all: "
+                   "simple, shapes, small, twins, towers, slots, moved, mixed)")
+    p.add_argument("--set", action="append", type=_knob, metavar="NAME=VALUE", help="--generate: set a knob of every family, "
+                   "e.g. objects=3-5, shapes=box,hexagon, twins=0.5, towers=3 (repeatable; docs/generated-tasks.md)")
     p.set_defaults(func=cmd_tasks)
     p = check.verb(sub, "demo", "record a demonstration of a task in the simulator")
-    p.add_argument("task", help="built-in task name or path to a task file")
-    p.add_argument("--out", required=True, type=Path, help="demonstration folder to write")
+    p.add_argument("task", type=paths.task, help="built-in task name or path to a task file")
+    p.add_argument("--out", required=True, type=paths.demonstration_out, help="demonstration folder to write")
     p.add_argument("--seed", type=check.seed, default=0, help="random seed (default 0)")
     p.add_argument("--resolution", type=check.resolution, help="camera resolution WxH (default 1280x960)")
     p.set_defaults(func=cmd_demo)
     p = check.verb(sub, "learn", "learn a demonstration folder (simulated or real photographs)")
-    p.add_argument("demo", type=Path, help="demonstration folder with demo.json")
-    p.add_argument("--json", type=Path, help="where to write a summary of what was learned (default: "
+    p.add_argument("demo", type=paths.demonstration, help="demonstration folder with demo.json")
+    p.add_argument("--json", type=paths.json_out, help="where to write a summary of what was learned (default: "
                    "summary.json in the --save folder, else in DEMO)")
-    p.add_argument("--save", type=Path, metavar="DIR",
+    p.add_argument("--save", type=paths.learned_out, metavar="DIR",
                    help="save everything learned in DIR, for vsl pddl DIR without learning again")
     p.set_defaults(func=cmd_learn)

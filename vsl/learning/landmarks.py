@@ -26,9 +26,11 @@ class LandmarkParams:
     min_height: float = 0.002  # anything this high above the table is not bare table (m)
     min_area: float = 6e-4  # m^2
     fiducial_clearance: float = 0.045  # regions this close to a calibration point are the fiducials (m)
+    sheet_margin: float = 0.005  # a printed marker sheet, and this much around it, holds no landmark (m)
     min_solidity: float = 0.35  # an outline filling less of its hull than this (an L, a ring) is kept as it is
     raised: float = 0.006  # a landmark's part this much above what surrounds it is its top (m)
     frame_margin: float = 1.05  # a landmark's observation frame is its length times this
+    piece_gap: float = 0.006  # pieces of what is not bare table this close are one landmark (m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,20 +94,27 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (9, 9))
     touched = cv2.dilate(touched.astype(np.uint8), k) > 0
     static &= ~touched
+    static &= ~_sheet_mask(learned, params)
     static = cv2.morphologyEx(static.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(static, connectivity=8)
     res = first.canvas.resolution
+    # without depth a landmark printed partly in the table's colour (a checker's light squares) is
+    # seen in pieces: pieces this close are one landmark
+    reach = 2 * int(round(params.piece_gap / (2 * res))) + 1
+    joined = cv2.dilate(static, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (reach, reach)))
+    n, labels = cv2.connectedComponents(joined, connectivity=8)
     found = []
     for i in range(1, n):
-        if stats[i, cv2.CC_STAT_AREA] * res * res < params.min_area:
+        comp = ((labels == i) & (static > 0)).astype(np.uint8)
+        if comp.sum() * res * res < params.min_area:
             continue
-        comp = (labels == i).astype(np.uint8)
         contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         contour = max(contours, key=cv2.contourArea).reshape(-1, 2)
-        # a landmark partly covered by objects is seen as a ring: its outline is the hull of what shows
-        hull = cv2.convexHull(contour.astype(np.float32)).reshape(-1, 2)
+        # a landmark partly covered by objects is seen as a ring, one seen in pieces as pieces: its
+        # outline is the hull of what shows
+        hull = cv2.convexHull(np.vstack(contours).reshape(-1, 2).astype(np.float32)).reshape(-1, 2)
         solid = cv2.contourArea(contour.astype(np.float32)) / max(cv2.contourArea(hull), 1.0)
-        outline_px = hull if solid > params.min_solidity or _ring(comp) else contour.astype(np.float32)
+        pieces = len(contours) > 1
+        outline_px = hull if solid > params.min_solidity or pieces or _ring(comp) else contour.astype(np.float32)
         outline = first.to_table(outline_px.astype(float))
         centre = outline.mean(0)
         if fiducial_points is not None and len(fiducial_points):
@@ -143,6 +152,19 @@ def detect_landmarks(learned: LearnedTask, fiducial_points: np.ndarray | None = 
     found.sort(key=lambda lm: -lm.area)
     return [Landmark(k + 1, lm.polygon, lm.centre, lm.yaw, lm.size, lm.top, lm.observation)
             for k, lm in enumerate(found)]
+
+
+def _sheet_mask(learned: LearnedTask, params: LandmarkParams) -> np.ndarray:
+    """The canvas pixels of the printed marker sheet the calibration came from (and a margin):
+    it is the robot's, not the task's."""
+    canvas = learned.canvas
+    mask = np.zeros((canvas.height, canvas.width), np.uint8)
+    sheet = learned.fiducials.sheet if learned.fiducials is not None else None
+    if sheet is None:
+        return mask.astype(bool)
+    cv2.fillPoly(mask, [np.round(canvas.table_to_canvas(sheet.polygon())).astype(np.int32)], 1)
+    r = max(1, round(params.sheet_margin / canvas.resolution))
+    return cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))) > 0
 
 
 def _ring(mask: np.ndarray) -> bool:

@@ -25,6 +25,7 @@ import numpy as np
 
 from vsl.camera.calibration import Calibration
 from vsl.camera.fiducials import FiducialLayout
+from vsl.camera.lens import Lens
 from vsl.camera.rectification import Canvas
 from vsl.errors import CalibrationError, VslError
 from vsl.geometry import wrap_angle
@@ -35,6 +36,7 @@ from vsl.perception.change import Change, ChangeParams, Region, detect_changes
 from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.perception.heights import HeightParams, at_height
 from vsl.perception.homography import decompose
+from vsl.perception.moved import moved_look
 from vsl.perception.view import Features, TopView, table_canvas
 from vsl.tolerances import DEFAULT, Tolerances
 
@@ -57,7 +59,10 @@ class LearnParams:
     match_radius: float = 0.004  # the object's features agree between pick and place within this (m) ...
     match_angle_deg: float = 15.0  # ... and this in keypoint orientation
     match_neighbours: int = 2  # each pick feature keeps this many nearest place features
-    min_turn_inliers: int = 4  # so many agreeing features say how the object turned
+    min_turn_inliers: int = 4  # so many agreeing features say how the object turned (and, without depth,
+                               # which region it left; with fewer its pixels say it, by this margin:)
+    look_margin: float = 0.15
+    turn_min_look: float = 0.5  # ... and say how it turned where they reappear this alike (correlation)
     square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
     min_thickness: float = 0.005  # an object is at least this thick (m)
     object_margin: float = 1.15  # the object's frame is its longest side times this
@@ -135,6 +140,7 @@ class LearnedTask:
     calibration: Calibration | None = None  # the demonstration's (its table points are the fiducials)
     fiducials: FiducialLayout | None = None  # the markers it was computed from, to recalibrate a moved camera
     warnings: tuple[str, ...] = ()  # what looked wrong in the demonstration but did not stop learning
+    lens: Lens | None = None  # the lens its camera's images were undistorted for; a new image of it needs the same
 
     @property
     def canvas(self) -> Canvas:
@@ -142,15 +148,12 @@ class LearnedTask:
         return self.views[0].canvas
 
     def calibrator(self):
-        """How to calibrate a new image: from the fiducials it shows (the camera may have moved),
-        or, without a known layout, with the demonstration's calibration."""
-        from vsl.camera.calibrators import FiducialCalibrator, FixedCalibrator
+        """How to calibrate a new image: from the markers or fiducials it shows (the camera may
+        have moved), or, without a known layout, with the demonstration's calibration
+        (:func:`vsl.camera.calibrators.calibrator_for`)."""
+        from vsl.camera.calibrators import calibrator_for
 
-        if self.fiducials is not None:
-            return FiducialCalibrator(self.fiducials)
-        if self.calibration is None:
-            raise VslError("the learned task holds no calibration to reproduce with")
-        return FixedCalibrator(self.calibration)
+        return calibrator_for(self.fiducials, self.calibration)
 
     @property
     def fiducial_points(self) -> np.ndarray | None:
@@ -218,6 +221,7 @@ class OperationParts:
     place_region: Region
     pairs: tuple[np.ndarray, np.ndarray]
     seconds: float
+    turn_seen: bool = False  # the object's pixels (too few features agree) said how it turned
     thickness_sd: float | None = None  # how well the thickness is known (m; None: as well as depth says)
     thickness_from: str = "depth"  # what says how thick it is (a key of vsl.perception.heights.EVIDENCE)
 
@@ -225,6 +229,7 @@ class OperationParts:
 def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
     """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
+    seen = False
     change = detect_changes(pre, post, params.change)
     pick_region, place_region = split_regions(i, pre, post, change, params)
     pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
@@ -237,8 +242,12 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
         rotation = place_yaw - pick.yaw
     else:
-        rotation = wrap_angle(place.yaw - pick.yaw)
-        place_yaw = place.yaw
+        # too few features agree to say how it turned: its pixels may (an outline's axis does not
+        # say how a hexagon or a near-square turned)
+        look, turn = moved_look(pre, post, pick_region.mask, place_region.mask)
+        seen = look >= params.turn_min_look
+        place_yaw = axis_near(place, pick.yaw + turn, params).yaw if seen else place.yaw
+        rotation = wrap_angle(place_yaw - pick.yaw)
     place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
     if pre.height is not None and post.height is not None:
         thickness, sd, evidence = max(params.min_thickness, pick.top - post.height_at(pick.centre)), None, "depth"
@@ -248,7 +257,7 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
              i, 1000 * pick.centre[0], 1000 * pick.centre[1], 1000 * place.centre[0], 1000 * place.centre[1],
              math.degrees(wrap_angle(rotation)), n_inl)
     return OperationParts(i, pick, place, wrap_angle(rotation), thickness, change, pick_region, place_region, pairs,
-                          time.perf_counter() - t0, sd, evidence)
+                          time.perf_counter() - t0, seen, sd, evidence)
 
 
 def _min_frame(view: TopView, anchor: np.ndarray, side: float, exclude: np.ndarray | None, need: int,
@@ -309,12 +318,12 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
         if last is not None and _same_frame(op.pre, last[0]):
             pre = last[1]
         else:
-            pre = TopView.from_snapshot(op.pre, demo.calibration, canvas)
+            pre = TopView.from_snapshot(op.pre, demo.calibration_of(op.pre), canvas)
             views.append(pre)
             if last is not None and detect_changes(last[1], pre, params.change).regions:
                 warnings.append(f"operation {k + 1}'s pre-action image differs from operation {k}'s post-action "
                                 "image: something moved between the two operations, or pre and post are swapped")
-        post = TopView.from_snapshot(op.post, demo.calibration, canvas)
+        post = TopView.from_snapshot(op.post, demo.calibration_of(op.post), canvas)
         views.append(post)
         pairs.append((pre, post))
         last = (op.post, post)
@@ -334,7 +343,7 @@ def learn(demo: Demonstration, params: LearnParams | None = None) -> LearnedTask
     ops = [_with_observations(p, pre, dilate(moving, params.mover_margin_px), biggest, world_side, params)
            for p, (pre, _), moving in zip(parts, pairs, movers)]
     return LearnedTask(tuple(ops), biggest, tuple(views), time.perf_counter() - t0, demo.calibration,
-                       _layout(demo), tuple(warnings))
+                       _layout(demo), tuple(warnings), demo.lens)
 
 
 def _same_frame(a, b) -> bool:
@@ -348,7 +357,10 @@ def _same_frame(a, b) -> bool:
 
 
 def _layout(demo: Demonstration) -> FiducialLayout | None:
-    """The fiducial layout a demonstration names in its source, if any."""
+    """The marker layout its images were calibrated from, or the fiducial layout a
+    demonstration names in its source, if any."""
+    if demo.markers is not None:
+        return demo.markers
     data = demo.source.get("fiducials") if isinstance(demo.source, dict) else None
     if data is None:
         return None
