@@ -27,7 +27,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from photos import CARD, CARD_PX_PER_M, Camera, CardPose, card_face, random_camera, random_shot
+from photos import CARD, CARD_PX_PER_M, STYLES, Camera, CardPose, random_camera, random_shot
 
 from vsl.camera.sheet import SheetDesign, draw_sheet, sheet_json
 
@@ -248,6 +248,7 @@ class SheetCardSet:
     table: np.ndarray
     statics: list[Layer] = field(default_factory=list)
     cup_id: int | None = None  # the marker a coaster stands on throughout
+    places: list[CardPose] | None = None  # where the tutor put each card (world frame; None: the slots)
 
     def layers(self, poses: list[CardPose]) -> list[Layer]:
         sheet = Layer(sheet_picture(self.design), self.sheet.to_world() @ _picture_to_plane(
@@ -280,9 +281,11 @@ class SheetCardSet:
     def world_photo(self, placed: int, rng: np.random.Generator, camera: Camera | None = None,
                     markers_left: int | None = None) -> tuple[np.ndarray, list[CardPose]]:
         """A new photograph (by ``camera``, else the demonstration's): the first ``placed`` cards
-        in their slots, the others about the table; the poses in the sheet's frame."""
-        done = [slot(k) for k in range(placed)]
-        poses = done + scattered(rng, len(self.letters) - placed, done)
+        where the tutor put them, the others about the table off every place; the poses in the
+        sheet's frame."""
+        places = self.places or [slot(k) for k in range(len(self.letters))]
+        done = places[:placed]
+        poses = done + scattered(rng, len(self.letters) - placed, places)
         image = self.photo(poses, rng, camera, markers_left)
         return image, [self.sheet.pose_in_sheet(p) for p in poses]
 
@@ -296,18 +299,37 @@ def draw_sheet_shape(design: SheetDesign) -> tuple[int, int]:
     return draw_sheet(design, SHEET_DPI).shape[:2]
 
 
+def laid_anywhere(rng: np.random.Generator, n: int, avoid: list[CardPose] = ()) -> list[CardPose]:
+    """``n`` places in a row between the scattered cards and the baseline, each a little off the row
+    and at any turn, farther apart than a card's diagonal, from each other and from ``avoid``."""
+    out: list[CardPose] = []
+    for k in range(n):
+        for _ in range(2000):
+            p = CardPose(-0.27 + k * 0.1 + rng.uniform(-0.004, 0.004), rng.uniform(-0.125, -0.095),
+                         rng.uniform(-math.pi, math.pi))
+            if all(math.hypot(p.x - q.x, p.y - q.y) > 0.095 for q in [*avoid, *out]):
+                break
+        else:
+            raise RuntimeError("no room for the cards")
+        out.append(p)
+    return out
+
+
 def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tuple[int, int] = (1280, 960),
                              distortion: np.ndarray | None = None, handheld: bool = False, cup: bool = True,
                              hand: dict[str, int] | None = None, intrinsics: bool | None = None,
-                             design: SheetDesign = SHEET) -> SheetCardSet:
+                             design: SheetDesign = SHEET, style: str = "framed",
+                             anywhere: bool = False) -> SheetCardSet:
     """Write a demonstration folder; see the module docstring. ``hand`` maps a frame ("op02_post")
     to how many of the sheet's markers in view a hand leaves uncovered in it; ``intrinsics``
-    (default: with a lens) puts the camera's intrinsics (and the lens's distortion) in ``demo.json``."""
+    (default: with a lens) puts the camera's intrinsics (and the lens's distortion) in ``demo.json``.
+    ``style`` is the cards' print (:data:`photos.STYLES`); ``anywhere`` puts them down at places of
+    their own (:func:`laid_anywhere`) instead of the slots."""
     rng = np.random.default_rng([seed, 78])
     camera = random_camera(rng, size, distortion)
     sheet = random_sheet_pose(rng)
     letters = list(rng.choice(list("ABCDEFGHJKLMNPRSTUVWXYZ"), n_cards, replace=False))
-    faces = [card_face(letter, rng) for letter in letters]
+    faces = [STYLES[style](letter, rng) for letter in letters]
     ids = [m.id for m in design.layout().markers]
     cup_id = int(rng.choice(ids)) if cup else None
     statics = [_cup(design, sheet, cup_id)] if cup_id is not None else []
@@ -316,10 +338,11 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     poses = scattered(rng, n_cards)
+    card_set.places = laid_anywhere(rng, n_cards, poses) if anywhere else None
     ops = []
     for k in range(n_cards):
         pre = list(poses)
-        poses[k] = slot(k)
+        poses[k] = card_set.places[k] if card_set.places else slot(k)
         for name, state in ((f"op{k + 1:02d}_pre", pre), (f"op{k + 1:02d}_post", poses)):
             shot_camera = moved(camera, rng) if handheld else camera
             image = card_set.photo(state, rng, shot_camera, (hand or {}).get(name))

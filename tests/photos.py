@@ -409,23 +409,32 @@ def _vsl(*argv: str) -> tuple[int, str, str]:
 LENSES = {"none": None, "barrel": BARREL, "pincushion": PINCUSHION}
 
 
-def flat_set(folder: Path, seed: int, lens: str = "none", n_cards: int = 4, style: str = "printed") -> dict:
+def flat_set(folder: Path, seed: int, lens: str = "none", n_cards: int = 4, style: str = "printed",
+             markers: bool = True) -> dict:
     """One set of flat cards printed in colour, put down anywhere, the camera's intrinsics known
-    (and its lens, one of :data:`LENSES`), no depth: the worst learned pick or place against the
-    truth, the thicknesses learned and what said so, then a photograph of a new start (some cards
-    already down) through ``vsl pddl DEMO --world`` and ``vsl plan``: the plan's length against
-    the moves that remain."""
+    (and its lens, one of :data:`LENSES`), no depth, every image calibrated from the printed
+    marker sheet it shows (:func:`marker_photos.sheet_card_demonstration`; ``markers=False``: from
+    the points :func:`card_demonstration` gives instead): the worst learned pick or place against
+    the truth, the thicknesses learned and what said so, then a photograph of a new start (some
+    cards already down) through ``vsl pddl DEMO --world`` and ``vsl plan``: the plan's length
+    against the moves that remain."""
     import vsl
 
-    card_set = card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], style=style, anywhere=True,
-                                  intrinsics=True)
+    if markers:
+        from marker_photos import sheet_card_demonstration
+
+        card_set = sheet_card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], intrinsics=True,
+                                            style=style, anywhere=True)
+    else:
+        card_set = card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], style=style, anywhere=True,
+                                      intrinsics=True)
     learned = vsl.learn_folder(folder)
     mm, deg = pose_errors(card_set, learned)
     rng = np.random.default_rng([seed, 99])
     placed = int(rng.integers(0, n_cards))
     photo, _ = card_set.world_photo(placed, rng)  # as the camera took it, through its lens
     cv2.imwrite(str(Path(folder) / "world.png"), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
-    row = {"seed": seed, "lens": lens, "worst_mm": mm, "worst_deg": deg,
+    row = {"seed": seed, "lens": lens, "markers": markers, "worst_mm": mm, "worst_deg": deg,
            "thickness_mm": [round(1000 * op.thickness, 1) for op in learned.operations],
            # (getattr: a checkout from before thicknesses said how well they are known runs this too)
            "thickness_sd_mm": [round(1000 * (getattr(op, "thickness_sd", None) or 0.0), 1) for op in learned.operations],
@@ -455,7 +464,8 @@ def flat_main(args) -> int:
     rows = []
     lenses = list(LENSES)
     for seed in range(args.first, args.first + args.sets):
-        r = flat_set(args.out / f"flat{seed:02d}", seed, lenses[seed % len(lenses)], args.cards, args.style)
+        r = flat_set(args.out / f"flat{seed:02d}", seed, lenses[seed % len(lenses)], args.cards, args.style,
+                     not args.points)
         rows.append(r)
         thick = ", ".join(f"{'flat' if t <= 5.0 else f'{t:.0f}'}+-{sd:.0f} {how}" for t, sd, how in
                           zip(r["thickness_mm"], r["thickness_sd_mm"], r["thickness_from"]))
@@ -472,8 +482,9 @@ def main(argv: list[str] | None = None) -> int:
     a distorting lens), and print per set the worst learned pose error, the types, and the plan
     from a new photograph against the moves that remain. With ``--flat``, the flat-cards
     benchmark instead (:func:`flat_set`: printed cards put down anywhere, no lens, a barrel
-    lens and a pincushion lens in turn, the camera's intrinsics known, no depth; the plan
-    through the ``vsl pddl`` and ``vsl plan`` command lines)."""
+    lens and a pincushion lens in turn, the camera's intrinsics known, no depth, calibrated
+    from the printed marker sheet alone; the plan through the ``vsl pddl`` and ``vsl plan``
+    command lines)."""
     import argparse
     import tempfile
 
@@ -483,6 +494,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cards", type=int, default=4)
     p.add_argument("--flat", action="store_true", help="the flat-cards benchmark")
     p.add_argument("--style", choices=sorted(STYLES), default="printed", help="the cards' print (--flat)")
+    p.add_argument("--points", action="store_true",
+                   help="calibrate from given points instead of the printed marker sheet (--flat)")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     args.out = args.out or Path(tempfile.mkdtemp(prefix="vsl-photos-"))
