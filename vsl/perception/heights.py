@@ -46,7 +46,7 @@ class HeightParams:
     scale_sigma: float = 0.008  # a top from its features' scale is known to this (m), and to the scale's own error
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
     outline: OutlineParams = field(default_factory=OutlineParams)
-    outline_gate: float = 1.0  # a side farther from the outline's thickness than this many of both sigmas is not one
+    outline_gate: float = 1.0  # a side and an outline farther apart than this many of both sigmas disagree
 
 
 def shows_table(view: TopView, mask: np.ndarray, params: HeightParams) -> bool:
@@ -194,7 +194,8 @@ def _outline(ops: list[OperationImages], obj: list[int], params: HeightParams) -
 
 def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: HeightParams) -> dict[int, Thickness]:
     """Each thing's thickness, from evidence only: a side its views show (to ``side_sigma``),
-    how its outline changed between pick and place, both where they agree; flat where that
+    how its outline changed between pick and place, both where they agree (where they do not,
+    the better known of the two); flat where that
     is no farther from flat than it is known to; a thing no view tells of is taken to be like
     those that were seen, or flat, known to ``guess_sigma``."""
     seen: dict[int, list[SideSeen]] = {o: [] for o in obj}
@@ -214,8 +215,8 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: H
                 w = line.sigma ** 2 / (side.sigma ** 2 + line.sigma ** 2)
                 out[o] = Thickness(line.value + w * (side.value - line.value),
                                    side.sigma * line.sigma / math.hypot(side.sigma, line.sigma), "side and outline")
-            else:  # the edge taken for the top's is a pattern's: the outline kept to another thickness
-                out[o] = line
+            else:  # they disagree: the better known says (a side a printed border, or an outline cut short)
+                out[o] = line if line.sigma < side.sigma else side
         elif side is not None or line is not None:
             out[o] = side or line
         elif share.share == 0.0:
