@@ -137,7 +137,8 @@ def save_learned(learned: LearnedTask, folder: str | os.PathLike) -> Path:
 
             regions = [w.region(f"{key}.change.region{j}", r) for j, r in enumerate(op.change.regions)]
             ops.append({"index": op.index, "pick": _footprint(op.pick), "place": _footprint(op.place),
-                        "rotation": op.rotation, "thickness": op.thickness, "seconds": op.seconds,
+                        "rotation": op.rotation, "thickness": op.thickness, "thickness_sd": op.thickness_sd,
+                        "thickness_from": op.thickness_from, "seconds": op.seconds,
                         "pre": observation(op.pre_observation, "pre"), "post": observation(op.post_observation, "post"),
                         "change": {"mask": w.put(f"{key}.change.mask", op.change.mask),
                                    "difference": w.put(f"{key}.change.difference", op.change.difference),
@@ -267,7 +268,18 @@ def _operation(r: _Reader, d: Any, where: str, views: list[TopView]) -> LearnedO
                             observation("post"), change, r.region(d.get("pick_region"), f"{where}.pick_region"),
                             r.region(d.get("place_region"), f"{where}.place_region"),
                             (r.array(matches[0], f"{where}.object_matches"),
-                             r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where))
+                             r.array(matches[1], f"{where}.object_matches")), r.number(d, "seconds", where),
+                            None if d.get("thickness_sd") is None else r.number(d, "thickness_sd", where),
+                            _evidence(d.get("thickness_from", "depth"), f"{where}.thickness_from", r))
+
+
+def _evidence(value: Any, where: str, r: _Reader) -> str:
+    """What a saved operation says its thickness came from: one of the words learning writes."""
+    from vsl.perception.heights import EVIDENCE
+
+    if value not in EVIDENCE:
+        raise r.fail(where, f"expected one of {', '.join(sorted(EVIDENCE))}, got {value!r}")
+    return str(value)
 
 
 def load_learned(folder: str | os.PathLike) -> LearnedTask:
