@@ -317,7 +317,8 @@ def card_film(folder: Path, seed: int, n_cards: int = 4, size: tuple[int, int] =
     if video.endswith("/"):
         manifest["fps"] = FPS
     (folder / "demo.json").write_text(json.dumps(manifest, indent=1))
-    return FilmSet(folder, filming.camera, filming.letters, truth, filming.faces, filming.table, writer.n, video, idle)
+    return FilmSet(folder, filming.camera, filming.letters, truth, filming.faces, filming.table, frames=writer.n, video=video,
+                   idle=idle)
 
 
 # ============================================================================ scoring
