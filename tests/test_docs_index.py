@@ -1,4 +1,4 @@
-"""docs/README.md links every page of docs/, and every link in docs/ leads to a file that exists."""
+"""docs/README.md links every page of docs/, and every link in docs/ and the README leads to a file that exists."""
 
 import re
 from pathlib import Path
@@ -18,8 +18,9 @@ def test_the_index_links_every_page():
     assert pages and not sorted(pages - index)
 
 
-def test_every_link_in_docs_leads_somewhere():
-    broken = [f"{page.name}: {t}" for page in DOCS.glob("*.md") for t in links(page) if t and not (page.parent / t).exists()]
+def test_every_link_in_docs_and_the_readme_leads_somewhere():
+    pages = [*DOCS.glob("*.md"), ROOT / "README.md"]
+    broken = [f"{page.name}: {t}" for page in pages for t in links(page) if t and not (page.parent / t).exists()]
     assert not broken
 
 

@@ -43,8 +43,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
               f"{result['most_rss_while_cutting_mb']:.0f} MB at most while cutting (after the imports "
               f"{result['idle_rss_mb']:.0f} MB); {result['operations_found']} operations found of "
               f"{result['drawn']['operations']} drawn")
+    elif args.what == "command":  # vsl plan as a whole command, beside another checkout's and pyperplan's
+        from sim.experiments.bench_command import run as command
+
+        result = command(against=args.against, repeats=args.repeats or 5, disks=args.disks, planner=args.planner)
     elif args.what == "episode":  # one Hanoi episode per mode, each in a fresh process: where the time goes
-        result = bench.episode(seed=args.seed, repeats=args.repeats, against=args.against,
+        result = bench.episode(seed=args.seed, repeats=args.repeats or 1, against=args.against,
                                warm=args.warm)
     else:
         result = bench.arm(trials=args.trials, seed=args.seed)
@@ -57,10 +61,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add this module's verbs to the parser's subcommands."""
     p = check.verb(sub, "bench", "rerunnable benchmarks: the arm, perception, an episode, planning, cutting a film")
-    p.add_argument("what", choices=["arm", "perception", "episode", "planning", "strips", "cutting"])
+    p.add_argument("what", choices=["arm", "perception", "episode", "planning", "strips", "cutting", "command"])
     arm, perception, episode = {"what": ("arm",)}, {"what": ("perception",)}, {"what": ("episode",)}
     strips, timed = {"what": ("strips",)}, {"what": ("planning", "strips")}
-    cutting = {"what": ("cutting",)}
+    cutting, command = {"what": ("cutting",)}, {"what": ("command",)}
+    compared = {"what": ("episode", "command")}
     p.add_argument("--trials", type=check.count, default=50, only=arm, help="arm: pick-and-place trials (default 50)")
     p.add_argument("--seeds", type=check.count, default=5, only=perception,
                    help="perception: seeds per task and world size (default 5)")
@@ -70,17 +75,19 @@ def register(sub) -> None:
                    "episode (default standard; colour-only: no depth)")
     p.add_argument("--mode", choices=["direct", "symbolic"], default="direct", only=perception,
                    help="perception: the reproductions' mode (default direct)")
-    p.add_argument("--against", type=paths.checkout, only=episode, help="episode: another checkout of the code "
-                   "(e.g. a git worktree of an earlier version), each episode run on it right before this one, for a "
+    p.add_argument("--against", type=paths.checkout, only=compared, help="episode, command: another checkout of the "
+                   "code (e.g. a git worktree of an earlier version), each run on it right before this one, for a "
                    "side-by-side ratio")
-    p.add_argument("--repeats", type=check.count, default=1, only=episode,
-                   help="episode: episodes per mode (and code) (default 1)")
+    p.add_argument("--repeats", type=check.count, only=compared,
+                   help="episode: episodes per mode (and code) (default 1); command: runs of each command (default 5)")
+    p.add_argument("--disks", type=check.count, default=3, only=command, help="command: disks of the Hanoi files "
+                   "(default 3)")
     p.add_argument("--warm", action="store_true", only=episode, help="episode: time each episode after an untimed "
                    "one in the same process, as a study's worker runs its later episodes (what a process builds once "
                    "left out)")
     p.add_argument("--folder", type=paths.domains, only=strips, help="strips: domain folders with domain.pddl and "
                    "pNN.pddl (default: the competition problems in tests/data/ipc)")
-    p.add_argument("--planner", default="fast-downward", only=strips, help="strips: the planner (default "
+    p.add_argument("--planner", default="fast-downward", only={"what": ("strips", "command")}, help="strips, command: the planner (default "
                    "fast-downward)")
     p.add_argument("--optimal", default="fast-downward-opt", only=strips, help="strips: an optimal planner to "
                    "compare lengths with, or none (default fast-downward-opt)")

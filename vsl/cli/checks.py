@@ -129,7 +129,11 @@ VERBS: dict[str, tuple[str, str]] = {
     "report": ("The tables and charts of a study folder (vsl compare --out DIR), made again from its "
                "episodes.jsonl without running any episode; with --pictures also the pictures, for which one "
                "episode per task is re-run.", "vsl report study"),
-    "bench": ("Rerunnable benchmarks: the arm alone (pick-and-place accuracy), or perception speed.",
+    "bench": ("Each measures one thing and prints its figures: arm, pick-and-place accuracy of the arm alone; "
+              "perception, its speed per task and world size; episode, where one Hanoi episode's time goes (with "
+              "--against, beside another checkout's); planning, vsl plan on the Hanoi files beside the planners "
+              "alone; strips, planning competition problems; cutting, cutting a long film into operations (frames "
+              "a second, peak memory). Options apply to the benchmark named before them in their help.",
               "vsl bench arm --trials 50 --json arm.json"),
     "markers": ("A sheet of ArUco markers along the edges of the paper, as a PNG at the given dpi and a PDF, and "
                 "markers.json beside them: the dictionary, each marker's corners in millimetres and where the "
