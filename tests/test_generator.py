@@ -168,7 +168,9 @@ def test_usage_errors_of_generate(tmp_path, capsys):
         assert e.value.code == 2
     assert main(["tasks", "--generate", "2"]) == 1
     assert "give --out DIR" in capsys.readouterr().err
-    assert main(["tasks", "--out", str(tmp_path)]) == 1
+    with pytest.raises(SystemExit) as e:  # --out without --generate would do nothing: a usage error
+        main(["tasks", "--out", str(tmp_path)])
+    assert e.value.code == 2 and "--out is for --generate" in capsys.readouterr().err
 
 
 def test_generated_footprints_are_apart():

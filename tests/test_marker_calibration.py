@@ -177,6 +177,9 @@ def test_the_calibration_entry_names_what_is_wrong(lens_set, tmp_path):
         load_with({**manifest["calibration"], "workspace": [0, 0, 1]})
     given = load_with({**manifest["calibration"], "workspace": [-0.5, -0.6, 0.2, 0.1]})
     assert given.calibration.workspace == (-0.5, -0.6, 0.2, 0.1)
+    (folder / "huge.json").write_bytes(b"[" + b" " * (2 << 20) + b"]")  # read with a size bound, not whole
+    with pytest.raises(DemonstrationError, match="not a marker layout: .*huge.json"):
+        load_with({**manifest["calibration"], "markers": "huge.json"})
 
 
 def test_a_saved_demonstration_keeps_its_markers(lens_set, tmp_path):

@@ -32,7 +32,8 @@ MB = 1 << 20
 #: The most a file of each kind may hold, in bytes (a larger one is refused by its size).
 LIMITS: dict[str, int] = {"task": 1 * MB, "demonstration manifest": 16 * MB, "learned manifest": 64 * MB,
                           "learned arrays": 2048 * MB, "study manifest": 64 * MB, "episode line": 16 * MB,
-                          "PDDL": 64 * MB, "image": 512 * MB, "depth": 512 * MB, "text": 64 * MB}
+                          "PDDL": 64 * MB, "image": 512 * MB, "depth": 512 * MB, "text": 64 * MB,
+                          "marker layout": 1 * MB}
 #: How deeply a JSON or TOML file may nest its lists and tables (the project's own nest 10 or less).
 MAX_NESTING = 64
 #: How deeply a PDDL file may nest its parentheses.

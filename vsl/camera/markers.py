@@ -19,7 +19,6 @@ with the camera's ``intrinsics`` (and its lens's ``distortion``) and a ``workspa
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +30,8 @@ import numpy as np
 from vsl.camera.calibration import Calibration, fit_homography, intrinsics_from_dict, map_points, workspace_from
 from vsl.camera.fiducials import FiducialLayout, aruco_dictionary, find_markers
 from vsl.camera.sheet import layout_from_json, layout_json
-from vsl.errors import CalibrationError
+from vsl.errors import CalibrationError, VslError
+from vsl.paths import read_json
 from vsl.records import Intrinsics, Snapshot
 
 if TYPE_CHECKING:
@@ -266,12 +266,12 @@ def read_marker_entry(d: dict, source: str, folder: str | os.PathLike | None
         if not value or Path(value).is_absolute() or ".." in Path(value).parts:
             raise CalibrationError(f"{source}.markers: expected a file name inside the folder, got {value!r}")
         path = Path(folder or ".") / value
+        if not path.exists():
+            raise CalibrationError(f"{path}: no such marker layout (vsl markers writes markers.json)")
         try:
-            value = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise CalibrationError(f"{path}: no such marker layout (vsl markers writes markers.json)") from None
-        except (OSError, ValueError, UnicodeDecodeError, RecursionError) as e:
-            raise CalibrationError(f"{path}: not a marker layout: {e}") from None
+            value = read_json(path, "marker layout")  # bounded in size and depth, a byte-order mark taken
+        except VslError as e:
+            raise CalibrationError(f"not a marker layout: {e}") from None
         layout = layout_from_json(value, str(path))
     else:
         layout = layout_from_json(value, f"{source}.markers")

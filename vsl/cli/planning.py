@@ -27,11 +27,11 @@ def _learned(folder: Path):
 def _task_name(folder: Path) -> str:
     """What the task is called: the task its demonstration names (``source.task`` in ``demo.json``),
     else the folder's name."""
-    import json
+    from vsl.paths import read_json
 
     try:
-        named = json.loads((folder / "demo.json").read_text(encoding="utf-8-sig")).get("source", {}).get("task")
-    except (OSError, ValueError, AttributeError):
+        named = read_json(folder / "demo.json", "demonstration manifest").get("source", {}).get("task")
+    except (VslError, AttributeError):
         named = None
     return named if isinstance(named, str) and named.strip() else folder.resolve().name
 

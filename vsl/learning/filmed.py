@@ -19,7 +19,6 @@ folder as it was.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -30,9 +29,10 @@ from typing import Callable
 
 from vsl.camera.cutting import CutParams, Cutter
 from vsl.camera.recording import Frame, Recording, open_recording, read_frames
-from vsl.errors import DemonstrationError
+from vsl.errors import DemonstrationError, VslError
 from vsl.io import atomic_write_json, depth_to_mm_png, write_png
-from vsl.learning.demonstration import MANIFEST, Demonstration, listed_images, load_demonstration
+from vsl.learning.demonstration import MANIFEST, READ_AS, Demonstration, listed_images, load_demonstration
+from vsl.paths import read_json
 
 Progress = Callable[[int, int], None]
 
@@ -51,13 +51,16 @@ class CutReport:
 
 
 def _manifest(folder: Path) -> dict:
+    """``demo.json``, read as every manifest is (bounded in size and depth, a byte-order mark taken)."""
     path = folder / MANIFEST
+    if not path.exists():
+        raise DemonstrationError(f"{path}: missing (not a demonstration folder)")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DemonstrationError(f"{path}: missing (not a demonstration folder)") from None
-    except (OSError, ValueError, RecursionError) as e:
-        raise DemonstrationError(f"{path}: cannot be read: {e}") from None
+        data = read_json(path, READ_AS)
+    except DemonstrationError:
+        raise
+    except VslError as e:
+        raise DemonstrationError(str(e)) from None
     if not isinstance(data, dict):
         raise DemonstrationError(f"{path}: expected a JSON object at the top level")
     return data
