@@ -216,6 +216,23 @@ def selectors(a: argparse.Action, p: argparse.ArgumentParser | None = None) -> d
     return {key: (valid(key) if allowed is checks.WITH else allowed[0]) for key, allowed in getattr(a, "only", {}).items()}
 
 
+def joint_selectors(a: argparse.Action, b: argparse.Action, p: argparse.ArgumentParser) -> dict[str, Any] | None:
+    """Values of other options under which both ``a`` and ``b`` are used, None if there are none
+    (``--film`` is for ``bench cutting``, ``--against`` for ``bench episode``)."""
+    from vsl.cli import checks
+
+    only_a, only_b = getattr(a, "only", {}), getattr(b, "only", {})
+    out = {**selectors(a, p), **selectors(b, p)}
+    for key in set(only_a) & set(only_b):
+        if only_a[key] is checks.WITH or only_b[key] is checks.WITH:
+            continue
+        both = [v for v in only_a[key] if v in only_b[key]]
+        if not both:
+            return None
+        out[key] = both[0]
+    return out
+
+
 # ============================================================================ the classes
 
 def _paths(name, p, fx) -> Iterator[Case]:
@@ -262,7 +279,10 @@ def _paths(name, p, fx) -> Iterator[Case]:
                 if arg.form == "folder" and t.is_file():
                     continue
                 expect = "refuse" if arg.form == "file" or arg.whole or t != src else "either"
-                over = {**sel, **selectors(b, p), b.dest: str(src), a.dest: str(t)}
+                joint = joint_selectors(a, b, p)
+                if joint is None:  # no command line uses both
+                    break
+                over = {**joint, b.dest: str(src), a.dest: str(t)}
                 yield Case("paths", name, f"{label(a)} over {label(b)}{'' if t == src else ' ' + t.name}",
                            argv_for(name, p, fx, case_dir, over), expect, keep=(str(src),))
 

@@ -216,7 +216,9 @@ def test_an_option_the_mode_ignores_is_a_usage_error(tmp_path):
     (lambda m: m.pop("operations"), "missing 'operations'"),
     (lambda m: m.__setitem__("operations", []), "operations: expected a non-empty list"),
     (lambda m: m.pop("views"), "missing 'views'"),
-], ids=["no-operations", "empty-operations", "no-views"])
+    (lambda m: m["operations"][0].__setitem__("thickness_from", ["depth"]), "operations[0].thickness_from: expected one of"),
+    (lambda m: m["operations"][0].__setitem__("thickness_from", "a hunch"), "got 'a hunch'"),
+], ids=["no-operations", "empty-operations", "no-views", "evidence-of-another-type", "evidence-unknown"])
 def test_a_learned_folder_missing_what_it_must_hold(tmp_path, demo, learned, cut, says):
     folder = copy(learned, tmp_path / "learned")
     manifest = json.loads((folder / "learned.json").read_text())

@@ -3,9 +3,11 @@ meet a class meets it, and no case ends in a traceback, a crash, a time-out, a s
 changed file of the user's, half a file, or more than one line.
 
 The whole sweep is slow (``python -m pytest -m slow tests/test_sweep.py -s`` prints its table of
-cases per class and verb); a sample of it, a few cases of each class, runs by default.
+cases per class and verb; ``VSL_SWEEP_VERBS=bench,learn`` sweeps only those verbs); a sample of it,
+a few cases of each class, runs by default.
 """
 
+import os
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
@@ -69,6 +71,10 @@ def test_the_whole_sweep(fx):
     every = set(sweep.verbs())
     for cls in ("paths", "signals", "disk", "permissions"):  # every verb meets these
         assert met[cls] == every, (cls, every - met[cls])
+    only = [v for v in os.environ.get("VSL_SWEEP_VERBS", "").split(",") if v]  # to sweep again after a fix
+    if only:
+        assert set(only) <= every, set(only) - every
+        cases = [c for c in cases if c.verb in only]
     results = sweep_run.run(cases, fx, log=sys.stdout)
     counts = _report(results)
     print(f"{len(results)} cases: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))

@@ -277,7 +277,7 @@ def _evidence(value: Any, where: str, r: _Reader) -> str:
     """What a saved operation says its thickness came from: one of the words learning writes."""
     from vsl.perception.heights import EVIDENCE
 
-    if value not in EVIDENCE:
+    if not isinstance(value, str) or value not in EVIDENCE:
         raise r.fail(where, f"expected one of {', '.join(sorted(EVIDENCE))}, got {value!r}")
     return str(value)
 
