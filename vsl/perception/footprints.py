@@ -12,6 +12,8 @@ import numpy as np
 from vsl.perception.view import Features, TopView
 
 MIN_HEIGHT_PIXELS = 10  # a region with fewer pixels of known height has no top face to speak of
+SIDE_BAND_PX = 3.0  # an outline's point farther than this from its rectangle's side is not on the side
+MAX_REFINE_DEG = 5.0  # the sides' fit turns the smallest rectangle by at most this much
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,55 @@ def _rect_yaw(rect) -> tuple[float, tuple[float, float]]:
         yaw, size = math.radians(ang + 90.0), (h, w)
     yaw = (yaw + math.pi / 2) % math.pi - math.pi / 2  # long axis, modulo 180 degrees
     return yaw, size
+
+
+def _sides_angle(q: np.ndarray, theta: float, step: float) -> float | None:
+    """The common direction of the four straight sides that outline points ``q`` (about their
+    rectangle's centre, at angle ``theta``) lie on: each side's points (not its corners, nor
+    points off it) about their mean, those of the sides across ``theta`` turned a quarter, the
+    principal axis of all of them; None where that turns the rectangle implausibly far."""
+    u, v = np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
+    a, b = q @ u, q @ v
+    a, b = a - (a.max() + a.min()) / 2, b - (b.max() + b.min()) / 2
+    ha, hb = np.abs(a).max(), np.abs(b).max()
+    off_a, off_b = ha - np.abs(a), hb - np.abs(b)  # how far inside the sides across u (a = +-ha), along u (b = +-hb)
+    across = (off_a < off_b) & (off_a <= SIDE_BAND_PX * step) & (np.abs(b) < hb - 2 * step - 0.1 * hb)
+    along = (off_b <= off_a) & (off_b <= SIDE_BAND_PX * step) & (np.abs(a) < ha - 2 * step - 0.1 * ha)
+    spread = []
+    for side, sign, turned in ((across, a > 0, True), (across, a < 0, True), (along, b > 0, False), (along, b < 0, False)):
+        pick = side & sign
+        if pick.sum() < 3:
+            continue
+        d = q[pick] - q[pick].mean(axis=0)
+        spread.append(np.column_stack([d[:, 1], -d[:, 0]]) if turned else d)  # a side along v, turned onto u
+    if not spread:
+        return None
+    d = np.concatenate(spread)
+    _, vecs = np.linalg.eigh(d.T @ d)
+    turn = math.remainder(math.atan2(vecs[1, -1], vecs[0, -1]) - theta, math.pi)
+    return theta + turn if abs(turn) <= math.radians(MAX_REFINE_DEG) else None
+
+
+def outline_rectangle(points: np.ndarray, step: float) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """The rectangle of an outline's points (as ``cv2.minAreaRect``: ``(centre, (w, h), degrees)``,
+    holding them all), turned to a least-squares fit of its four sides; ``step`` is a pixel.
+    The smallest rectangle of pixels is drawn to the pixel grid: a rectangle turned by less than
+    about a pixel over its side is staircased by one step, and its smallest rectangle is the
+    unturned one (a card 80 pixels long turned by 0.8 degrees is seen at 0). The sides' fit is
+    as good as the staircase allows, half a pixel over a side (0.4 degrees over 80 pixels)."""
+    pts = np.asarray(points, np.float64).reshape(-1, 2)
+    (cx, cy), (w, h), deg = cv2.minAreaRect(pts.astype(np.float32))
+    rect = (float(cx), float(cy)), (float(w), float(h)), float(deg)
+    if len(pts) < 12:
+        return rect
+    centre = np.array(rect[0], float)
+    theta = _sides_angle(pts - centre, math.radians(rect[2]), step)
+    if theta is None:
+        return rect
+    u, v = np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
+    a, b = (pts - centre) @ u, (pts - centre) @ v
+    mid = centre + u * (a.max() + a.min()) / 2 + v * (b.max() + b.min()) / 2
+    return (float(mid[0]), float(mid[1])), (float(a.max() - a.min()), float(b.max() - b.min())), math.degrees(theta)
 
 
 def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice]:
@@ -90,9 +141,9 @@ def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
     pts = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
     # pixel edges, not centres: the contour runs through boundary pixel centres
     true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
-    rect = cv2.minAreaRect((true * 1000.0).astype(np.float32))
-    yaw, (length, width) = _rect_yaw(rect)
     res_mm = view.canvas.resolution * 1000.0
+    rect = outline_rectangle(true * 1000.0, res_mm)
+    yaw, (length, width) = _rect_yaw(rect)
     corners = cv2.boxPoints(rect) / 1000.0
     centre = np.array(rect[0], float) / 1000.0
     return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
@@ -138,4 +189,4 @@ def inside_grown(polygon: np.ndarray, xy: np.ndarray, margin: float) -> np.ndarr
     return out
 
 
-__all__ = ["Footprint", "dilate", "face_footprint", "features_in", "features_mask", "footprint", "inside_grown", "top_face"]
+__all__ = ["Footprint", "dilate", "outline_rectangle", "face_footprint", "features_in", "features_mask", "footprint", "inside_grown", "top_face"]

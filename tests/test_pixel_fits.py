@@ -1,0 +1,57 @@
+"""Fits to pixels that must not be drawn to the pixel grid: a rectangle's angle from its
+staircased outline (vsl.perception.footprints.outline_rectangle)."""
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from vsl.perception.footprints import outline_rectangle
+
+
+def rasterised(length: float, width: float, deg: float, centre=(100.3, 100.7), size=200, fine=8) -> np.ndarray:
+    """A rectangle drawn into pixels (those at least half covered), as a top face's mask is."""
+    ys, xs = np.mgrid[0:size * fine, 0:size * fine]
+    x, y = (xs + 0.5) / fine - 0.5 - centre[0], (ys + 0.5) / fine - 0.5 - centre[1]
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    inside = ((np.abs(x * c + y * s) <= length / 2) & (np.abs(-x * s + y * c) <= width / 2)).astype(np.float32)
+    return cv2.resize(inside, (size, size), interpolation=cv2.INTER_AREA) >= 0.5
+
+
+def outline(mask: np.ndarray) -> np.ndarray:
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
+
+
+def angle_error(deg: float, truth: float) -> float:
+    return abs((deg - truth + 45.0) % 90.0 - 45.0)  # a rectangle's sides, modulo a quarter turn
+
+
+# a card (80 x 60 pixels, a millimetre each) turned by less than a pixel over its side: its
+# smallest rectangle is the unturned one, the sides' fit within half a pixel over a side
+@pytest.mark.parametrize("deg", [0.3, 0.6, 0.9, 1.1, -0.7, 89.2, 45.4])
+def test_a_slightly_turned_rectangle_keeps_its_turn(deg):
+    pts = outline(rasterised(80, 60, deg))
+    smallest = cv2.minAreaRect(pts.astype(np.float32))
+    (cx, cy), (w, h), fitted = outline_rectangle(pts, 1.0)
+    assert angle_error(fitted, deg) <= math.degrees(math.atan(0.5 / 60))
+    if abs(deg) < 1.0:  # (what the smallest rectangle gives it)
+        assert angle_error(smallest[2], deg) >= 0.5 * abs(deg)
+    assert abs(cx - 100.3) <= 0.5 and abs(cy - 100.7) <= 0.5
+    assert sorted((w, h)) == pytest.approx([60.0, 80.0], abs=1.2)  # through boundary pixels, a staircase wide
+
+
+def test_a_shape_without_straight_sides_keeps_its_smallest_rectangle_roughly():
+    disk = np.zeros((200, 200), np.uint8)
+    cv2.circle(disk, (100, 100), 40, 1, -1)
+    hexagon = np.zeros((200, 200), np.uint8)
+    cv2.fillPoly(hexagon, [np.array([[100 + 40 * math.cos(math.radians(a + 7)), 100 + 40 * math.sin(math.radians(a + 7))]
+                                     for a in range(0, 360, 60)], np.int32)], 1)
+    for mask in (disk, hexagon):
+        pts = outline(mask)
+        smallest = cv2.minAreaRect(pts.astype(np.float32))
+        (cx, cy), (w, h), deg = outline_rectangle(pts, 1.0)
+        assert angle_error(deg, smallest[2]) <= 5.0
+        assert (cx, cy) == pytest.approx(smallest[0], abs=1.5)
+        assert w * h <= 1.1 * smallest[1][0] * smallest[1][1]
