@@ -1,5 +1,6 @@
-"""Fits to pixels that must not be drawn to the pixel grid: a rectangle's angle from its
-staircased outline (vsl.perception.footprints.outline_rectangle)."""
+"""Fits to pixels that must not be drawn to the pixel grid or to what an image does not show: a
+rectangle's angle from its staircased outline (vsl.perception.footprints.outline_rectangle), and
+window search over the part of a world image its camera saw (vsl.perception.candidates.masked_ncc)."""
 
 import math
 
@@ -7,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
+from vsl.perception.candidates import masked_ncc
 from vsl.perception.footprints import outline_rectangle
 
 
@@ -55,3 +57,42 @@ def test_a_shape_without_straight_sides_keeps_its_smallest_rectangle_roughly():
         assert angle_error(deg, smallest[2]) <= 5.0
         assert (cx, cy) == pytest.approx(smallest[0], abs=1.5)
         assert w * h <= 1.1 * smallest[1][0] * smallest[1][1]
+
+
+def textured(rng, shape=(240, 300)):
+    return cv2.GaussianBlur(rng.uniform(0, 255, shape).astype(np.float32), (0, 0), 2.5)
+
+
+def test_window_search_is_the_correlation_coefficient_where_all_is_seen():
+    rng = np.random.default_rng(3)
+    image = np.clip(textured(rng) * 3 - 250, 0, 255).astype(np.uint8)
+    template = image[60:160, 90:200].copy()
+    mask = np.ones(template.shape, np.uint8)
+    mask[:30, :40] = 0
+    theirs = np.nan_to_num(cv2.matchTemplate(image, template, cv2.TM_CCOEFF_NORMED, mask=mask * 255))
+    ours = masked_ncc(image, np.ones(image.shape, bool), template, mask > 0)
+    assert np.abs(ours - theirs).max() < 1e-3
+    assert np.unravel_index(ours.argmax(), ours.shape) == (60, 90)
+
+
+def test_window_search_leaves_out_what_the_world_image_does_not_show():
+    """A camera held a little elsewhere sees less of the canvas: its unseen corner is black, and a
+    template of the table there must still be found where it is, by what both show."""
+    rng = np.random.default_rng(4)
+    table = np.clip(150 + 0.4 * (textured(rng) - 128), 0, 255)
+    cv2.line(table, (60, 40), (60, 200), 30, 6)  # a dark baseline ...
+    cv2.line(table, (60, 200), (240, 200), 30, 6)
+    world = table.copy()
+    valid = np.ones(table.shape, bool)
+    valid[np.add.outer(np.arange(240), np.arange(300)) < 150] = False  # ... and a corner the world does not see
+    world[~valid] = 0
+    template = table[20:220, 40:260].astype(np.uint8)
+    mask = np.ones(template.shape, bool)
+    world8 = world.astype(np.uint8)
+    black = np.nan_to_num(cv2.matchTemplate(world8, template, cv2.TM_CCOEFF_NORMED, mask=mask.astype(np.uint8) * 255))
+    assert black[20, 40] < 0.6  # the black corner counted: the place is not found
+    ours = masked_ncc(world8, valid, template, mask)
+    assert np.unravel_index(ours.argmax(), ours.shape) == (20, 40)
+    assert ours[20, 40] > 0.95
+    none = masked_ncc(world8, np.zeros(table.shape, bool), template, mask)
+    assert not none.any()  # where nothing is seen, nothing is found

@@ -284,6 +284,7 @@ class TemplateMatcher:
     downsample: int = 2
     min_template_pixels: int = 20  # a rotated template must keep this many pixels
     suppression: float = 0.5  # around a peak, this share of the template's side is no other peak
+    min_overlap: float = 0.5  # a window must see this share of the template's pixels
 
     def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
         demo = observation.view
@@ -293,6 +294,8 @@ class TemplateMatcher:
             return []
         f = self.downsample
         wimg = cv2.resize(world.ortho("gray"), None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+        wok = cv2.resize(world.ortho("valid").astype(np.uint8), None, fx=1 / f, fy=1 / f,
+                         interpolation=cv2.INTER_NEAREST) > 0
         tpl0 = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
         msk0 = cv2.resize(pmask.astype(np.uint8) * 255, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
         res = demo.canvas.resolution * f
@@ -303,8 +306,7 @@ class TemplateMatcher:
             msk = cv2.warpAffine(msk0, rot, msk0.shape[::-1], flags=cv2.INTER_NEAREST)
             if msk.sum() < 255 * self.min_template_pixels or tpl.shape[0] >= wimg.shape[0] or tpl.shape[1] >= wimg.shape[1]:
                 continue
-            r = cv2.matchTemplate(wimg, tpl, cv2.TM_CCOEFF_NORMED, mask=msk)
-            r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
+            r = masked_ncc(wimg, wok, tpl, msk > 0, self.min_overlap)
             for _ in range(max_candidates):
                 _, mx, _, loc = cv2.minMaxLoc(r)
                 if mx < self.min_score:
@@ -330,6 +332,30 @@ class TemplateMatcher:
                 break
         del res
         return out
+
+
+def masked_ncc(image: np.ndarray, valid: np.ndarray, template: np.ndarray, mask: np.ndarray,
+               min_overlap: float = 0.5) -> np.ndarray:
+    """``cv2.matchTemplate``'s normalised correlation coefficient at every window of ``image``,
+    over the pixels both ``mask`` (the template's) and ``valid`` (the image's) keep: where the
+    world image does not show the canvas (a camera held elsewhere sees less of the table than
+    the demonstration's), its black is not compared with the template's table. A window that
+    keeps less than ``min_overlap`` of the template's pixels scores 0."""
+    m, w = mask.astype(np.float32), valid.astype(np.float32)
+    x = (template.astype(np.float32) - float(template[mask].mean() if mask.any() else 0.0)) * m
+    y = (image.astype(np.float32) - float(image[valid].mean() if valid.any() else 0.0)) * w
+
+    def corr(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return cv2.matchTemplate(a, b, cv2.TM_CCORR).astype(np.float64)
+
+    n = np.maximum(corr(w, m), 1.0)  # the pixels each window compares
+    sx, sxx, sy, syy, sxy = corr(w, x), corr(w, x * x), corr(y, m), corr(y * y, m), corr(y, x)
+    vx, vy = sxx - sx * sx / n, syy - sy * sy / n
+    ok = (vx > 1e-3 * n) & (vy > 1e-3 * n)  # a flat window (or template) correlates with nothing
+    r = np.zeros_like(n)
+    r[ok] = (sxy[ok] - sx[ok] * sy[ok] / n[ok]) / np.sqrt(vx[ok] * vy[ok])
+    r[n < min_overlap * float(m.sum()) - 0.5] = 0.0
+    return r.astype(np.float32)
 
 
 def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
@@ -362,4 +388,4 @@ def get_matcher(name: str) -> Matcher:
 
 
 __all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "TemplateMatcher",
-           "fit_similarity", "get_matcher", "one_point_consensus", "putative_matches"]
+           "fit_similarity", "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
