@@ -96,3 +96,34 @@ def test_window_search_leaves_out_what_the_world_image_does_not_show():
     assert ours[20, 40] > 0.95
     none = masked_ncc(world8, np.zeros(table.shape, bool), template, mask)
     assert not none.any()  # where nothing is seen, nothing is found
+
+
+class Frame:
+    """What :func:`vsl.perception.moved.moved_look` reads of a view: its grey canvas and where it shows."""
+
+    def __init__(self, gray: np.ndarray):
+        self.gray = gray.astype(np.uint8)
+        self.valid = self.gray > 0
+
+
+def test_how_a_thing_turned_is_told_by_what_both_images_show():
+    """A patterned top turned by 30 degrees, where the image after does not show a third of the
+    place it went to (a camera held elsewhere): how it turned is told from the rest."""
+    from vsl.perception.moved import moved_look
+
+    rng = np.random.default_rng(5)
+    table = np.full((220, 220), 150, np.float32)
+    top = np.clip(128 + 1.5 * (textured(rng, (40, 40)) - 128), 1, 255)
+    pre = table.copy()
+    pre[40:80, 40:80] = top
+    turn = cv2.getRotationMatrix2D((19.5, 19.5), 30.0, 1.0)
+    turned = cv2.warpAffine(top, turn, (40, 40), flags=cv2.INTER_LINEAR, borderValue=150)
+    post = table.copy()
+    post[130:170, 130:170] = turned
+    post[:, 157:] = 0  # the image after ends here
+    source, target = np.zeros((220, 220), bool), np.zeros((220, 220), bool)
+    source[40:80, 40:80] = True
+    target[130:170, 130:157] = True
+    look, how = moved_look(Frame(pre), Frame(post), source, target)
+    assert look > 0.9
+    assert abs(math.degrees(how) - 30.0) <= 2.0

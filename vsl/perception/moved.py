@@ -11,6 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from vsl.perception.candidates import masked_ncc
 from vsl.perception.view import TopView
 
 MIN_SPREAD = 4.0  # grey levels: a patch flatter than this has no pattern to find again
@@ -32,12 +33,15 @@ def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarr
         return 0.0, 0.0
     rows, cols = _box(source)
     patch = pre.gray[rows, cols].astype(np.float32)
+    shown = pre.valid[rows, cols].astype(np.uint8)
     if patch.size < 16 or float(patch.std()) < MIN_SPREAD:
         return 0.0, 0.0
     side = int(np.ceil(np.hypot(*patch.shape))) + 2
     trows, tcols = _box(target, pad=side // 2)
     area = np.asarray(cv2.copyMakeBorder(post.gray[trows, tcols].astype(np.float32), side, side, side, side,
                                          cv2.BORDER_REPLICATE), np.float32)
+    seen = cv2.copyMakeBorder(post.valid[trows, tcols].astype(np.uint8), side, side, side, side,
+                              cv2.BORDER_REPLICATE) > 0  # (what the post image does not show is not compared)
     h, w = patch.shape
     # the patch's inscribed square keeps only its own pixels at every turn
     inner = max(4, int(min(h, w) / np.sqrt(2)))
@@ -48,10 +52,12 @@ def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarr
         turn = cv2.getRotationMatrix2D((w / 2.0, h / 2.0), float(angle), 1.0)
         turned = cv2.warpAffine(patch, turn, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         template = turned[y0:y0 + inner, x0:x0 + inner]
-        if float(template.std()) < MIN_SPREAD:
+        kept = cv2.warpAffine(shown, turn, (w, h), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        kept = kept[y0:y0 + inner, x0:x0 + inner] > 0
+        if kept.sum() < 16 or float(template[kept].std()) < MIN_SPREAD:
             return 0.0
-        found = cv2.matchTemplate(area, template, cv2.TM_CCOEFF_NORMED)
-        return float(np.max(np.clip(np.nan_to_num(found, nan=0.0), -1.0, 1.0)))
+        found = masked_ncc(area, seen, template, kept)
+        return float(np.max(np.clip(found, -1.0, 1.0)))
 
     coarse = max((score(a), a) for a in np.arange(0.0, 360.0, step_deg))
     best = max([coarse] + [(score(coarse[1] + d), coarse[1] + d) for d in np.arange(-step_deg, step_deg, 1.0)])
