@@ -14,6 +14,7 @@ from vsl.perception.view import Features, TopView
 MIN_HEIGHT_PIXELS = 10  # a region with fewer pixels of known height has no top face to speak of
 SIDE_BAND_PX = 3.0  # an outline's point farther than this from its rectangle's side is not on the side
 MAX_REFINE_DEG = 5.0  # the sides' fit turns the smallest rectangle by at most this much
+RECT_FILL = 0.9  # a face filling this share of its smallest rectangle has four sides (a hexagon fills 0.75)
 
 
 @dataclass(frozen=True)
@@ -68,9 +69,12 @@ def _sides_angle(q: np.ndarray, theta: float, step: float) -> float | None:
     return theta + turn if abs(turn) <= math.radians(MAX_REFINE_DEG) else None
 
 
-def outline_rectangle(points: np.ndarray, step: float) -> tuple[tuple[float, float], tuple[float, float], float]:
+def outline_rectangle(points: np.ndarray, step: float, sides: bool = True,
+                      ) -> tuple[tuple[float, float], tuple[float, float], float]:
     """The rectangle of an outline's points (as ``cv2.minAreaRect``: ``(centre, (w, h), degrees)``,
-    holding them all), turned to a least-squares fit of its four sides; ``step`` is a pixel.
+    holding them all), turned to a least-squares fit of its four sides (``sides``: the outline is
+    a rectangle's; else the smallest rectangle, whose side lies along one of a polygon's); ``step``
+    is a pixel.
     The smallest rectangle of pixels is drawn to the pixel grid: a rectangle turned by less than
     about a pixel over its side is staircased by one step, and its smallest rectangle is the
     unturned one (a card 80 pixels long turned by 0.8 degrees is seen at 0). The sides' fit is
@@ -78,7 +82,7 @@ def outline_rectangle(points: np.ndarray, step: float) -> tuple[tuple[float, flo
     pts = np.asarray(points, np.float64).reshape(-1, 2)
     (cx, cy), (w, h), deg = cv2.minAreaRect(pts.astype(np.float32))
     rect = (float(cx), float(cy)), (float(w), float(h)), float(deg)
-    if len(pts) < 12:
+    if not sides or len(pts) < 12:
         return rect
     centre = np.array(rect[0], float)
     theta = _sides_angle(pts - centre, math.radians(rect[2]), step)
@@ -134,7 +138,8 @@ def footprint(view: TopView, region_mask: np.ndarray, band: float, top_percentil
 
 
 def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
-    """The footprint of a top face (a canvas mask) seen at height ``top``: its smallest rectangle."""
+    """The footprint of a top face (a canvas mask) seen at height ``top``: its smallest rectangle,
+    turned to its four sides where it fills that rectangle as a rectangle does (:func:`outline_rectangle`)."""
     rows, cols = _box(face, 1)
     contours, _ = cv2.findContours(face[rows, cols].astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE,
                                    offset=(cols.start, rows.start))
@@ -142,7 +147,9 @@ def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
     # pixel edges, not centres: the contour runs through boundary pixel centres
     true = view.true_xy(view.to_table(pts), np.full(len(pts), top))
     res_mm = view.canvas.resolution * 1000.0
-    rect = outline_rectangle(true * 1000.0, res_mm)
+    (_, _), (w, h), _ = cv2.minAreaRect(pts.astype(np.float32))  # (through boundary pixels' centres)
+    filled = float(face[rows, cols].sum()) / ((w + 1.0) * (h + 1.0))
+    rect = outline_rectangle(true * 1000.0, res_mm, sides=filled >= RECT_FILL)
     yaw, (length, width) = _rect_yaw(rect)
     corners = cv2.boxPoints(rect) / 1000.0
     centre = np.array(rect[0], float) / 1000.0
