@@ -52,8 +52,8 @@ def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarr
         turn = cv2.getRotationMatrix2D((w / 2.0, h / 2.0), float(angle), 1.0)
         turned = cv2.warpAffine(patch, turn, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         template = turned[y0:y0 + inner, x0:x0 + inner]
-        kept = cv2.warpAffine(shown, turn, (w, h), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
-        kept = kept[y0:y0 + inner, x0:x0 + inner] > 0
+        shown_turned = cv2.warpAffine(shown, turn, (w, h), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        kept = shown_turned[y0:y0 + inner, x0:x0 + inner] > 0
         if kept.sum() < 16 or float(template[kept].std()) < MIN_SPREAD:
             return 0.0
         found = masked_ncc(area, seen, template, kept)
