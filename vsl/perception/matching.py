@@ -348,7 +348,11 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
         # grow the frame; a candidate falls out once it trails the best by ``keep_margin``. If
-        # several are left at the size of the world, the frame that told them apart best decides.
+        # several are left at the size of the world, the one that trailed least at its worst wins
+        # (with two left: the one that led by most in the frame that told them apart best). Not
+        # the best split between the first two of any frame: two look-alikes that both fit split
+        # by next to nothing in the frames that see the place, and a third that trails there by
+        # almost the margin would win where the frame sees only unrelated things.
         world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
         if not params.grow_to_world:
             # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
@@ -358,21 +362,19 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
                 else params.place_frame_growth
             world_side = min(world_side, captured * growth)
             world_side = max(world_side, side)
-        best_split: tuple[float, Candidate] | None = None
         centre = frame_centre(observation)
+        worst = [0.0] * len(alive)  # how far each candidate has trailed the best of a frame, at most
         while True:
             scores = [context_score(observation, world, c, side, centre, params, tol) for c in alive]
             history.append((side, tuple(scores)))
-            order = np.argsort(scores)[::-1]
-            split = scores[order[0]] - scores[order[1]]
-            if best_split is None or split > best_split[0]:
-                best_split = (split, alive[order[0]])
-            kept = [i for i, sc in enumerate(scores) if sc >= scores[order[0]] - params.keep_margin]
-            alive = [alive[i] for i in kept]
+            best = max(scores)
+            worst = [max(w, best - sc) for w, sc in zip(worst, scores)]
+            kept = [i for i, sc in enumerate(scores) if sc >= best - params.keep_margin]
+            alive, worst = [alive[i] for i in kept], [worst[i] for i in kept]
             if len(alive) == 1 or side >= world_side:
                 break
             side = min(side * params.growth, world_side)
-        winner = alive[0] if len(alive) == 1 else best_split[1]
+        winner = alive[int(np.argmin(worst))]
     else:
         winner = alive[0]
     point = apply(winner.transform, observation.anchor)
