@@ -313,6 +313,32 @@ def _put_there(world: TopView, observation: ObservationLike, c: Candidate, pts: 
     return bool(np.any(np.abs(tops - level) < tol.same_height))
 
 
+def adaptive_frame(alive: Sequence[Candidate], score: Callable[[Candidate, float], float], side: float,
+                   last: float, growth: float, margin: float
+                   ) -> tuple[Candidate, float, list[tuple[float, tuple[float, ...]]]]:
+    """The adaptive frame: ``score`` (the context's correlation) each candidate in a frame of
+    ``side``, growing by ``growth`` up to ``last``; a candidate falls out once it trails the best
+    by ``margin``. If several are left at ``last``, the one that trailed least at its worst wins
+    (with two left: the one that led by most in the frame that told them apart best). Not the
+    leader of the frame with the widest split between its first two: two look-alikes that both
+    fit split by next to nothing in the frames that see the place, and a third that trails them
+    there by almost the margin would win in a frame that sees only unrelated things.
+    Returns the winner, the frame side it was decided at and each frame's scores."""
+    history: list[tuple[float, tuple[float, ...]]] = []
+    alive = list(alive)
+    worst = [0.0] * len(alive)  # how far each candidate has trailed the best of a frame, at most
+    while True:
+        scores = [score(c, side) for c in alive]
+        history.append((side, tuple(scores)))
+        best = max(scores)
+        worst = [max(w, best - sc) for w, sc in zip(worst, scores)]
+        kept = [i for i, sc in enumerate(scores) if sc >= best - margin]
+        alive, worst = [alive[i] for i in kept], [worst[i] for i in kept]
+        if len(alive) == 1 or side >= last:
+            return alive[int(np.argmin(worst))], side, history
+        side = min(side * growth, last)
+
+
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
                     tol: Tolerances = DEFAULT) -> Match:
@@ -347,12 +373,6 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
-        # grow the frame; a candidate falls out once it trails the best by ``keep_margin``. If
-        # several are left at the size of the world, the one that trailed least at its worst wins
-        # (with two left: the one that led by most in the frame that told them apart best). Not
-        # the best split between the first two of any frame: two look-alikes that both fit split
-        # by next to nothing in the frames that see the place, and a third that trails there by
-        # almost the margin would win where the frame sees only unrelated things.
         world_side = max(world.canvas.xmax - world.canvas.xmin, world.canvas.ymax - world.canvas.ymin)
         if not params.grow_to_world:
             # beyond 2-3 times the biggest object the frame holds the demonstration's arrangement
@@ -363,18 +383,9 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
             world_side = min(world_side, captured * growth)
             world_side = max(world_side, side)
         centre = frame_centre(observation)
-        worst = [0.0] * len(alive)  # how far each candidate has trailed the best of a frame, at most
-        while True:
-            scores = [context_score(observation, world, c, side, centre, params, tol) for c in alive]
-            history.append((side, tuple(scores)))
-            best = max(scores)
-            worst = [max(w, best - sc) for w, sc in zip(worst, scores)]
-            kept = [i for i, sc in enumerate(scores) if sc >= best - params.keep_margin]
-            alive, worst = [alive[i] for i in kept], [worst[i] for i in kept]
-            if len(alive) == 1 or side >= world_side:
-                break
-            side = min(side * params.growth, world_side)
-        winner = alive[int(np.argmin(worst))]
+        winner, side, history = adaptive_frame(
+            alive, lambda c, s: context_score(observation, world, c, s, centre, params, tol), side, world_side,
+            params.growth, params.keep_margin)
     else:
         winner = alive[0]
     point = apply(winner.transform, observation.anchor)
