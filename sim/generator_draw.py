@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.scene import separated  # the one test of two footprints apart, as the scene lays out starts
+
 GOAL_REGION = (-0.28, -0.15, -0.01, 0.20)  # x0, y0, x1, y1 (m): pads and goals
 START_REGION = (0.03, -0.15, 0.27, 0.21)  # where the objects lie at the starts
 CLEARANCE = 0.01  # m between the footprints of a goal and of anything else
@@ -79,18 +81,6 @@ def placed(polygon: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
     x, y, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
     return polygon @ np.array([[c, s], [-s, c]]) + np.array([x, y])
-
-
-def separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
-    """Whether convex polygons ``a`` and ``b`` lie at least ``gap`` apart along an edge normal."""
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.stack([edges[:, 1], -edges[:, 0]], 1)
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True) + 1e-12
-        pa, pb = a @ normals.T, b @ normals.T
-        if np.any((pa.min(0) - pb.max(0) >= gap) | (pb.min(0) - pa.max(0) >= gap)):
-            return True
-    return False
 
 
 def inside(poly: np.ndarray, region: tuple[float, float, float, float]) -> bool:

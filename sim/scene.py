@@ -242,7 +242,7 @@ class Scene:
                     poly = self.footprint(name, cand)
                     if poly[:, 0].min() < x0 or poly[:, 0].max() > x1 or poly[:, 1].min() < y0 or poly[:, 1].max() > y1:
                         continue
-                    if all(_separated(poly, q, step.gap) for q in placed):
+                    if all(separated(poly, q, step.gap) for q in placed):
                         break
                 else:
                     break
@@ -293,7 +293,7 @@ def _look(files: MeshFiles) -> str:
     return file_digest([files.obj, files.obj.with_suffix(".mtl"), files.texture])
 
 
-def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+def separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
     """Whether convex polygons ``a`` and ``b`` are at least ``gap`` apart along some edge normal."""
     for poly in (a, b):
         edges = np.roll(poly, -1, axis=0) - poly

@@ -98,7 +98,7 @@ def perception(seeds: int = 5, counts: tuple[int, ...] = (4, 8, 12, 16, 20), say
 def arm(trials: int = 50, seed: int = 0, say: Say = print) -> dict:
     """The arm alone: pick each Hanoi disk and place it at random poses (rotations up to +-90
     degrees) or onto another disk, from ground-truth poses; errors against ground truth."""
-    from sim.scene import _separated
+    from sim.scene import separated
     from sim.scoring import support_of
     from sim.world import SimWorld
     from vsl.geometry import PickPlace, Pose, angle_difference
@@ -132,7 +132,7 @@ def arm(trials: int = 50, seed: int = 0, say: Say = print) -> dict:
                                   now.yaw + float(rng.uniform(-math.pi / 2, math.pi / 2)))
                     # on the bare table, clear of the bases and the other disks (and room for the fingers)
                     mine = scene.footprint(name, target)
-                    if all(_separated(mine, scene.footprint(n), 0.03) for n in others):
+                    if all(separated(mine, scene.footprint(n), 0.03) for n in others):
                         break
             grip = min(body.shape.height / 2, 0.015)
             top = now.z + body.shape.height / 2
