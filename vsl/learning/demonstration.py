@@ -216,22 +216,30 @@ def _image_name(entry: dict, key: str, where: str, folder: Path, required: bool)
     return path
 
 
-def load_demonstration(folder: str | os.PathLike) -> Demonstration:
-    """Read and validate a demonstration folder; every problem names the file or key."""
-    folder = Path(folder)
+def read_manifest(folder: Path) -> dict:
+    """``folder``'s ``demo.json`` as a mapping, read as every manifest is (bounded in size and
+    depth, a byte-order mark taken); not yet validated."""
     manifest = folder / MANIFEST
-    if not folder.is_dir():
-        raise DemonstrationError(f"{folder}: no such demonstration folder")
     if not manifest.exists():
         raise DemonstrationError(f"{manifest}: missing (not a demonstration folder)")
     try:
-        data = read_json(manifest, READ_AS)  # bounded in size and depth, a byte-order mark taken
+        data = read_json(manifest, READ_AS)
     except DemonstrationError:
         raise
     except VslError as e:
         raise DemonstrationError(str(e)) from None
     if not isinstance(data, dict):
         raise DemonstrationError(f"{manifest}: expected a JSON object at the top level")
+    return data
+
+
+def load_demonstration(folder: str | os.PathLike) -> Demonstration:
+    """Read and validate a demonstration folder; every problem names the file or key."""
+    folder = Path(folder)
+    manifest = folder / MANIFEST
+    if not folder.is_dir():
+        raise DemonstrationError(f"{folder}: no such demonstration folder")
+    data = read_manifest(folder)
     fmt = data.get("format")
     if fmt != FORMAT:
         raise DemonstrationError(f"{manifest}: format is {fmt!r}, this version reads {FORMAT!r}")

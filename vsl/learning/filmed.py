@@ -29,10 +29,9 @@ from typing import Callable
 
 from vsl.camera.cutting import CutParams, Cutter
 from vsl.camera.recording import Frame, Recording, open_recording, read_frames
-from vsl.errors import DemonstrationError, VslError
+from vsl.errors import DemonstrationError
 from vsl.io import atomic_write_json, depth_to_mm_png, write_png
-from vsl.learning.demonstration import MANIFEST, READ_AS, Demonstration, listed_images, load_demonstration
-from vsl.paths import read_json
+from vsl.learning.demonstration import MANIFEST, Demonstration, listed_images, load_demonstration, read_manifest
 
 Progress = Callable[[int, int], None]
 
@@ -50,26 +49,10 @@ class CutReport:
     cpu_seconds: float = 0.0
 
 
-def _manifest(folder: Path) -> dict:
-    """``demo.json``, read as every manifest is (bounded in size and depth, a byte-order mark taken)."""
-    path = folder / MANIFEST
-    if not path.exists():
-        raise DemonstrationError(f"{path}: missing (not a demonstration folder)")
-    try:
-        data = read_json(path, READ_AS)
-    except DemonstrationError:
-        raise
-    except VslError as e:
-        raise DemonstrationError(str(e)) from None
-    if not isinstance(data, dict):
-        raise DemonstrationError(f"{path}: expected a JSON object at the top level")
-    return data
-
-
 def recording_of(folder: str | os.PathLike, data: dict | None = None) -> Recording | None:
     """The recording ``demo.json`` names (None for a demonstration of stills)."""
     folder = Path(folder)
-    data = _manifest(folder) if data is None else data
+    data = read_manifest(folder) if data is None else data
     name = data.get("video")
     if name is None:
         return None
@@ -89,7 +72,7 @@ def needs_cut(folder: str | os.PathLike) -> bool:
     """Whether the folder names a recording whose operations are not (or no longer) written."""
     folder = Path(folder)
     try:
-        data = _manifest(folder)
+        data = read_manifest(folder)
     except DemonstrationError:  # loading the folder says what is wrong with it
         return False
     recording = recording_of(folder, data)
@@ -119,7 +102,7 @@ def cut_demonstration(folder: str | os.PathLike, params: CutParams | None = None
     """Cut the recording ``folder``'s ``demo.json`` names into operations and write them into the
     folder (see the module docstring). A recording in which no operation is found is refused."""
     folder = Path(folder)
-    data = _manifest(folder)
+    data = read_manifest(folder)
     recording = recording_of(folder, data)
     if recording is None:
         raise DemonstrationError(f"{folder / MANIFEST}: names no recording (\"video\")")
