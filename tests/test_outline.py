@@ -77,3 +77,22 @@ def test_regions_that_overlap_or_features_too_few_are_not_compared():
     assert outline_thickness(view, view, a, b, (pts, pts + [0.01, 0.0]), 0.25) is None
     far = _region(view, _box(np.array([-0.1, 0.1]), 0.0), 0.02)
     assert outline_thickness(view, view, a, far, (pts[:4], pts[:4] - [0.2, 0.0]), 0.25) is None
+
+
+def test_a_region_that_holds_more_than_the_thing_says_nothing_of_its_thickness():
+    # The place's region grown by a rim (a shadow, the edge of what it stands on) is explained best
+    # by a thicker thing: grown 2 px all round, a 30 mm box fits 40 mm with 4.2 px left unexplained.
+    # The tall tower's top cube, put on the tower, fitted 78 mm so (it is 45 mm) and the robot's
+    # fingers closed above it. A fit that leaves more than 3 px unexplained is no evidence.
+    view = _view()
+    t = 0.03
+    pick, place = (np.array([0.28, 0.15]), 0.35), (np.array([-0.25, 0.17]), 1.9)
+    masks = [_region(view, _box(*end), t) for end in (pick, place)]
+    seed = np.random.default_rng(2)
+    local = [_features(np.random.default_rng(3), *end) for end in (pick, place)]
+    pairs = tuple(_seen(view, pts, t) + seed.normal(0, 0.0002, pts.shape) for pts in local)
+    rimmed = cv2.dilate(masks[1].astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    assert outline_thickness(view, view, masks[0], rimmed, pairs, 0.25) is None
+    slight = cv2.dilate(masks[1].astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # a pixel's rim still tells
+    fit = outline_thickness(view, view, masks[0], slight, pairs, 0.25)
+    assert fit is not None and fit.low <= t <= fit.high and fit.mismatch < 3.0, fit

@@ -35,7 +35,7 @@ class OutlineParams:
     slack_px: float = 0.5  # regions within this (mean pixels along the outline) of the best agree as well ...
     slack_share: float = 0.25  # ... or within this share of the best's disagreement, where that is more
     scale_sigmas: float = 1.0  # the features' scale, to so many standard errors, moves the outline a pixel at most
-    max_mismatch_px: float = 5.0  # regions that disagree by more than this at best are not one thing's moved
+    max_mismatch_px: float = 3.0  # regions that disagree by more than this at best are not one thing's moved
     min_pairs: int = 6  # so many matched features say how the top moved
     max_overlap: float = 0.05  # regions sharing more than this share of the smaller are not compared
     give_up_px: float = 8.0  # thicker ones are not tried once the regions disagree by this much more than at the best
