@@ -157,3 +157,25 @@ def test_a_tall_block_that_wedges_between_the_pads_is_let_go_again_not_carried_o
     block = next(o for o in r["operations"] if o["truth"]["moved"] == "block")
     assert block["truth"]["support"] == "plate" and block["truth"]["position_error_mm"] < 5.0, block["truth"]
     assert r["success"], r["score"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["direct", "symbolic"])
+def test_without_depth_the_top_cube_of_the_tall_tower_is_not_taken_for_a_thick_one(mode):
+    """Seed 13 without depth: nothing is put on the top cube, so only its outline could say how
+    thick it is, and on the tower its region held a rim that fitted 78 mm (it is 45). The robot
+    then reached 39 mm up for it and closed its fingers on nothing. Such a fit is no evidence now:
+    it is taken to be like the cubes whose thickness the tower showed."""
+    r = episode("tall-tower", mode=mode, seed=13, variant="colour-only")
+    top = r["learned"]["operations"][-1]
+    assert abs(top["thickness"] - 0.045) < 0.008, top
+    assert r["success"], r["score"]
+
+
+@pytest.mark.slow
+def test_without_depth_a_twin_found_by_few_features_is_still_a_candidate():
+    """Roof-placement seed 9 without depth: the free body was found by 6 features where the one that
+    already had its roof was found by 21; it used to be dropped before the adaptive frame could
+    compare them, and the roof went onto the taken body."""
+    r = episode("roof-placement", mode="direct", seed=9, variant="colour-only")
+    assert r["success"], r["score"]

@@ -88,6 +88,7 @@ def test_a_study_stopped_mid_way_then_resumed_equals_one_run_whole(tmp_path, who
     if how == "SIGTERM":
         assert proc.returncode == 143 and stopped < 10.0, (proc.returncode, stopped, err[-1000:])
         assert "1 of 2 episodes are in" in err and "--resume" in err.splitlines()[-1]
+        assert "vsl: terminated: 1 of 2" in err  # a SIGTERM is said as one, not as a Ctrl-C
     else:
         assert proc.returncode == -signal.SIGKILL
     r = vsl(*STUDY, "--out", out, "--resume")

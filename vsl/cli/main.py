@@ -96,7 +96,8 @@ def _handle_signals() -> None:
         pass
 
 
-def _terminated() -> bool:
+def terminated() -> bool:
+    """Whether what stopped this process was SIGTERM (not Ctrl-C)."""
     import signal
 
     return signal.SIGTERM in _SIGNALLED
@@ -105,9 +106,9 @@ def _terminated() -> bool:
 def _stopped(status: int) -> int:
     """A verb's status after Ctrl-C (130) is 143 if it was SIGTERM that stopped it. A SIGTERM whose
     exception a library swallowed (an "Exception ignored" in a finaliser) still ends in 143."""
-    if _terminated() and status in (0, check.EXIT_NOT_ACHIEVED):
+    if terminated() and status in (0, check.EXIT_NOT_ACHIEVED):
         print("vsl: terminated (after the work had finished)", file=sys.stderr)
-    return check.EXIT_TERMINATED if _terminated() and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
+    return check.EXIT_TERMINATED if terminated() and status in (0, check.EXIT_INTERRUPTED, check.EXIT_NOT_ACHIEVED) \
         else status
 
 
@@ -159,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _said_stopped() -> int:
-    print("vsl: terminated" if _terminated() else "vsl: interrupted", file=sys.stderr)
+    print("vsl: terminated" if terminated() else "vsl: interrupted", file=sys.stderr)
     return _stopped(check.EXIT_INTERRUPTED)
 
 

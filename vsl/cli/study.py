@@ -96,7 +96,12 @@ def _compare(args: argparse.Namespace, tasks: list[str], study_tasks: list, vari
         study = compare(tasks, args.seeds, variants=variants, modes=modes, planners=planners, backend=backend,
                         out=args.out, resume=args.resume, progress=None if check.quiet() else ProgressBar(f"{label}: episodes"), log=sys.stderr)
     except StudyInterrupted as e:
-        print(f"vsl: {e}", file=sys.stderr)
+        from vsl.cli.main import terminated
+
+        said = str(e)
+        if terminated() and said.startswith("interrupted"):  # a SIGTERM said as one, not as a Ctrl-C
+            said = "terminated" + said[len("interrupted"):]
+        print(f"vsl: {said}", file=sys.stderr)
         if args.out is not None:
             print(f"vsl: to carry on: {_resume_command(args.argv)}", file=sys.stderr)
         return check.EXIT_INTERRUPTED

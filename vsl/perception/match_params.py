@@ -11,7 +11,10 @@ class MatchParams:
     adaptive: bool = True
     growth: float = 1.5
     keep_margin: float = 0.2  # candidates within this NCC of the best survive a frame step
-    lookalike_ratio: float = 0.3  # candidates with fewer features than this share of the best are not look-alikes
+    # candidates with fewer features than this share of the best are not look-alikes; 0: every
+    # candidate that looks like the observation is one (a feature count says how much of a thing
+    # shows and how sharply, not which of two twins it is)
+    lookalike_ratio: float = 0.0
     min_ncc: float = 0.2  # a candidate must look at least this much like the observation in the smallest frame
     max_chroma: float = 12.0  # ... and differ by at most this in mean colour (CIELAB a*b* units)
     use_colour: bool = True
