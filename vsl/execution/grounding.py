@@ -12,12 +12,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from vsl.geometry import PickPlace, Pose, wrap_angle
 from vsl.learning.task import LearnedOperation
+from vsl.perception.candidates import Candidate
 from vsl.perception.footprints import inside_grown
 from vsl.perception.matching import Match, MatchParams, find_best_match
 from vsl.perception.view import TopView
@@ -137,15 +138,18 @@ def _candidates(m: Match) -> list[dict]:
 
 def ground(op: LearnedOperation, view: TopView, match: MatchParams | None = None,
            grasp: GraspParams | None = None, pick_match: Match | None = None,
-           placed: Iterable[np.ndarray] = ()) -> GroundedAction:
+           placed: Iterable[np.ndarray] = (), consistent: Callable[[Candidate], bool] | None = None
+           ) -> GroundedAction:
     """Find operation ``op``'s object and place in ``view`` and build the arm command; the
-    object is not one of those at ``placed`` (what the robot has already put in place)."""
+    object is not one of those at ``placed`` (what the robot has already put in place), and the
+    place's reference is one that ``consistent`` accepts, where it accepts any."""
     t0 = time.perf_counter()
     grasp = grasp or GraspParams()
     if pick_match is None:
         pick_match = find_best_match(view, op.pre_observation, match, what=f"{op.name}: the object to pick",
                                      avoid=tuple(placed))
-    place_match = find_best_match(view, op.post_observation, match, what=f"{op.name}: the place")
+    place_match = find_best_match(view, op.post_observation, match, what=f"{op.name}: the place",
+                                  consistent=consistent)
     obj_yaw = wrap_angle(op.pick.yaw + pick_match.theta)
     target_yaw = wrap_angle(op.place.yaw + place_match.theta)
     top = view.height_at(pick_match.point) if view.height is not None else op.pick.top

@@ -21,13 +21,14 @@ where the person has played the object covers it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Iterable, Protocol
+from typing import Callable, Iterable, Protocol
 
 import numpy as np
 
 from vsl.execution.executive import Act, Decision, Done, Intent, Stuck, xy
 from vsl.execution.grounding import GraspParams, GroundedAction, ground
 from vsl.learning.task import LearnedOperation, LearnedTask, Observation
+from vsl.perception.candidates import Candidate
 from vsl.perception.footprints import dilate
 from vsl.perception.homography import apply
 from vsl.perception.matching import Match, MatchParams, NotFoundError, candidate_height, find_all, find_best_match
@@ -105,7 +106,8 @@ class DirectReplay:
         if again is not None:
             self._placed.pop(again, None)
         try:
-            g = ground(op, view, self.match, self.grasp, pick_match=pick, placed=tuple(self._placed.values()))
+            g = ground(op, view, self.match, self.grasp, pick_match=pick, placed=tuple(self._placed.values()),
+                       consistent=company(op, self.learned, self._placed))
         except NotFoundError as e:
             self._pending.insert(0, op)  # not done: the run ends with it pending
             self._stopped = str(e)
@@ -177,6 +179,38 @@ class DirectReplay:
         if best is None:
             raise NotFoundError("classification: none of the learned objects is in view")
         return best[1], best[2]
+
+
+COMPANY_REACH = 0.75  # a placement this many smallest frames from a place's reference is beside it ...
+COMPANY_FAR = 1.5  # ... and one this many times farther is not; between the two, nothing is said
+
+
+def company(op: LearnedOperation, learned: LearnedTask, placed: dict[int, np.ndarray]
+            ) -> Callable[[Candidate], bool] | None:
+    """Which of the things the robot has put in place lie beside a candidate for ``op``'s place
+    reference must be those that lay beside the reference when the tutor put ``op``'s object:
+    replay repeats the demonstration's order, so each of the robot's placements (operation ->
+    (x, y, top), ``placed``) stands for the tutor's. A reference that had no roof beside it in the
+    demonstration is not the look-alike that holds the roof the robot has just put down, however
+    alike the two look in frames that take in unrelated things. A placement beside the reference
+    in one and far from it in the other (beyond :data:`COMPANY_FAR` reaches) disagrees; in between
+    nothing is said, so that a small shift at the edge of the reach does not. None where nothing
+    can be said (no reference features, nothing placed yet)."""
+    obs = op.post_observation
+    if not len(obs.core) or not placed:
+        return None
+    centre = np.median(obs.core.xy, axis=0)
+    reach = COMPANY_REACH * obs.min_frame
+    there = {o.index: float(np.linalg.norm(o.place.centre - centre)) for o in learned.operations if o.index in placed}
+
+    def agrees(c: Candidate) -> bool:
+        here = apply(c.transform, centre)
+        for j, demo in there.items():
+            world = float(np.linalg.norm(np.asarray(placed[j][:2]) - here))
+            if min(demo, world) < reach and max(demo, world) > COMPANY_FAR * reach:
+                return False
+        return True
+    return agrees
 
 
 def occupied(op: LearnedOperation, margin_px: int) -> Observation:

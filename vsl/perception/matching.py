@@ -341,13 +341,14 @@ def adaptive_frame(alive: Sequence[Candidate], score: Callable[[Candidate, float
 
 def find_best_match(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
                     what: str = "observation", avoid: Sequence[np.ndarray] = (),
-                    tol: Tolerances = DEFAULT) -> Match:
+                    tol: Tolerances = DEFAULT, consistent: Callable[[Candidate], bool] | None = None) -> Match:
     """The best match of ``observation`` in ``world`` (``findBestMatch``, Algorithm 4.7 lines 14–15).
     Without the adaptive frame the candidate with the most support in the smallest
     frame wins, as with a fixed search frame. Raises :class:`NotFoundError` naming
     ``what`` when nothing matches. Candidates whose anchor lies within ``params.avoid_radius`` of
     a point in ``avoid`` (objects the robot has put in place itself, as (x, y) or (x, y,
-    top height); with a height only at that height) are not considered.
+    top height); with a height only at that height) are not considered. Where ``consistent`` says
+    some candidates agree with what else is known (:func:`vsl.execution.replay.company`), only those are.
     """
     params = params or MatchParams()
     # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
@@ -370,6 +371,9 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
                                 f"({len(verified)} found)", observation)
         verified = free
     cands = verified
+    if consistent is not None and len(cands) > 1:
+        agree = [c for c in cands if consistent(c)]
+        cands = agree or cands
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
