@@ -107,7 +107,7 @@ class DirectReplay:
             self._placed.pop(again, None)
         try:
             g = ground(op, view, self.match, self.grasp, pick_match=pick, placed=tuple(self._placed.values()),
-                       consistent=company(op, self.learned, self._placed))
+                       consistent=company(op, self.learned, self._placed) if self.match.adaptive else None)
         except NotFoundError as e:
             self._pending.insert(0, op)  # not done: the run ends with it pending
             self._stopped = str(e)
@@ -195,7 +195,8 @@ def company(op: LearnedOperation, learned: LearnedTask, placed: dict[int, np.nda
     alike the two look in frames that take in unrelated things. A placement beside the reference
     in one and far from it in the other (beyond :data:`COMPANY_FAR` reaches) disagrees; in between
     nothing is said, so that a small shift at the edge of the reach does not. None where nothing
-    can be said (no reference features, nothing placed yet)."""
+    can be said (no reference features, nothing placed yet). Direct replay asks it only with the
+    adaptive frame on: without (``--fixed-frame``) it is the paper's fixed search frame, alone."""
     obs = op.post_observation
     if not len(obs.core) or not placed:
         return None

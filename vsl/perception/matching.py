@@ -354,6 +354,8 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
     # (x, y) or (x, y, top height): an object stacked on one put in place is not that one
     pts = np.array([np.append(np.asarray(q, float), np.nan)[:3] for q in avoid]) if avoid else None
     keep = (lambda c: not _put_there(world, observation, c, pts, params, tol)) if pts is not None else None
+    if consistent is not None:  # (a twin that disagrees is passed over while a later stage may find one that agrees)
+        keep = consistent if keep is None else (lambda c, k=keep: k(c) and consistent(c))
     name, cands, looks = _verified(world, observation, params, tol, fallback=True, few=True, keep=keep)
     if not cands:
         raise NotFoundError(f"{what}: no match in the world ({name} found no candidate)", observation)
@@ -366,14 +368,11 @@ def find_best_match(world: TopView, observation: ObservationLike, params: MatchP
                             f"different: correlation {ncc:.2f}, colour difference {chroma:.0f})", observation)
     if keep is not None:
         free = [c for c in verified if keep(c)]
-        if not free:
+        if not free and pts is not None:
             raise NotFoundError(f"{what}: every match in the world is something already put in place "
                                 f"({len(verified)} found)", observation)
-        verified = free
+        verified = free or verified  # (where none agrees, the adaptive frame decides among all)
     cands = verified
-    if consistent is not None and len(cands) > 1:
-        agree = [c for c in cands if consistent(c)]
-        cands = agree or cands
     top = max(c.score for c in cands)
     alive = [c for c in cands if c.score >= params.lookalike_ratio * top]
     if params.adaptive and len(alive) > 1:
