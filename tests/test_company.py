@@ -25,7 +25,7 @@ def _roofs():
     """Roof placement: three bodies 17 cm apart in the demonstration; roofs 1 and 2 went above
     bodies 1 and 2, and roof 3 goes below body 3 (at x = 0.17), whose features are the reference."""
     body3 = [[0.17 + dx, -0.02 + dy] for dx in (-0.02, 0.02) for dy in (-0.015, 0.015)]
-    third = SimpleNamespace(index=3, post_observation=SimpleNamespace(core=_Core(body3), min_frame=0.14))
+    third = SimpleNamespace(index=3, post_observation=SimpleNamespace(kind="post", core=_Core(body3), min_frame=0.14))
     ops = [SimpleNamespace(index=1, place=SimpleNamespace(centre=np.array([-0.17, 0.045]))),
            SimpleNamespace(index=2, place=SimpleNamespace(centre=np.array([0.0, 0.045]))), third]
     return third, SimpleNamespace(operations=ops)
@@ -56,5 +56,6 @@ def test_a_placement_at_the_edge_of_the_reach_says_nothing():
 def test_nothing_placed_yet_or_no_reference_says_nothing():
     third, learned = _roofs()
     assert company(third, learned, {}) is None
-    bare = SimpleNamespace(index=3, post_observation=SimpleNamespace(core=_Core(np.zeros((0, 2))), min_frame=0.14))
+    bare = SimpleNamespace(index=3, post_observation=SimpleNamespace(kind="post", core=_Core(np.zeros((0, 2))),
+                                                                min_frame=0.14))
     assert company(bare, learned, {1: np.array([0.0, 0.0, 0.0])}) is None

@@ -31,7 +31,15 @@ from vsl.learning.task import LearnedOperation, LearnedTask, Observation
 from vsl.perception.candidates import Candidate
 from vsl.perception.footprints import dilate
 from vsl.perception.homography import apply
-from vsl.perception.matching import Match, MatchParams, NotFoundError, candidate_height, find_all, find_best_match
+from vsl.perception.matching import (
+    Match,
+    MatchParams,
+    NotFoundError,
+    candidate_height,
+    find_all,
+    find_best_match,
+    frame_centre,
+)
 from vsl.perception.view import TopView
 from vsl.records import ExecutionReport
 from vsl.tolerances import Tolerances
@@ -200,7 +208,7 @@ def company(op: LearnedOperation, learned: LearnedTask, placed: dict[int, np.nda
     obs = op.post_observation
     if not len(obs.core) or not placed:
         return None
-    centre = np.median(obs.core.xy, axis=0)
+    centre = frame_centre(obs)  # the middle of the reference's features
     reach = COMPANY_REACH * obs.min_frame
     there = {o.index: float(np.linalg.norm(o.place.centre - centre)) for o in learned.operations if o.index in placed}
 
