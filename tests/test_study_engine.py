@@ -151,6 +151,7 @@ def test_ctrl_c_stops_the_study_at_once_keeps_what_finished_and_resume_finishes_
     time.sleep(0.5)
     assert descendants(proc.pid) == []  # no worker, no planner left behind
     assert "1 of 2 episodes are in" in err and "--resume" in err.splitlines()[-1]
+    assert "vsl: interrupted: 1 of 2" in err  # a Ctrl-C is said as one
     r = vsl("compare", *SMALL, "--out", str(out), "--resume")
     assert r.returncode == 0, r.stderr
     assert "resuming: 1 of 2 episodes already in" in r.stderr

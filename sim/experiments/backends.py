@@ -32,7 +32,10 @@ ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", 
 
 
 class StudyInterrupted(VslError):
-    """The study was stopped (Ctrl-C); the episodes that finished were kept."""
+    """The study was stopped (Ctrl-C or SIGTERM); the episodes that finished were kept.
+
+    Its message says what was kept, not how the study was stopped: the command line, which saw the
+    signal, says that."""
 
 
 class JobLost(Exception):
@@ -130,7 +133,7 @@ class PoolBackend:
                         on_done(futures[future], result)
             except KeyboardInterrupt:
                 self._stop(pool)
-                raise StudyInterrupted("interrupted") from None
+                raise StudyInterrupted("the study was stopped") from None
             except BaseException:  # what was finished could not be kept (a full disk): stop the rest
                 self._stop(pool)
                 raise
@@ -201,7 +204,7 @@ class RayBackend:
                 for ref in pending:
                     ray.cancel(ref, force=True, recursive=True)
                 if isinstance(e, KeyboardInterrupt):
-                    raise StudyInterrupted("interrupted") from None
+                    raise StudyInterrupted("the study was stopped") from None
                 raise
         finally:
             if started:

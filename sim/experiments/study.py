@@ -325,7 +325,7 @@ def _run_study(study_tasks: list[StudyTask], seeds: int, variants: Sequence[str]
     try:
         backend.run(run_job, todo, on_done)
     except StudyInterrupted:
-        raise StudyInterrupted(f"interrupted: {kept()}") from None
+        raise StudyInterrupted(kept()) from None
     except VslError as e:  # the journal could not be written (a full disk): the study stops there
         raise VslError(f"{e}; {kept()}") from None
     finally:

@@ -98,10 +98,7 @@ def _compare(args: argparse.Namespace, tasks: list[str], study_tasks: list, vari
     except StudyInterrupted as e:
         from vsl.cli.main import terminated
 
-        said = str(e)
-        if terminated() and said.startswith("interrupted"):  # a SIGTERM said as one, not as a Ctrl-C
-            said = "terminated" + said[len("interrupted"):]
-        print(f"vsl: {said}", file=sys.stderr)
+        print(f"vsl: {'terminated' if terminated() else 'interrupted'}: {e}", file=sys.stderr)
         if args.out is not None:
             print(f"vsl: to carry on: {_resume_command(args.argv)}", file=sys.stderr)
         return check.EXIT_INTERRUPTED
