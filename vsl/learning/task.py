@@ -33,6 +33,7 @@ from vsl.learning.demonstration import Demonstration
 from vsl.learning.regions import object_transform, split_regions
 from vsl.learning.without_depth import axis_near, heights_without_depth
 from vsl.perception.change import Change, ChangeParams, Region, detect_changes
+from vsl.perception.edges import EdgeParams
 from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
 from vsl.perception.heights import HeightParams, at_height
 from vsl.perception.homography import decompose
@@ -71,6 +72,7 @@ class LearnParams:
     frame_growth: float = 1.25  # a place's frame grows by this factor until it holds enough features
     max_height: float = 0.25  # the views hold where anything up to this high above the table is seen (m)
     heights: HeightParams = field(default_factory=HeightParams)  # without depth (vsl.perception.heights)
+    edges: EdgeParams = field(default_factory=EdgeParams)  # a flat thing's edges, without depth (vsl.perception.edges)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,6 +1,7 @@
 """Learning's operations without depth: their thickness and tops from the colour images and the
 demonstration's order (:func:`vsl.perception.heights.resolve_heights`), their footprints the top
-faces', and the place's axis (known modulo its symmetry) the one nearest how the features turned.
+faces' (a flat thing's from its edges, :func:`vsl.perception.edges.edge_footprint`), and the
+place's axis (known modulo its symmetry) the one nearest how the features turned.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from vsl.geometry import wrap_angle
+from vsl.perception.edges import edge_footprint
 from vsl.perception.footprints import Footprint, face_footprint
 from vsl.perception.heights import OperationImages, resolve_heights, top_face_mask
 from vsl.perception.similarity import similarity_turn
@@ -41,6 +43,9 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
     for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.heights)):
         pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
         place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
+        if h.thickness <= params.min_thickness:  # a flat thing: its region is its face, and its edges are its own
+            pick = edge_footprint(pick, pre, pre, post, params.edges)
+            place = edge_footprint(place, post, pre, post, params.edges)
         if len(p.pairs[0]) >= params.min_turn_inliers:
             place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
         elif p.turn_seen:  # too few features, but its pixels said how it turned
