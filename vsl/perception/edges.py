@@ -9,13 +9,14 @@ same on every side: a printed card 75 mm long was found 70.6 mm long and 2.3 mm 
 
 Here each side of the region's rectangle is looked for again, along profiles across it, in the
 two views' difference beyond brightness (:func:`_unshadowed`): a shadow darkens the table and
-leaves its colour, so the shadow's table differs from the table by nothing, and a thing does
-not (a thing that differs from the table by its brightness alone cannot be told from a shadow,
-and keeps its region). The edge is where a profile crosses halfway between its outside and its
-inside, which does not move when the edge is blurred, whatever its contrast
+leaves its colour, so the shadow's table differs from the table by nothing, and a thing does not
+(a thing that differs from the table by its brightness alone cannot be told from a shadow, and
+keeps its region). The edge is where a profile crosses halfway up its first step, the first step
+above the table's level (a border printed round the thing is the first step, its print within
+the second). That halfway point does not move when the edge is blurred, whatever its contrast
 (:func:`vsl.camera.markers.refine_corners` finds a marker's edges the same way). A side whose
-profiles have too little contrast keeps its line; the rectangle is kept as it was where a
-corner would move farther than the profiles reach.
+profiles have too little contrast keeps its line; the rectangle is kept as it was where a corner
+would move farther than the profiles reach.
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ class EdgeParams:
     reach_px: float = 5.0  # each side is looked for this far (canvas pixels) beyond the region's ...
     depth_px: float = 8.0  # ... and this far within (where a shadow the region took in may end)
     samples: int = 11  # profiles across each side, between its ends' fifths
-    min_contrast: float = 20.0  # grey levels between a profile's inside and its outside
+    min_contrast: float = 20.0  # grey levels above a profile's outside where the thing begins ...
+    step_samples: int = 6  # ... and its edge's level the highest within this many samples (1.5 px) on
     min_profiles: int = 6  # a side with fewer profiles that cross keeps its old line
 
 
@@ -59,24 +61,26 @@ def _profiles(pre: TopView, post: TopView, pts: np.ndarray) -> np.ndarray:
 
 def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.ndarray,
                params: EdgeParams) -> np.ndarray:
-    """Where profiles across side ``a``-``b`` (``n`` its outward normal) cross halfway between
-    their outside and their inside, from outside in: (k, 2) canvas points, one per profile with
-    contrast enough."""
+    """Where profiles across side ``a``-``b`` (``n`` its outward normal), from outside in, cross
+    halfway up the first step that rises ``min_contrast`` above their outside: (k, 2) canvas
+    points, one per profile that has such a step. The first step is the thing's own edge: a
+    border printed round the thing is a step before its print's."""
     t = np.linspace(0.2, 0.8, params.samples)
     s = np.arange(params.reach_px, -params.depth_px - 1e-9, -0.25)  # from outside in
     base = a[None, :] + t[:, None] * (b - a)[None, :]
     prof = _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
-    k = 4  # a pixel's samples at either end
-    outside, inside = prof[:, :k].mean(axis=1), prof[:, -k:].mean(axis=1)
+    k = 4  # a pixel's samples
+    outside = prof[:, :k].mean(axis=1)
     found = []
     for j in range(len(t)):
-        if inside[j] - outside[j] < params.min_contrast:
+        rise = np.nonzero(prof[j] >= outside[j] + params.min_contrast)[0]
+        if not len(rise) or rise[0] == 0:
             continue
-        half = (inside[j] + outside[j]) / 2
-        above = np.nonzero(prof[j] >= half)[0]
-        if not len(above) or above[0] == 0:
+        top = float(prof[j, rise[0]:rise[0] + params.step_samples].max())  # the outermost step's own level
+        half = (outside[j] + top) / 2
+        q = int(np.nonzero(prof[j] >= half)[0][0])
+        if q == 0:
             continue
-        q = above[0]
         f = (half - prof[j, q - 1]) / max(prof[j, q] - prof[j, q - 1], 1e-6)
         found.append(base[j] + (s[q - 1] + f * (s[q] - s[q - 1])) * n)
     return np.array(found).reshape(-1, 2)
