@@ -34,12 +34,13 @@ SHADOW_GAIN = (0.5, 2.0)  # a shadow darkens the table to no less than half (and
 
 @dataclass(frozen=True)
 class EdgeParams:
-    reach_px: float = 5.0  # each side is looked for this far (canvas pixels) beyond the region's ...
+    reach_px: float = 8.0  # each side is looked for this far (canvas pixels) beyond the region's ...
     depth_px: float = 8.0  # ... and this far within (where a shadow the region took in may end)
     samples: int = 11  # profiles across each side, between its ends' fifths
     min_contrast: float = 20.0  # grey levels above a profile's outside where the thing begins ...
     step_samples: int = 6  # ... and its edge's level the highest within this many samples (1.5 px) on
     min_profiles: int = 6  # a side with fewer profiles that cross keeps its old line
+    same_step: float = 0.5  # sides whose steps are lower than this share of another's see another edge
 
 
 def _unshadowed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -60,20 +61,20 @@ def _profiles(pre: TopView, post: TopView, pts: np.ndarray) -> np.ndarray:
 
 
 def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.ndarray,
-               params: EdgeParams) -> np.ndarray:
+               params: EdgeParams, contrast: float) -> tuple[np.ndarray, float]:
     """Where profiles across side ``a``-``b`` (``n`` its outward normal), from outside in, cross
-    halfway up the first step that rises ``min_contrast`` above their outside: (k, 2) canvas
-    points, one per profile that has such a step. The first step is the thing's own edge: a
-    border printed round the thing is a step before its print's."""
+    halfway up the first step that rises ``contrast`` above their outside: (k, 2) canvas
+    points, one per profile that has such a step, and the steps' median height. The first step
+    is the thing's own edge: a border printed round the thing is a step before its print's."""
     t = np.linspace(0.2, 0.8, params.samples)
     s = np.arange(params.reach_px, -params.depth_px - 1e-9, -0.25)  # from outside in
     base = a[None, :] + t[:, None] * (b - a)[None, :]
     prof = _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
     k = 4  # a pixel's samples
     outside = prof[:, :k].mean(axis=1)
-    found = []
+    found, heights = [], []
     for j in range(len(t)):
-        rise = np.nonzero(prof[j] >= outside[j] + params.min_contrast)[0]
+        rise = np.nonzero(prof[j] >= outside[j] + contrast)[0]
         if not len(rise) or rise[0] == 0:
             continue
         top = float(prof[j, rise[0]:rise[0] + params.step_samples].max())  # the outermost step's own level
@@ -83,7 +84,8 @@ def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.
             continue
         f = (half - prof[j, q - 1]) / max(prof[j, q] - prof[j, q - 1], 1e-6)
         found.append(base[j] + (s[q - 1] + f * (s[q] - s[q - 1])) * n)
-    return np.array(found).reshape(-1, 2)
+        heights.append(top - outside[j])
+    return np.array(found).reshape(-1, 2), float(np.median(heights)) if heights else 0.0
 
 
 def _turn(points: np.ndarray, d: np.ndarray) -> tuple[float, float]:
@@ -117,13 +119,22 @@ def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, par
     tops = np.full(4, f.top)
     corners = view.to_pixels(view.plane_xy(np.asarray(f.polygon, float), tops))
     centre = corners.mean(axis=0)
-    sides = []
+    frames = []
     for i in range(4):
         a, b = corners[i], corners[(i + 1) % 4]
         d = (b - a) / np.linalg.norm(b - a)
         n = np.array([d[1], -d[0]])
-        n = n if np.dot((a + b) / 2 - centre, n) > 0 else -n  # outward
-        sides.append((a, b, d, n, _crossings(pre, post, a, b, n, params)))
+        frames.append((a, b, d, n if np.dot((a + b) / 2 - centre, n) > 0 else -n))  # n outward
+    contrast = params.min_contrast
+    for _ in range(2):
+        seen = [_crossings(pre, post, a, b, n, params, contrast) for a, b, _, n in frames]
+        steps = [h for c, h in seen if len(c) >= params.min_profiles]
+        # a faint border that some sides see and others do not is not the edge all round: the
+        # step all of them see (the print's) is
+        if not steps or min(steps) >= params.same_step * max(steps) or len(steps) < len(seen):
+            break
+        contrast = (min(steps) + max(steps)) / 2
+    sides = [(*fr, c) for fr, (c, _) in zip(frames, seen)]
     measured = [(len(c) * float(np.linalg.norm(b - a)) ** 2, *_turn(c, d)) for a, b, d, n, c in sides
                 if len(c) >= params.min_profiles]
     if not measured:
