@@ -8,7 +8,7 @@ beside the thing passes it. Both move the region's rectangle by a pixel or more,
 same on every side: a printed card 75 mm long was found 70.6 mm long and 2.3 mm off centre.
 
 Here each side of the region's rectangle is looked for again, along profiles across it, in the
-two views' difference beyond brightness (:func:`_unshadowed`): a shadow darkens the table and
+two views' difference beyond brightness (:func:`vsl.perception.shadows.beyond_brightness`): a shadow darkens the table and
 leaves its colour, so the shadow's table differs from the table by nothing, and a thing does not
 (a thing that differs from the table by its brightness alone cannot be told from a shadow, and
 keeps its region). The edge is where a profile crosses halfway up its first step, the first step
@@ -27,9 +27,8 @@ import cv2
 import numpy as np
 
 from vsl.perception.footprints import Footprint, rect_footprint
+from vsl.perception.shadows import beyond_brightness
 from vsl.perception.view import TopView
-
-SHADOW_GAIN = (0.5, 2.0)  # a shadow darkens the table to no less than half (and lifting one, to twice)
 
 
 @dataclass(frozen=True)
@@ -43,21 +42,13 @@ class EdgeParams:
     same_step: float = 0.5  # sides whose steps are lower than this share of another's see another edge
 
 
-def _unshadowed(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """How much two colours (..., 3) differ beyond a change of brightness: the largest channel of
-    ``b - g a``, ``g`` the gain that brings ``a`` closest to ``b`` (a shadow cast or lifted, within
-    :data:`SHADOW_GAIN`), so that a shadow's table differs from the table by nothing."""
-    g = np.clip((a * b).sum(axis=-1) / np.maximum((a * a).sum(axis=-1), 1.0), *SHADOW_GAIN)
-    return np.abs(b - g[..., None] * a).max(axis=-1)
-
-
 def _profiles(pre: TopView, post: TopView, pts: np.ndarray) -> np.ndarray:
-    """The two views' colour difference beyond brightness (:func:`_unshadowed`) at canvas points
+    """The two views' colour difference beyond brightness (:func:`beyond_brightness`) at canvas points
     ``pts`` (..., 2)."""
     x, y = pts[..., 0].astype(np.float32), pts[..., 1].astype(np.float32)
     a, b = (cv2.remap(v.rgb, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
             for v in (pre, post))
-    return _unshadowed(a, b)
+    return beyond_brightness(a, b)
 
 
 def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.ndarray,
