@@ -11,7 +11,6 @@ import pytest
 from vsl.camera.rectification import Canvas
 from vsl.perception.edges import edge_footprint
 from vsl.perception.footprints import face_footprint
-from vsl.perception.shadows import without_shadow
 from vsl.perception.view import TopView
 
 CANVAS = Canvas(-0.1, -0.1, 0.1, 0.1, 0.001)
@@ -107,37 +106,3 @@ def test_a_thing_only_darker_than_the_table_keeps_its_region():
     region = face_footprint(post, _region(pre, post), 0.0)
     refined = edge_footprint(region, post, pre, post)
     assert np.allclose(refined.centre, region.centre) and refined.yaw == region.yaw
-
-
-def _area(mask):
-    return float(mask.sum()) * 1e-6  # m^2: a pixel a millimetre
-
-
-def _card_mask(centre, yaw, grow_px):
-    m = np.zeros((CANVAS.height, CANVAS.width), np.uint8)
-    px = CANVAS.table_to_canvas(_corners(centre, yaw, (0.075, 0.055)))
-    cv2.fillConvexPoly(m, np.round(px * 16).astype(np.int32), 1, cv2.LINE_AA, shift=4)
-    return cv2.dilate(m, np.ones((2 * grow_px + 1,) * 2, np.uint8)) > 0 if grow_px else m > 0
-
-
-@pytest.mark.parametrize("yaw_deg", [8.0, 30.0, 61.0])
-def test_a_shadow_rim_is_taken_out_of_the_region_and_the_thing_is_kept(yaw_deg):
-    rng = np.random.default_rng(int(yaw_deg))
-    centre, yaw = np.array([0.0123, -0.0071]), math.radians(yaw_deg)
-    pre, post = _views(rng, centre, yaw, card=(110, 200, 110), border=(190, 110, 200))
-    region = _region(pre, post)
-    kept = without_shadow(pre.rgb, post.rgb, region, True)
-    beyond = ~_card_mask(centre, yaw, 1)
-    assert (region & beyond).sum() > 150  # the threshold's region holds a rim of shadow ...
-    assert (kept & beyond).sum() < 10  # ... that is gone ...
-    card = _card_mask(centre, yaw, 0)
-    assert (kept & card).sum() >= 0.98 * (region & card).sum()  # ... and the card is kept
-    assert not (kept & ~region).any()
-
-
-def test_a_thing_only_darker_than_the_table_is_not_taken_for_a_shadow():
-    rng = np.random.default_rng(4)
-    grey = tuple(0.6 * c for c in TABLE)
-    pre, post = _views(rng, np.array([0.0, 0.0]), 0.3, card=grey, border=grey, shadow=False)
-    region = _region(pre, post)
-    assert (without_shadow(pre.rgb, post.rgb, region, True) == region).all()

@@ -28,7 +28,6 @@ import cv2
 import numpy as np
 
 from vsl.perception.outline import OutlineFit, OutlineParams, outline_thickness
-from vsl.perception.shadows import ShadowParams, without_shadow
 from vsl.perception.sides import SideParams, SideSeen, side_seen, side_share
 from vsl.perception.similarity import similarity_scale, similarity_scale_error, similarity_turn
 from vsl.perception.view import Features, TopView
@@ -48,7 +47,6 @@ class HeightParams:
     scale_gate: float = 3.0  # a scale's top this many of their sigmas from the ledger's is not the same top's
     outline: OutlineParams = field(default_factory=OutlineParams)
     outline_gate: float = 1.0  # a side and an outline farther apart than this many of both sigmas disagree
-    shadows: ShadowParams = field(default_factory=ShadowParams)  # a region's shadow rim, left out of the outline's
 
 
 def shows_table(view: TopView, mask: np.ndarray, params: HeightParams) -> bool:
@@ -181,10 +179,8 @@ def _outline(ops: list[OperationImages], obj: list[int], params: HeightParams) -
     how well each does."""
     fits: dict[int, list[OutlineFit]] = {}
     for op, o in zip(ops, obj):
-        # (a shadow's rim on one side of a region and on another of the other is no side face)
-        pick = without_shadow(op.pre.rgb, op.post.rgb, op.pick_mask, False, params.shadows)
-        place = without_shadow(op.pre.rgb, op.post.rgb, op.place_mask, True, params.shadows)
-        fit = outline_thickness(op.pre, op.post, pick, place, op.matches, params.sides.scan_to, params.outline)
+        fit = outline_thickness(op.pre, op.post, op.pick_mask, op.place_mask, op.matches, params.sides.scan_to,
+                                params.outline)
         if fit is not None:
             fits.setdefault(o, []).append(fit)
     out = {}
