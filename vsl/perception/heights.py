@@ -167,6 +167,7 @@ EVIDENCE = {
     "side and outline": "its side, seen, and how its outline changed between pick and place",
     "stack": "the scale of its top on a stack",
     "printed edge": "flat: what looked like a side is printed on it",
+    "no side": "flat: its views show no side, where a thing as thick as its outline says would show one",
     "like the others": "nothing seen of its side: taken to be like the things that were seen",
     "nothing": "nothing seen of its side: taken for flat",
     "guess": "a guess: without the camera's intrinsics nothing says how thick",
@@ -193,11 +194,11 @@ def _outline(ops: list[OperationImages], obj: list[int], params: HeightParams) -
 
 
 def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: HeightParams) -> dict[int, Thickness]:
-    """Each thing's thickness, from evidence only: a side its views show (to ``side_sigma``),
-    how its outline changed between pick and place, both where they agree (where they do not,
-    the better known of the two); flat where that
-    is no farther from flat than it is known to; a thing no view tells of is taken to be like
-    those that were seen, or flat, known to ``guess_sigma``."""
+    """Each thing's thickness, from evidence only: a side its views show (to ``side_sigma``; views
+    that show none where one would show say flat as well as that), how its outline changed
+    between pick and place, both where they agree (where they do not, the better known of the
+    two); flat where that is no farther from flat than it is known to; a thing no view tells of
+    is taken to be like those that were seen, or flat, known to ``guess_sigma``."""
     seen: dict[int, list[SideSeen]] = {o: [] for o in obj}
     for op, o in zip(ops, obj):
         for view, mask in ((op.pre, op.pick_mask), (op.post, op.place_mask)):
@@ -210,11 +211,16 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: H
         share = side_share(views, params.sides)
         side = Thickness(H * share.share, params.side_sigma, "side") if share.measured and share.share else None
         line = outline.get(o)
+        if side is None and share.share == 0.0 and line is not None:
+            # views that show no side (or show a pattern where a side would be) say flat, as well as a
+            # side says a height: weighed against the outline like one (a shadow's rim passes for a side there)
+            side = Thickness(0.0, params.side_sigma, "no side")
         if side is not None and line is not None:
             if abs(side.value - line.value) <= params.outline_gate * (side.sigma + line.sigma):
                 w = line.sigma ** 2 / (side.sigma ** 2 + line.sigma ** 2)
                 out[o] = Thickness(line.value + w * (side.value - line.value),
-                                   side.sigma * line.sigma / math.hypot(side.sigma, line.sigma), "side and outline")
+                                   side.sigma * line.sigma / math.hypot(side.sigma, line.sigma),
+                                   "side and outline" if side.evidence == "side" else "outline")
             else:  # they disagree: the better known says (a side a printed border, or an outline cut short)
                 out[o] = line if line.sigma < side.sigma else side
         elif side is not None or line is not None:
