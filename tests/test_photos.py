@@ -35,12 +35,13 @@ def test_flat_printed_cards_are_learned_flat_and_planned_for(tmp_path, seed, len
     assert flat_ok(r), r
 
 
-@pytest.mark.parametrize("seed,lens", [(7, "barrel"), (11, "pincushion")])
+@pytest.mark.parametrize("seed,lens", [(7, "barrel"), (11, "pincushion"), (19, "barrel")])
 def test_a_cards_shadow_and_a_border_near_the_tables_colour_do_not_move_where_it_is_learned(tmp_path, seed, lens):
     """Flat sets whose cards' changed regions were off by a pixel or more on some sides, which put
-    picks and places 2.4 mm off (set 7: a shadow beside one card, a border near the table's
+    picks and places 2.4-2.5 mm off (set 7: a shadow beside one card, a border near the table's
     colour round another; set 11: a cream border 5 mm wide on a beige table, seen on some sides
-    only): every pick and place within 2 mm and 1 degree, from the cards' edges."""
+    only; set 19: shadow rims that the outline fit took for a side, 14 mm, where no view shows
+    one): every pick and place within 2 mm and 1 degree."""
     r = flat_set(tmp_path / "set", seed, lens)
     assert flat_ok(r), r
 
