@@ -150,6 +150,7 @@ def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, par
     refined = np.array(out)
     if np.linalg.norm(refined - corners, axis=1).max() > 1.5 * max(params.reach_px, params.depth_px):
         return f
+    # (the sides share one turn, and the canvas and the parallax keep angles: a rectangle)
     true = view.true_xy(view.to_table(refined), tops)
     return rect_footprint(true, f.top)
 

@@ -156,17 +156,13 @@ def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
     return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
 
 
-def rect_footprint(corners: np.ndarray, top: float, step: float = 0.001) -> Footprint:
-    """The footprint of a quadrilateral's four corners (true table metres, in order round it) seen
-    at height ``top``: the rectangle fitted to its four sides (:func:`outline_rectangle`; ``step``
-    is a pixel, in metres)."""
-    c = np.asarray(corners, float).reshape(4, 2) * 1000.0
-    t = np.linspace(0.0, 1.0, 16, endpoint=False)[:, None]
-    pts = np.concatenate([c[i] + t * (c[(i + 1) % 4] - c[i]) for i in range(4)])
-    rect = outline_rectangle(pts, step * 1000.0)
+def rect_footprint(corners: np.ndarray, top: float) -> Footprint:
+    """The footprint of a rectangle's four corners (true table metres, in order round it) seen at
+    height ``top``."""
+    rect = cv2.minAreaRect((np.asarray(corners, float).reshape(4, 2) * 1000.0).astype(np.float32))
     yaw, (length, width) = _rect_yaw(rect)
-    return Footprint(np.array(rect[0], float) / 1000.0, yaw, (length / 1000.0, width / 1000.0), top,
-                     cv2.boxPoints(rect) / 1000.0)
+    return Footprint(np.asarray(corners, float).reshape(4, 2).mean(axis=0), yaw, (length / 1000.0, width / 1000.0),
+                     top, cv2.boxPoints(rect) / 1000.0)
 
 
 def dilate(mask: np.ndarray, px: int) -> np.ndarray:
