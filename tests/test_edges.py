@@ -106,3 +106,47 @@ def test_a_thing_only_darker_than_the_table_keeps_its_region():
     region = face_footprint(post, _region(pre, post), 0.0)
     refined = edge_footprint(region, post, pre, post)
     assert np.allclose(refined.centre, region.centre) and refined.yaw == region.yaw
+
+
+def _outline(base, nadir, height, thickness):
+    """The outline on the table plane of a box ``thickness`` thick whose base's corners (canvas px)
+    are ``base``, seen by a camera ``height`` above the nadir's pixel: its base's and top's hull,
+    as the rectangle of their outermost sides; and its top's corners."""
+    top = nadir + (base - nadir) * height / (height - thickness)
+    centre = base.mean(axis=0)
+    normals = []
+    for i in range(4):
+        d = base[(i + 1) % 4] - base[i]
+        m = np.array([d[1], -d[0]]) / np.linalg.norm(d)
+        normals.append(m if np.dot(base[i] - centre, m) > 0 else -m)
+    offsets = [max(float(np.dot(m, p - centre)) for p in np.vstack([base, top])) for m in normals]
+    corners = [centre + np.linalg.solve(np.array([normals[i - 1], normals[i]]), [offsets[i - 1], offsets[i]])
+               for i in range(4)]
+    return np.array(corners), top
+
+
+@pytest.mark.parametrize("thickness", [0.0, 0.0015, 0.004])
+def test_how_thick_a_flat_thing_is_from_its_outlines_at_the_pick_and_the_place(thickness):
+    """A card seen far from the nadir (its sides 300-450 px from it, the camera 0.6 m high): the
+    thickness whose tops the features' motion takes one onto the other, and the top found within
+    a hundredth of a pixel; a thing thicker than the range tried is not taken for flat."""
+    from vsl.perception.edges import RectangleSeen, flat_thickness
+    from vsl.perception.similarity import similarity_transform
+
+    nadir, height = np.array([10.0, -20.0]), 0.6
+    pick_base = _corners(np.array([380.0, 160.0]), math.radians(20), (55.0, 75.0))
+    place_base = _corners(np.array([-330.0, 290.0]), math.radians(113), (55.0, 75.0))
+    (pick, pick_top), (place, place_top) = (_outline(b, nadir, height, thickness) for b in (pick_base, place_base))
+    motion, _ = similarity_transform(pick_top, place_top)  # the features lie on the top
+    seen = RectangleSeen(pick, nadir, height), RectangleSeen(place, nadir, height)
+    found = flat_thickness(*seen, motion, 0.01)
+    assert found is not None and abs(found - thickness) <= 0.00025
+    assert np.abs(seen[0].top_corners(thickness) - pick_top).max() < 0.01
+    assert np.abs(seen[1].top_corners(thickness) - place_top).max() < 0.01
+    if thickness:  # the outline is not the top: taken for it, the top would be off by a pixel or more
+        assert np.linalg.norm(pick - pick_top, axis=1).max() > 0.9
+
+    thick = [_outline(b, nadir, height, 0.03) for b in (pick_base, place_base)]
+    motion, _ = similarity_transform(thick[0][1], thick[1][1])
+    assert flat_thickness(RectangleSeen(thick[0][0], nadir, height), RectangleSeen(thick[1][0], nadir, height),
+                          motion, 0.01) is None

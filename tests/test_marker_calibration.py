@@ -92,6 +92,18 @@ def test_a_camera_held_in_a_hand_is_calibrated_anew_in_every_frame(lens_set):
         assert _error_mm(lens_set, calibrate_from_markers(image, layout, lens), camera) < 0.5
 
 
+def test_a_card_far_from_the_nadir_is_learned_where_it_lies_by_a_camera_held_in_a_hand(tmp_path):
+    """Set 5 of tests/marker_sets.py, the camera held in a hand: its first card lies so far from
+    the nadir that 3.5 mm of thickness moves its top by 1.7 mm, and how its outline changed had
+    said 5 +- 2.3 mm (it is 1.5). Its outlines at the pick and the place, found from its edges,
+    say 1.5-2 mm: every pick and place within 1.5 mm (2.15 mm at worst before)."""
+    import vsl
+
+    card_set = sheet_card_demonstration(tmp_path / "set", 5, 4, distortion=BARREL, handheld=True)
+    mm, deg = pose_errors(card_set, vsl.learn_folder(tmp_path / "set"))
+    assert mm <= 1.5 and deg <= 1.0, (mm, deg)
+
+
 @pytest.fixture(scope="module")
 def saved(lens_set):
     """``vsl learn SET --save DIR`` on the set: the folder and what it printed."""

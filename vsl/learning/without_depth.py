@@ -1,6 +1,6 @@
 """Learning's operations without depth: their thickness and tops from the colour images and the
 demonstration's order (:func:`vsl.perception.heights.resolve_heights`), their footprints the top
-faces' (a flat thing's from its edges, :func:`vsl.perception.edges.edge_footprint`), and the
+faces' (a flat thing's from its edges, :func:`flat_footprints`), and the
 place's axis (known modulo its symmetry) the one nearest how the features turned.
 """
 
@@ -10,11 +10,13 @@ import math
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from vsl.geometry import wrap_angle
-from vsl.perception.edges import edge_footprint
-from vsl.perception.footprints import Footprint, face_footprint
-from vsl.perception.heights import OperationImages, resolve_heights, top_face_mask
-from vsl.perception.similarity import similarity_turn
+from vsl.perception.edges import RectangleSeen, edge_rectangle, flat_thickness
+from vsl.perception.footprints import Footprint, face_footprint, rect_footprint
+from vsl.perception.heights import OperationHeights, OperationImages, resolve_heights, top_face_mask
+from vsl.perception.similarity import similarity_transform, similarity_turn
 from vsl.perception.view import TopView
 
 if TYPE_CHECKING:
@@ -31,6 +33,32 @@ def axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
     return replace(f, yaw=axis if close else wrap_angle(yaw))
 
 
+def flat_footprints(pick: Footprint, place: Footprint, h: OperationHeights, pre: TopView, post: TopView,
+                    pairs: tuple[np.ndarray, np.ndarray], params: LearnParams) -> tuple[Footprint, Footprint]:
+    """A flat thing's footprints at the pick and the place from its edges
+    (:func:`vsl.perception.edges.edge_rectangle`; the region's where they are not found), their
+    tops from how thick the two outlines say it is (:func:`vsl.perception.edges.flat_thickness`)
+    where its features say how it moved, else ``h``'s. (Seen far from the nadir, a card's
+    millimetre of thickness moves where its top is found by as much.)"""
+    corners = [edge_rectangle(f, view, pre, post, params.edges) for f, view in ((pick, pre), (place, post))]
+    bases = (h.pick_top - h.thickness, h.place_top - h.thickness)
+    seen = [RectangleSeen.of(view, c, base) if c is not None else None
+            for view, c, base in zip((pre, post), corners, bases)]
+    t = None
+    if seen[0] is not None and seen[1] is not None and len(pairs[0]) >= params.min_turn_inliers:
+        motion, _ = similarity_transform(pre.to_pixels(pairs[0]), post.to_pixels(pairs[1]))
+        t = flat_thickness(seen[0], seen[1], motion, 2 * params.min_thickness)
+    out = []
+    for view, f, c, rect, base in zip((pre, post), (pick, place), corners, seen, bases):
+        if c is None:
+            out.append(f)
+            continue
+        top = f.top if t is None or rect is None else base + t
+        top_corners = c if t is None or rect is None else rect.top_corners(t)
+        out.append(rect_footprint(view.true_xy(view.to_table(top_corners), np.full(4, top)), top))
+    return out[0], out[1]
+
+
 def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView, TopView]],
                           params: LearnParams) -> list[OperationParts]:
     """Learning's operations (:class:`vsl.learning.task.OperationParts`) without depth: their thickness
@@ -44,8 +72,7 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
         pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
         place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
         if h.thickness <= params.min_thickness:  # a flat thing: its region is its face, and its edges are its own
-            pick = edge_footprint(pick, pre, pre, post, params.edges)
-            place = edge_footprint(place, post, pre, post, params.edges)
+            pick, place = flat_footprints(pick, place, h, pre, post, p.pairs, params)
         if len(p.pairs[0]) >= params.min_turn_inliers:
             place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
         elif p.turn_seen:  # too few features, but its pixels said how it turned
@@ -56,4 +83,4 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
     return out
 
 
-__all__ = ["axis_near", "heights_without_depth"]
+__all__ = ["axis_near", "flat_footprints", "heights_without_depth"]

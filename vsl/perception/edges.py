@@ -17,6 +17,12 @@ the second). That halfway point does not move when the edge is blurred, whatever
 (:func:`vsl.camera.markers.refine_corners` finds a marker's edges the same way). A side whose
 profiles have too little contrast keeps its line; the rectangle is kept as it was where a corner
 would move farther than the profiles reach.
+
+The rectangle found is the thing's outline: the top's sides that face away from the nadir, the
+base's that face it. :func:`flat_thickness` says how thick a flat thing is from its outlines at
+the pick and the place (what the side scan and the outline fit cannot tell apart from flat is a
+few millimetres, and a few millimetres move a top far from the nadir by as many pixels), and
+:meth:`RectangleSeen.top_corners` where its top is.
 """
 
 from __future__ import annotations
@@ -95,11 +101,12 @@ def _turn(points: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     return float(np.arctan2(d[0] * u[1] - d[1] * u[0], np.dot(d, u))), float(np.sqrt(np.mean(off[keep] ** 2)))
 
 
-def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, params: EdgeParams | None = None
-                   ) -> Footprint:
-    """``f``, a flat thing's rectangle seen in ``view`` (``pre`` or ``post``, the operation's two
-    views), with each side moved to where the thing's edge crosses halfway in the two views'
-    difference beyond brightness; see the module docstring.
+def edge_rectangle(f: Footprint, view: TopView, pre: TopView, post: TopView, params: EdgeParams | None = None
+                   ) -> np.ndarray | None:
+    """The corners (4, 2; canvas pixels, in order round it) of ``f``, a flat thing's rectangle
+    seen in ``view`` (``pre`` or ``post``, the operation's two views), with each side moved to
+    where the thing's edge crosses halfway in the two views' difference beyond brightness (see
+    the module docstring); None where the region's rectangle is kept.
 
     The rectangle turns by the sides' turns (their weighted median: each side's weighed by its
     crossings, its length squared, and how straight its crossings lie; a side crossed now at a
@@ -129,7 +136,7 @@ def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, par
     measured = [(len(c) * float(np.linalg.norm(b - a)) ** 2, *_turn(c, d)) for a, b, d, n, c in sides
                 if len(c) >= params.min_profiles]
     if not measured:
-        return f
+        return None
     order = sorted(measured, key=lambda m: m[1])  # by turn; weighed by how much of a side and how straight
     weights = np.cumsum([w / (spread ** 2 + 0.1) for w, _, spread in order])
     turn = order[int(np.searchsorted(weights, weights[-1] / 2))][1]
@@ -141,18 +148,113 @@ def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, par
         offsets.append(float(np.median((crossed - centre) @ n)) if len(crossed) >= params.min_profiles
                        else float(np.dot((a + b) / 2 - centre, n)))
         normals.append(n)
+    refined = _meet(centre, normals, offsets)
+    if refined is None or np.linalg.norm(refined - corners, axis=1).max() > 1.5 * max(params.reach_px, params.depth_px):
+        return None
+    return refined
+
+
+def _meet(centre: np.ndarray, normals: list[np.ndarray], offsets: list[float]) -> np.ndarray | None:
+    """The corners where consecutive sides ``x . n_i = offset_i`` (``x`` from ``centre``) meet:
+    corner i where side i-1 meets side i; None where two are parallel."""
     out = []
-    for i in range(4):  # corner i is where side i-1 meets side i: x . n_j = offset_j for both
+    for i in range(4):
         m = np.array([normals[i - 1], normals[i]])
         if abs(np.linalg.det(m)) < 1e-6:
-            return f
+            return None
         out.append(centre + np.linalg.solve(m, [offsets[i - 1], offsets[i]]))
-    refined = np.array(out)
-    if np.linalg.norm(refined - corners, axis=1).max() > 1.5 * max(params.reach_px, params.depth_px):
+    return np.array(out)
+
+
+def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, params: EdgeParams | None = None
+                   ) -> Footprint:
+    """``f`` with its sides where :func:`edge_rectangle` finds them, its top where ``f``'s is (``f``
+    where that keeps the region's rectangle)."""
+    corners = edge_rectangle(f, view, pre, post, params)
+    if corners is None:
         return f
     # (the sides share one turn, and the canvas and the parallax keep angles: a rectangle)
-    true = view.true_xy(view.to_table(refined), tops)
-    return rect_footprint(true, f.top)
+    return rect_footprint(view.true_xy(view.to_table(corners), np.full(4, f.top)), f.top)
 
 
-__all__ = ["EdgeParams", "edge_footprint"]
+@dataclass(frozen=True)
+class RectangleSeen:
+    """A flat thing's outline in one view: its rectangle's corners (4, 2; canvas pixels, in
+    order round it), the nadir's pixel and the camera's height (m) in that view, and how high
+    the thing's base lies (m)."""
+
+    corners: np.ndarray
+    nadir: np.ndarray
+    height: float
+    support: float = 0.0
+
+    @classmethod
+    def of(cls, view: TopView, corners: np.ndarray, support: float = 0.0) -> "RectangleSeen | None":
+        """In ``view``; None without the camera's pose."""
+        if view.camera is None:
+            return None
+        return cls(np.asarray(corners, float), view.to_pixels(view.camera.nadir.reshape(1, 2))[0],
+                   float(view.camera.height), support)
+
+    def _sides(self) -> list[tuple[np.ndarray, float]]:
+        """Each side's outward normal ``m`` and offset ``o`` (``x . m = o``)."""
+        centre = self.corners.mean(axis=0)
+        out = []
+        for i in range(4):
+            a, b = self.corners[i], self.corners[(i + 1) % 4]
+            d = (b - a) / np.linalg.norm(b - a)
+            m = np.array([d[1], -d[0]])
+            m = m if np.dot((a + b) / 2 - centre, m) > 0 else -m
+            out.append((m, float(np.dot(m, (a + b) / 2))))
+        return out
+
+    def top_sides(self, thickness: float) -> list[tuple[np.ndarray, float]]:
+        """The sides of the top face of a thing this thick whose outline this is. Seen on the
+        table plane, the top is the base scaled about the nadir by ``(H - s) / (H - s - t)``;
+        the outline runs along the top's sides that face away from the nadir and the base's
+        that face it (between those and the top lies the side face the camera sees)."""
+        k = (self.height - self.support) / max(self.height - self.support - thickness, 1e-6)
+        out = []
+        for m, o in self._sides():
+            e = o - float(np.dot(m, self.nadir))  # how far beyond the nadir the side lies
+            out.append((m, float(np.dot(m, self.nadir)) + (e if e > 0 else k * e)))
+        return out
+
+    def top_corners(self, thickness: float) -> np.ndarray:
+        """The corners of :meth:`top_sides` (canvas pixels)."""
+        centre = self.corners.mean(axis=0)
+        sides = self.top_sides(thickness)
+        met = _meet(centre, [m for m, _ in sides], [o - float(np.dot(m, centre)) for m, o in sides])
+        return self.corners if met is None else met
+
+
+def flat_thickness(pick: RectangleSeen, place: RectangleSeen, motion: np.ndarray, max_thickness: float,
+                   step: float = 0.00025) -> float | None:
+    """How thick a flat thing is, from its outlines at the pick and the place and how its
+    features moved (``motion``, the (2, 3) similarity from pick to place, canvas pixels): the
+    thickness whose top faces (:meth:`RectangleSeen.top_sides`) the motion takes one onto the
+    other best, side by side (the root mean square of how far each moved side misses the place's
+    at its middle), from 0 to ``max_thickness`` by ``step``. A side that faces the nadir moves
+    with the thickness by its distance from the nadir over the camera's height: where that is
+    small the thickness is known loosely, and matters as little to where the thing lies. None
+    where the best is the thickest tried: not a flat thing's outline."""
+    r, d = motion[:, :2], motion[:, 2]
+    scale = float(np.sqrt(abs(np.linalg.det(r))))
+    centre = place.corners.mean(axis=0)
+    ts = np.arange(0.0, max_thickness + 1e-9, step)
+    misses = []
+    for t in ts:
+        there = place.top_sides(float(t))
+        miss = []
+        for m, o in pick.top_sides(float(t)):
+            m2 = r @ m / scale
+            o2 = scale * o + float(np.dot(m2, d))  # the side x . m = o, moved
+            mq, oq = max(there, key=lambda side: float(np.dot(side[0], m2)))
+            middle = centre + (oq - float(np.dot(mq, centre))) * mq  # the place's side where it meets its normal
+            miss.append(float(np.dot(m2, middle)) - o2)
+        misses.append(float(np.sqrt(np.mean(np.square(miss)))))
+    best = int(np.argmin(misses))
+    return None if best == len(ts) - 1 else float(ts[best])
+
+
+__all__ = ["EdgeParams", "RectangleSeen", "edge_footprint", "edge_rectangle", "flat_thickness"]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.perception.similarity import similarity_scale_error
+from vsl.perception.similarity import similarity_scale_error, similarity_transform
 from vsl.perception.view import TopView
 
 
@@ -57,15 +57,6 @@ class OutlineFit:
     def sigma(self) -> float:
         """How well the thickness is known (m): half the range that agrees as well."""
         return max(0.5 * (self.high - self.low), 1e-4)
-
-
-def _similarity(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
-    """The least-squares similarity (2x3) taking points ``a`` to ``b``, and its scale."""
-    a0, b0 = a - a.mean(0), b - b.mean(0)
-    var = float((a0 ** 2).sum())
-    c, s = float(np.sum(a0 * b0)) / var, float(np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])) / var
-    r = np.array([[c, -s], [s, c]])
-    return np.column_stack([r, b.mean(0) - r @ a.mean(0)]), math.hypot(c, s)
 
 
 def _scaled(mask: np.ndarray, centre: np.ndarray, s: float) -> np.ndarray:
@@ -168,8 +159,8 @@ def outline_thickness(pre: TopView, post: TopView, pick_mask: np.ndarray, place_
     if shared > params.max_overlap * min(np.count_nonzero(pick_mask), np.count_nonzero(place_mask)):
         return None
     a, b = pre.to_pixels(pairs[0]), post.to_pixels(pairs[1])
-    forth, scale = _similarity(a, b)
-    back, _ = _similarity(b, a)
+    forth, scale = similarity_transform(a, b)
+    back, _ = similarity_transform(b, a)
     _, _, w, h = cv2.boundingRect(pick_mask.astype(np.uint8))
     if params.scale_sigmas * similarity_scale_error(a, b) * 0.5 * max(w, h) > 1.0:
         return None  # the top's motion is not known to a pixel at its outline

@@ -32,10 +32,20 @@ def similarity_scale_error(a: np.ndarray, b: np.ndarray) -> float:
     return math.sqrt(sigma2 / var)
 
 
+def similarity_transform(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """The least-squares similarity taking points ``a`` to ``b``: (2, 3), ``b = m[:, :2] a + m[:, 2]``,
+    and its scale."""
+    a0, b0 = a - a.mean(0), b - b.mean(0)
+    var = float((a0 ** 2).sum())
+    c, s = float(np.sum(a0 * b0)) / var, float(np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])) / var
+    r = np.array([[c, -s], [s, c]])
+    return np.column_stack([r, b.mean(0) - r @ a.mean(0)]), math.hypot(c, s)
+
+
 def similarity_turn(a: np.ndarray, b: np.ndarray) -> float:
     """The angle of the least-squares similarity taking points ``a`` to ``b`` (radians)."""
     a0, b0 = a - a.mean(0), b - b.mean(0)
     return math.atan2(float(np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])), float(np.sum(a0 * b0)))
 
 
-__all__ = ["similarity_scale", "similarity_scale_error", "similarity_turn"]
+__all__ = ["similarity_scale", "similarity_scale_error", "similarity_transform", "similarity_turn"]
