@@ -30,8 +30,10 @@ CASES = [
     _case("mixed-1-007", "symbolic", "colour-only", 0),
     _case("mixed-1-007", "direct", "colour-only", 0),
     # without depth a box put on a smaller one was learned as a slot beside the pad (at2), not 'on':
-    # it went onto the pad first, and the smaller one onto it
-    _case("simple-1-008", "symbolic", "colour-only", 0, "a bigger box on a smaller one learned as a slot"),
+    # it went onto the pad first, and the smaller one onto it. Then it was learned flat: a checker's
+    # squares along its edge were taken for views that show no side (they show a side of its colour)
+    _case("simple-1-008", "symbolic", "colour-only", 0),
+    _case("simple-1-008", "direct", "colour-only", 0),
 ]
 
 

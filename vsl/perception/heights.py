@@ -211,9 +211,11 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: H
         share = side_share(views, params.sides)
         side = Thickness(H * share.share, params.side_sigma, "side") if share.measured and share.share else None
         line = outline.get(o)
-        if side is None and share.share == 0.0 and line is not None:
-            # views that show no side (or show a pattern where a side would be) say flat, as well as a
-            # side says a height: weighed against the outline like one (a shadow's rim passes for a side there)
+        if side is None and share.share == 0.0 and share.blank and line is not None:
+            # views that show nothing of a side's colour where one would show say flat, as well as a
+            # side says a height: weighed against the outline like one (a shadow's rim passes for a side
+            # there). A pattern seen where a side would be does not: a checker's squares along a box's
+            # edge are one, and a side of the box's colour shows beside them
             side = Thickness(0.0, params.side_sigma, "no side")
         if side is not None and line is not None:
             if abs(side.value - line.value) <= params.outline_gate * (side.sigma + line.sigma):

@@ -196,11 +196,14 @@ def _peak_k(hs: np.ndarray, score: np.ndarray, j: int, H: float) -> float:
 @dataclass(frozen=True)
 class SideShare:
     """What :func:`side_share` makes of a thing's views: its thickness over its support's
-    distance below the camera (``1 - 1 / k``; 0 for flat; None if the views cannot tell), and
-    whether that was measured on a side (``measured``) rather than taken for flat."""
+    distance below the camera (``1 - 1 / k``; 0 for flat; None if the views cannot tell),
+    whether that was measured on a side (``measured``) rather than taken for flat, and whether
+    the views show nothing of a side's own colour where a side would be (``blank``: taken for
+    flat because no side shows, not because what shows there is a pattern)."""
 
     share: float | None
     measured: bool = False
+    blank: bool = False
 
 
 def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
@@ -233,11 +236,12 @@ def side_share(seen: list[SideSeen], params: SideParams) -> SideShare:
                 votes.append(off_side < off_pattern)
     pattern = bool(votes) and 2 * sum(votes) <= len(votes)
     side = bool(votes) and not pattern
-    if side or (not pattern and float(np.median([s.band for s in seen])) >= params.side_colour
-                and float(np.median([s.far for s in seen])) < params.texture):
+    coloured = float(np.median([s.band for s in seen])) >= params.side_colour
+    if side or (not pattern and coloured and float(np.median([s.far for s in seen])) < params.texture):
         # the first edge past the side is the top's; a later one (texture) only makes it taller
         return SideShare(min(1.0 - 1.0 / s.ratio for s in measured), True) if measured else SideShare(None)
-    return SideShare(0.0 if pattern or len(seen) >= 2 else None)
+    flat = pattern or len(seen) >= 2
+    return SideShare(0.0 if flat else None, blank=flat and not coloured)
 
 
 __all__ = ["SideParams", "SideSeen", "SideShare", "side_seen", "side_share"]
