@@ -34,9 +34,10 @@ def _draw(img, xy, colour):
     cv2.fillConvexPoly(img, _fine(xy), colour, cv2.LINE_AA, shift=4)
 
 
-def _views(rng, centre, yaw, card, border, shadow=True):
+def _views(rng, centre, yaw, card, border, shadow=True, border_m=0.0025):
     """The pre and post views of a card 75 x 55 mm put down at ``centre`` turned ``yaw``: ``card``
-    its print's colour, ``border`` that of its 2.5 mm border; the table noisy and lit unevenly."""
+    its print's colour, ``border`` that of its border (``border_m`` wide); the table noisy and lit
+    unevenly."""
     h, w = CANVAS.height * FINE, CANVAS.width * FINE
     table = np.empty((h, w, 3), np.float32)
     table[:] = TABLE
@@ -49,7 +50,7 @@ def _views(rng, centre, yaw, card, border, shadow=True):
         mask = cv2.GaussianBlur(mask, (0, 0), 1.5 * FINE)
         post *= 1 - 0.35 * mask[:, :, None]
     _draw(post, _corners(centre, yaw, (0.075, 0.055)), border)
-    _draw(post, _corners(centre, yaw, (0.070, 0.050)), card)
+    _draw(post, _corners(centre, yaw, (0.075 - 2 * border_m, 0.055 - 2 * border_m)), card)
     out = []
     for img in (table, post):
         small = cv2.resize(img, (CANVAS.width, CANVAS.height), interpolation=cv2.INTER_AREA)
@@ -96,6 +97,21 @@ def test_a_contrasting_border_is_the_cards_edge():
     assert refined.size == pytest.approx((0.075, 0.055), abs=0.0008)  # the border's outer edge, not the shadow's
 
 
+@pytest.mark.parametrize("yaw_deg", [12.0, 74.0])
+def test_a_border_fainter_than_any_fixed_contrast_is_found_above_the_noise(yaw_deg):
+    """A border 6 mm wide 14 grey levels from the table beyond brightness (a grey-green frame on
+    a beige table), a strong print within: the step is looked for above the noise of the
+    difference outside the card, not above a fixed 20 levels, so every side finds the border
+    and the card is its size (with 20 levels every side found the print, 6 mm in)."""
+    rng = np.random.default_rng(int(yaw_deg))
+    centre, yaw = np.array([0.006, -0.011]), math.radians(yaw_deg)
+    pre, post = _views(rng, centre, yaw, card=(200, 60, 160), border=(215, 165, 135), border_m=0.006)
+    refined = edge_footprint(face_footprint(post, _region(pre, post), 0.0), post, pre, post)
+    mm, deg = _errors(refined, centre, yaw)
+    assert mm < 0.35 and deg < 0.4
+    assert refined.size == pytest.approx((0.075, 0.055), abs=0.0008)
+
+
 def test_a_thing_only_darker_than_the_table_keeps_its_region():
     """What differs from the table by its brightness alone cannot be told from a shadow by its
     colour: its rectangle stays the region's."""
@@ -128,8 +144,9 @@ def _outline(base, nadir, height, thickness):
 @pytest.mark.parametrize("thickness", [0.0, 0.0015, 0.004])
 def test_how_thick_a_flat_thing_is_from_its_outlines_at_the_pick_and_the_place(thickness):
     """A card seen far from the nadir (its sides 300-450 px from it, the camera 0.6 m high): the
-    thickness whose tops the features' motion takes one onto the other, and the top found within
-    a hundredth of a pixel; a thing thicker than the range tried is not taken for flat."""
+    thinnest thickness whose tops the features' motion takes one onto the other to a tenth of a
+    pixel (within 1 mm of the truth, never above it), and the top of a thing that thick found
+    within a hundredth of a pixel; a thing thicker than the range tried is not taken for flat."""
     from vsl.perception.edges import RectangleSeen, flat_thickness
     from vsl.perception.similarity import similarity_transform
 
@@ -140,7 +157,7 @@ def test_how_thick_a_flat_thing_is_from_its_outlines_at_the_pick_and_the_place(t
     motion, _ = similarity_transform(pick_top, place_top)  # the features lie on the top
     seen = RectangleSeen(pick, nadir, height), RectangleSeen(place, nadir, height)
     found = flat_thickness(*seen, motion, 0.01)
-    assert found is not None and abs(found - thickness) <= 0.00025
+    assert found is not None and thickness - 0.001 <= found <= thickness
     assert np.abs(seen[0].top_corners(thickness) - pick_top).max() < 0.01
     assert np.abs(seen[1].top_corners(thickness) - place_top).max() < 0.01
     if thickness:  # the outline is not the top: taken for it, the top would be off by a pixel or more

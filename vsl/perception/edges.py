@@ -11,9 +11,10 @@ Here each side of the region's rectangle is looked for again, along profiles acr
 two views' difference beyond brightness (:func:`vsl.perception.shadows.beyond_brightness`): a shadow darkens the table and
 leaves its colour, so the shadow's table differs from the table by nothing, and a thing does not
 (a thing that differs from the table by its brightness alone cannot be told from a shadow, and
-keeps its region). The edge is where a profile crosses halfway up its first step, the first step
-above the table's level (a border printed round the thing is the first step, its print within
-the second). That halfway point does not move when the edge is blurred, whatever its contrast
+keeps its region). The edge is where a profile crosses halfway up its first step: the first that
+rises above the table's level by six times the difference's noise there (a border printed near
+the table's colour is faint, and a fixed contrast finds it on some sides and not others), and a
+border printed round the thing is the first step, its print within the second. That halfway point does not move when the edge is blurred, whatever its contrast
 (:func:`vsl.camera.markers.refine_corners` finds a marker's edges the same way). A side whose
 profiles have too little contrast keeps its line; the rectangle is kept as it was where a corner
 would move farther than the profiles reach.
@@ -42,7 +43,8 @@ class EdgeParams:
     reach_px: float = 8.0  # each side is looked for this far (canvas pixels) beyond the region's ...
     depth_px: float = 8.0  # ... and this far within (where a shadow the region took in may end)
     samples: int = 11  # profiles across each side, between its ends' fifths
-    min_contrast: float = 20.0  # grey levels above a profile's outside where the thing begins ...
+    min_contrast: float = 8.0  # grey levels above a profile's outside where the thing begins, at least ...
+    noise_sigmas: float = 6.0  # ... and so many times the noise of the difference outside the thing ...
     step_samples: int = 6  # ... and its edge's level the highest within this many samples (1.5 px) on
     min_profiles: int = 6  # a side with fewer profiles that cross keeps its old line
     same_step: float = 0.5  # sides whose steps are lower than this share of another's see another edge
@@ -85,6 +87,21 @@ def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.
     return np.array(found).reshape(-1, 2), float(np.median(heights)) if heights else 0.0
 
 
+def _outside_noise(pre: TopView, post: TopView, frames: list, params: EdgeParams) -> float:
+    """How much the difference beyond brightness varies (a robust standard deviation) along the
+    profiles' outermost pixel, round all four sides: the camera's noise, and what is left of the
+    table's texture where the two views do not lie exactly on one another."""
+    t = np.linspace(0.2, 0.8, params.samples)
+    s = np.arange(params.reach_px, params.reach_px - 1.0, -0.25)
+    rows = []
+    for a, b, _, n in frames:
+        base = a[None, :] + t[:, None] * (b - a)[None, :]
+        prof = _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
+        rows.append(prof - prof.mean(axis=1, keepdims=True))
+    dev = np.concatenate([r.ravel() for r in rows])
+    return float(1.4826 * np.median(np.abs(dev - np.median(dev))))
+
+
 def _turn(points: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     """How far (radians) the line through ``points`` is turned from direction ``d``, the points
     farthest from a first fit left out of the second, and how far (px, the root mean square)
@@ -123,7 +140,7 @@ def edge_rectangle(f: Footprint, view: TopView, pre: TopView, post: TopView, par
         d = (b - a) / np.linalg.norm(b - a)
         n = np.array([d[1], -d[0]])
         frames.append((a, b, d, n if np.dot((a + b) / 2 - centre, n) > 0 else -n))  # n outward
-    contrast = params.min_contrast
+    contrast = max(params.min_contrast, params.noise_sigmas * _outside_noise(pre, post, frames, params))
     for _ in range(2):
         seen = [_crossings(pre, post, a, b, n, params, contrast) for a, b, _, n in frames]
         steps = [h for c, h in seen if len(c) >= params.min_profiles]
@@ -229,15 +246,16 @@ class RectangleSeen:
 
 
 def flat_thickness(pick: RectangleSeen, place: RectangleSeen, motion: np.ndarray, max_thickness: float,
-                   step: float = 0.00025) -> float | None:
+                   step: float = 0.00025, slack_px: float = 0.1, slack_share: float = 0.25) -> float | None:
     """How thick a flat thing is, from its outlines at the pick and the place and how its
     features moved (``motion``, the (2, 3) similarity from pick to place, canvas pixels): the
     thickness whose top faces (:meth:`RectangleSeen.top_sides`) the motion takes one onto the
     other best, side by side (the root mean square of how far each moved side misses the place's
-    at its middle), from 0 to ``max_thickness`` by ``step``. A side that faces the nadir moves
-    with the thickness by its distance from the nadir over the camera's height: where that is
-    small the thickness is known loosely, and matters as little to where the thing lies. None
-    where the best is the thickest tried: not a flat thing's outline."""
+    at its middle), from 0 to ``max_thickness`` by ``step``; of those that do so as well, to
+    ``slack_px`` or ``slack_share`` of the best's miss where that is more, the thinnest (a thing
+    flat explains as well is flat: where the pick and the place lie alike about the nadir, the
+    misses hardly change with the thickness, and the best is noise). None where the best is the
+    thickest tried: not a flat thing's outline."""
     r, d = motion[:, :2], motion[:, 2]
     scale = float(np.sqrt(abs(np.linalg.det(r))))
     centre = place.corners.mean(axis=0)
@@ -254,7 +272,10 @@ def flat_thickness(pick: RectangleSeen, place: RectangleSeen, motion: np.ndarray
             miss.append(float(np.dot(m2, middle)) - o2)
         misses.append(float(np.sqrt(np.mean(np.square(miss)))))
     best = int(np.argmin(misses))
-    return None if best == len(ts) - 1 else float(ts[best])
+    if best == len(ts) - 1:
+        return None
+    level = misses[best] + max(slack_px, slack_share * misses[best])
+    return float(ts[next(i for i, m in enumerate(misses) if m <= level)])
 
 
 __all__ = ["EdgeParams", "RectangleSeen", "edge_footprint", "edge_rectangle", "flat_thickness"]
