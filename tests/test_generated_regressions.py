@@ -34,6 +34,16 @@ CASES = [
     # squares along its edge were taken for views that show no side (they show a side of its colour)
     _case("simple-1-008", "symbolic", "colour-only", 0),
     _case("simple-1-008", "direct", "colour-only", 0),
+    # a 40 x 32 mm box printed with fine stripes (about 5 mm apart) and strokes over them: SIFT finds
+    # no candidate, and the window search, at half the canvas' resolution and in 10-degree turns,
+    # finds none either (at full resolution and 5 degrees it finds the box, 0.83, but the appearance
+    # check gives 0.59 where 0.6 passes: the turn is up to 2.5 degrees off)
+    _case("towers-1-020", "direct", "standard", 0, "a finely striped box not found at its pick"),
+    _case("towers-1-020", "symbolic", "standard", 0, "a finely striped box not found in the world"),
+    _case("towers-1-020", "direct", "colour-only", 0, "a finely striped box not found at its pick"),
+    # a hexagon (60-degree symmetry) put beside a pad ends turned 8.1-8.6 degrees off (8 pass)
+    _case("shapes-1-017", "direct", "standard", 0, "a hexagon beside a pad turned 8.6 degrees off"),
+    _case("shapes-1-017", "symbolic", "standard", 0, "a hexagon beside a pad turned 8.1 degrees off"),
 ]
 
 
