@@ -249,11 +249,12 @@ class SheetCardSet:
     statics: list[Layer] = field(default_factory=list)
     cup_id: int | None = None  # the marker a coaster stands on throughout
     places: list[CardPose] | None = None  # where the tutor put each card (world frame; None: the slots)
+    card_thickness: float = 0.0015  # how high each card's top lies (its sides are not drawn)
 
     def layers(self, poses: list[CardPose]) -> list[Layer]:
         sheet = Layer(sheet_picture(self.design), self.sheet.to_world() @ _picture_to_plane(
             *(v / 1000 for v in self.design.size_mm), draw_sheet_shape(self.design)))
-        cards = [Layer(f, _card_to_world(p), 0.0015, True) for f, p in zip(self.faces, poses)]
+        cards = [Layer(f, _card_to_world(p), self.card_thickness, True) for f, p in zip(self.faces, poses)]
         return [sheet, *self.statics, *cards]
 
     def in_view(self, camera: Camera) -> list[int]:
@@ -319,12 +320,13 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
                              distortion: np.ndarray | None = None, handheld: bool = False, cup: bool = True,
                              hand: dict[str, int] | None = None, intrinsics: bool | None = None,
                              design: SheetDesign = SHEET, style: str = "framed",
-                             anywhere: bool = False) -> SheetCardSet:
+                             anywhere: bool = False, card_thickness: float = 0.0015) -> SheetCardSet:
     """Write a demonstration folder; see the module docstring. ``hand`` maps a frame ("op02_post")
     to how many of the sheet's markers in view a hand leaves uncovered in it; ``intrinsics``
     (default: with a lens) puts the camera's intrinsics (and the lens's distortion) in ``demo.json``.
     ``style`` is the cards' print (:data:`photos.STYLES`); ``anywhere`` puts them down at places of
-    their own (:func:`laid_anywhere`) instead of the slots."""
+    their own (:func:`laid_anywhere`) instead of the slots; ``card_thickness`` (m) is how high the
+    cards' tops lie (paper is 0.0003)."""
     rng = np.random.default_rng([seed, 78])
     camera = random_camera(rng, size, distortion)
     sheet = random_sheet_pose(rng)
@@ -334,7 +336,7 @@ def sheet_card_demonstration(folder: Path, seed: int, n_cards: int = 4, size: tu
     cup_id = int(rng.choice(ids)) if cup else None
     statics = [_cup(design, sheet, cup_id)] if cup_id is not None else []
     card_set = SheetCardSet(Path(folder), camera, sheet, design, letters, [], faces, _table_texture(rng), statics,
-                            cup_id)
+                            cup_id, card_thickness=card_thickness)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     poses = scattered(rng, n_cards)

@@ -410,21 +410,21 @@ LENSES = {"none": None, "barrel": BARREL, "pincushion": PINCUSHION}
 
 
 def flat_set(folder: Path, seed: int, lens: str = "none", n_cards: int = 4, style: str = "printed",
-             markers: bool = True) -> dict:
+             markers: bool = True, card_mm: float = 1.5) -> dict:
     """One set of flat cards printed in colour, put down anywhere, the camera's intrinsics known
     (and its lens, one of :data:`LENSES`), no depth, every image calibrated from the printed
     marker sheet it shows (:func:`marker_photos.sheet_card_demonstration`; ``markers=False``: from
     the points :func:`card_demonstration` gives instead): the worst learned pick or place against
     the truth, the thicknesses learned and what said so, then a photograph of a new start (some
     cards already down) through ``vsl pddl DEMO --world`` and ``vsl plan``: the plan's length
-    against the moves that remain."""
+    against the moves that remain. ``card_mm``: how thick the cards are (with the marker sheet)."""
     import vsl
 
     if markers:
         from marker_photos import sheet_card_demonstration
 
         card_set = sheet_card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], intrinsics=True,
-                                            style=style, anywhere=True)
+                                            style=style, anywhere=True, card_thickness=card_mm / 1000)
     else:
         card_set = card_demonstration(folder, seed, n_cards, distortion=LENSES[lens], style=style, anywhere=True,
                                       intrinsics=True)
@@ -465,7 +465,7 @@ def flat_main(args) -> int:
     lenses = list(LENSES)
     for seed in range(args.first, args.first + args.sets):
         r = flat_set(args.out / f"flat{seed:02d}", seed, lenses[seed % len(lenses)], args.cards, args.style,
-                     not args.points)
+                     not args.points, args.card_mm)
         rows.append(r)
         thick = ", ".join(f"{'flat' if t <= 5.0 else f'{t:.0f}'}+-{sd:.0f} {how}" for t, sd, how in
                           zip(r["thickness_mm"], r["thickness_sd_mm"], r["thickness_from"]))
@@ -496,6 +496,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--style", choices=sorted(STYLES), default="printed", help="the cards' print (--flat)")
     p.add_argument("--points", action="store_true",
                    help="calibrate from given points instead of the printed marker sheet (--flat)")
+    p.add_argument("--card-mm", type=float, default=1.5,
+                   help="how thick the cards are, in mm (--flat, with the marker sheet; paper is 0.3)")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     args.out = args.out or Path(tempfile.mkdtemp(prefix="vsl-photos-"))
