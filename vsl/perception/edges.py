@@ -59,20 +59,42 @@ def _profiles(pre: TopView, post: TopView, pts: np.ndarray) -> np.ndarray:
     return beyond_brightness(a, b)
 
 
-def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.ndarray,
-               params: EdgeParams, contrast: float) -> tuple[np.ndarray, float]:
-    """Where profiles across side ``a``-``b`` (``n`` its outward normal), from outside in, cross
-    halfway up the first step that rises ``contrast`` above their outside: (k, 2) canvas
-    points, one per profile that has such a step, and the steps' median height. The first step
-    is the thing's own edge: a border printed round the thing is a step before its print's."""
+PIXEL = 4  # samples of a profile to a pixel (they are a quarter pixel apart)
+
+
+def _outward_sides(corners: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Each side of a rectangle's corners (4, 2; in order round it): its ends ``a``, ``b``, its
+    direction ``d`` and its outward normal ``n``."""
+    centre = corners.mean(axis=0)
+    out = []
+    for i in range(4):
+        a, b = corners[i], corners[(i + 1) % 4]
+        d = (b - a) / np.linalg.norm(b - a)
+        n = np.array([d[1], -d[0]])
+        out.append((a, b, d, n if np.dot((a + b) / 2 - centre, n) > 0 else -n))
+    return out
+
+
+def _sampled(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.ndarray, params: EdgeParams
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Profiles across side ``a``-``b`` (``n`` its outward normal), from outside in: their
+    points on the side (k, 2), the offsets sampled along ``n`` (m,), and the two views'
+    difference beyond brightness there (k, m)."""
     t = np.linspace(0.2, 0.8, params.samples)
-    s = np.arange(params.reach_px, -params.depth_px - 1e-9, -0.25)  # from outside in
+    s = np.arange(params.reach_px, -params.depth_px - 1e-9, -1.0 / PIXEL)  # from outside in
     base = a[None, :] + t[:, None] * (b - a)[None, :]
-    prof = _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
-    k = 4  # a pixel's samples
-    outside = prof[:, :k].mean(axis=1)
+    return base, s, _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
+
+
+def _crossings(base: np.ndarray, s: np.ndarray, prof: np.ndarray, n: np.ndarray, params: EdgeParams,
+               contrast: float) -> tuple[np.ndarray, float]:
+    """Where profiles (:func:`_sampled`) across a side (``n`` its outward normal) cross halfway up
+    the first step that rises ``contrast`` above their outside: (k, 2) canvas points, one per
+    profile that has such a step, and the steps' median height. The first step is the thing's
+    own edge: a border printed round the thing is a step before its print's."""
+    outside = prof[:, :PIXEL].mean(axis=1)
     found, heights = [], []
-    for j in range(len(t)):
+    for j in range(len(base)):
         rise = np.nonzero(prof[j] >= outside[j] + contrast)[0]
         if not len(rise) or rise[0] == 0:
             continue
@@ -87,17 +109,11 @@ def _crossings(pre: TopView, post: TopView, a: np.ndarray, b: np.ndarray, n: np.
     return np.array(found).reshape(-1, 2), float(np.median(heights)) if heights else 0.0
 
 
-def _outside_noise(pre: TopView, post: TopView, frames: list, params: EdgeParams) -> float:
+def _outside_noise(profiles: list[np.ndarray]) -> float:
     """How much the difference beyond brightness varies (a robust standard deviation) along the
     profiles' outermost pixel, round all four sides: the camera's noise, and what is left of the
     table's texture where the two views do not lie exactly on one another."""
-    t = np.linspace(0.2, 0.8, params.samples)
-    s = np.arange(params.reach_px, params.reach_px - 1.0, -0.25)
-    rows = []
-    for a, b, _, n in frames:
-        base = a[None, :] + t[:, None] * (b - a)[None, :]
-        prof = _profiles(pre, post, base[:, None, :] + s[None, :, None] * n[None, None, :])
-        rows.append(prof - prof.mean(axis=1, keepdims=True))
+    rows = [prof[:, :PIXEL] - prof[:, :PIXEL].mean(axis=1, keepdims=True) for prof in profiles]
     dev = np.concatenate([r.ravel() for r in rows])
     return float(1.4826 * np.median(np.abs(dev - np.median(dev))))
 
@@ -134,15 +150,11 @@ def edge_rectangle(f: Footprint, view: TopView, pre: TopView, post: TopView, par
     tops = np.full(4, f.top)
     corners = view.to_pixels(view.plane_xy(np.asarray(f.polygon, float), tops))
     centre = corners.mean(axis=0)
-    frames = []
-    for i in range(4):
-        a, b = corners[i], corners[(i + 1) % 4]
-        d = (b - a) / np.linalg.norm(b - a)
-        n = np.array([d[1], -d[0]])
-        frames.append((a, b, d, n if np.dot((a + b) / 2 - centre, n) > 0 else -n))  # n outward
-    contrast = max(params.min_contrast, params.noise_sigmas * _outside_noise(pre, post, frames, params))
+    frames = _outward_sides(corners)
+    sampled = [_sampled(pre, post, a, b, n, params) for a, b, _, n in frames]
+    contrast = max(params.min_contrast, params.noise_sigmas * _outside_noise([prof for *_, prof in sampled]))
     for _ in range(2):
-        seen = [_crossings(pre, post, a, b, n, params, contrast) for a, b, _, n in frames]
+        seen = [_crossings(*samples, n, params, contrast) for samples, (*_, n) in zip(sampled, frames)]
         steps = [h for c, h in seen if len(c) >= params.min_profiles]
         # a faint border that some sides see and others do not is not the edge all round: the
         # step all of them see (the print's) is
@@ -215,15 +227,7 @@ class RectangleSeen:
 
     def _sides(self) -> list[tuple[np.ndarray, float]]:
         """Each side's outward normal ``m`` and offset ``o`` (``x . m = o``)."""
-        centre = self.corners.mean(axis=0)
-        out = []
-        for i in range(4):
-            a, b = self.corners[i], self.corners[(i + 1) % 4]
-            d = (b - a) / np.linalg.norm(b - a)
-            m = np.array([d[1], -d[0]])
-            m = m if np.dot((a + b) / 2 - centre, m) > 0 else -m
-            out.append((m, float(np.dot(m, (a + b) / 2))))
-        return out
+        return [(n, float(np.dot(n, (a + b) / 2))) for a, b, _, n in _outward_sides(self.corners)]
 
     def top_sides(self, thickness: float) -> list[tuple[np.ndarray, float]]:
         """The sides of the top face of a thing this thick whose outline this is. Seen on the
