@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vsl.geometry import wrap_angle
-from vsl.perception.edges import RectangleSeen, edge_rectangle, flat_thickness
-from vsl.perception.footprints import Footprint, face_footprint, rect_footprint
+from vsl.perception.edges import RectangleSeen, edge_rectangle, flat_thickness, footprint_at
+from vsl.perception.footprints import Footprint, face_footprint
 from vsl.perception.heights import OperationHeights, OperationImages, resolve_heights, top_face_mask
 from vsl.perception.similarity import similarity_transform, similarity_turn
 from vsl.perception.view import TopView
@@ -55,7 +55,7 @@ def flat_footprints(pick: Footprint, place: Footprint, h: OperationHeights, pre:
             continue
         top = f.top if t is None or rect is None else base + t
         top_corners = c if t is None or rect is None else rect.top_corners(t)
-        out.append(rect_footprint(view.true_xy(view.to_table(top_corners), np.full(4, top)), top))
+        out.append(footprint_at(view, top_corners, top))
     return out[0], out[1]
 
 

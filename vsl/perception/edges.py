@@ -200,10 +200,13 @@ def edge_footprint(f: Footprint, view: TopView, pre: TopView, post: TopView, par
     """``f`` with its sides where :func:`edge_rectangle` finds them, its top where ``f``'s is (``f``
     where that keeps the region's rectangle)."""
     corners = edge_rectangle(f, view, pre, post, params)
-    if corners is None:
-        return f
+    return f if corners is None else footprint_at(view, corners, f.top)
+
+
+def footprint_at(view: TopView, corners: np.ndarray, top: float) -> Footprint:
+    """The footprint of a rectangle's corners (canvas pixels of ``view``) seen at height ``top``."""
     # (the sides share one turn, and the canvas and the parallax keep angles: a rectangle)
-    return rect_footprint(view.true_xy(view.to_table(corners), np.full(4, f.top)), f.top)
+    return rect_footprint(view.true_xy(view.to_table(corners), np.full(4, top)), top)
 
 
 @dataclass(frozen=True)
@@ -282,4 +285,4 @@ def flat_thickness(pick: RectangleSeen, place: RectangleSeen, motion: np.ndarray
     return float(ts[next(i for i, m in enumerate(misses) if m <= level)])
 
 
-__all__ = ["EdgeParams", "RectangleSeen", "edge_footprint", "edge_rectangle", "flat_thickness"]
+__all__ = ["EdgeParams", "RectangleSeen", "edge_footprint", "edge_rectangle", "flat_thickness", "footprint_at"]

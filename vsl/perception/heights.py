@@ -211,7 +211,7 @@ def _thicknesses(ops: list[OperationImages], obj: list[int], H: float, params: H
         share = side_share(views, params.sides)
         side = Thickness(H * share.share, params.side_sigma, "side") if share.measured and share.share else None
         line = outline.get(o)
-        if side is None and share.share == 0.0 and share.blank and line is not None:
+        if share.blank and line is not None:  # (a blank share is 0, and not measured: no side above)
             # views that show nothing of a side's colour where one would show say flat, as well as a
             # side says a height: weighed against the outline like one (a shadow's rim passes for a side
             # there). A pattern seen where a side would be does not: a checker's squares along a box's
