@@ -110,23 +110,28 @@ def test_a_scale_from_few_loose_pairs_is_known_less_well():
     assert loose > 5 * tight
 
 
-def _footprint(size_mm, yaw_deg):
+def _footprint(size_mm, yaw_deg, sided=True):
     from vsl.perception.footprints import Footprint
-    return Footprint(np.zeros(2), math.radians(yaw_deg), (size_mm[0] / 1000, size_mm[1] / 1000), 0.06, np.zeros((4, 2)))
+    return Footprint(np.zeros(2), math.radians(yaw_deg), (size_mm[0] / 1000, size_mm[1] / 1000), 0.06, np.zeros((4, 2)),
+                     sided=sided)
 
 
-@pytest.mark.parametrize("size,axis,features,want", [
-    ((30.5, 30.0), 14.0, -74.7, -76.0),   # a square: the axis a quarter-turn round, nearest the features
-    ((75.0, 30.0), 15.1, 15.0, 15.1),     # a bar whose axis agrees: the axis, the more precise
-    ((75.0, 30.0), 15.1, -162.0, -164.9),  # ... or its other end
-    ((51.0, 33.5), 14.0, -74.7, -74.7),   # a square seen with its side, a bar 90 deg off: the features
+@pytest.mark.parametrize("size,axis,features,sided,want", [
+    ((30.5, 30.0), 14.0, -74.7, True, -76.0),   # a square: the axis a quarter-turn round, nearest the features
+    ((75.0, 30.0), 15.1, 15.0, True, 15.1),     # a bar whose axis agrees: the axis, the more precise
+    ((75.0, 30.0), 15.1, -162.0, True, -164.9),  # ... or its other end
+    ((51.0, 33.5), 14.0, -74.7, True, -74.7),   # a square seen with its side, a bar 90 deg off: the features
+    ((44.6, 38.7), 9.5, 2.9, False, 2.9),       # a hexagon: its rectangle's yaw is not its axis, the features
 ])
-def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(size, axis, features, want):
+def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(size, axis, features, sided, want):
     """Learning's place yaw: the outline's axis (modulo its shape's symmetry) nearest to how the
     features say the object turned, and the features' answer where no axis is near it (a post
-    30 mm square whose outline took in its side, without depth, was learned a quarter-turn off)."""
+    30 mm square whose outline took in its side, without depth, was learned a quarter-turn off)
+    or where the outline is not four-sided (a hexagon 43 mm across, whose smallest rectangle
+    lay 7 degrees from where its features turned, ended 8.6 degrees off beside a pad)."""
     from vsl.learning.without_depth import axis_near
     from vsl.learning.task import LearnParams
 
-    got = axis_near(_footprint(size, axis), math.radians(features), LearnParams())
+    pick = _footprint(size, 0.0, sided)
+    got = axis_near(_footprint(size, axis, sided), pick, math.radians(features), LearnParams())
     assert math.degrees(math.remainder(got.yaw - math.radians(want), 2 * math.pi)) == pytest.approx(0.0, abs=0.05)

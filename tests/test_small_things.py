@@ -77,14 +77,17 @@ def test_without_depth_a_small_cube_is_picked_where_it_lay_and_placed_where_it_w
 
 
 @pytest.mark.parametrize("depth", [True, False], ids=["depth", "colour-only"])
-def test_every_object_turns_as_it_did_a_small_hexagon_too(depth):
-    """A generated task (mixed, seed 1, task 7): two trapezoids, a box, two hexagons. Of the
-    25 mm hexagon printed with a checker, two features agree between pick and place, and its
-    outline's axis says nothing of how it turned: it was learned 49 degrees off (modulo its
-    60-degree symmetry, 11). Its pixels say it."""
+@pytest.mark.parametrize("name", ["mixed-1-007", "shapes-1-017"])
+def test_every_object_turns_as_it_did_a_small_hexagon_too(name, depth):
+    """Generated tasks. mixed-1-007: two trapezoids, a box, two hexagons. Of the 25 mm hexagon
+    printed with a checker, two features agree between pick and place, and its outline's axis
+    says nothing of how it turned: it was learned 49 degrees off (modulo its 60-degree
+    symmetry, 11). Its pixels say it. shapes-1-017: two trapezoids and a 43 mm hexagon put
+    beside a pad; its features agree, but the yaw of its smallest rectangle (not four-sided,
+    so not its axis) was taken for the place's: 7 degrees off."""
     import math
 
-    task = load_task(str(Path(__file__).parent / "data" / "generated" / "mixed-1-007.toml"))
+    task = load_task(str(Path(__file__).parent / "data" / "generated" / f"{name}.toml"))
     truth = []
     with SimWorld.create(task, with_robot=False) as world:
         world.lay_out_demonstration(np.random.default_rng([0, 1]))

@@ -18,7 +18,7 @@ import logging
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -241,16 +241,16 @@ def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) ->
         # the features say how the object turned; the place footprint's axis (known modulo its
         # symmetry) is the more precise angle, so take the axis closest to the features' answer
         # where one is close to it (:func:`vsl.learning.without_depth.axis_near`)
-        place_yaw = axis_near(place, pick.yaw + decompose(t).theta, params).yaw
+        place_yaw = axis_near(place, pick, decompose(t).theta, params).yaw
         rotation = place_yaw - pick.yaw
     else:
         # too few features agree to say how it turned: its pixels may (an outline's axis does not
         # say how a hexagon or a near-square turned)
         look, turn = moved_look(pre, post, pick_region.mask, place_region.mask)
         seen = look >= params.turn_min_look
-        place_yaw = axis_near(place, pick.yaw + turn, params).yaw if seen else place.yaw
+        place_yaw = axis_near(place, pick, turn, params).yaw if seen else place.yaw
         rotation = wrap_angle(place_yaw - pick.yaw)
-    place = Footprint(place.centre, wrap_angle(place_yaw), place.size, place.top, place.polygon)
+    place = replace(place, yaw=wrap_angle(place_yaw))
     if pre.height is not None and post.height is not None:
         thickness, sd, evidence = max(params.min_thickness, pick.top - post.height_at(pick.centre)), None, "depth"
     else:  # (with the camera's pose, heights_without_depth tells from the images)

@@ -23,14 +23,20 @@ if TYPE_CHECKING:
     from vsl.learning.task.task import LearnParams, OperationParts
 
 
-def axis_near(f: Footprint, yaw: float, params: LearnParams) -> Footprint:
-    """``f`` turned to its axis (known modulo its shape's symmetry) nearest ``yaw``, the yaw the
-    object's features say; to ``yaw`` itself where no axis is within ``params.match_angle_deg``
-    of it: the outline is then not the top's own (a side seen with it makes a square a bar)."""
-    period = math.pi / 2 if f.size[0] < params.square_aspect * f.size[1] else math.pi  # a square's, or a bar's
-    axis = wrap_angle(f.yaw + period * round((yaw - f.yaw) / period))
+def axis_near(place: Footprint, pick: Footprint, turn: float, params: LearnParams) -> Footprint:
+    """``place`` turned to its axis (known modulo its shape's symmetry) nearest ``pick.yaw + turn``,
+    where the object's features (or pixels) say it turned by ``turn``; to ``pick.yaw + turn``
+    itself where no axis is within ``params.match_angle_deg`` of it (the outline is then not the
+    top's own: a side seen with it makes a square a bar), or where either outline is not
+    four-sided: a hexagon's or a trapezoid's smallest rectangle lies as the pixels at its corners
+    fall, not along a side, so its yaw is not the object's axis and only the turn is."""
+    yaw = wrap_angle(pick.yaw + turn)
+    if not (place.sided and pick.sided):
+        return replace(place, yaw=yaw)
+    period = math.pi / 2 if place.size[0] < params.square_aspect * place.size[1] else math.pi  # a square's, or a bar's
+    axis = wrap_angle(place.yaw + period * round((yaw - place.yaw) / period))
     close = abs(wrap_angle(axis - yaw)) <= math.radians(params.match_angle_deg)
-    return replace(f, yaw=axis if close else wrap_angle(yaw))
+    return replace(place, yaw=axis if close else yaw)
 
 
 def flat_footprints(pick: Footprint, place: Footprint, h: OperationHeights, pre: TopView, post: TopView,
@@ -74,9 +80,9 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
         if h.thickness <= params.min_thickness:  # a flat thing: its region is its face, and its edges are its own
             pick, place = flat_footprints(pick, place, h, pre, post, p.pairs, params)
         if len(p.pairs[0]) >= params.min_turn_inliers:
-            place = axis_near(place, pick.yaw + similarity_turn(*p.pairs), params)
+            place = axis_near(place, pick, similarity_turn(*p.pairs), params)
         elif p.turn_seen:  # too few features, but its pixels said how it turned
-            place = axis_near(place, pick.yaw + p.rotation, params)
+            place = axis_near(place, pick, p.rotation, params)
         out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
                            thickness=max(params.min_thickness, h.thickness), thickness_sd=h.thickness_sigma,
                            thickness_from=h.evidence))

@@ -26,6 +26,7 @@ class Footprint:
     size: tuple[float, float]  # length (long side), width (m)
     top: float  # height of the top face above the table (m)
     polygon: np.ndarray  # (4, 2) corners, true table metres
+    sided: bool = True  # the face fills its rectangle as a four-sided thing does: ``yaw`` is its own axis
 
     def to_dict(self) -> dict:
         return {"x": float(self.centre[0]), "y": float(self.centre[1]), "theta_deg": math.degrees(self.yaw),
@@ -153,7 +154,8 @@ def face_footprint(view: TopView, face: np.ndarray, top: float) -> Footprint:
     yaw, (length, width) = _rect_yaw(rect)
     corners = cv2.boxPoints(rect) / 1000.0
     centre = np.array(rect[0], float) / 1000.0
-    return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners)
+    return Footprint(centre, yaw, ((length + res_mm) / 1000.0, (width + res_mm) / 1000.0), top, corners,
+                     sided=filled >= RECT_FILL)
 
 
 def rect_footprint(corners: np.ndarray, top: float) -> Footprint:
