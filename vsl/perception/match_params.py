@@ -34,4 +34,5 @@ class MatchParams:
     colour_cells: int = 3  # colours are compared cell by cell on a grid of this many cells a side ...
     cell_share: float = 0.1  # ... over the cells that hold at least this share of valid pixels
     occupied_margin_px: int = 4  # a place that may hold its object already is compared this far around it
+    square_aspect: float = 1.15  # an object's top this close to square is also tried a quarter turn round
     shift: float = 0.002  # without depth, a candidate of the right colour is also compared shifted this far (m)

@@ -14,6 +14,7 @@ All positions are table metres (see :mod:`vsl.perception.view`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Callable, Iterator, Sequence
 
@@ -90,15 +91,6 @@ def surface_level(heights: np.ndarray, gap: float = 0.004, share: float = 0.25) 
     return float(np.median(h))
 
 
-def _seen_at(view: TopView, height: float) -> np.ndarray:
-    """3x3 map true table (x, y) at ``height`` -> where the view sees it on the table plane."""
-    if view.camera is None or height == 0.0:
-        return np.eye(3)
-    n, hc = view.camera.nadir, view.camera.height
-    k = hc / (hc - min(height, 0.9 * hc))
-    return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
-
-
 def frame_centre(observation: ObservationLike) -> np.ndarray:
     """Where the adaptive frame grows around: an object's own centre, or for a place the
     middle of its context (the reference the object is put against), so that a bigger frame
@@ -128,7 +120,7 @@ def _window(view: TopView, height: float, t: np.ndarray, n: int) -> tuple[Callab
     m = view.canvas.affine() @ t
     where = view.window_map(m, (n, n))
     if where is None:
-        m = view.canvas.affine() @ _seen_at(view, height) @ t
+        m = view.canvas.affine() @ view.plane_map(height) @ t
     return (lambda image, fill=0: view.sample(image, m, (n, n), fill, where)), where is not None
 
 
@@ -205,17 +197,19 @@ def _whole_frame(observation: ObservationLike) -> ObservationLike:
 
 
 def _stages(world: TopView, observation: ObservationLike, params: MatchParams, fallback: bool,
-            few: bool, every: bool = False) -> Iterator[tuple[str, list[Candidate]]]:
-    """The chosen matcher's candidates, and only where it finds none (``every``: in any case),
-    further searches in turn: with ``few`` a smaller SIFT consensus (a small top of fine texture
-    keeps few features at the canvas' resolution), with ``fallback`` a place's whole frame and
-    window search. Each stage's candidates are verified by appearance before the next is tried."""
+            few: bool) -> Iterator[tuple[str, list[Candidate]]]:
+    """The chosen matcher's candidates, then further searches in turn, each asked for only where
+    none before it found a candidate that looks right (the caller verifies each stage's
+    candidates by appearance before it asks for the next, and may ask on in any case): with ``few`` a smaller SIFT consensus (a small top of fine texture keeps few features
+    at the canvas' resolution), with ``fallback`` a place's whole frame and window search.
+    Features that agree on a wrong turn (a print that repeats when turned, a box's stripes) are
+    no reason to stop searching: what they found looked different."""
     name = params.matcher
     if name == "auto":
         name = "sift" if len(observation.core) >= params.min_features else "template"
     cands = get_matcher(name).candidates(observation, world, params.max_candidates)
     yield name, cands
-    if (cands and not every) or name != "sift":
+    if name != "sift":
         return
     if few and params.few_inliers < SiftRansacMatcher.min_inliers:
         yield name, SiftRansacMatcher(min_inliers=params.few_inliers).candidates(observation, world,
@@ -235,7 +229,7 @@ def _verified(world: TopView, observation: ObservationLike, params: MatchParams,
     its matcher's name, its candidates and their looks (:func:`_looks`); else the first matcher's
     name and every stage's candidates and looks, none of them right."""
     first, tried, looked = None, [], []
-    for name, cands in _stages(world, observation, params, fallback, few, every=keep is not None):
+    for name, cands in _stages(world, observation, params, fallback, few):
         first = first or name
         looks = _looks(world, observation, cands, params, tol)
         if any(ok and (keep is None or keep(c)) for c, *_, ok in looks):
@@ -251,10 +245,17 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
     whether it passes: it must look like the observation, not merely share a few features, and an
     object must also keep its colour (a place's context is its reference plus whatever lies around).
     Without depth a top's guessed height puts it off by a parallax: one of the right colour is also
-    compared shifted up to ``params.shift`` (a print of stripes 3 mm apart lines up again)."""
+    compared shifted up to ``params.shift`` (a print of stripes 3 mm apart lines up again).
+    An object that does not pass is also compared turned about its anchor by what leaves its
+    outline where it is (a half turn; a quarter turn too for a square top,
+    :func:`_outline_turns`): a print that repeats when turned so (stripes, a checker) lets its
+    features agree on the wrong one of those turns, which its colours and sides then tell."""
     colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
-    out = []
-    for c in cands:
+
+    def passes(ncc: float, chroma: float) -> bool:
+        return ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)
+
+    def looked(c: Candidate) -> tuple[Candidate, float, float]:
         ncc, chroma = appearance(observation, world, c, observation.min_frame, params=params, tol=tol)
         if world.height is None and ncc < params.min_ncc and (not colour or chroma <= params.max_chroma):
             steps = np.arange(-params.shift, params.shift + 1e-9, world.canvas.resolution)
@@ -263,8 +264,39 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
                 n2, ch2 = appearance(observation, world, shifted, observation.min_frame, params=params, tol=tol)
                 if n2 > ncc and (not colour or ch2 <= params.max_chroma):
                     c, ncc, chroma = shifted, n2, ch2
-        out.append((c, ncc, chroma, ncc >= params.min_ncc and (not colour or chroma <= params.max_chroma)))
+        return c, ncc, chroma
+
+    out = []
+    for c in cands:
+        c, ncc, chroma = looked(c)
+        if not passes(ncc, chroma):
+            for turn in _outline_turns(observation, params):
+                alt = looked(replace(c, transform=c.transform @ _turn_about(observation.anchor, turn)))
+                if passes(*alt[1:]) and (not passes(ncc, chroma) or alt[1] > ncc):
+                    c, ncc, chroma = alt
+        out.append((c, ncc, chroma, passes(ncc, chroma)))
     return out
+
+
+def _outline_turns(observation: ObservationLike, params: MatchParams) -> tuple[float, ...]:
+    """The turns about an object's anchor that leave its outline where it was: a half turn, and a
+    quarter turn either way for a top whose sides are within ``params.square_aspect`` of each
+    other. None for a place's context."""
+    if getattr(observation, "kind", "pre") != "pre":
+        return ()
+    face = getattr(observation, "face", None)
+    if face is not None and len(face) == 4:
+        sides = np.linalg.norm(np.roll(face, -1, axis=0) - face, axis=1)
+        if min(sides[0], sides[1]) > 0 and max(sides[0], sides[1]) < params.square_aspect * min(sides[0], sides[1]):
+            return (math.pi, math.pi / 2, -math.pi / 2)
+    return (math.pi,)
+
+
+def _turn_about(point: np.ndarray, angle: float) -> np.ndarray:
+    """The table transform turning by ``angle`` about ``point``."""
+    c, s = math.cos(angle), math.sin(angle)
+    x, y = float(point[0]), float(point[1])
+    return np.array([[c, -s, x - c * x + s * y], [s, c, y - s * x - c * y], [0, 0, 1.0]])
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
@@ -277,7 +309,7 @@ def find_all(world: TopView, observation: ObservationLike, params: MatchParams |
     they find elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
     params = params or MatchParams()
     found: list[Candidate] = []
-    for _, cands in _stages(world, observation, params, want > 1, few, every=want > 1):
+    for _, cands in _stages(world, observation, params, want > 1, few):
         seen = [apply(f.transform, observation.anchor) for f in found]
         found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
             np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]

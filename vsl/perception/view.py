@@ -129,6 +129,16 @@ class TopView:
             h = h[:, None]
         return n + (np.asarray(true_xy, float) - n) * hc / (hc - h)
 
+    def plane_map(self, height: float) -> np.ndarray:
+        """3x3 map true table (x, y) at ``height`` -> where the view sees it on the table plane (the
+        plane's homography, a scaling about the nadir: :meth:`plane_xy`); the identity without a
+        camera pose or at the table."""
+        if self.camera is None or height == 0.0:
+            return np.eye(3)
+        n, hc = self.camera.nadir, self.camera.height
+        k = hc / (hc - min(height, 0.9 * hc))
+        return np.array([[k, 0, n[0] * (1 - k)], [0, k, n[1] * (1 - k)], [0, 0, 1.0]])
+
     def heights_at(self, true_xy: np.ndarray, iterations: int = 3) -> np.ndarray:
         """Heights of the surface at true table positions (N, 2) (zeros without depth).
 
