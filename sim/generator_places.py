@@ -3,7 +3,8 @@
 Each object in turn is put onto a pad, onto an object already put (a stack, up to the
 family's levels), beside a pad or beside an object already put (a slot, at a random side
 and distance, turned or not). A place is kept only where it is clear of everything else
-in both layouts of the pads (:mod:`sim.generator_draw`).
+in both layouts of the pads (:mod:`sim.generator_draw`), and a slot beside a pad only where
+it is clearly nearer that pad than any other (:meth:`Layout.says_its_pad`).
 """
 
 from __future__ import annotations
@@ -54,6 +55,22 @@ class Layout:
                     return False
         return True
 
+    def says_its_pad(self, put: Put, poses: list[Pose3]) -> bool:
+        """Whether a slot beside a pad is nearer that pad than any other, by a clear margin
+        (``NEARER``), in both layouts: seen once, a thing put as near one pad as another does not
+        say which of the two it was put beside (the learner takes the nearest, from the thing's
+        centre to each pad's outline)."""
+        if put.relation != "near" or put.reference not in self.pads:
+            return True
+        for k, pose in enumerate(poses):
+            centre = np.array(pose[:2])
+            ref = _to_outline(centre, placed(self.bodies[put.reference].hull, self.poses[put.reference][k]))
+            others = [_to_outline(centre, placed(self.bodies[p].hull, self.poses[p][k]))
+                      for p in self.pads if p != put.reference]
+            if others and ref > NEARER * min(others):
+                return False
+        return True
+
     def add(self, put: Put, poses: list[Pose3]) -> None:
         b, ref = put.body, put.reference
         self.bodies[b.name], self.poses[b.name] = b, poses
@@ -65,6 +82,19 @@ class Layout:
         else:
             self.top[b.name], self.level[b.name], self.below[b.name] = b.height, 1, set()
         self.free.add(b.name)
+
+
+NEARER = 0.75  # a slot beside a pad is at most this share of its distance to any other pad from its own
+
+
+def _to_outline(point: np.ndarray, polygon: np.ndarray) -> float:
+    """The distance from ``point`` to the outline of a convex ``polygon`` (0 inside it)."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    ab = b - a
+    t = np.clip(((point - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0.0, 1.0)
+    d = float(np.min(np.linalg.norm(a + t[:, None] * ab - point, axis=1)))
+    cross = ab[:, 0] * (point[1] - a[:, 1]) - ab[:, 1] * (point[0] - a[:, 0])
+    return 0.0 if bool(np.all(cross >= 0) or np.all(cross <= 0)) else d
 
 
 def _turn(knobs, rng: np.random.Generator) -> float:
@@ -124,7 +154,7 @@ def plan_puts(objects: list[Body], layout: Layout, knobs, rng: np.random.Generat
                 continue
             put, under = found
             poses = [compose(layout.poses[put.reference][k], put.offset) for k in range(2)]
-            if layout.fits(body, poses, under):
+            if layout.fits(body, poses, under) and layout.says_its_pad(put, poses):
                 layout.add(put, poses)
                 puts.append(put)
                 break

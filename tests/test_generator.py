@@ -191,3 +191,40 @@ def test_generated_footprints_are_apart():
                 pose = (x + c * dx - s * dy, y + s * dx + c * dy, yaw + dyaw)
                 pad = task.landmark(op.near)
                 assert separated(placed(o.shape.polygon, pose), placed(pad.shape.polygon, pad.pose), 0.009)
+
+
+def test_a_slot_beside_a_pad_is_clearly_nearer_that_pad_than_any_other():
+    """Seen once, a thing put as near one pad as another does not say which it was put beside (the
+    learner takes the nearest): 14 of 200 tasks of the seed-2 study did, and failed in every mode."""
+    from sim.generator_places import NEARER, _to_outline
+
+    checked = 0
+    for family in ("mixed", "shapes", "small"):
+        for a in range(8):
+            draw = draw_task("s", family, FAMILIES[family], np.random.default_rng([5, a]), 5)
+            if draw is None:
+                continue
+            task = parse_task(draw.text, "s")
+            pads = {lm.name: lm for lm in task.landmarks}
+            if len(pads) < 2:
+                continue
+            for op in task.demo_operations:
+                if not op.near or op.near not in pads:
+                    continue
+                x, y, yaw = pads[op.near].pose
+                dx, dy, _ = op.offset
+                c, s = math.cos(yaw), math.sin(yaw)
+                centre = np.array([x + c * dx - s * dy, y + s * dx + c * dy])
+                d = {n: _to_outline(centre, placed(lm.shape.polygon, lm.pose)) for n, lm in pads.items()}
+                assert d[op.near] <= NEARER * min(v for n, v in d.items() if n != op.near) + 1e-9
+                checked += 1
+    assert checked >= 5
+
+
+def test_the_distance_to_an_outline():
+    from sim.generator_places import _to_outline
+
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    assert _to_outline(np.array([0.5, 0.5]), square) == 0.0
+    assert _to_outline(np.array([2.0, 0.5]), square) == pytest.approx(1.0)
+    assert _to_outline(np.array([2.0, 2.0]), square) == pytest.approx(math.sqrt(2))
