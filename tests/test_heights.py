@@ -121,14 +121,16 @@ def _footprint(size_mm, yaw_deg, sided=True):
     ((75.0, 30.0), 15.1, 15.0, True, 15.1),     # a bar whose axis agrees: the axis, the more precise
     ((75.0, 30.0), 15.1, -162.0, True, -164.9),  # ... or its other end
     ((51.0, 33.5), 14.0, -74.7, True, -74.7),   # a square seen with its side, a bar 90 deg off: the features
-    ((44.6, 38.7), 9.5, 2.9, False, 2.9),       # a hexagon: its rectangle's yaw is not its axis, the features
+    ((44.6, 38.7), 9.5, 2.9, False, 2.9),       # a hexagon whose rectangle lies between its sides: the features
+    ((69.7, 32.8), 20.0, 18.2, False, 20.0),    # a triangle's rectangle, along its side: the axis
 ])
 def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(size, axis, features, sided, want):
     """Learning's place yaw: the outline's axis (modulo its shape's symmetry) nearest to how the
     features say the object turned, and the features' answer where no axis is near it (a post
     30 mm square whose outline took in its side, without depth, was learned a quarter-turn off)
-    or where the outline is not four-sided (a hexagon 43 mm across, whose smallest rectangle
-    lay 7 degrees from where its features turned, ended 8.6 degrees off beside a pad)."""
+    or, for an outline not four-sided, where it is more than 3 degrees from them (a hexagon 43 mm
+    across, whose smallest rectangle lay 7 degrees from where its features turned, ended 8.6
+    degrees off beside a pad; a triangle's rectangle lies along a side)."""
     from vsl.learning.without_depth import axis_near
     from vsl.learning.task import LearnParams
 

@@ -59,6 +59,7 @@ class LearnParams:
     depth_change: float = 0.004  # regions whose heights changed by more than this in all tell pick from place (m)
     match_radius: float = 0.004  # the object's features agree between pick and place within this (m) ...
     match_angle_deg: float = 15.0  # ... and this in keypoint orientation
+    outline_angle_deg: float = 3.0  # an outline not four-sided gives the place's axis only this close to the features'
     match_neighbours: int = 2  # each pick feature keeps this many nearest place features
     min_turn_inliers: int = 4  # so many agreeing features say how the object turned (and, without depth,
                                # which region it left; with fewer its pixels say it, by this margin:)

@@ -27,15 +27,15 @@ def axis_near(place: Footprint, pick: Footprint, turn: float, params: LearnParam
     """``place`` turned to its axis (known modulo its shape's symmetry) nearest ``pick.yaw + turn``,
     where the object's features (or pixels) say it turned by ``turn``; to ``pick.yaw + turn``
     itself where no axis is within ``params.match_angle_deg`` of it (the outline is then not the
-    top's own: a side seen with it makes a square a bar), or where either outline is not
-    four-sided: a hexagon's or a trapezoid's smallest rectangle lies as the pixels at its corners
-    fall, not along a side, so its yaw is not the object's axis and only the turn is."""
+    top's own: a side seen with it makes a square a bar). Where either outline is not four-sided
+    the axis must be within ``params.outline_angle_deg``: the smallest rectangle of a triangle or
+    a trapezoid lies along one of its sides, but a hexagon's ties between sides 30 degrees apart
+    and may lie between them as its corner pixels fall (7 degrees from how its features turned)."""
     yaw = wrap_angle(pick.yaw + turn)
-    if not (place.sided and pick.sided):
-        return replace(place, yaw=yaw)
     period = math.pi / 2 if place.size[0] < params.square_aspect * place.size[1] else math.pi  # a square's, or a bar's
     axis = wrap_angle(place.yaw + period * round((yaw - place.yaw) / period))
-    close = abs(wrap_angle(axis - yaw)) <= math.radians(params.match_angle_deg)
+    within = params.match_angle_deg if place.sided and pick.sided else params.outline_angle_deg
+    close = abs(wrap_angle(axis - yaw)) <= math.radians(within)
     return replace(place, yaw=axis if close else yaw)
 
 

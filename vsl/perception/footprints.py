@@ -26,7 +26,7 @@ class Footprint:
     size: tuple[float, float]  # length (long side), width (m)
     top: float  # height of the top face above the table (m)
     polygon: np.ndarray  # (4, 2) corners, true table metres
-    sided: bool = True  # the face fills its rectangle as a four-sided thing does: ``yaw`` is its own axis
+    sided: bool = True  # the face fills its rectangle as a four-sided thing does (else ``yaw`` lies along one side at best)
 
     def to_dict(self) -> dict:
         return {"x": float(self.centre[0]), "y": float(self.centre[1]), "theta_deg": math.degrees(self.yaw),
