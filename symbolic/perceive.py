@@ -94,6 +94,12 @@ def _found(view: TopView, rep: Instance, match: MatchParams, p: PerceptionParams
                             for e in expected)
                 finds.append((c.score, (abs(seen - h) if seen is not None else 1.0) - (KNOWN_LEVEL if known else 0.0),
                               h, th))
+    if not finds and want == 1:
+        # its features found it nowhere: a print they cannot hold (fine stripes) is searched by window,
+        # in the plane of its own top
+        for c in find_all(view, obs, match, few=True, want=want, search=True):
+            finds.append((c.score, 0.0, None, _thing(rep, "", view, c.transform, c.theta,
+                                                     candidate_height(view, c, obs.anchor))))
     found: list[tuple[float, float | None, Thing]] = []
     for _, off, h, th in (sorted(finds, key=lambda f: -f[0]) if len(planes) > 1 else finds):
         # without depth one thing matched at two levels is seen at one place, which they put apart

@@ -300,16 +300,19 @@ def _turn_about(point: np.ndarray, angle: float) -> np.ndarray:
 
 
 def find_all(world: TopView, observation: ObservationLike, params: MatchParams | None = None,
-             tol: Tolerances = DEFAULT, few: bool = False, want: int = 1) -> list[Candidate]:
+             tol: Tolerances = DEFAULT, few: bool = False, want: int = 1, search: bool | None = None
+             ) -> list[Candidate]:
     """Every place in ``world`` that looks like ``observation`` (verified candidates, best first),
     for counting and telling apart look-alike objects. With ``few``, where SIFT's usual consensus
     finds nothing, a smaller one (``params.few_inliers``): for finding a thing known to be there,
     not for deciding whether two things look alike. Where fewer than ``want`` places (the things of
     this look there may be) are found, the next stages (and window search) are searched too and what
-    they find elsewhere is added: a look-alike that keeps many features must not hide one that keeps few."""
+    they find elsewhere is added: a look-alike that keeps many features must not hide one that keeps few.
+    ``search`` says whether those further stages run for a single thing too (by default only for
+    more than one): for a thing known to be there that its features did not find."""
     params = params or MatchParams()
     found: list[Candidate] = []
-    for _, cands in _stages(world, observation, params, want > 1, few):
+    for _, cands in _stages(world, observation, params, want > 1 if search is None else search, few):
         seen = [apply(f.transform, observation.anchor) for f in found]
         found += [c for c, _, _, ok in _looks(world, observation, cands, params, tol) if ok and all(
             np.linalg.norm(apply(c.transform, observation.anchor) - q) >= params.avoid_radius for q in seen)]
