@@ -1,7 +1,7 @@
-"""The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``,
-then ``vsl compare`` with seed 0, standard and colour-only), kept as a regression set: each
-episode is run again and judged on ground truth. Those whose cause is not fixed yet are
-expected to fail (``xfail``), with what still breaks them."""
+"""The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``
+and ``--seed 2``, then ``vsl compare`` with seed 0, standard and colour-only), kept as a
+regression set: each episode is run again and judged on ground truth. Those whose cause is not
+fixed yet are expected to fail (``xfail``), with what still breaks them."""
 
 from pathlib import Path
 
@@ -36,14 +36,29 @@ CASES = [
     _case("simple-1-008", "direct", "colour-only", 0),
     # a 40 x 32 mm box printed with fine stripes (about 5 mm apart) and strokes over them: SIFT finds
     # no candidate, and the window search, at half the canvas' resolution and in 10-degree turns,
-    # finds none either (at full resolution and 5 degrees it finds the box, 0.83, but the appearance
-    # check gives 0.59 where 0.6 passes: the turn is up to 2.5 degrees off)
-    _case("towers-1-020", "direct", "standard", 0, "a finely striped box not found at its pick"),
-    _case("towers-1-020", "symbolic", "standard", 0, "a finely striped box not found in the world"),
-    _case("towers-1-020", "direct", "colour-only", 0, "a finely striped box not found at its pick"),
-    # a hexagon (60-degree symmetry) put beside a pad ends turned 8.1-8.6 degrees off (8 pass)
-    _case("shapes-1-017", "direct", "standard", 0, "a hexagon beside a pad turned 8.6 degrees off"),
-    _case("shapes-1-017", "symbolic", "standard", 0, "a hexagon beside a pad turned 8.1 degrees off"),
+    # found none either (it aliases there); symbolic perception did not search by window at all
+    _case("towers-1-020", "direct", "standard", 0),
+    _case("towers-1-020", "symbolic", "standard", 0),
+    _case("towers-1-020", "direct", "colour-only", 0),
+    # a hexagon (60-degree symmetry) put beside a pad ended turned 8.1-8.6 degrees off (8 pass): its
+    # smallest rectangle, taken for its axis, lay 7 degrees from how its features turned
+    _case("shapes-1-017", "direct", "standard", 0),
+    _case("shapes-1-017", "symbolic", "standard", 0),
+    # seed 2: a 25 mm striped cube found by window search only at the canvas' own pixel
+    _case("small-2-018", "direct", "standard", 0),
+    _case("small-2-018", "direct", "colour-only", 0),
+    _case("small-2-018", "symbolic", "standard", 0),
+    # seed 2: striped boxes whose window search peak lies between 10-degree turn steps
+    _case("simple-2-024", "direct", "standard", 0),
+    _case("simple-2-024", "symbolic", "colour-only", 0),
+    _case("towers-2-028", "direct", "standard", 0),
+    _case("towers-2-028", "symbolic", "standard", 0),
+    # seed 2: a 70 x 31 mm trapezoid printed with blobs: three features agree on its turn (to 1.5
+    # degrees), too few, and its pixels reappear best turned 97 degrees off (0.61 against 0.50)
+    _case("shapes-2-057", "direct", "standard", 0, "a trapezoid's pixels say a turn 97 degrees off"),
+    # seed 2, without depth: a 72 x 30 x 21 mm box whose side was measured 180 mm high; the grasp
+    # closes above it
+    _case("slots-2-021", "direct", "colour-only", 0, "a box's side seen 180 mm high without depth"),
 ]
 
 
