@@ -56,9 +56,10 @@ CASES = [
     # seed 2: a 70 x 31 mm trapezoid printed with blobs: three features agree on its turn (to 1.5
     # degrees), too few, and its pixels reappear best turned 97 degrees off (0.61 against 0.50)
     _case("shapes-2-057", "direct", "standard", 0, "a trapezoid's pixels say a turn 97 degrees off"),
-    # seed 2, without depth: a 72 x 30 x 21 mm box whose side was measured 180 mm high; the grasp
-    # closes above it
-    _case("slots-2-021", "direct", "colour-only", 0, "a box's side seen 180 mm high without depth"),
+    # seed 2, without depth: a 72 x 30 x 21 mm box beside a pad whose 'top edge' was found past its
+    # far side: learned 180 mm tall, the grasp closed above it
+    _case("slots-2-021", "direct", "colour-only", 0),
+    _case("slots-2-021", "symbolic", "colour-only", 0),
 ]
 
 

@@ -137,3 +137,16 @@ def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(si
     pick = _footprint(size, 0.0, sided)
     got = axis_near(_footprint(size, axis, sided), pick, math.radians(features), LearnParams())
     assert math.degrees(math.remainder(got.yaw - math.radians(want), 2 * math.pi)) == pytest.approx(0.0, abs=0.05)
+
+
+def test_a_ray_runs_inside_a_region_as_far_as_the_region_goes():
+    """The side scan looks for a top's edge no farther than the region reaches along each ray (a
+    72 x 30 mm box beside a pad, without depth, had its 'top edge' found 91 px out, past its far
+    side, and was learned 180 mm tall)."""
+    from vsl.perception.sides import _chords
+
+    mask = np.zeros((60, 80), bool)
+    mask[20:40, 10:50] = True  # 40 px across, 20 px high
+    starts = np.array([[10.0, 30.0], [10.0, 25.0], [30.0, 20.0]])
+    out = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    assert _chords(mask, starts, out) == pytest.approx([39.5, 39.5, 19.5], abs=0.51)

@@ -108,9 +108,14 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
     grads = [(cv2.Sobel(rgb[..., i], cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(rgb[..., i], cv2.CV_32F, 0, 1, ksize=3))
              for i in range(3)]
     H = view.camera.height
-    hs = np.arange(params.scan_from, min(params.scan_to, 0.8 * H), params.scan_step)
-    ks = H / (H - hs)
     dist = np.linalg.norm(b - nadir, axis=1)
+    # the top's near edge lies inside the region, short of its far side: no taller side is looked for
+    inside = float(np.median(_chords(mask[r0:r1, c0:c1], b, b - nadir))) - params.min_side_px
+    tallest = H * (1.0 - 1.0 / (1.0 + max(inside, 0.0) / max(float(np.median(dist)), 1.0)))
+    hs = np.arange(params.scan_from, min(params.scan_to, 0.8 * H, tallest + params.scan_step), params.scan_step)
+    if len(hs) < 3:
+        return None
+    ks = H / (H - hs)
     def edge(q: np.ndarray, n: np.ndarray) -> float:
         return float(np.mean(np.sqrt(sum((_sample(gx, q) * n[:, 0] + _sample(gy, q) * n[:, 1]) ** 2
                                          for gx, gy in grads))))
@@ -148,6 +153,19 @@ def side_seen(view: TopView, mask: np.ndarray, params: SideParams | None = None)
     side = np.median(_sample(rgb, near_px), axis=0)
     band = float(np.median(np.linalg.norm(_sample(rgb, far_px) - side, axis=1)))
     return SideSeen(float(ratio), inset, r, far / score[j], band)
+
+
+def _chords(mask: np.ndarray, start: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """How far (pixels) each ray from a point ``start`` along ``out`` runs inside ``mask``."""
+    u = out / (np.linalg.norm(out, axis=1, keepdims=True) + 1e-9)
+    steps = np.arange(0.0, float(np.hypot(*mask.shape)), 0.5)
+    pts = start[None, :, :] + steps[:, None, None] * u[None, :, :]  # (steps, rays, 2)
+    col = np.clip(np.round(pts[..., 0]).astype(int), 0, mask.shape[1] - 1)
+    row = np.clip(np.round(pts[..., 1]).astype(int), 0, mask.shape[0] - 1)
+    inside = mask[row, col].astype(bool)
+    inside[0] = True  # (the boundary point itself)
+    gone = np.argmax(~inside, axis=0)  # the first step out
+    return np.where(inside.all(axis=0), steps[-1], steps[np.maximum(gone - 1, 0)])
 
 
 def _colour_end(rgb: np.ndarray, base: np.ndarray, out: np.ndarray, inset: float,
