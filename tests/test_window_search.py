@@ -1,4 +1,4 @@
-"""Finding an object whose features do not (vsl.perception.candidates.TemplateMatcher and the
+"""Finding an object whose features do not (vsl.perception.window.TemplateMatcher and the
 appearance check of vsl.perception.matching), on views drawn at eight times the canvas'
 resolution: a top printed with stripes 3 mm apart, found where it was moved and turned."""
 
@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from vsl.camera.rectification import Canvas
-from vsl.perception.candidates import Candidate, TemplateMatcher, apply
+from vsl.perception.candidates import Candidate, apply
 from vsl.perception.features import Features
 from vsl.perception.match_params import MatchParams
-from vsl.perception.matching import _looks
+from vsl.perception.appearance import _looks
+from vsl.perception.window import TemplateMatcher
 from vsl.perception.view import TopView
 
 CANVAS = Canvas(-0.15, -0.12, 0.15, 0.12, 0.001)

@@ -5,9 +5,9 @@
   between their table positions. Repeated look-alike objects (three identical roofs)
   give several *instances*: RANSAC is run again on what the previous instance did not
   explain.
-- :class:`TemplateMatcher` (window search): the observation's image patch is slid
-  over the world at a set of rotations and scored by normalised cross-correlation,
-  for objects with too few features.
+- :class:`vsl.perception.window.TemplateMatcher` (window search): the observation's image
+  patch is slid over the world at a set of rotations and scored by normalised
+  cross-correlation (:func:`masked_ncc`), for objects with too few features.
 
 Each proposes :class:`Candidate` transforms from the demonstration's table to the world's;
 all positions are table metres (see :mod:`vsl.perception.view`).
@@ -15,6 +15,7 @@ all positions are table metres (see :mod:`vsl.perception.view`).
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -269,151 +270,7 @@ class SiftRansacMatcher:
         return out
 
 
-# ------------------------------------------------------------------------------ template
-
-@dataclass
-class TemplateMatcher:
-    """Window search: rotated templates of the observation scored by normalised cross-correlation.
-
-    Both are searched in the views seen straight from above (:meth:`TopView.ortho`), so that an
-    object on a tall stack is its own size and where it truly is; without depth an object's top
-    alone, in the plane of its top (:func:`_plane`), since its sides show as they face the camera.
-
-    The search is coarse to fine. At ``downsample`` times the canvas' pixel, in turn steps that
-    move the template's rim by ``rim_shift_px`` of its pixels (``angle_step_deg`` at most),
-    whatever scores ``coarse_score`` is proposed; each proposal is then looked at at the canvas'
-    own pixel, within half a step of its turn in steps of ``refine_step_deg`` and a coarse pixel
-    of its place, and judged there by ``min_score``. A template the coarse pixel does not keep
-    (seen there and back it correlates with itself less than ``min_coarse_likeness``: stripes
-    3 mm apart alias into others) is searched at the canvas' pixel from the start. A fine print
-    correlates only within a degree or two of its turn and a pixel of its place."""
-
-    name: str = "template"
-    angle_step_deg: float = 10.0  # the coarse turn step at most ...
-    rim_shift_px: float = 2.0  # ... and smaller where it would move the template's rim by more pixels than this
-    min_step_deg: float = 3.0  # ... but not below this
-    min_score: float = 0.6
-    downsample: int = 2
-    coarse_score: float = 0.35  # at the coarse pixel and turn step, this proposes a place to look at finely
-    refine_step_deg: float = 1.0
-    min_coarse_side: int = 16  # a template smaller than this (coarse pixels) is searched at the fine pixel ...
-    min_coarse_likeness: float = 0.9  # ... and one that, seen at the coarse pixel, correlates less with itself
-    min_template_pixels: int = 20  # a rotated template must keep this many pixels
-    suppression: float = 0.5  # around a peak, this share of the template's side is no other peak
-    min_overlap: float = 0.5  # a window must see this share of the template's pixels
-
-    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
-        demo = observation.view
-        half = observation.min_frame / 2
-        kind = getattr(observation, "kind", "pre")
-        # without depth an object's top is compared where it truly is, in the plane of its top, and
-        # alone (its sides show as they face the camera there, :func:`_plane`)
-        face = getattr(observation, "face", None) if kind == "pre" and demo.height is None else None
-        patch, pmask = _patch(demo, observation.anchor, half, observation.exclude,
-                              observation.height if kind == "pre" else None, face)
-        if patch is None:
-            return []
-        at = getattr(observation, "world_plane", None)
-        plane = (observation.height if at is None else at) if kind == "pre" and world.height is None \
-            and world.camera is not None and observation.height > 0 else None
-        full = (world.ortho("gray"), world.ortho("valid").astype(bool)) if plane is None else \
-            (_plane(world, world.gray, plane), _plane(world, world.valid, plane))
-        f = self.downsample if min(patch.shape) >= self.downsample * self.min_coarse_side else 1
-        small, small_mask = patch, pmask
-        if f > 1:
-            small = cv2.resize(patch, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
-            small_mask = cv2.resize(pmask.astype(np.uint8), None, fx=1 / f, fy=1 / f,
-                                    interpolation=cv2.INTER_NEAREST) > 0
-            back = cv2.resize(small, patch.shape[::-1], interpolation=cv2.INTER_LINEAR)
-            if not small_mask.any() or _ncc(patch[pmask], back[pmask]) < self.min_coarse_likeness:
-                f, small, small_mask = 1, patch, pmask  # a print finer than the coarse pixel: it is lost there
-        coarse = full if f == 1 else (
-            cv2.resize(full[0], None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA),
-            cv2.resize(full[1].astype(np.uint8), None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST) > 0)
-        # turns close enough that the template's rim moves by at most ``rim_shift_px`` of its pixels
-        rim = 0.5 * math.hypot(*small.shape)
-        step = float(np.clip(math.degrees(self.rim_shift_px / max(rim, 1.0)), self.min_step_deg, self.angle_step_deg))
-        proposals: list[tuple[float, float, float, float]] = []  # score, col, row (fine pixels), angle (deg)
-        for ang in np.arange(-180.0, 180.0, step):
-            tpl, msk = _rotated(small, small_mask, ang)
-            if msk.sum() < self.min_template_pixels or tpl.shape[0] >= coarse[0].shape[0] \
-                    or tpl.shape[1] >= coarse[0].shape[1]:
-                continue
-            r = masked_ncc(coarse[0], coarse[1], tpl, msk, self.min_overlap)
-            for _ in range(max_candidates):
-                _, mx, _, loc = cv2.minMaxLoc(r)
-                if mx < self.coarse_score:
-                    break
-                # a coarse pixel's centre in fine pixels
-                proposals.append((float(mx), f * (loc[0] + (tpl.shape[1] - 1) / 2) + (f - 1) / 2,
-                                  f * (loc[1] + (tpl.shape[0] - 1) / 2) + (f - 1) / 2, float(ang)))
-                cv2.circle(r, loc, max(2, int(self.suppression * min(tpl.shape))), 0.0, -1)
-        proposals.sort(key=lambda x: -x[0])
-        apart = self.suppression * min(patch.shape)
-        kept: list[tuple[float, float, float, float]] = []
-        for p in proposals:  # one proposal per place and turn step
-            if not any(math.hypot(p[1] - k[1], p[2] - k[2]) < apart and abs((p[3] - k[3] + 180) % 360 - 180)
-                       < step for k in kept):
-                kept.append(p)
-            if len(kept) >= 3 * max_candidates:
-                break
-        refined = [self._refine(full, patch, pmask, col, row, ang, f, step) for _, col, row, ang in kept]
-        found = sorted((x for x in refined if x is not None and x[0] >= self.min_score), key=lambda x: -x[0])
-        out: list[Candidate] = []
-        for score, col, row, ang in found:
-            # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
-            theta = math.radians(ang)
-            centre = world.to_table(np.array([col, row]))
-            if any(np.linalg.norm(apply(c.transform, observation.anchor) - centre) < half for c in out):
-                continue
-            c, s = math.cos(theta), math.sin(theta)
-            a = observation.anchor
-            t = np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
-                          [0, 0, 1.0]])
-            out.append(Candidate(t, 0, score, self.name, plane=plane))
-            if len(out) >= max_candidates:
-                break
-        return out
-
-    def _refine(self, world: tuple[np.ndarray, np.ndarray], patch: np.ndarray, pmask: np.ndarray, col: float,
-                row: float, ang: float, f: int, step: float) -> tuple[float, float, float, float] | None:
-        """The best (score, col, row, angle) at the fine pixel within half a turn step of ``ang`` and
-        a coarse pixel (and one more) of (``col``, ``row``)."""
-        image, valid = world
-        reach = f + 1
-        best = None
-        span = step / 2 if step > self.refine_step_deg else 0.0
-        for a in ang + np.arange(-span, span + 1e-9, self.refine_step_deg):
-            tpl, msk = _rotated(patch, pmask, float(a))
-            h, w = tpl.shape
-            if msk.sum() < self.min_template_pixels:
-                continue
-            c0, r0 = int(round(col - (w - 1) / 2)) - reach, int(round(row - (h - 1) / 2)) - reach
-            c0, r0 = max(0, c0), max(0, r0)
-            c1, r1 = min(image.shape[1], c0 + w + 2 * reach), min(image.shape[0], r0 + h + 2 * reach)
-            if c1 - c0 < w or r1 - r0 < h:
-                continue
-            r = masked_ncc(image[r0:r1, c0:c1], valid[r0:r1, c0:c1], tpl, msk, self.min_overlap)
-            _, mx, _, loc = cv2.minMaxLoc(r)
-            if best is None or mx > best[0]:
-                best = (float(mx), c0 + loc[0] + (w - 1) / 2, r0 + loc[1] + (h - 1) / 2, float(a))
-        return best
-
-
-def _ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """The correlation coefficient of two equal-length samples (1 where either is flat)."""
-    x, y = a.astype(np.float64) - a.mean(), b.astype(np.float64) - b.mean()
-    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
-    return float((x * y).sum() / den) if den > 1e-9 else 1.0
-
-
-def _rotated(image: np.ndarray, mask: np.ndarray, angle_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    """A template and its mask turned by ``angle_deg`` about its centre (in its own frame)."""
-    rot = cv2.getRotationMatrix2D(((image.shape[1] - 1) / 2, (image.shape[0] - 1) / 2), angle_deg, 1.0)
-    tpl = cv2.warpAffine(image, rot, image.shape[::-1], flags=cv2.INTER_LINEAR)
-    msk = cv2.warpAffine(mask.astype(np.uint8), rot, mask.shape[::-1], flags=cv2.INTER_NEAREST) > 0
-    return tpl, msk
-
+# ------------------------------------------------------------------------------ window search
 
 def masked_ncc(image: np.ndarray, valid: np.ndarray, template: np.ndarray, mask: np.ndarray,
                min_overlap: float = 0.5) -> np.ndarray:
@@ -439,52 +296,18 @@ def masked_ncc(image: np.ndarray, valid: np.ndarray, template: np.ndarray, mask:
     return r.astype(np.float32)
 
 
-def _plane(view: TopView, image: np.ndarray, height: float) -> np.ndarray:
-    """A view without depth as the plane z = ``height`` shows it where it truly is: each canvas pixel
-    from where the view sees that plane's point (a scaling about the nadir, :meth:`TopView.true_xy`)."""
-    a = view.canvas.affine()
-    return view.sample(image, a @ view.plane_map(height) @ np.linalg.inv(a), (view.canvas.width, view.canvas.height), 0)
-
-
-def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
-           height: float | None = None, face: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray]:
-    """The square of ``half`` round true table point ``centre`` as seen straight from above, and
-    its mask of what it shows (nothing of ``exclude``). Without depth, a ``height`` above the table
-    shows it in that plane (:func:`_plane`), and a ``face`` (true corners) keeps only that polygon."""
-    c0, r0 = view.to_pixels(centre - np.array([half, -half]))
-    c1, r1 = view.to_pixels(centre + np.array([half, -half]))
-    c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
-    c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
-    if c1 - c0 < 4 or r1 - r0 < 4:
-        return None, np.zeros((0, 0), bool)
-    m, size = np.array([[1.0, 0, c0], [0, 1.0, r0], [0, 0, 1.0]]), (c1 - c0, r1 - r0)
-    where = view.window_map(m, size)  # seen straight from above
-    if where is None and height is not None and height > 0 and view.camera is not None:
-        a = view.canvas.affine()
-        m = a @ view.plane_map(height) @ np.linalg.inv(a) @ m
-    patch = view.sample(view.gray, m, size, 0, where)
-    mask = view.sample(view.valid, m, size, 0, where)
-    if exclude is not None:
-        mask &= ~view.sample(exclude, m, size, 0, where)
-    if face is not None and len(face) >= 3 and where is None:
-        corners = view.to_pixels(np.asarray(face, float)) - np.array([c0, r0])
-        inside = np.zeros(mask.shape, np.uint8)
-        cv2.fillPoly(inside, [np.round(corners).astype(np.int32)], 1)
-        mask &= inside > 0
-    return patch, mask
-
-
 # ------------------------------------------------------------------------------ registry
 
-MATCHERS: dict[str, type] = {"sift": SiftRansacMatcher, "template": TemplateMatcher}
+MATCHERS: dict[str, str] = {"sift": "vsl.perception.candidates:SiftRansacMatcher",
+                             "template": "vsl.perception.window:TemplateMatcher"}  # imported when asked for
 
 
 def get_matcher(name: str) -> Matcher:
-    try:
-        return MATCHERS[name]()
-    except KeyError:
-        raise VslError(f"unknown matcher {name!r} (known: {', '.join(sorted(MATCHERS))}, auto)") from None
+    if name not in MATCHERS:
+        raise VslError(f"unknown matcher {name!r} (known: {', '.join(sorted(MATCHERS))}, auto)")
+    module, cls = MATCHERS[name].split(":")
+    return getattr(importlib.import_module(module), cls)()
 
 
-__all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "TemplateMatcher",
-           "fit_similarity", "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
+__all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "fit_similarity",
+           "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
