@@ -302,6 +302,18 @@ class TopView:
             self._cache[key] = self.sample(image, np.eye(3), size, 0, self.window_map(np.eye(3), size))
         return self._cache[key]
 
+    def in_plane(self, what: str, height: float) -> np.ndarray:
+        """The whole view as the plane z = ``height`` shows it where it truly is (its ``"gray"`` or
+        ``"valid"`` image): each canvas pixel from where the view sees that plane's point
+        (:meth:`plane_map`); for a view without depth, whose things are all seen on the table plane."""
+        key = ("plane", what, round(float(height), 6))
+        if key not in self._cache:
+            a = self.canvas.affine()
+            image = {"gray": self.gray, "valid": self.valid}[what]
+            self._cache[key] = self.sample(image, a @ self.plane_map(height) @ np.linalg.inv(a),
+                                           (self.canvas.width, self.canvas.height), 0)
+        return self._cache[key]
+
     def features(self, extractor: FeatureExtractor | None = None) -> Features:
         """Local features of the whole view (computed once per view and extractor)."""
         extractor = extractor or SiftExtractor()

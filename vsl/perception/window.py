@@ -21,7 +21,7 @@ class TemplateMatcher:
 
     Both are searched in the views seen straight from above (:meth:`TopView.ortho`), so that an
     object on a tall stack is its own size and where it truly is; without depth an object's top
-    alone, in the plane of its top (:func:`_plane`), since its sides show as they face the camera.
+    alone, in the plane of its top (:meth:`TopView.in_plane`), since its sides show as they face the camera.
 
     The search is coarse to fine. At ``downsample`` times the canvas' pixel, in turn steps that
     move the template's rim by ``rim_shift_px`` of its pixels (``angle_step_deg`` at most),
@@ -51,7 +51,7 @@ class TemplateMatcher:
         half = observation.min_frame / 2
         kind = getattr(observation, "kind", "pre")
         # without depth an object's top is compared where it truly is, in the plane of its top, and
-        # alone (its sides show as they face the camera there, :func:`_plane`)
+        # alone (its sides show as they face the camera there, :meth:`TopView.in_plane`)
         face = getattr(observation, "face", None) if kind == "pre" and demo.height is None else None
         patch, pmask = _patch(demo, observation.anchor, half, observation.exclude,
                               observation.height if kind == "pre" else None, face)
@@ -61,7 +61,7 @@ class TemplateMatcher:
         plane = (observation.height if at is None else at) if kind == "pre" and world.height is None \
             and world.camera is not None and observation.height > 0 else None
         full = (world.ortho("gray"), world.ortho("valid").astype(bool)) if plane is None else \
-            (_plane(world, world.gray, plane), _plane(world, world.valid, plane))
+            (world.in_plane("gray", plane), world.in_plane("valid", plane))
         f = self.downsample if min(patch.shape) >= self.downsample * self.min_coarse_side else 1
         small, small_mask = patch, pmask
         if f > 1:
@@ -159,18 +159,11 @@ def _rotated(image: np.ndarray, mask: np.ndarray, angle_deg: float) -> tuple[np.
     return tpl, msk
 
 
-def _plane(view: TopView, image: np.ndarray, height: float) -> np.ndarray:
-    """A view without depth as the plane z = ``height`` shows it where it truly is: each canvas pixel
-    from where the view sees that plane's point (a scaling about the nadir, :meth:`TopView.true_xy`)."""
-    a = view.canvas.affine()
-    return view.sample(image, a @ view.plane_map(height) @ np.linalg.inv(a), (view.canvas.width, view.canvas.height), 0)
-
-
 def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
            height: float | None = None, face: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray]:
     """The square of ``half`` round true table point ``centre`` as seen straight from above, and
     its mask of what it shows (nothing of ``exclude``). Without depth, a ``height`` above the table
-    shows it in that plane (:func:`_plane`), and a ``face`` (true corners) keeps only that polygon."""
+    shows it in that plane (:meth:`TopView.in_plane`), and a ``face`` (true corners) keeps only that polygon."""
     c0, r0 = view.to_pixels(centre - np.array([half, -half]))
     c1, r1 = view.to_pixels(centre + np.array([half, -half]))
     c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
