@@ -1,5 +1,5 @@
-"""The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``
-and ``--seed 2``, then ``vsl compare`` with seed 0, standard and colour-only), kept as a
+"""The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``,
+``--seed 2`` and ``--seed 3``, then ``vsl compare`` with seed 0, standard and colour-only), kept as a
 regression set: each episode is run again and judged on ground truth. Those whose cause is not
 fixed yet are expected to fail (``xfail``), with what still breaks them."""
 
@@ -60,6 +60,13 @@ CASES = [
     # far side: learned 180 mm tall, the grasp closed above it
     _case("slots-2-021", "direct", "colour-only", 0),
     _case("slots-2-021", "symbolic", "colour-only", 0),
+    # seed 3: two hexagon twins whose footprints' axes lie 14 degrees apart (a hexagon's smallest
+    # rectangle lies along any side or between); a twin is found by its type's appearance, in the
+    # other's frame, and its goal's turn is in its own: it ends 11.9 degrees off
+    _case("mixed-3-127", "symbolic", "standard", 0, "look-alike hexagons learned in frames 14 degrees apart"),
+    # seed 3: a 46 x 21 mm striped trapezoid, two features agree: its pixels reappear best turned
+    # half round (the stripes), which its outline would tell
+    _case("mixed-3-119", "direct", "colour-only", 0, "a striped trapezoid's pixels say a half turn off"),
 ]
 
 
