@@ -272,6 +272,13 @@ class SiftRansacMatcher:
 
 # ------------------------------------------------------------------------------ window search
 
+def correlation(a: np.ndarray, b: np.ndarray, flat: float = 0.0) -> float:
+    """The correlation coefficient of two equal-length samples; ``flat`` where either is flat."""
+    x, y = a.astype(np.float64) - a.mean(), b.astype(np.float64) - b.mean()
+    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
+    return float((x * y).sum() / den) if den > 1e-6 else flat
+
+
 def masked_ncc(image: np.ndarray, valid: np.ndarray, template: np.ndarray, mask: np.ndarray,
                min_overlap: float = 0.5) -> np.ndarray:
     """``cv2.matchTemplate``'s normalised correlation coefficient at every window of ``image``,
@@ -310,4 +317,4 @@ def get_matcher(name: str) -> Matcher:
 
 
 __all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "fit_similarity",
-           "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
+           "correlation", "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vsl.perception.candidates import correlation
 from vsl.perception.heights import at_height
 from vsl.perception.homography import apply
 from vsl.perception.view import Features, TopView
@@ -34,12 +35,6 @@ class FaceLikeness:
     def to_dict(self) -> dict:
         return {"share": round(self.share, 3), "features": self.features, "chroma": round(self.chroma, 1),
                 "ncc": round(self.ncc, 3)}
-
-
-def _ncc(x: np.ndarray, y: np.ndarray) -> float:
-    x, y = x - x.mean(), y - y.mean()
-    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
-    return float((x * y).sum() / den) if den > 1e-6 else 0.0
 
 
 def face_features(view: TopView, polygon: np.ndarray, height: float = 0.0) -> Features:
@@ -120,7 +115,7 @@ def _colours(a: TopView, polygon_a: np.ndarray, a_height: float, b: TopView, tra
     lb = cv2.cvtColor(b_rgb, cv2.COLOR_RGB2LAB)[valid][:, 1:].astype(np.float32).mean(0)
     ga = cv2.cvtColor(a_rgb, cv2.COLOR_RGB2GRAY)[valid].astype(np.float32)
     gb = cv2.cvtColor(b_rgb, cv2.COLOR_RGB2GRAY)[valid].astype(np.float32)
-    return float(np.linalg.norm(la - lb)), _ncc(ga, gb)
+    return float(np.linalg.norm(la - lb)), correlation(ga, gb)
 
 
 def face_likeness(a: TopView, polygon_a: np.ndarray, a_height: float, b: TopView, polygon_b: np.ndarray,

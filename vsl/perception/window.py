@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vsl.perception.candidates import Candidate, ObservationLike, masked_ncc
+from vsl.perception.candidates import Candidate, ObservationLike, correlation, masked_ncc
 from vsl.perception.homography import apply
 from vsl.perception.view import TopView
 
@@ -69,7 +69,7 @@ class TemplateMatcher:
             small_mask = cv2.resize(pmask.astype(np.uint8), None, fx=1 / f, fy=1 / f,
                                     interpolation=cv2.INTER_NEAREST) > 0
             back = cv2.resize(small, patch.shape[::-1], interpolation=cv2.INTER_LINEAR)
-            if not small_mask.any() or _ncc(patch[pmask], back[pmask]) < self.min_coarse_likeness:
+            if not small_mask.any() or correlation(patch[pmask], back[pmask], flat=1.0) < self.min_coarse_likeness:
                 f, small, small_mask = 1, patch, pmask  # a print finer than the coarse pixel: it is lost there
         coarse = full if f == 1 else (
             cv2.resize(full[0], None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA),
@@ -142,13 +142,6 @@ class TemplateMatcher:
             if best is None or mx > best[0]:
                 best = (float(mx), c0 + loc[0] + (w - 1) / 2, r0 + loc[1] + (h - 1) / 2, float(a))
         return best
-
-
-def _ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """The correlation coefficient of two equal-length samples (1 where either is flat)."""
-    x, y = a.astype(np.float64) - a.mean(), b.astype(np.float64) - b.mean()
-    den = float(np.sqrt((x * x).sum() * (y * y).sum()))
-    return float((x * y).sum() / den) if den > 1e-9 else 1.0
 
 
 def _rotated(image: np.ndarray, mask: np.ndarray, angle_deg: float) -> tuple[np.ndarray, np.ndarray]:
