@@ -134,6 +134,23 @@ def fit_similarity(src: np.ndarray, dst: np.ndarray, threshold: float, model: st
     return t, inl.ravel().astype(bool)
 
 
+def distinct_matches(src: np.ndarray, dst: np.ndarray, radius: float, order: np.ndarray | None = None) -> np.ndarray:
+    """The matches that are not another's again: each kept match lies farther than ``radius``
+    from every match kept before it, at its source and at its destination (mask; taken in
+    ``order``, e.g. the best fitting first, else as given).
+
+    SIFT puts several keypoints at one spot, one per dominant orientation, and a match's
+    neighbours in descriptor space are often those of one spot again: counted apart, a few
+    spots that agree by chance pass for a consensus (six "agreeing features" that are three)."""
+    keep = np.zeros(len(src), bool)
+    for i in (range(len(src)) if order is None else order):
+        kept = np.flatnonzero(keep)
+        if not len(kept) or (np.linalg.norm(src[kept] - src[i], axis=1).min() > radius
+                             and np.linalg.norm(dst[kept] - dst[i], axis=1).min() > radius):
+            keep[i] = True
+    return keep
+
+
 def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray, dst_angle: np.ndarray,
                         threshold: float, angle_threshold: float) -> tuple[np.ndarray | None, np.ndarray]:
     """Rigid transform ``dst ~ R src + t`` with the most consistent matches.
@@ -146,7 +163,9 @@ def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray,
     (``angle_threshold``, rad); the best one is refined by least squares on its inliers (the
     matches that agree with it in position, and within twice that in orientation), then on the
     densest group of them (a repeated texture also agrees a period off).
-    Returns (3x3 transform or None, inlier mask).
+    Returns (3x3 transform or None, inlier mask); the mask keeps one match per spot
+    (:func:`distinct_matches`, within a quarter of ``threshold``, the one the transform fits
+    best), so its count says how many places agree.
     """
     n = len(src)
     if n == 0:
@@ -184,6 +203,10 @@ def one_point_consensus(src: np.ndarray, src_angle: np.ndarray, dst: np.ndarray,
         if group.sum() < 2 or group.all():
             break
         t = _rigid_fit(src[idx[group]], dst[idx[group]])
+    idx = np.flatnonzero(inl)
+    residual = np.linalg.norm(apply(t, src[idx]) - dst[idx], axis=1)
+    inl = np.zeros(n, bool)
+    inl[idx[distinct_matches(src[idx], dst[idx], threshold / 4, np.argsort(residual, kind="stable"))]] = True
     return t, inl
 
 
@@ -317,4 +340,4 @@ def get_matcher(name: str) -> Matcher:
 
 
 __all__ = ["Candidate", "MATCHERS", "Matcher", "ObservationLike", "SiftRansacMatcher", "fit_similarity",
-           "correlation", "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
+           "correlation", "distinct_matches", "get_matcher", "masked_ncc", "one_point_consensus", "putative_matches"]
