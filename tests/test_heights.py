@@ -131,7 +131,7 @@ def test_the_place_turns_to_the_axis_nearest_the_features_unless_none_is_near(si
     or, for an outline not four-sided, where it is more than 3 degrees from them (a hexagon 43 mm
     across, whose smallest rectangle lay 7 degrees from where its features turned, ended 8.6
     degrees off beside a pad; a triangle's rectangle lies along a side)."""
-    from vsl.learning.without_depth import axis_near
+    from vsl.learning.turns import axis_near
     from vsl.learning.task import LearnParams
 
     pick = _footprint(size, 0.0, sided)

@@ -18,7 +18,7 @@ import logging
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +31,13 @@ from vsl.errors import CalibrationError, VslError
 from vsl.geometry import wrap_angle
 from vsl.learning.demonstration import Demonstration
 from vsl.learning.regions import object_transform, split_regions
-from vsl.learning.without_depth import axis_near, heights_without_depth
+from vsl.learning.turns import object_turn
+from vsl.learning.without_depth import heights_without_depth
 from vsl.perception.change import Change, ChangeParams, Region, detect_changes
 from vsl.perception.edges import EdgeParams
-from vsl.perception.footprints import Footprint, dilate, features_in, features_mask, footprint
+from vsl.perception.footprints import Footprint, dilate, face_footprint, features_in, features_mask, top_face
 from vsl.perception.heights import HeightParams, at_height
 from vsl.perception.homography import decompose
-from vsl.perception.moved import moved_look
 from vsl.perception.view import Features, TopView, table_canvas
 from vsl.tolerances import DEFAULT, Tolerances
 
@@ -65,6 +65,8 @@ class LearnParams:
                                # which region it left; with fewer its pixels say it, by this margin:)
     look_margin: float = 0.15
     turn_min_look: float = 0.5  # ... and say how it turned where they reappear this alike (correlation)
+    outline_fit_margin: float = 0.1  # the turns a top's outline allows fit it within this of the best (overlap) ...
+    outline_min_fit: float = 0.75  # ... where the best fits this well (else the two are not the same face's)
     square_aspect: float = 1.15  # a footprint this close to square is symmetric by a quarter turn
     min_thickness: float = 0.005  # an object is at least this thick (m)
     object_margin: float = 1.15  # the object's frame is its longest side times this
@@ -232,26 +234,19 @@ class OperationParts:
 def learn_operation(i: int, pre: TopView, post: TopView, params: LearnParams) -> OperationParts:
     """Learn one operation from its pre- and post-action views."""
     t0 = time.perf_counter()
-    seen = False
     change = detect_changes(pre, post, params.change)
     pick_region, place_region = split_regions(i, pre, post, change, params)
-    pick = footprint(pre, pick_region.mask, params.top_band, params.top_percentile)
-    place = footprint(post, place_region.mask, params.top_band, params.top_percentile)
+    pick_face, pick_top = top_face(pre, pick_region.mask, params.top_band, params.top_percentile)
+    place_face, place_top = top_face(post, place_region.mask, params.top_band, params.top_percentile)
+    pick, place = face_footprint(pre, pick_face, pick_top), face_footprint(post, place_face, place_top)
     t, n_inl, pairs = object_transform(pre, post, pick_region.mask, place_region.mask, params)
-    if t is not None and n_inl >= params.min_turn_inliers:
-        # the features say how the object turned; the place footprint's axis (known modulo its
-        # symmetry) is the more precise angle, so take the axis closest to the features' answer
-        # where one is close to it (:func:`vsl.learning.without_depth.axis_near`)
-        place_yaw = axis_near(place, pick, decompose(t).theta, params).yaw
-        rotation = place_yaw - pick.yaw
-    else:
-        # too few features agree to say how it turned: its pixels may (an outline's axis does not
-        # say how a hexagon or a near-square turned)
-        look, turn = moved_look(pre, post, pick_region.mask, place_region.mask)
-        seen = look >= params.turn_min_look
-        place_yaw = axis_near(place, pick, turn, params).yaw if seen else place.yaw
-        rotation = wrap_angle(place_yaw - pick.yaw)
-    place = replace(place, yaw=wrap_angle(place_yaw))
+    # the features say how the object turned where enough agree and the outline allows it; the
+    # place footprint's axis (known modulo its symmetry) is the more precise angle where one is
+    # close (:func:`vsl.learning.turns.axis_near`); else its pixels may say
+    feature_turn = decompose(t).theta if t is not None and n_inl >= params.min_turn_inliers else None
+    place, seen = object_turn(pre, post, (pick_region.mask, place_region.mask), (pick_face, place_face),
+                              (pick, place), feature_turn, params)
+    rotation = wrap_angle(place.yaw - pick.yaw)
     if pre.height is not None and post.height is not None:
         thickness, sd, evidence = max(params.min_thickness, pick.top - post.height_at(pick.centre)), None, "depth"
     else:  # (with the camera's pose, heights_without_depth tells from the images)

@@ -1,18 +1,18 @@
 """Learning's operations without depth: their thickness and tops from the colour images and the
 demonstration's order (:func:`vsl.perception.heights.resolve_heights`), their footprints the top
-faces' (a flat thing's from its edges, :func:`flat_footprints`), and the
-place's axis (known modulo its symmetry) the one nearest how the features turned.
+faces' (a flat thing's from its edges, :func:`flat_footprints`), and how it turned from
+those faces (:func:`vsl.learning.turns.object_turn`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vsl.geometry import wrap_angle
+from vsl.learning.turns import object_turn
 from vsl.perception.edges import RectangleSeen, edge_rectangle, flat_thickness, footprint_at
 from vsl.perception.footprints import Footprint, face_footprint
 from vsl.perception.heights import OperationHeights, OperationImages, resolve_heights, top_face_mask
@@ -21,22 +21,6 @@ from vsl.perception.view import TopView
 
 if TYPE_CHECKING:
     from vsl.learning.task.task import LearnParams, OperationParts
-
-
-def axis_near(place: Footprint, pick: Footprint, turn: float, params: LearnParams) -> Footprint:
-    """``place`` turned to its axis (known modulo its shape's symmetry) nearest ``pick.yaw + turn``,
-    where the object's features (or pixels) say it turned by ``turn``; to ``pick.yaw + turn``
-    itself where no axis is within ``params.match_angle_deg`` of it (the outline is then not the
-    top's own: a side seen with it makes a square a bar). Where either outline is not four-sided
-    the axis must be within ``params.outline_angle_deg``: the smallest rectangle of a triangle or
-    a trapezoid lies along one of its sides, but a hexagon's ties between sides 30 degrees apart
-    and may lie between them as its corner pixels fall (7 degrees from how its features turned)."""
-    yaw = wrap_angle(pick.yaw + turn)
-    period = math.pi / 2 if place.size[0] < params.square_aspect * place.size[1] else math.pi  # a square's, or a bar's
-    axis = wrap_angle(place.yaw + period * round((yaw - place.yaw) / period))
-    within = params.match_angle_deg if place.sided and pick.sided else params.outline_angle_deg
-    close = abs(wrap_angle(axis - yaw)) <= math.radians(within)
-    return replace(place, yaw=axis if close else yaw)
 
 
 def flat_footprints(pick: Footprint, place: Footprint, h: OperationHeights, pre: TopView, post: TopView,
@@ -75,18 +59,18 @@ def heights_without_depth(parts: list[OperationParts], pairs: list[tuple[TopView
               for p, (pre, post) in zip(parts, pairs)]
     out = []
     for p, (pre, post), h in zip(parts, pairs, resolve_heights(images, H, params.heights)):
-        pick = face_footprint(pre, top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top)), h.pick_top)
-        place = face_footprint(post, top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top)), h.place_top)
+        pick_face = top_face_mask(pre, p.pick_region.mask, h.ratio(H, h.pick_top))
+        place_face = top_face_mask(post, p.place_region.mask, h.ratio(H, h.place_top))
+        pick, place = face_footprint(pre, pick_face, h.pick_top), face_footprint(post, place_face, h.place_top)
         if h.thickness <= params.min_thickness:  # a flat thing: its region is its face, and its edges are its own
             pick, place = flat_footprints(pick, place, h, pre, post, p.pairs, params)
-        if len(p.pairs[0]) >= params.min_turn_inliers:
-            place = axis_near(place, pick, similarity_turn(*p.pairs), params)
-        elif p.turn_seen:  # too few features, but its pixels said how it turned
-            place = axis_near(place, pick, p.rotation, params)
+        feature_turn = similarity_turn(*p.pairs) if len(p.pairs[0]) >= params.min_turn_inliers else None
+        place, _ = object_turn(pre, post, (p.pick_region.mask, p.place_region.mask), (pick_face, place_face),
+                               (pick, place), feature_turn, params)
         out.append(replace(p, pick=pick, place=place, rotation=wrap_angle(place.yaw - pick.yaw),
                            thickness=max(params.min_thickness, h.thickness), thickness_sd=h.thickness_sigma,
                            thickness_from=h.evidence))
     return out
 
 
-__all__ = ["axis_near", "flat_footprints", "heights_without_depth"]
+__all__ = ["flat_footprints", "heights_without_depth"]
