@@ -118,7 +118,7 @@ from sim.arm import ARM_JOINTS, FINGER_JOINTS, FINGER_TRAVEL, FINGERTIP_BELOW_GR
 from sim.drive import ArmDrive
 from sim.grasping import Gripper
 from sim.kinematics import PandaKinematics
-from sim.motion import MotionPlanner
+from sim.motion import MotionPlanner, Plan
 from sim.command_planner import CommandPlanner
 
 
@@ -232,6 +232,29 @@ class Panda:
         run.details["wall_time_s"] = time.perf_counter() - wall0
         return ExecutionReport(ok, reason, run.force, self._arm.sim_time - sim0, run.details)
 
+    def _close_lower(self, command: PickPlace, pick: Pose, grasp: Pose, lift: Plan, lowest: float, hover: Pose,
+                     run: _Run) -> tuple[Pose, Plan]:
+        """Close the fingers at ``grasp``; where they close on nothing and ``command.reach_below``
+        allows, open them, go down that far (stopping where the fingers touch) and close again:
+        the object's top is lower than believed, and it is held low, as it stands, not by a
+        sliver of its top. Returns where it grasped and the lift from there to ``hover``."""
+        try:
+            run.force = self._gripper.close(self._arm)
+            return grasp, lift
+        except Abort as failure:
+            here = self.kinematics.pose(self._arm.q_cmd)
+            floor = max(pick.z - command.reach_below, lowest)
+            if "closed without contact" not in failure.reason or here.z - floor < 1e-3:
+                raise
+        self._gripper.open(command.opening)
+        self._arm.hold(FINGER_TRAVEL / self.config.finger_open_speed + 0.1)
+        down = self._motion.plan_vertical("grasp lower", here, floor, self._arm.q_cmd)
+        stop = self._arm.run(down, guard=self._gripper.fingers_touch)
+        run.details["grasped_again_lower"] = True
+        run.force = self._gripper.close(self._arm)
+        back = np.vstack([self._arm.q_cmd[None, :], (down.q if stop is None else down.q[: stop + 1])[::-1], lift.q])
+        return self.kinematics.pose(self._arm.q_cmd), self._motion.resampled("lift from the pick", back, hover)
+
     def _pick_and_place(self, command: PickPlace, params: TrajectoryParams, run: _Run) -> None:
         cfg = self.config
         lowest = cfg.table_z + FINGERTIP_BELOW_GRASP_POINT + cfg.min_table_clearance
@@ -263,9 +286,9 @@ class Panda:
         if stop is not None:
             grasp = self.kinematics.pose(self._arm.q_cmd)
             lift = self._motion.retrace(self._arm.q_cmd, descend, stop, "lift from the pick", traj.pick_hover)
+        # Close until both fingers push harder than the threshold (lower again, where allowed).
+        grasp, lift = self._close_lower(command, pick, grasp, lift, lowest, traj.pick_hover, run)
         run.details["grasp_height_offset"] = grasp.z - pick.z
-        # Close until both fingers push harder than the threshold.
-        run.force = self._gripper.close(self._arm)
         held = self._gripper.held_body()
         run.details.update(grasp_opening=self.finger_opening(), grasp_force=run.force)
         # Lift, carry, descend to the place (as high above it as the grasp was above the pick).
@@ -279,13 +302,22 @@ class Panda:
             lower = self._motion.shortened(lower, place.z + (grasp.z - pick.z))
         stop = self._arm.run(lower, guard=lambda: self._gripper.touches_other(held))
         release = lower.end
+        below = pick.z - grasp.z  # grasped this much lower than asked: it hangs as much higher
+        if stop is None and below > 1e-6:
+            deeper = self._motion.plan_vertical("lower the object further", self.kinematics.pose(self._arm.q_cmd),
+                                                max(lower.end.z - below, lowest), self._arm.q_cmd)
+            stop_deeper = self._arm.run(deeper, guard=lambda: self._gripper.touches_other(held))
+            path = deeper.q if stop_deeper is None else deeper.q[: stop_deeper + 1]
+            lower = self._motion.resampled(lower.name, np.vstack([lower.start[None, :], lower.q, path]),
+                                           self.kinematics.pose(self._arm.q_cmd))
+            stop = None if stop_deeper is None else len(lower.q) - 1
         if stop is not None and cfg.touch_backoff > 0.0:
             # Unload the support: stopping on contact leaves the arm pressing a little,
             # and a pressed object jumps when the pads let go.
             here = self.kinematics.pose(self._arm.q_cmd)
             self._arm.run(self._motion.plan_vertical("release point", here, here.z + cfg.touch_backoff,
                                                      self._arm.q_cmd))
-        if stop is not None or grasp.z - pick.z > 1e-6:
+        if stop is not None or abs(grasp.z - pick.z) > 1e-6:
             release = self.kinematics.pose(self._arm.q_cmd)
             rise = self._motion.retrace(self._arm.q_cmd, lower, len(lower.q) - 1 if stop is None else stop,
                                         "lift from the place", traj.place_hover)

@@ -169,6 +169,36 @@ def test_stack_a_small_bar_on_a_larger_one(world):
     np.testing.assert_allclose(_pose(client, big)[0], big_pos, atol=1e-3)
 
 
+def test_a_top_lower_than_believed_is_grasped_again_lower_and_set_down(world):
+    """A 10 mm thick card believed 40 mm thick (without depth a height is known only so well):
+    the fingers close above it on nothing; allowed to reach lower, the arm grasps it again low
+    and sets it down on a box, not dropped from 30 mm up. Not allowed, it reports no grasp."""
+    client, robot = world
+    card_size, box_size = (0.06, 0.035, 0.01), (0.09, 0.06, 0.02)
+    card = _box(client, card_size, (0.18, -0.05, card_size[2] / 2 + 0.0005), -0.6)
+    box = _box(client, box_size, (-0.08, 0.12, box_size[2] / 2 + 0.0005), 0.3, mass=0.2)
+    robot.step(60)
+    pos, yaw = _pose(client, card)
+    box_pos, box_yaw = _pose(client, box)
+    top = box_pos[2] + box_size[2] / 2
+    believed, grip = 0.04, 0.013  # the believed thickness, and the grasp that far below its believed top
+    command = _command((pos[0], pos[1], believed - grip), yaw, card_size, (float(box_pos[0]), float(box_pos[1])),
+                       box_yaw, top + believed - grip + 0.002)
+    report = robot.execute(command)
+    assert not report.ok and report.reason.startswith("no grasp")
+    np.testing.assert_allclose(_pose(client, card)[0], pos, atol=1e-3)
+    report = robot.execute(PickPlace(command.pick, command.place, command.opening, reach_below=believed - grip))
+    assert report.ok, report.reason
+    assert report.details.get("grasped_again_lower")
+    # it hung lower by as much: the hand let go lower than asked, where the card touched the box
+    assert report.details["release_height_offset"] < -0.015
+    robot.step(120)
+    got, got_yaw = _pose(client, card)
+    assert got[2] == pytest.approx(top + card_size[2] / 2, abs=0.002)  # rests on the box
+    assert math.hypot(got[0] - box_pos[0], got[1] - box_pos[1]) < 0.005
+    assert abs(math.degrees(angle_difference(got_yaw, box_yaw, math.pi))) < 3.0
+
+
 def test_grasping_nothing_reports_no_grasp_and_returns_to_rest(world):
     client, robot = world
     bar = _box(client, (0.08, 0.04, 0.02), (0.1, 0.05, 0.0105), 0.5)

@@ -57,8 +57,13 @@ class PickPlace:
     The hand is kept perpendicular to the table throughout. ``opening`` (metres, optional)
     is how wide the fingers open around the object before the grasp and after the
     release, so that they do not come down on its neighbours; ``None`` opens them fully.
+    ``reach_below`` (metres) is how much lower the object's top may be than ``pick`` says
+    (without depth its height is known only so well): where the fingers close on nothing,
+    the arm opens them, goes lower and closes again, at most that far down, and sets the
+    object down as much lower at the place.
     """
 
     pick: Pose
     place: Pose
     opening: float | None = None
+    reach_below: float = 0.0  # where the fingers close on nothing at ``pick``, grasp again as low as this below it

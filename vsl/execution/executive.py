@@ -172,7 +172,7 @@ class Step:
             d["intent"] = self.intent.to_dict()
         if self.command is not None:
             d["command"] = {"pick": self.command.pick.to_dict(), "place": self.command.place.to_dict(),
-                            "opening": self.command.opening}
+                            "opening": self.command.opening, "reach_below": self.command.reach_below}
         if self.report is not None:
             d["arm"] = {"ok": self.report.ok, "reason": self.report.reason,
                         "grasp_force": self.report.grasp_force, "sim_time_s": self.report.duration_s}

@@ -179,9 +179,12 @@ def pick_place_command(view: TopView, obj: Pose, target: Pose, size: tuple[float
                                 (obj.z - grip, target.z - grip + grasp.place_clearance), known)
     across = size[0] if abs(wrap_angle(gripper - obj.yaw)) < math.pi / 4 or \
         abs(wrap_angle(gripper - obj.yaw)) > 3 * math.pi / 4 else size[1]
+    # without depth the top may be lower than believed (a thickness learned too great): the arm may
+    # grasp again lower, down to where its bottom is believed to be
+    reach = 0.0 if view.height is not None else max(0.0, thickness - grip)
     return PickPlace(Pose(obj.x, obj.y, obj.z - grip, gripper),
                      Pose(target.x, target.y, target.z - grip + grasp.place_clearance, gripper + turn),
-                     opening=across + 2 * grasp.finger_gap)
+                     opening=across + 2 * grasp.finger_gap, reach_below=reach)
 
 
 __all__ = ["GraspParams", "GroundedAction", "choose_grasp_axis", "finger_obstacle", "ground", "hand_obstacle",
