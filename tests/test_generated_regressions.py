@@ -54,8 +54,9 @@ CASES = [
     _case("towers-2-028", "direct", "standard", 0),
     _case("towers-2-028", "symbolic", "standard", 0),
     # seed 2: a 70 x 31 mm trapezoid printed with blobs: three features agree on its turn (to 1.5
-    # degrees), too few, and its pixels reappear best turned 97 degrees off (0.61 against 0.50)
-    _case("shapes-2-057", "direct", "standard", 0, "a trapezoid's pixels say a turn 97 degrees off"),
+    # degrees), too few, and its pixels reappear best turned 97 degrees off (0.61 against 0.50); its
+    # outline fits at one turn only, and now says which (vsl.learning.turns.object_turn)
+    _case("shapes-2-057", "direct", "standard", 0),
     # seed 2, without depth: a 72 x 30 x 21 mm box beside a pad whose 'top edge' was found past its
     # far side: learned 180 mm tall, the grasp closed above it
     _case("slots-2-021", "direct", "colour-only", 0),
@@ -64,9 +65,12 @@ CASES = [
     # rectangle lies along any side or between); a twin is found by its type's appearance, in the
     # other's frame, and its goal's turn is in its own: it ends 11.9 degrees off
     _case("mixed-3-127", "symbolic", "standard", 0, "look-alike hexagons learned in frames 14 degrees apart"),
-    # seed 3: a 46 x 21 mm striped trapezoid, two features agree: its pixels reappear best turned
-    # half round (the stripes), which its outline would tell
-    _case("mixed-3-119", "direct", "colour-only", 0, "a striped trapezoid's pixels say a half turn off"),
+    # seed 3: a 46 x 21 mm striped trapezoid, no features agree: its pixels reappear best turned
+    # half round (the stripes, 0.74 against under 0.68). Its outline fits best at the true turn (0.72
+    # against 0.66 half round), but without depth its place's face takes in a side (1251 pixels
+    # against 892 at the pick) and an outline that fits nowhere as well as 0.75 is not trusted
+    _case("mixed-3-119", "direct", "colour-only", 0, "a striped trapezoid's pixels say a half turn off; "
+          "its outline, seen with a side, fits too loosely to be trusted"),
 ]
 
 
