@@ -51,6 +51,11 @@ class Instance:
     polygon: np.ndarray | None = None  # its footprint there (table metres)
     top: float = 0.0  # the height of its top there
     typing: str = ""  # why it has its type: what it looked like, or unlike
+    # its own frame's yaw less its type's frame's (the first look-alike's) for one pose: a
+    # look-alike is found by one member's appearance, in that member's frame, and what was
+    # learned of it is in its own (an L's or a square's footprint gives twins frames a quarter
+    # turn apart, a hexagon's any turn)
+    frame_turn: float = 0.0
 
 
 @dataclass
@@ -164,28 +169,31 @@ def _around(view: TopView, observation: Observation, centre: np.ndarray, top: fl
 
 
 def _same_look(a: _Entry, b: _Entry, match: MatchParams, typing: TypingParams, size_tol: float,
-               tol: Tolerances) -> tuple[bool, str]:
+               tol: Tolerances) -> tuple[bool, str, float]:
     """Whether ``a`` is found in ``b``'s view right where ``b`` is, both have one size, and (for
-    moved objects) their whole faces look about as alike as each looks to itself; and why."""
+    moved objects) their whole faces look about as alike as each looks to itself; why; and how
+    ``a``'s appearance is turned there (radians, 0 where it is not found)."""
     if abs(a.size[0] - b.size[0]) > size_tol or abs(a.size[1] - b.size[1]) > size_tol:
-        return False, "another size"
+        return False, "another size", 0.0
     near = [c for c in find_all(_around(b.observation.view, a.observation, b.observation.anchor, b.top, tol.same_place),
                                 a.observation, match)
             if np.linalg.norm(apply(c.transform, a.observation.anchor) - b.observation.anchor) < tol.same_place]
     if not near:
-        return False, "its features are not found there"
+        return False, "its features are not found there", 0.0
     if a.kind != "object":
-        return True, "its features and colour are found there"
+        return True, "its features and colour are found there", near[0].theta
     likes = [face_likeness(a.observation.view, a.polygon, a.top, b.observation.view, b.polygon, c.transform, b.top)
              for c in near]
-    best = max(likes, key=lambda f: f.share)
+    k = max(range(len(likes)), key=lambda i: likes[i].share)
+    best, theta = likes[k], near[k].theta
     selves = [e.itself for e in (a, b) if e.itself is not None and e.itself.features]
     if best.features < typing.face_features or not selves:
-        return best.chroma <= match.max_chroma, f"too plain to tell apart by pattern; colour difference {best.chroma:.0f}"
+        return (best.chroma <= match.max_chroma, f"too plain to tell apart by pattern; colour difference {best.chroma:.0f}",
+                theta)
     itself = min(f.share for f in selves)
     why = (f"{100 * best.share:.0f} % of the features of both faces match each other in place ({100 * itself:.0f} % "
            f"with itself after it was moved), colour difference {best.chroma:.0f}")
-    return best.share >= typing.face_ratio * itself and best.chroma <= match.max_chroma, why
+    return best.share >= typing.face_ratio * itself and best.chroma <= match.max_chroma, why, theta
 
 
 def _heights_guessed(a: _Entry, b: _Entry, tol: Tolerances) -> bool:
@@ -215,11 +223,13 @@ def _at_top(e: _Entry, top: float) -> _Entry:
 
 
 def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams,
-           tol: Tolerances) -> tuple[list[int], list[int], list[str]]:
-    """Each entry's type number, the representative entry of each type, and why each entry has its type."""
+           tol: Tolerances) -> tuple[list[int], list[int], list[str], list[float]]:
+    """Each entry's type number, the representative entry of each type, why each entry has its
+    type, and each entry's frame turn from its representative's (``Instance.frame_turn``)."""
     type_of: list[int] = []
     reps: list[int] = []
     why: list[str] = []
+    turns: list[float] = []
     for k, e in enumerate(entries):
         size_tol = typing.object_size_tol if e.kind == "object" else typing.landmark_size_tol
         unlike = []
@@ -227,24 +237,28 @@ def _group(entries: list[_Entry], match: MatchParams, typing: TypingParams,
             f = entries[r]
             if f.kind != e.kind:
                 continue
-            same, reason = _same_look(e, f, match, typing, size_tol, tol)
+            # (theta: how e's appearance is turned where f is; f's pose is e.yaw + theta in e's frame)
+            same, reason, theta = _same_look(e, f, match, typing, size_tol, tol)
             if not same:
-                same, reason = _same_look(f, e, match, typing, size_tol, tol)
+                same, reason, back = _same_look(f, e, match, typing, size_tol, tol)
+                theta = -back
             if not same and _heights_guessed(e, f, tol):
                 # without depth a top's height is an estimate (a side face seen wrong makes a thing
                 # flat): compared at one height, as alike as they look there
-                same, again = _same_look(_at_top(e, f.top), f, match, typing, size_tol, tol)
+                same, again, theta = _same_look(_at_top(e, f.top), f, match, typing, size_tol, tol)
                 reason = f"{reason}; at the top's height of #{r}: {again}"
             if same:
                 type_of.append(type_of[r])
                 why.append(f"looks like #{r}: {reason}")
+                turns.append(float(np.arctan2(np.sin(e.yaw + theta - f.yaw), np.cos(e.yaw + theta - f.yaw))))
                 break
             unlike.append(f"#{r}: {reason}")
         else:
             type_of.append(len(reps))
             reps.append(k)
             why.append("unlike " + "; ".join(unlike) if unlike else "the first of its kind")
-    return type_of, reps, why
+            turns.append(0.0)
+    return type_of, reps, why, turns
 
 
 def _type_name(e: _Entry, typing: TypingParams) -> str:
@@ -259,7 +273,7 @@ def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: Match
                     tol: Tolerances) -> list[Instance]:
     """The landmarks, then the moved objects, as typed and named instances (see the module docstring)."""
     entries = _entries(landmarks, tracks, match, typing, tol)
-    type_of, reps, why = _group(entries, match, typing, tol)
+    type_of, reps, why, turns = _group(entries, match, typing, tol)
     type_names: list[str] = []
     for r in reps:
         base = _type_name(entries[r], typing)
@@ -278,8 +292,8 @@ def typed_instances(landmarks: list[Landmark], tracks: list[Track], match: Match
     pattern = re.compile(r"#(\d+)")
     return [Instance(name, type_names[t], e.kind, e.observation, e.size, e.thickness, e.operations,
                      observation_yaw=e.yaw, polygon=e.polygon, top=e.top,
-                     typing=pattern.sub(lambda m: names[int(m.group(1))], reason))
-            for e, t, name, reason in zip(entries, type_of, names, why)]
+                     typing=pattern.sub(lambda m: names[int(m.group(1))], reason), frame_turn=turn)
+            for e, t, name, reason, turn in zip(entries, type_of, names, why, turns)]
 
 
 def typing_report(learned: LearnedTask, settings=None) -> list[dict]:

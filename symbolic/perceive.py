@@ -26,6 +26,7 @@ from symbolic.learn import SymbolicModel
 from symbolic.things import TABLE, Atom, Thing, inside, relations, support_of
 from symbolic.unseen import UNSEEN, footprint_at, infer_hidden, renamed, unseen_objects
 from vsl.errors import VslError
+from vsl.geometry import wrap_angle
 from vsl.perception.heights import matched_level
 from vsl.perception.homography import apply
 from vsl.perception.matching import MatchParams, candidate_height, find_all
@@ -126,8 +127,12 @@ def _seen(view: TopView, model: SymbolicModel, previous: Perceived | None, match
         # where things of the type were seen or put are where they may be now
         expected = [t for t in [*(previous.memory.values() if previous else ()), *moved.values()]
                     if t.type == members[0].type]
-        found = _found(view, _representative(view, members), match, p, expected, len(names))[:len(names)]
-        things.update(name_lookalikes(found, names, previous.things if previous is not None else None, moved))
+        rep = _representative(view, members)
+        found = _found(view, rep, match, p, expected, len(names))[:len(names)]
+        named = name_lookalikes(found, names, previous.things if previous is not None else None, moved)
+        # each found in the representative's frame, and seen in its own (what was learned of it is)
+        turn = {m.name: m.frame_turn - rep.frame_turn for m in members}
+        things.update({n: replace(t, yaw=wrap_angle(t.yaw + turn[n])) if turn[n] else t for n, t in named.items()})
         missing += [n for n in names if n not in things]
     return things, missing
 

@@ -1,7 +1,7 @@
 """The generated tasks whose episodes failed in a study (``vsl tasks --generate 200 --seed 1``,
-``--seed 2`` and ``--seed 3``, then ``vsl compare`` with seed 0, standard and colour-only), kept as a
-regression set: each episode is run again and judged on ground truth. Those whose cause is not
-fixed yet are expected to fail (``xfail``), with what still breaks them."""
+``--seed 2``, ``--seed 3`` and ``--seed 5``, then ``vsl compare`` with seed 0, standard and
+colour-only), kept as a regression set: each episode is run again and judged on ground truth.
+Those whose cause is not fixed yet are expected to fail (``xfail``), with what still breaks them."""
 
 from pathlib import Path
 
@@ -64,13 +64,19 @@ CASES = [
     # seed 3: two hexagon twins whose footprints' axes lie 14 degrees apart (a hexagon's smallest
     # rectangle lies along any side or between); a twin is found by its type's appearance, in the
     # other's frame, and its goal's turn is in its own: it ends 11.9 degrees off
-    _case("mixed-3-127", "symbolic", "standard", 0, "look-alike hexagons learned in frames 14 degrees apart"),
+    # (a look-alike found is now seen in its own frame: Instance.frame_turn)
+    _case("mixed-3-127", "symbolic", "standard", 0),
     # seed 3: a 46 x 21 mm striped trapezoid, no features agree: its pixels reappear best turned
     # half round (the stripes, 0.74 against under 0.68). Its outline fits best at the true turn (0.72
     # against 0.66 half round), but without depth its place's face takes in a side (1251 pixels
     # against 892 at the pick) and an outline that fits nowhere as well as 0.75 is not trusted
     _case("mixed-3-119", "direct", "colour-only", 0, "a striped trapezoid's pixels say a half turn off; "
           "its outline, seen with a side, fits too loosely to be trusted"),
+    # seed 5: look-alike L-shapes (their footprints' smallest rectangles are squares) learned in
+    # frames a quarter turn apart: the twin found by the other's appearance ended 88-90 deg off
+    _case("mixed-5-015", "symbolic", "standard", 0),
+    _case("mixed-5-047", "symbolic", "standard", 0),
+    _case("mixed-5-111", "symbolic", "standard", 0),
 ]
 
 
