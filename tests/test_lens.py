@@ -80,14 +80,14 @@ def distorted(src, dst, coefficients, with_coefficients=True):
 
 def pose_errors(reference, learned):
     """Per pick and place of every operation: position (x, y and top) error in mm, yaw error in
-    degrees (the footprint's long axis, modulo a half turn)."""
+    degrees (the footprint's long axis, modulo a half turn), and the error on the table (x, y) alone in mm."""
     assert len(reference.operations) == len(learned.operations)
     out = []
     for a, b in zip(reference.operations, learned.operations):
         for fa, fb in ((a.pick, b.pick), (a.place, b.place)):
             mm = 1000 * math.dist([*fa.centre, fa.top], [*fb.centre, fb.top])
             turn = abs((fa.yaw - fb.yaw + math.pi / 2) % math.pi - math.pi / 2)
-            out.append((mm, math.degrees(turn)))
+            out.append((mm, math.degrees(turn), 1000 * math.dist(fa.centre, fb.centre)))
     return np.array(out)
 
 
@@ -102,8 +102,10 @@ def test_a_distorted_demonstration_learns_the_poses_of_the_pinhole_one(roof_demo
           f"{corrected[:, 1].max():.2f} deg; without them worst {ignored[:, 0].max():.2f} mm, "
           f"{ignored[:, 1].max():.2f} deg")
     assert corrected[:, 0].max() <= POSITION_MM and corrected[:, 1].max() <= ANGLE_DEG, corrected
-    # the same images read as a pinhole camera's: the poses are off by more than the tolerance
-    assert ignored[:, 0].max() > POSITION_MM and ignored[:, 0].max() > 5 * corrected[:, 0].max(), ignored
+    # the same images read as a pinhole camera's: the poses are off by more than the tolerance, and
+    # on the table many times what the lens model leaves (a top's height without depth is an
+    # estimate either way: a roof's, from its outline, 14-18 mm for 21, the lens or not)
+    assert ignored[:, 0].max() > POSITION_MM and ignored[:, 2].max() > 5 * corrected[:, 2].max(), ignored
 
 
 def test_the_lens_model_is_opencvs_and_undistortion_inverts_it():
