@@ -77,6 +77,12 @@ CASES = [
     _case("mixed-5-015", "symbolic", "standard", 0),
     _case("mixed-5-047", "symbolic", "standard", 0),
     _case("mixed-5-111", "symbolic", "standard", 0),
+    # seed 5: a 25 mm hexagon and a 34 mm L found by six or seven features 10 and 11.5 deg off (a
+    # millimetre of noise in their places), in every mode: put on a pad, they ended as far off.
+    # Now looked at by the whole top's pixels near the features' pose (vsl.perception.appearance._refined)
+    _case("mixed-5-031", "direct", "standard", 0),
+    _case("mixed-5-143", "direct", "standard", 0),
+    _case("mixed-5-143", "symbolic", "colour-only", 0),
 ]
 
 

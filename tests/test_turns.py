@@ -112,3 +112,35 @@ def test_a_turn_the_outline_rejects_is_the_pixels_turn():
         got = math.degrees(turned.yaw - pick.yaw)
         assert abs((got + 53.0 + 180) % 360 - 180) <= 2.5, (math.degrees(said), got)
         assert seen == want_seen
+
+
+HEXAGON = np.array([[12.5 * math.cos(a), 12.5 * math.sin(a)] for a in np.radians(np.arange(0, 360, 60))])
+
+
+def test_a_small_outlines_fit_is_uncertain_by_its_perimeter_over_its_area():
+    """outline_noise: a pixel off all round changes a face's overlap by about its perimeter over
+    its area, 0.08 for a 5 cm square and 0.2 for a 2.5 cm hexagon at a millimetre a pixel. A small
+    hexagon seen with ragged edges (each edge pixel in or out at random) fits the turns its sides
+    make equal within that, though not always within 0.1 of its best (seen in images: 0.88 at its
+    best, under 0.78 at its own turn's equal, mixed-1-007)."""
+    from vsl.perception.moved import outline_noise
+
+    square = _mask(np.array([[-25, -25], [25, -25], [25, 25], [-25, 25]], float), 0.0)
+    assert 0.06 < outline_noise(square) < 0.1
+    small = _mask(HEXAGON, 0.0)
+    assert 0.15 < outline_noise(small) < 0.25
+    assert outline_noise(np.zeros((5, 5), bool)) == 1.0
+    rng = np.random.default_rng(5)
+
+    def ragged(m: np.ndarray) -> np.ndarray:
+        u, k = m.astype(np.uint8), np.ones((3, 3), np.uint8)
+        out = m.copy()
+        out[(u > cv2.erode(u, k)) & (rng.random(m.shape) < 0.5)] = False
+        out[(cv2.dilate(u, k) > u) & (rng.random(m.shape) < 0.5)] = True
+        return out
+
+    for start, turn in ((3.0, 41.0), (17.0, -23.0), (29.0, 57.0), (44.0, -71.0)):
+        source, target = ragged(_mask(HEXAGON, start, (60, 70))), ragged(_mask(HEXAGON, start + turn, (150, 141)))
+        fit = outline_fit(source, target)
+        at_sides = [fit[int(round(turn + k * 60)) % 360] for k in range(6)]
+        assert fit.max() - min(at_sides) <= min(outline_noise(source), outline_noise(target)), (turn, at_sides)

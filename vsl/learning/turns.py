@@ -17,7 +17,7 @@ import numpy as np
 
 from vsl.geometry import wrap_angle
 from vsl.perception.footprints import Footprint
-from vsl.perception.moved import moved_look, outline_fit
+from vsl.perception.moved import moved_look, outline_fit, outline_noise
 from vsl.perception.view import TopView
 
 if TYPE_CHECKING:
@@ -65,8 +65,11 @@ def object_turn(pre: TopView, post: TopView, regions: tuple[np.ndarray, np.ndarr
     outline allows, the turn the outline fits best near it; else the turn it fits best."""
     pick, place = footprints
     fit = outline_fit(*faces)
-    # (two outlines that fit nowhere well are not the same face seen twice: a side or a shadow shows)
-    allowed = fit >= fit.max() - params.outline_fit_margin if fit.max() >= params.outline_min_fit else None
+    # the turns that fit within the margin of the best, or within what the smaller face's pixels
+    # make its fit uncertain by (a small hexagon's fit is as high half its sides round as at its own
+    # turn); two outlines that fit nowhere well are not the same face seen twice (a side or a shadow shows)
+    margin = max(params.outline_fit_margin, min(outline_noise(f) for f in faces))
+    allowed = fit >= fit.max() - margin if fit.max() >= params.outline_min_fit else None
     if allowed is not None and allowed.all():  # (a hexagon's, or a disc's: it fits every turn about as well)
         allowed = None
 

@@ -11,11 +11,12 @@ from typing import Callable
 import cv2
 import numpy as np
 
-from vsl.perception.candidates import Candidate, ObservationLike
+from vsl.perception.candidates import Candidate, ObservationLike, SiftRansacMatcher
 from vsl.perception.colour import chroma_difference
 from vsl.perception.homography import apply
 from vsl.perception.match_params import MatchParams
 from vsl.perception.view import TopView
+from vsl.perception.window import TemplateMatcher
 from vsl.tolerances import DEFAULT, Tolerances
 
 # ------------------------------------------------------------------------- context score
@@ -149,7 +150,8 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
     An object that does not pass is also compared turned about its anchor by what leaves its
     outline where it is (a half turn; a quarter turn too for a square top,
     :func:`_outline_turns`): a print that repeats when turned so (stripes, a checker) lets its
-    features agree on the wrong one of those turns, which its colours and sides then tell."""
+    features agree on the wrong one of those turns, which its colours and sides then tell. An
+    object's features' pose is then moved where its top's pixels fit best nearby (:func:`_refined`)."""
     colour = params.use_colour and getattr(observation, "kind", "pre") == "pre"
 
     def passes(ncc: float, chroma: float) -> bool:
@@ -174,8 +176,32 @@ def _looks(world: TopView, observation: ObservationLike, cands: list[Candidate],
                 alt = looked(replace(c, transform=c.transform @ _turn_about(observation.anchor, turn)))
                 if passes(*alt[1:]) and (not passes(ncc, chroma) or alt[1] > ncc):
                     c, ncc, chroma = alt
+        fine = _refined(world, observation, c, params)
+        if fine is not c:  # (the pose its top's pixels fit best nearby, where it looks at least as alike)
+            alt = looked(fine)
+            if alt[1] >= ncc and (passes(*alt[1:]) or not passes(ncc, chroma)):
+                c, ncc, chroma = alt
         out.append((c, ncc, chroma, passes(ncc, chroma)))
     return out
+
+
+def _refined(world: TopView, observation: ObservationLike, c: Candidate, params: MatchParams) -> Candidate:
+    """An object's candidate from its features, at the pose its whole top's pixels fit best nearby.
+
+    A few features agree on a turn to what the noise of their places allows: on a top 3 cm
+    across, a millimetre turns it by several degrees (a hexagon or an L found 10 degrees off). The
+    top's pixels (:meth:`vsl.perception.window.TemplateMatcher.refine`) are looked at within the
+    turn the features' orientations may disagree by and the distance their places may; their
+    best pose there stands where it correlates ``params.refine_gain`` better than the features'."""
+    if params.refine_turn_deg <= 0 or c.method != "sift" or getattr(observation, "kind", "pre") != "pre":
+        return c
+    sift = SiftRansacMatcher()
+    span = min(params.refine_turn_deg, math.degrees(sift.angle_threshold))
+    found = TemplateMatcher().refine(observation, world, c, span, sift.threshold)
+    if found is None:
+        return c
+    here, best, refined = found
+    return refined if best >= here + params.refine_gain else c
 
 
 def _outline_turns(observation: ObservationLike, params: MatchParams) -> tuple[float, ...]:

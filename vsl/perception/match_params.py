@@ -21,7 +21,14 @@ class MatchParams:
     grow_to_world: bool = False  # grow the adaptive frame up to the whole world, not to the captured frames
     place_frame_growth: float = 2.2  # a place's frame grows up to this many times its captured frame
     min_features: int = 8  # an observation with fewer features is searched by window ("auto")
-    few_inliers: int = 3  # where SIFT's usual consensus finds nothing, a consensus this small will do
+    # where SIFT's usual consensus finds nothing, this few places agreeing in position and turn will do
+    # (one place a keypoint: SIFT puts several at one spot, one per orientation, which count once)
+    few_inliers: int = 2
+    # an object's features' pose is looked at by its top's pixels within this turn (at most as far as
+    # keypoint orientations may disagree) and as far as their places may, and moved where the pixels
+    # correlate this much better (vsl.perception.appearance._refined); 0: not looked at
+    refine_turn_deg: float = 15.0
+    refine_gain: float = 0.02
     max_candidates: int = 6
     object_frame_growth: float = 2.5  # an object's frame grows up to this many times its captured frame
     avoid_radius: float = 0.02  # a candidate this close to something the robot put in place is that thing (m)

@@ -56,6 +56,19 @@ def outline_fit(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     return out
 
 
+def outline_noise(face: np.ndarray) -> float:
+    """How much a face's outline fit (:func:`outline_fit`) may fall short by its pixels alone: its
+    outline seen a pixel off all round, in one image or the other, changes the overlap by about
+    its perimeter over its area (0.08 for a 5 cm square at a millimetre a pixel, 0.2 for a 2.5 cm
+    hexagon)."""
+    mask = face.astype(np.uint8)
+    area = int(mask.sum())
+    if area == 0:
+        return 1.0
+    edge = int((mask > cv2.erode(mask, np.ones((3, 3), np.uint8))).sum())
+    return edge / area
+
+
 def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarray, step_deg: float = 5.0,
                allowed: np.ndarray | None = None) -> tuple[float, float]:
     """How well what ``pre`` shows in region ``source`` reappears, turned, in what ``post`` shows
@@ -108,4 +121,4 @@ def moved_look(pre: TopView, post: TopView, source: np.ndarray, target: np.ndarr
     return best[0], float(np.radians(best[1]))
 
 
-__all__ = ["moved_look", "outline_fit"]
+__all__ = ["moved_look", "outline_fit", "outline_noise"]

@@ -5,7 +5,7 @@ for objects whose features do not find them; registered as the ``"template"`` ma
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -46,22 +46,70 @@ class TemplateMatcher:
     suppression: float = 0.5  # around a peak, this share of the template's side is no other peak
     min_overlap: float = 0.5  # a window must see this share of the template's pixels
 
-    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+    def _template(self, observation: ObservationLike, world: TopView, at: float | None = None, top_only: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray], float | None] | None:
+        """The observation's patch, its mask and the true point its centre shows, the world's
+        image and mask it is slid over, and the plane that shows the world (None: seen straight
+        from above); None where the observation shows no patch. ``at``: the plane to show the world in (without depth);
+        ``top_only``: an object's top face alone, with depth too (not what lay around it)."""
         demo = observation.view
         half = observation.min_frame / 2
         kind = getattr(observation, "kind", "pre")
         # without depth an object's top is compared where it truly is, in the plane of its top, and
         # alone (its sides show as they face the camera there, :meth:`TopView.in_plane`)
-        face = getattr(observation, "face", None) if kind == "pre" and demo.height is None else None
-        patch, pmask = _patch(demo, observation.anchor, half, observation.exclude,
-                              observation.height if kind == "pre" else None, face)
+        face = getattr(observation, "face", None) if kind == "pre" and (demo.height is None or top_only) else None
+        patch, pmask, middle = _patch(demo, observation.anchor, half, observation.exclude,
+                                      observation.height if kind == "pre" else None, face)
         if patch is None:
-            return []
-        at = getattr(observation, "world_plane", None)
+            return None
+        if at is None:
+            at = getattr(observation, "world_plane", None)
         plane = (observation.height if at is None else at) if kind == "pre" and world.height is None \
             and world.camera is not None and observation.height > 0 else None
         full = (world.ortho("gray"), world.ortho("valid").astype(bool)) if plane is None else \
             (world.in_plane("gray", plane), world.in_plane("valid", plane))
+        return patch, pmask, middle, full, plane
+
+    def refine(self, observation: ObservationLike, world: TopView, candidate: Candidate, span_deg: float,
+               reach: float) -> tuple[float, float, Candidate] | None:
+        """Where ``candidate`` puts the observation, looked at by window: the correlation there,
+        the best within ``span_deg`` of its turn (in steps of ``refine_step_deg``) and ``reach``
+        (m) of its place, and that pose as a candidate (of ``candidate``'s method); None where the
+        observation shows no patch. A few features agree on a turn to what their places' noise
+        allows (on a 3 cm top a millimetre is several degrees); the whole top's pixels, to a degree."""
+        made = self._template(observation, world, candidate.plane, top_only=True)
+        if made is None:
+            return None
+        patch, pmask, middle, full, plane = made
+        col, row = world.to_pixels(apply(candidate.transform, middle)[None])[0]
+        ang = math.degrees(candidate.theta)
+        here = self._best(full, patch, pmask, col, row, [ang], 0)
+        span = np.arange(-span_deg, span_deg + 1e-9, self.refine_step_deg)
+        best = self._best(full, patch, pmask, col, row, list(ang + span),
+                          int(math.ceil(reach / world.canvas.resolution)))
+        if here is None or best is None:
+            return None
+        t = self._transform(middle, world, best[1], best[2], best[3])
+        return here[0], best[0], replace(candidate, transform=t, plane=plane)
+
+    @staticmethod
+    def _transform(middle: np.ndarray, world: TopView, col: float, row: float, ang: float) -> np.ndarray:
+        """The table transform that puts the patch's centre (true point ``middle``) at the world's
+        canvas pixel (col, row), turned by ``ang`` degrees."""
+        # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
+        theta = math.radians(ang)
+        centre = world.to_table(np.array([col, row]))
+        c, s = math.cos(theta), math.sin(theta)
+        a = middle
+        return np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
+                         [0, 0, 1.0]])
+
+    def candidates(self, observation: ObservationLike, world: TopView, max_candidates: int = 6) -> list[Candidate]:
+        half = observation.min_frame / 2
+        made = self._template(observation, world)
+        if made is None:
+            return []
+        patch, pmask, middle, full, plane = made
         f = self.downsample if min(patch.shape) >= self.downsample * self.min_coarse_side else 1
         small, small_mask = patch, pmask
         if f > 1:
@@ -105,15 +153,10 @@ class TemplateMatcher:
         found = sorted((x for x in refined if x is not None and x[0] >= self.min_score), key=lambda x: -x[0])
         out: list[Candidate] = []
         for score, col, row, ang in found:
-            # canvas rotation by +ang (image, y down) is a table rotation by -ang... image rows grow with -y
-            theta = math.radians(ang)
-            centre = world.to_table(np.array([col, row]))
-            if any(np.linalg.norm(apply(c.transform, observation.anchor) - centre) < half for c in out):
+            t = self._transform(middle, world, col, row, ang)
+            if any(np.linalg.norm(apply(c.transform, observation.anchor) - apply(t, observation.anchor)) < half
+                   for c in out):
                 continue
-            c, s = math.cos(theta), math.sin(theta)
-            a = observation.anchor
-            t = np.array([[c, -s, centre[0] - (c * a[0] - s * a[1])], [s, c, centre[1] - (s * a[0] + c * a[1])],
-                          [0, 0, 1.0]])
             out.append(Candidate(t, 0, score, self.name, plane=plane))
             if len(out) >= max_candidates:
                 break
@@ -123,11 +166,17 @@ class TemplateMatcher:
                 row: float, ang: float, f: int, step: float) -> tuple[float, float, float, float] | None:
         """The best (score, col, row, angle) at the fine pixel within half a turn step of ``ang`` and
         a coarse pixel (and one more) of (``col``, ``row``)."""
-        image, valid = world
-        reach = f + 1
-        best = None
         span = step / 2 if step > self.refine_step_deg else 0.0
-        for a in ang + np.arange(-span, span + 1e-9, self.refine_step_deg):
+        return self._best(world, patch, pmask, col, row, list(ang + np.arange(-span, span + 1e-9, self.refine_step_deg)),
+                          f + 1)
+
+    def _best(self, world: tuple[np.ndarray, np.ndarray], patch: np.ndarray, pmask: np.ndarray, col: float,
+              row: float, angles: list[float], reach: int) -> tuple[float, float, float, float] | None:
+        """The best (score, col, row, angle) at the fine pixel at one of ``angles`` and within
+        ``reach`` pixels of (``col``, ``row``)."""
+        image, valid = world
+        best = None
+        for a in angles:
             tpl, msk = _rotated(patch, pmask, float(a))
             h, w = tpl.shape
             if msk.sum() < self.min_template_pixels:
@@ -153,16 +202,18 @@ def _rotated(image: np.ndarray, mask: np.ndarray, angle_deg: float) -> tuple[np.
 
 
 def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray | None,
-           height: float | None = None, face: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray]:
-    """The square of ``half`` round true table point ``centre`` as seen straight from above, and
-    its mask of what it shows (nothing of ``exclude``). Without depth, a ``height`` above the table
-    shows it in that plane (:meth:`TopView.in_plane`), and a ``face`` (true corners) keeps only that polygon."""
+           height: float | None = None, face: np.ndarray | None = None
+           ) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
+    """The square of ``half`` round true table point ``centre`` as seen straight from above, its
+    mask of what it shows (nothing of ``exclude``), and the true table point its centre shows
+    (the square is whole pixels: within half a pixel of ``centre``). Without depth, a ``height`` above the table
+    shows it in that plane (:meth:`TopView.in_plane`); a ``face`` (true corners) keeps only that polygon."""
     c0, r0 = view.to_pixels(centre - np.array([half, -half]))
     c1, r1 = view.to_pixels(centre + np.array([half, -half]))
     c0, r0 = max(0, int(round(c0))), max(0, int(round(r0)))
     c1, r1 = min(view.gray.shape[1], int(round(c1))), min(view.gray.shape[0], int(round(r1)))
     if c1 - c0 < 4 or r1 - r0 < 4:
-        return None, np.zeros((0, 0), bool)
+        return None, np.zeros((0, 0), bool), np.asarray(centre, float)
     m, size = np.array([[1.0, 0, c0], [0, 1.0, r0], [0, 0, 1.0]]), (c1 - c0, r1 - r0)
     where = view.window_map(m, size)  # seen straight from above
     if where is None and height is not None and height > 0 and view.camera is not None:
@@ -172,12 +223,12 @@ def _patch(view: TopView, centre: np.ndarray, half: float, exclude: np.ndarray |
     mask = view.sample(view.valid, m, size, 0, where)
     if exclude is not None:
         mask &= ~view.sample(exclude, m, size, 0, where)
-    if face is not None and len(face) >= 3 and where is None:
+    if face is not None and len(face) >= 3:
         corners = view.to_pixels(np.asarray(face, float)) - np.array([c0, r0])
         inside = np.zeros(mask.shape, np.uint8)
         cv2.fillPoly(inside, [np.round(corners).astype(np.int32)], 1)
         mask &= inside > 0
-    return patch, mask
+    return patch, mask, view.to_table(np.array([c0 + (c1 - c0 - 1) / 2, r0 + (r1 - r0 - 1) / 2]))
 
 
 __all__ = ["TemplateMatcher"]
