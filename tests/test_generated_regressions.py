@@ -74,7 +74,8 @@ CASES = [
           "its outline, seen with a side, fits too loosely to be trusted"),
     # seed 5: look-alike L-shapes (their footprints' smallest rectangles are squares) learned in
     # frames a quarter turn apart: the twin found by the other's appearance ended 88-90 deg off
-    _case("mixed-5-015", "symbolic", "standard", 0),
+    _case("mixed-5-015", "symbolic", "standard", 0, "its other pair of striped L twins is typed apart (their faces "
+          "match 19 %, 60 % of the 36 % each matches itself is asked): either is found for either type"),
     _case("mixed-5-047", "symbolic", "standard", 0),
     _case("mixed-5-111", "symbolic", "standard", 0),
     # seed 5: a 25 mm hexagon and a 34 mm L found by six or seven features 10 and 11.5 deg off (a
