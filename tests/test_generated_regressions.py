@@ -84,6 +84,18 @@ CASES = [
     _case("mixed-5-031", "direct", "standard", 0),
     _case("mixed-5-143", "direct", "standard", 0),
     _case("mixed-5-143", "symbolic", "colour-only", 0),
+    # seed 5, failing on 61de055, traced but not fixed:
+    # two pads printed with checkers of one purple, 118 x 90 and 113 x 81 mm, typed alike (a
+    # landmark's type asks its features and colour only): slots beside 'the first' go by the other
+    _case("slots-5-077", "symbolic", "standard", 0, "two pads of one colour and print typed alike though "
+          "their sizes differ"),
+    # a 46 x 31 mm trapezoid found at its pick by two agreeing places, 35 deg off (more than the
+    # pixels are looked at within), and the L it is put beside found as far off
+    _case("mixed-5-023", "direct", "standard", 0, "a small trapezoid found by two agreeing places, 35 deg off"),
+    # without depth a box put on its twin's stack is not seen on it ('the robot doubted it'), and the
+    # state perceived next leaves a slot's goal unreachable
+    _case("twins-5-059", "symbolic", "colour-only", 0, "a stack of twins perceived wrong after a move, "
+          "without depth: unsolvable"),
 ]
 
 
