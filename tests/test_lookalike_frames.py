@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from test_lookalikes_in_view import _without_depth
 
 from sim.taskfile import parse_task
 from sim.tutor import record_demonstration
@@ -93,14 +94,6 @@ def scene():
         image = world.scene.observe()
         now = _yaws(world.scene, names)
     return demo, image, start, now
-
-
-def _without_depth(demo):
-    from dataclasses import replace
-
-    ops = tuple(replace(op, pre=Snapshot(op.pre.rgb, None, op.pre.intrinsics),
-                        post=Snapshot(op.post.rgb, None, op.post.intrinsics)) for op in demo.operations)
-    return replace(demo, operations=ops)
 
 
 def _off_deg(a: float) -> float:
