@@ -13,17 +13,11 @@ import math
 
 import numpy as np
 import pytest
-from test_lookalikes_in_view import _without_depth
+from test_lookalikes_in_view import perceived
 
 from sim.taskfile import parse_task
 from sim.tutor import record_demonstration
 from sim.world import SimWorld
-from symbolic.learn import build_model
-from symbolic.perceive import perceive
-from vsl.learning.task import learn
-from vsl.perception.view import TopView
-from vsl.records import Snapshot
-from vsl.settings import Settings
 
 L = "[[-0.02, -0.02], [0.027, -0.02], [0.027, 0.005], [0.005, 0.005], [0.005, 0.027], [-0.02, 0.027]]"
 TASK = f"""name = "lookalike-frames"
@@ -103,11 +97,7 @@ def _off_deg(a: float) -> float:
 @pytest.mark.parametrize("depth", [True, False], ids=["depth", "colour-only"])
 def test_each_lookalike_is_seen_in_its_own_frame(scene, depth):
     demo, image, start, now = scene
-    learned = learn(demo if depth else _without_depth(demo))
-    model = build_model(learned, Settings())
-    view = TopView.from_snapshot(Snapshot(image.rgb, image.depth if depth else None, image.intrinsics),
-                                 learned.calibration, model.canvas)
-    seen = perceive(view, model)
+    model, seen = perceived(demo, image, depth)
     assert not seen.missing, seen.missing
     types: dict[str, list] = {}
     for inst in model.instances:

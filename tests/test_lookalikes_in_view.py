@@ -127,15 +127,21 @@ def _without_depth(demo):
     return replace(demo, operations=ops)
 
 
-@pytest.mark.parametrize("which", ["made", "generated"])
-@pytest.mark.parametrize("depth", [True, False], ids=["depth", "colour-only"])
-def test_every_member_of_a_type_is_found_landmarks_included(scenes, which, depth):
-    demo, image, truth, looks = scenes[which]
+def perceived(demo, image, depth: bool):
+    """The symbolic model learned from ``demo`` and what it perceives in ``image``, both with
+    depth or both without."""
     learned = learn(demo if depth else _without_depth(demo))
     model = build_model(learned, Settings())
     view = TopView.from_snapshot(Snapshot(image.rgb, image.depth if depth else None, image.intrinsics),
                                  learned.calibration, model.canvas)
-    seen = perceive(view, model)
+    return model, perceive(view, model)
+
+
+@pytest.mark.parametrize("which", ["made", "generated"])
+@pytest.mark.parametrize("depth", [True, False], ids=["depth", "colour-only"])
+def test_every_member_of_a_type_is_found_landmarks_included(scenes, which, depth):
+    demo, image, truth, looks = scenes[which]
+    model, seen = perceived(demo, image, depth)
     assert not seen.missing, seen.missing
     assert not seen.inferred, seen.inferred  # seen, not guessed
     body_of = {}
